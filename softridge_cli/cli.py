@@ -1,0 +1,177 @@
+"""The ``softridge`` command line: sweep, plot, info. Thin: parsing, terminal, exit codes.
+
+Exit status: 0 when every point converged, 1 when some points carry no result
+(their status and message say why), 2 for bad input (nothing is written),
+130 when interrupted.
+"""
+
+from __future__ import annotations
+
+import math
+import shlex
+import sys
+from pathlib import Path
+
+import click
+
+from . import __version__
+from .results import PointResult, Status
+from .scene import Scene, SceneError, load_scenes
+
+EXIT_OK, EXIT_POINTS_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
+class BadInput(click.ClickException):
+    """One-line error for unusable input; exit status 2, no traceback."""
+
+    exit_code = EXIT_BAD_INPUT
+
+    def show(self, file=None) -> None:
+        click.echo(f"softridge: error: {self.format_message()}", err=True)
+
+
+def _load(scene_file: str, overrides) -> list[Scene]:
+    try:
+        return load_scenes(scene_file, overrides)
+    except SceneError as exc:
+        raise BadInput(str(exc)) from None
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="softridge")
+def main() -> None:
+    """Moving contact lines on soft viscoelastic solids: wetting ridges and dynamic contact angles."""
+
+
+@main.command()
+@click.argument("scene_file", metavar="SCENE.toml")
+@click.option("-o", "--output", metavar="OUT.h5", help="Run file to write [default: runs/<SCENE>.h5].")
+@click.option("--set", "overrides", multiple=True, metavar="KEY.PATH=VALUE",
+              help="Override a scene key, e.g. --set rheology.n=0.5 (TOML value; repeatable).")
+@click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary table.")
+def sweep(scene_file: str, output: str | None, overrides: tuple[str, ...], quiet: bool) -> None:
+    """Run the velocity sweeps of SCENE.toml and write them to an HDF5 run file."""
+    from tqdm import tqdm
+
+    from .runfile import write_run
+    from .sweep import run_scene
+
+    scenes = _load(scene_file, overrides)
+    out = Path(output) if output else Path("runs") / (Path(scene_file).stem + ".h5")
+    if out.is_dir():
+        raise BadInput(f"--output: {out} is a directory; allowed: a file path such as {out / 'run.h5'}")
+    total = sum(len(s.velocities) for s in scenes)
+    bar = tqdm(total=total, unit="pt", disable=quiet or not sys.stderr.isatty(), leave=False)
+    failures: list[str] = []
+
+    def progress(scene_name: str):
+        def report(point: PointResult) -> None:
+            bar.update(1)
+            if not point.success:
+                line = f"{scene_name}: v = {point.velocity:.4g} v*: {point.status.name.lower()}: {point.message}"
+                failures.append(line)
+                bar.write(line, file=sys.stderr)
+        return report
+
+    runs = []
+    try:
+        for scene in scenes:
+            bar.set_description(scene.name)
+            runs.append(run_scene(scene, progress=progress(scene.name)))
+    except KeyboardInterrupt:
+        bar.close()
+        click.echo("softridge: interrupted; nothing was written", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+    bar.close()
+    text = Path(scene_file).read_text(encoding="utf-8")
+    command = shlex.join(["softridge", *sys.argv[1:]])
+    try:
+        write_run(out, runs, command_line=command, scene_file=str(scene_file), scene_text=text)
+    except OSError as exc:
+        raise BadInput(f"--output: cannot write {out}: {exc.strerror or exc}") from None
+    if not quiet:
+        for run in runs:
+            click.echo(_summary(run))
+    click.echo(f"wrote {out}")
+    if failures:
+        n_points = sum(len(r.points) for r in runs)
+        click.echo(f"{len(failures)} of {n_points} points have no result (see status/message)", err=True)
+        sys.exit(EXIT_POINTS_FAILED)
+
+
+def _summary(run) -> str:
+    head = f"{'v/v*':>11} {'dtheta_adv':>12} {'dtheta_rec':>12} {'theta_S':>9}  status"
+    rows = [f"scene {run.scene.name}  ({run.scene.method}, {run.wall_time:.2f} s)", head]
+    for p in run.points:
+        adv, rec = (p.front, p.rear) if p.velocity >= 0 else (p.rear, p.front)
+        if p.success:
+            rows.append(f"{p.velocity:>11.4g} {adv.delta_theta:>12.5e} {rec.delta_theta:>12.5e} "
+                        f"{math.degrees(p.front.theta_s):>8.4f}°  ok")
+        else:
+            rows.append(f"{p.velocity:>11.4g} {'-':>12} {'-':>12} {'-':>9}  {p.status.name.lower()}: {p.message}")
+    return "\n".join(rows)
+
+
+@main.command()
+@click.argument("run_file", metavar="RUN.h5")
+@click.option("-o", "--output", "outdir", metavar="DIR", help="Folder for the PNG figures [default: beside RUN.h5].")
+def plot(run_file: str, outdir: str | None) -> None:
+    """Draw the figures of a run file as PNG."""
+    from .plots import plot_run
+    from .runfile import RunFileError, read_run
+
+    try:
+        root, scenes = read_run(run_file)
+    except RunFileError as exc:
+        raise BadInput(str(exc)) from None
+    target = Path(outdir) if outdir else Path(run_file).with_suffix("")
+    if target.exists() and not target.is_dir():
+        raise BadInput(f"--output: {target} is a file; allowed: a folder")
+    for path in plot_run(root, scenes, target):
+        click.echo(str(path))
+
+
+@main.command()
+@click.argument("scene_file", metavar="SCENE.toml")
+@click.option("--set", "overrides", multiple=True, metavar="KEY.PATH=VALUE", help="Override a scene key.")
+def info(scene_file: str, overrides: tuple[str, ...]) -> None:
+    """Show the resolved parameters and derived numbers of every scene."""
+    for scene in _load(scene_file, overrides):
+        click.echo(_describe(scene))
+
+
+def _describe(s: Scene) -> str:
+    g = s.gamma
+    young = s.young_angle
+    lines = [
+        f"scene {s.name}" + (f": {s.description}" if s.description else ""),
+        f"  liquid      gamma = {g:.6g} N/m",
+        f"  rheology    G = {s.G:.6g} Pa, tau = {s.tau:.6g} s, n = {s.n:.6g}",
+        f"  surface SV  gamma0, gamma1, gamma2 = {s.sv.g0:.6g}, {s.sv.g1:.6g}, {s.sv.g2:.6g} gamma",
+        f"  surface SL  gamma0, gamma1, gamma2 = {s.sl.g0:.6g}, {s.sl.g1:.6g}, {s.sl.g2:.6g} gamma",
+        f"  substrate   " + ("half-space" if math.isinf(s.thickness)
+                             else f"layer h0 = {s.thickness:.6g} m = {s.thickness_hat:.6g} gamma/G"),
+        f"  v*          = gamma/(G tau) = {s.v_star:.6g} m/s",
+        f"  gamma/G     = {s.ell:.6g} m",
+        f"  Upsilon(0)  SV = {s.upsilon_sv0:.6g} gamma, SL = {s.upsilon_sl0:.6g} gamma",
+        "  Neumann     " + ("the zero-strain tensions close a triangle" if s.neumann_closes else
+                            "no triangle: Upsilon_SV(0), Upsilon_SL(0) and gamma violate the triangle inequality"
+                            + (" (a strained tip may still close it)" if s.has_shuttleworth else "")),
+        "  Young angle " + (f"{math.degrees(young):.6g} deg" if young is not None else
+                            "none (|gamma_SV0 - gamma_SL0| > gamma)"),
+        f"  Shuttleworth {'yes' if s.has_shuttleworth else 'no'}",
+        f"  solver      {s.method}, rtol = {s.rtol:.1e}",
+    ]
+    if s.method == "linear":
+        lines.append(f"  linear      theta_eq = {math.degrees(s.theta_eq):.6g} deg, Upsilon = {s.upsilon:.6g} gamma"
+                     f", static theta_S = {math.degrees(math.pi - math.sin(s.theta_eq) / s.upsilon):.6g} deg")
+    v = s.velocities
+    lines.append(f"  speeds      {v.size} from {v.min():.4g} to {v.max():.4g} v*"
+                 f" ({v.min() * s.v_star:.4g} to {v.max() * s.v_star:.4g} m/s)")
+    if s.profile_velocities.size:
+        lines.append("  profiles    at v/v* = " + ", ".join(f"{p:.4g}" for p in s.profile_velocities))
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

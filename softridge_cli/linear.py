@@ -1,0 +1,335 @@
+"""Linear theory of the moving wetting ridge (MODEL.md section 7, seed appendix B).
+
+Small slopes, one constant solid tension Υ on both sides, an isolated contact
+line pulled by the normal force f = γ sin θ. In natural units (lengths γ/G,
+stresses G, speeds v* = γ/(Gτ), tensions γ) and the transform
+f(x) = ∫ f̃(q) e^{iqx} dq/2π of MODEL.md section 4,
+
+    h̃(q) = f k(q) / (k(q) Υ q² + μ(−qv)),
+    Δθ = φ_rot = f ∫ dq/2π q k G''(qv) / |k Υ q² + μ(qv)|².
+
+The integrals are done by adaptive Gauss–Kronrod quadrature (no FFT) on three
+exact maps of the positive q axis: q = Q₀ t^{1/(1+n)} below Q₀ (the q^n
+endpoint), ln q between Q₀ and Q₁, and q = Q₁ t^{−1/(1−n)} above Q₁, which
+turns the slow q^{n−2} tail into a smooth integrand on (0, 1]. Each integrand
+is written as ĝ(w) = g(q) q^{2−n} with w = 1/q so that no power overflows.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import integrate
+
+from .results import LineResult, PointResult, Profile, Status
+from .rheology import PowerLawGel
+from .substrate import HalfSpace, Layer
+
+_QUAD_LIMIT = 200
+_SCALE_CLAMP = (1e-150, 1e150)
+
+EPS_UNDEFINED = (
+    "the linear theory has no surface strain: with one constant tension the tangential "
+    "traction is second order in the slope (MODEL.md section 5)"
+)
+
+
+@dataclass(frozen=True)
+class LinearProblem:
+    """Specification of a linear-theory solve, in natural units."""
+
+    n: float                    # rheological exponent, 0 < n < 1
+    upsilon: float              # solid surface tension Υ, units of γ
+    theta_eq: float             # static liquid angle θ(0), rad
+    substrate: HalfSpace | Layer = HalfSpace()
+    rtol: float = 1e-10         # relative tolerance of the quadratures
+
+    def __post_init__(self) -> None:
+        PowerLawGel(self.n)  # validates n
+        if not self.upsilon > 0.0:
+            raise ValueError(f"solid tension upsilon = {self.upsilon} must be positive")
+        if not (0.0 < self.rtol < 1.0):
+            raise ValueError(f"rtol = {self.rtol} must lie in (0, 1)")
+
+
+@dataclass
+class Quadrature:
+    """Value of an integral with its absolute error estimate and the evaluations it cost."""
+
+    value: float
+    error: float
+    nfev: int
+
+
+def _quad(fun, a, b, epsrel):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", integrate.IntegrationWarning)
+        value, error, info = integrate.quad(
+            fun, a, b, epsabs=0.0, epsrel=epsrel, limit=_QUAD_LIMIT, full_output=True
+        )[:3]
+    return value, error, info["neval"]
+
+
+def integrate_positive_axis(ghat, n: float, scales, epsrel: float) -> Quadrature:
+    """∫₀^∞ g(q) dq for g = ĝ(1/q) q^{n−2}, with g ~ q^n (or smoother) at 0.
+
+    ``ghat(w)`` must be finite for w → 0 (q → ∞) and ĝ(w) w² finite for w → ∞.
+    ``scales`` are the wavenumbers where g changes character; the middle piece
+    is split into decades between 0.1 × min and 10 × max of them.
+    """
+    lo, hi = _SCALE_CLAMP
+    scales = [min(max(float(s), lo), hi) for s in scales if s > 0.0 and math.isfinite(s)]
+    q0, q1 = 0.1 * min(scales), 10.0 * max(scales)
+
+    def head(t):  # q = q0 t^{1/(1+n)}:  g dq = ĝ w² q0^{1+n}/(1+n) dt
+        if t <= 0.0:
+            return 0.0
+        w = 1.0 / (q0 * t ** (1.0 / (1.0 + n)))
+        return ghat(w) * w * w * q0 ** (1.0 + n) / (1.0 + n)
+
+    def middle(s):  # q = e^s:  g dq = ĝ w^{1−n} ds
+        w = math.exp(-s)
+        return ghat(w) * w ** (1.0 - n)
+
+    def tail(t):  # q = q1 t^{−1/(1−n)}:  g dq = ĝ q1^{n−1}/(1−n) dt
+        w = t ** (1.0 / (1.0 - n)) / q1
+        return ghat(w) * q1 ** (n - 1.0) / (1.0 - n)
+
+    total, error, nfev = 0.0, 0.0, 0
+    pieces = [(head, 0.0, 1.0), (tail, 0.0, 1.0)]
+    s0, s1 = math.log(q0), math.log(q1)
+    ndec = max(1, math.ceil((s1 - s0) / math.log(10.0)))
+    edges = np.linspace(s0, s1, ndec + 1)
+    pieces += [(middle, a, b) for a, b in zip(edges[:-1], edges[1:])]
+    for fun, a, b in pieces:
+        value, err, neval = _quad(fun, a, b, epsrel)
+        total += value
+        error += err
+        nfev += neval
+    # rounding of the sum of the pieces
+    error += 4.0 * np.finfo(float).eps * len(pieces) * abs(total)
+    return Quadrature(total, error, nfev)
+
+
+class LinearTheory:
+    """Closed-form-plus-quadrature solution of the linear problem; consumes a :class:`LinearProblem`."""
+
+    def __init__(self, problem: LinearProblem):
+        self.problem = problem
+        self.gel = PowerLawGel(problem.n)
+        self.force = math.sin(problem.theta_eq)  # f = γ sin θ, units of γ
+        self._sin = math.sin(0.5 * math.pi * problem.n)
+
+    # -- spectra ---------------------------------------------------------
+    def _factor(self, w: float) -> float:
+        """K(q) = 2|q| k(q) at q = 1/w."""
+        return float(self.problem.substrate.compliance_factor(np.array([1.0 / w]))[0]) if w > 0 else 1.0
+
+    def _denominator(self, w: float, v: float) -> tuple[complex, float]:
+        """D̂ = (kΥq² + μ(−qv))/q = KΥ/2 + w + (−iv)ⁿ w^{1−n} and K, for q = 1/w > 0."""
+        n = self.problem.n
+        K = self._factor(w)
+        c = (-1j * v) ** n if v != 0.0 else 0.0
+        return 0.5 * K * self.problem.upsilon + w + c * w ** (1.0 - n), K
+
+    def height_spectrum(self, q, v: float):
+        """h̃(q) of the front line for q > 0 (h̃(−q) = conj h̃(q)), units of (γ/G)²."""
+        q = np.atleast_1d(np.asarray(q, dtype=float))
+        return np.array([self._q_height(qi, v) / qi for qi in q])
+
+    def _q_height(self, q: float, v: float) -> complex:
+        """q h̃(q) = f K w / (2 D̂), finite at q = 0 (limit f K(0)/2)."""
+        if q == 0.0:
+            return complex(0.5 * self.force * self._factor(math.inf))
+        w = 1.0 / q
+        d, K = self._denominator(w, v)
+        return self.force * K / (2.0 * q * d)
+
+    def scales(self, v: float) -> list[float]:
+        """Wavenumbers where the integrands change character: static ridge, speed, crossover, layer."""
+        n, U = self.problem.n, self.problem.upsilon
+        s = [2.0 / U, 1.0]
+        if v != 0.0:
+            av = abs(v)
+            s.append(1.0 / av)
+            s.append(math.exp(math.log(2.0 * av**n / U) / (1.0 - n)))
+        h0 = self.problem.substrate.thickness
+        if math.isfinite(h0):
+            s.append(1.0 / h0)
+        return s
+
+    # -- angles ----------------------------------------------------------
+    def delta_theta(self, v: float) -> Quadrature:
+        """Front-line Δθ(v) = φ_rot(v) from the ridge rotation (odd in v)."""
+        if v == 0.0 or self.force == 0.0:
+            return Quadrature(0.0, 0.0, 0)
+        av, sgn = abs(v), math.copysign(1.0, v)
+        pref = self.force * self._sin * av**self.problem.n / (2.0 * math.pi)
+
+        def ghat(w):  # (1/π) q Im h̃ q^{2−n}, with Im D̂ = −sin(nπ/2) vⁿ w^{1−n} factored out
+            d, K = self._denominator(w, av)
+            return pref * K / (d.real * d.real + d.imag * d.imag)
+
+        quad = integrate_positive_axis(ghat, self.problem.n, self.scales(av), 0.1 * self.problem.rtol)
+        return Quadrature(sgn * quad.value, quad.error, quad.nfev)
+
+    def delta_theta_dissipation(self, v: float) -> Quadrature:
+        """Δθ_P = P / (γ v sin θ) from the dissipated power P = v ∫ dq/2π q G''(qv)/k |h̃|²."""
+        if v == 0.0 or self.force == 0.0:
+            return Quadrature(0.0, 0.0, 0)
+        av, sgn = abs(v), math.copysign(1.0, v)
+        n, f = self.problem.n, self.force
+        loss_coeff = self._sin * av**n  # G''(qv) = loss_coeff q^n
+
+        def ghat(w):
+            # (1/πf) q G'' (1/k) |h̃|² q^{2−n}, with q² h̃ = f K / (2 D̂) and 1/k = 2q/K
+            d, K = self._denominator(w, av)
+            q2h = f * K / (2.0 * d)
+            return (2.0 * loss_coeff / K) * abs(q2h) ** 2 / (math.pi * f) if K > 0.0 else 0.0
+
+        quad = integrate_positive_axis(ghat, n, self.scales(av), 0.1 * self.problem.rtol)
+        return Quadrature(sgn * quad.value, quad.error, quad.nfev)
+
+    def asymptote_coefficient(self) -> Quadrature:
+        """C in the small-speed law Δθ ≈ C sgn(v) |v|ⁿ (closed form on a half-space)."""
+        n, U, f = self.problem.n, self.problem.upsilon, self.force
+        if isinstance(self.problem.substrate, HalfSpace):
+            c = 2.0 ** (n - 1.0) * n * f / math.cos(0.5 * math.pi * n) / U ** (n + 1.0)
+            return Quadrature(c, 4.0 * np.finfo(float).eps * abs(c), 0)
+        pref = f * self._sin / math.pi
+
+        def ghat(w):  # (s/π) q^{1+n} k/(kΥq²+1)² q^{2−n} = (s/π)(K/2)/(KΥ/2 + w)²
+            K = self._factor(w)
+            return pref * 0.5 * K / (0.5 * K * U + w) ** 2
+
+        return integrate_positive_axis(ghat, n, self.scales(0.0), 0.1 * self.problem.rtol)
+
+    def delta_theta_asymptote(self, v: float) -> float:
+        """Small-speed asymptote of the front-line Δθ at speed v."""
+        return math.copysign(self.asymptote_coefficient().value * abs(v) ** self.problem.n, v) if v else 0.0
+
+    @property
+    def theta_s(self) -> float:
+        """Static (and, in the linear theory, speed-independent) solid angle θ_S = π − f/Υ."""
+        return math.pi - self.force / self.problem.upsilon
+
+    # -- one speed -------------------------------------------------------
+    def solve(self, v: float) -> PointResult:
+        """Both contact lines of a drop moving at speed v (front advances for v > 0)."""
+        t0 = time.perf_counter()
+        p = self.problem
+        point = PointResult(velocity=float(v))
+        if not (0.0 < p.theta_eq < math.pi):
+            point.wall_time = time.perf_counter() - t0
+            return point.failed(
+                Status.NO_SOLUTION,
+                f"static liquid angle {math.degrees(p.theta_eq):.6g} deg is not in (0, 180): "
+                "the liquid wets completely or not at all, there is no contact line",
+            )
+        dth = self.delta_theta(v)
+        dthp = self.delta_theta_dissipation(v)
+        point.nfev = dth.nfev + dthp.nfev
+        point.delta_theta_asymptote = self.delta_theta_asymptote(v)
+        half_kink = 0.5 * self.force / p.upsilon
+        for name, sign in (("front", 1.0), ("rear", -1.0)):
+            d = sign * dth.value
+            line = LineResult(
+                theta=p.theta_eq + d,
+                delta_theta=d,
+                delta_theta_error=dth.error,
+                theta_s=self.theta_s,
+                delta_theta_s=0.0,
+                theta_s_error=0.0,
+                rotation=d,
+                delta_rotation=d,
+                phi_minus=-dth.value + half_kink,
+                phi_plus=-dth.value - half_kink,
+                upsilon_minus=p.upsilon,
+                upsilon_plus=p.upsilon,
+                delta_theta_p=sign * dthp.value,
+                delta_theta_p_error=dthp.error,
+            )
+            setattr(point, name, line)
+        point.wall_time = time.perf_counter() - t0
+        worst = max(dth.error, dthp.error)
+        if worst > p.rtol * max(abs(dth.value), np.finfo(float).tiny):
+            return point.failed(
+                Status.NOT_CONVERGED,
+                f"quadrature error {worst:.2e} exceeds rtol {p.rtol:.1e} of delta_theta {dth.value:.6e}",
+            )
+        for name in ("front", "rear"):
+            theta = getattr(point, name).theta
+            if not (0.0 < theta < math.pi):
+                kind = "advancing" if (name == "front") == (v > 0) else "receding"
+                return point.failed(
+                    Status.NO_SOLUTION,
+                    f"no travelling wave: the {kind} ({name}) liquid angle would be "
+                    f"{math.degrees(theta):.6g} deg, outside (0, 180)",
+                )
+        return point
+
+    # -- profiles --------------------------------------------------------
+    def profile(self, v: float, x, epsabs: float = 1e-10) -> Profile:
+        """Surface angle φ(x) and height h(x) − h(0) of the front line at speed v (liquid at x < 0)."""
+        x = np.asarray(x, dtype=float)
+        phi = np.empty_like(x)
+        h = np.empty_like(x)
+        phi_err = np.empty_like(x)
+        h_err = np.empty_like(x)
+        p = self.problem
+        f, U = self.force, p.upsilon
+        a = 2.0 / U  # regularisation wavenumber of the subtracted kink
+
+        def r_sin(q):  # q Re h̃ minus the kink's f q / (Υ (q² + a²))
+            return self._q_height(q, v).real - f * q / (U * (q * q + a * a))
+
+        def r_cos(q):
+            return self._q_height(q, v).imag
+
+        def re_h(q):
+            return self._q_height(q, v).real / q
+
+        def im_h(q):
+            return self._q_height(q, v).imag / q
+
+        def h_near(q, xi):  # Re h̃ (cos qx − 1) − Im h̃ sin qx on [0, A]
+            if q == 0.0:
+                return 0.0
+            z = self._q_height(q, v) / q
+            return z.real * (math.cos(q * xi) - 1.0) - z.imag * math.sin(q * xi)
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", integrate.IntegrationWarning)
+            for i, xi in enumerate(x):
+                ax, sx = abs(xi), math.copysign(1.0, xi)
+                if xi == 0.0:
+                    phi[i], phi_err[i], h[i], h_err[i] = math.nan, math.nan, 0.0, 0.0
+                    continue
+                s1, e1 = integrate.quad(r_sin, 0.0, math.inf, weight="sin", wvar=ax, epsabs=epsabs, limlst=100)
+                c1, e2 = integrate.quad(r_cos, 0.0, math.inf, weight="cos", wvar=ax, epsabs=epsabs, limlst=100)
+                phi[i] = -(sx * s1 + c1) / math.pi - 0.5 * f / U * sx * math.exp(-a * ax)
+                phi_err[i] = (e1 + e2) / math.pi
+                A = 0.5 * math.pi / ax
+                n1, e3 = integrate.quad(h_near, 0.0, A, args=(xi,), epsabs=epsabs, epsrel=0.0, limit=_QUAD_LIMIT)
+                c2, e4 = integrate.quad(re_h, A, math.inf, weight="cos", wvar=ax, epsabs=epsabs, limlst=100)
+                s2, e5 = integrate.quad(im_h, A, math.inf, weight="sin", wvar=ax, epsabs=epsabs, limlst=100)
+                m2, e6 = integrate.quad(re_h, A, math.inf, epsabs=epsabs, epsrel=0.0, limit=_QUAD_LIMIT)
+                h[i] = (n1 + c2 - sx * s2 - m2) / math.pi
+                h_err[i] = (e3 + e4 + e5 + e6) / math.pi
+        eps = np.full_like(x, math.nan)
+        worst = float(np.nanmax(np.concatenate([phi_err, h_err]))) if x.size else 0.0
+        dth = self.delta_theta(v).value
+        prof = Profile(float(v), x, phi, h, eps, phi_err, h_err,
+                       phi_minus=-dth + 0.5 * f / U, phi_plus=-dth - 0.5 * f / U)
+        if not (worst <= 1e3 * epsabs):
+            prof.status = Status.NOT_CONVERGED
+            prof.message = f"profile quadrature error {worst:.2e} exceeds {1e3 * epsabs:.1e}"
+        return prof
+
+    def ridge_size(self) -> float:
+        """Width of the static ridge, max(Υ/2, 1/2) in units of γ/G."""
+        return max(0.5 * self.problem.upsilon, 0.5)

@@ -1,0 +1,183 @@
+"""Figures of a run file: Δθ(v) with its small-speed law, θ_S(v), Δθ against the
+ridge rotation, and the profiles φ(x), h(x), ε(x). PNG, one file per figure.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .runfile import SceneData
+
+_ADV, _REC, _LAW = "#c0392b", "#2166ac", "0.35"
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update({
+        "figure.dpi": 120, "savefig.dpi": 150, "font.size": 10, "axes.grid": True,
+        "grid.alpha": 0.3, "legend.frameon": False, "axes.spines.top": False, "axes.spines.right": False,
+    })
+    return plt
+
+
+def _split(s: SceneData, key: str):
+    """(|v|, advancing values, receding values) over the converged points."""
+    ok = s.converged
+    v = s.velocity[ok]
+    front, rear = s.front[key][ok], s.rear[key][ok]
+    adv = np.where(v >= 0, front, rear)
+    rec = np.where(v >= 0, rear, front)
+    return np.abs(v), adv, rec
+
+
+def _title(s: SceneData) -> str:
+    a = s.attrs
+    sub = "half-space" if math.isinf(a.get("thickness", math.inf)) else f"layer {a['thickness']:.3g} m"
+    text = f"{s.name}  (n = {a['n']:.3g}, {a.get('method', '')}, {sub})"
+    return text
+
+
+def _failed_note(ax, s: SceneData) -> None:
+    bad = int((~s.converged).sum())
+    if bad:
+        ax.text(0.02, 0.02, f"{bad} of {s.velocity.size} points without result (see status)",
+                transform=ax.transAxes, fontsize=8, color="0.3")
+
+
+def plot_delta_theta(plt, s: SceneData, path: Path) -> Path:
+    """Δθ(v) log–log, advancing and receding, with the small-speed asymptote."""
+    fig, ax = plt.subplots(figsize=(5.6, 4.2))
+    v, adv, rec = _split(s, "delta_theta")
+    pos = v > 0
+    if pos.any():
+        ax.loglog(v[pos], np.abs(adv[pos]), "o-", ms=3.5, color=_ADV, label=r"advancing, $\Delta\theta$")
+        ax.loglog(v[pos], np.abs(rec[pos]), "s--", ms=3.0, color=_REC, mfc="none",
+                  label=r"receding, $-\Delta\theta$")
+        law = np.abs(s.delta_theta_asymptote[s.converged][pos])
+        if np.isfinite(law).any():
+            ax.loglog(v[pos], law, ":", color=_LAW, lw=1.4, label=r"small-speed law $\propto v^n$")
+            top = np.nanmax(np.abs(adv[pos])) if np.isfinite(adv[pos]).any() else 1.0
+            ax.set_ylim(top=3 * top)
+    ax.set_xlabel(r"contact-line speed $|v|/v^*$")
+    ax.set_ylabel(r"$|\Delta\theta|$ (rad)")
+    ax.set_title(_title(s), fontsize=9)
+    ax.legend(loc="upper left")
+    _failed_note(ax, s)
+    return _save(plt, fig, path)
+
+
+def plot_theta_s(plt, s: SceneData, path: Path) -> Path:
+    """Solid opening angle at the tip against speed."""
+    fig, ax = plt.subplots(figsize=(5.6, 4.2))
+    v, adv, rec = _split(s, "theta_s")
+    pos = v > 0
+    if pos.any():
+        ax.semilogx(v[pos], np.degrees(adv[pos]), "o-", ms=3.5, color=_ADV, label="advancing")
+        ax.semilogx(v[pos], np.degrees(rec[pos]), "s--", ms=3.0, color=_REC, mfc="none", label="receding")
+    ax.set_xlabel(r"contact-line speed $|v|/v^*$")
+    ax.set_ylabel(r"solid angle $\theta_S$ (deg)")
+    ax.ticklabel_format(axis="y", useOffset=False)
+    ax.set_title(_title(s), fontsize=9)
+    ax.legend()
+    _failed_note(ax, s)
+    return _save(plt, fig, path)
+
+
+def plot_rotation(plt, s: SceneData, path: Path) -> Path:
+    """Δθ against the ridge rotation Δφ_rot: the diagonal when the Neumann triangle is rigid."""
+    fig, ax = plt.subplots(figsize=(4.6, 4.4))
+    ok = s.converged
+    for line, color, marker in (("front", _ADV, "o"), ("rear", _REC, "s")):
+        ax.plot(s.__dict__[line]["delta_rotation"][ok], s.__dict__[line]["delta_theta"][ok], marker, ms=4,
+                color=color, mfc="none" if line == "rear" else color, label=line, ls="none")
+    both = np.concatenate([s.front["delta_rotation"][ok], s.rear["delta_rotation"][ok]])
+    if both.size and np.isfinite(both).any():
+        lim = 1.1 * np.nanmax(np.abs(both)) or 1.0
+        ax.plot([-lim, lim], [-lim, lim], "-", color=_LAW, lw=0.8, label=r"$\Delta\theta = \Delta\phi_{rot}$")
+    ax.set_xlabel(r"ridge rotation $\Delta\phi_{rot}$ (rad)")
+    ax.set_ylabel(r"$\Delta\theta$ (rad)")
+    ax.set_title(_title(s), fontsize=9)
+    ax.legend()
+    return _save(plt, fig, path)
+
+
+def plot_profiles(plt, s: SceneData, path: Path) -> Path:
+    """φ(x), h(x) and ε(x) of the front line at the stored speeds."""
+    p = s.profiles
+    fig, axes = plt.subplots(3, 1, figsize=(6.0, 7.6), sharex=True)
+    x = p["x"]
+    cmap = plt.get_cmap("viridis")
+    nv = len(p["velocity"])
+    for i, v in enumerate(p["velocity"]):
+        if p["status"][i] != 0:
+            continue
+        color = cmap(i / max(nv - 1, 1) * 0.85)
+        label = f"v = {v:.3g} v*"
+        left, right = x < 0, x > 0
+        for ax, key in ((axes[0], "phi"), (axes[1], "h"), (axes[2], "eps")):
+            y = p[key][i]
+            ax.plot(x[left], y[left], color=color, label=label if key == "phi" else None)
+            ax.plot(x[right], y[right], color=color)
+        axes[0].plot([0, 0], [p["phi_minus"][i], p["phi_plus"][i]], ":", color=color, lw=0.8)
+    for ax in axes:
+        ax.axvline(0.0, color="0.6", lw=0.6)
+    axes[0].set_ylabel(r"surface angle $\phi$ (rad)")
+    axes[1].set_ylabel(r"height $h - h(0)$ ($\gamma/G$)")
+    axes[2].set_ylabel(r"surface strain $\varepsilon$")
+    axes[2].set_xlabel(r"position from the contact line $x$ ($\gamma/G$); liquid at $x<0$")
+    if not np.isfinite(p["eps"]).any():
+        reason = s.profile_attrs.get("eps_undefined", "")
+        axes[2].text(0.5, 0.5, "no surface strain in the linear theory\n(tangential traction is second order)"
+                     if not reason else reason, transform=axes[2].transAxes, ha="center", va="center",
+                     fontsize=9, color="0.3")
+        axes[2].set_yticks([])
+    axes[0].legend(fontsize=8)
+    axes[0].set_title(_title(s) + ", front line", fontsize=9)
+    fig.align_ylabels(axes)
+    return _save(plt, fig, path)
+
+
+def plot_overview(plt, scenes: list[SceneData], path: Path) -> Path:
+    """Advancing Δθ(v) of every scene on one log–log plot."""
+    fig, ax = plt.subplots(figsize=(6.0, 4.4))
+    cmap = plt.get_cmap("tab10")
+    for i, s in enumerate(scenes):
+        v, adv, _ = _split(s, "delta_theta")
+        pos = (v > 0) & np.isfinite(adv) & (adv != 0)
+        if pos.any():
+            ax.loglog(v[pos], np.abs(adv[pos]), "o-", ms=3, color=cmap(i % 10), label=s.name)
+    ax.set_xlabel(r"contact-line speed $|v|/v^*$")
+    ax.set_ylabel(r"advancing $\Delta\theta$ (rad)")
+    ax.legend(fontsize=8)
+    return _save(plt, fig, path)
+
+
+def _save(plt, fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def plot_run(root: dict, scenes: list[SceneData], outdir: str | Path) -> list[Path]:
+    """Draw every figure of a run into ``outdir``; returns the written paths."""
+    plt = _pyplot()
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for s in scenes:
+        paths.append(plot_delta_theta(plt, s, outdir / f"{s.name}-delta_theta.png"))
+        paths.append(plot_theta_s(plt, s, outdir / f"{s.name}-theta_s.png"))
+        paths.append(plot_rotation(plt, s, outdir / f"{s.name}-rotation.png"))
+        if s.profiles is not None:
+            paths.append(plot_profiles(plt, s, outdir / f"{s.name}-profiles.png"))
+    if len(scenes) > 1:
+        paths.append(plot_overview(plt, scenes, outdir / "all-delta_theta.png"))
+    return paths

@@ -1,0 +1,99 @@
+"""Result objects of a solve, in the spirit of scipy's OptimizeResult.
+
+A :class:`PointResult` holds one speed: a status, a message and the outputs for
+the front (x̄ = +R) and rear (x̄ = −R) contact lines. Numbers of a point that did
+not converge are NaN and must never be read as results.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from enum import IntEnum
+
+import numpy as np
+
+
+class Status(IntEnum):
+    """Outcome of one speed point; 0 is the only one that carries results."""
+
+    CONVERGED = 0
+    NO_SOLUTION = 1      # the model has no solution here (MODEL.md section 9)
+    NOT_CONVERGED = 2    # the numerics did not reach the requested tolerance
+    ERROR = 3            # an unexpected exception; message holds it
+
+    @classmethod
+    def meanings(cls) -> str:
+        """Space-separated flag meanings, CF style."""
+        return " ".join(s.name.lower() for s in cls)
+
+
+@dataclass
+class LineResult:
+    """Outputs of one contact line (angles in rad, tensions in units of γ, lengths in γ/G)."""
+
+    theta: float = math.nan               # liquid angle θ, measured through the liquid
+    delta_theta: float = math.nan         # θ(v) − θ(0)
+    delta_theta_error: float = math.nan   # error estimate of delta_theta (absolute)
+    theta_s: float = math.nan             # solid opening angle at the tip, π − (φ⁻ − φ⁺)
+    delta_theta_s: float = math.nan       # θ_S(v) − θ_S(0)
+    theta_s_error: float = math.nan       # error estimate of theta_s (absolute)
+    rotation: float = math.nan            # ridge rotation φ_rot
+    delta_rotation: float = math.nan      # φ_rot(v) − φ_rot(0)
+    phi_minus: float = math.nan           # surface angle on the left of the line
+    phi_plus: float = math.nan            # surface angle on the right of the line
+    eps_minus: float = math.nan           # surface strain on the left (NaN where undefined)
+    eps_plus: float = math.nan            # surface strain on the right (NaN where undefined)
+    upsilon_minus: float = math.nan       # surface stress on the left
+    upsilon_plus: float = math.nan        # surface stress on the right
+    delta_theta_p: float = math.nan       # Δθ implied by the dissipated power
+    delta_theta_p_error: float = math.nan  # error estimate of delta_theta_p
+
+    @classmethod
+    def names(cls) -> list[str]:
+        """Names of the stored per-line quantities, in file order."""
+        return [f.name for f in fields(cls)]
+
+
+@dataclass
+class PointResult:
+    """One speed v (units of v* = γ/(Gτ)); front and rear contact lines."""
+
+    velocity: float
+    status: Status = Status.CONVERGED
+    message: str = "converged"
+    front: LineResult = field(default_factory=LineResult)
+    rear: LineResult = field(default_factory=LineResult)
+    delta_theta_asymptote: float = math.nan  # small-speed power law for the front line
+    nfev: int = 0                            # integrand or residual evaluations
+    wall_time: float = 0.0                   # seconds spent on this point
+
+    @property
+    def success(self) -> bool:
+        """True when the point converged and its numbers are results."""
+        return self.status == Status.CONVERGED
+
+    def failed(self, status: Status, message: str) -> "PointResult":
+        """Turn this point into a failure: every number is dropped, the reason kept."""
+        self.status = Status(status)
+        self.message = message
+        self.front = LineResult()
+        self.rear = LineResult()
+        return self
+
+
+@dataclass
+class Profile:
+    """Surface fields of one contact line at one speed, x measured from the line (liquid at x < 0)."""
+
+    velocity: float
+    x: np.ndarray
+    phi: np.ndarray
+    h: np.ndarray
+    eps: np.ndarray
+    phi_error: np.ndarray
+    h_error: np.ndarray
+    phi_minus: float = math.nan   # one-sided limits of φ at the line
+    phi_plus: float = math.nan
+    status: Status = Status.CONVERGED
+    message: str = "converged"

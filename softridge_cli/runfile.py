@@ -1,0 +1,260 @@
+"""Run files: self-describing HDF5 with named dimensions and units.
+
+Layout (one group per scene; see docs/file-format.md)::
+
+    /<scene>/velocity                 v/v*, dimension scale
+    /<scene>/{status, message, wall_time, nfev, delta_theta_asymptote, velocity_si}
+    /<scene>/front/<quantity>         one per LineResult field; rear/ likewise
+    /<scene>/profiles/{velocity, x, phi, eps, h, ...}
+
+Files are written to a temporary name beside the target and renamed, so an
+interrupted run never leaves a truncated file under the final name.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from . import __version__
+from .linear import EPS_UNDEFINED
+from .results import LineResult, Status
+from .sweep import SceneRun
+
+FORMAT = "softridge-run"
+FORMAT_VERSION = 1
+
+# units and meaning of each per-line quantity
+LINE_QUANTITIES: dict[str, tuple[str, str]] = {
+    "theta": ("rad", "liquid angle, measured through the liquid"),
+    "delta_theta": ("rad", "theta(v) - theta(0)"),
+    "delta_theta_error": ("rad", "absolute error estimate of delta_theta"),
+    "theta_s": ("rad", "solid opening angle at the tip, pi - (phi_minus - phi_plus)"),
+    "delta_theta_s": ("rad", "theta_s(v) - theta_s(0)"),
+    "theta_s_error": ("rad", "absolute error estimate of theta_s"),
+    "rotation": ("rad", "ridge rotation: front -(phi_minus+phi_plus)/2, rear +(phi_minus+phi_plus)/2"),
+    "delta_rotation": ("rad", "rotation(v) - rotation(0)"),
+    "phi_minus": ("rad", "surface angle just left of the line"),
+    "phi_plus": ("rad", "surface angle just right of the line"),
+    "eps_minus": ("1", "surface strain just left of the line"),
+    "eps_plus": ("1", "surface strain just right of the line"),
+    "upsilon_minus": ("gamma", "solid surface stress just left of the line"),
+    "upsilon_plus": ("gamma", "solid surface stress just right of the line"),
+    "delta_theta_p": ("rad", "angle change implied by the dissipated power"),
+    "delta_theta_p_error": ("rad", "absolute error estimate of delta_theta_p"),
+}
+assert list(LINE_QUANTITIES) == LineResult.names()
+
+
+class RunFileError(ValueError):
+    """A file that is not a softridge run or cannot be read."""
+
+
+def _scale(group: h5py.Group, name: str, data, units: str, long_name: str) -> h5py.Dataset:
+    ds = group.create_dataset(name, data=np.asarray(data, dtype=float))
+    ds.make_scale(name)
+    ds.attrs["units"] = units
+    ds.attrs["long_name"] = long_name
+    return ds
+
+
+def _data(group, name, data, dims, units=None, long_name=None, **attrs) -> h5py.Dataset:
+    data = np.asarray(data)
+    kwargs: dict[str, Any] = {}
+    if data.dtype.kind == "f":
+        kwargs["fillvalue"] = np.nan
+    ds = group.create_dataset(name, data=data, **kwargs)
+    if data.dtype.kind == "f":
+        ds.attrs["_FillValue"] = np.nan
+    for i, scale in enumerate(dims):
+        ds.dims[i].attach_scale(scale)
+    if units is not None:
+        ds.attrs["units"] = units
+    if long_name is not None:
+        ds.attrs["long_name"] = long_name
+    for key, value in attrs.items():
+        ds.attrs[key] = value
+    return ds
+
+
+def _strings(group, name, values, dims, long_name) -> h5py.Dataset:
+    ds = group.create_dataset(name, data=np.array(values, dtype=object), dtype=h5py.string_dtype())
+    for i, scale in enumerate(dims):
+        ds.dims[i].attach_scale(scale)
+    ds.attrs["long_name"] = long_name
+    return ds
+
+
+def _status(group, name, values, dims) -> h5py.Dataset:
+    ds = _data(group, name, np.asarray(values, dtype=np.int32), dims, units="1",
+               long_name="0 = converged; others carry no results, see message")
+    ds.attrs["flag_values"] = np.array([int(s) for s in Status], dtype=np.int32)
+    ds.attrs["flag_meanings"] = Status.meanings()
+    return ds
+
+
+def _write_scene(root: h5py.File, run: SceneRun) -> None:
+    scene = run.scene
+    g = root.create_group(scene.name)
+    for key, value in scene.si_attributes().items():
+        g.attrs[key] = value
+    g.attrs["wall_time"] = run.wall_time
+    g.attrs["wall_time_units"] = "s"
+    g.attrs["started"] = run.started
+    v = _scale(g, "velocity", [p.velocity for p in run.points], "v*", "contact-line speed v/v*, drop moving towards +x")
+    v.attrs["v_star"] = scene.v_star
+    v.attrs["v_star_units"] = "m/s"
+    _data(g, "velocity_si", np.array([p.velocity for p in run.points]) * scene.v_star, [v], "m/s",
+          "contact-line speed")
+    _status(g, "status", [int(p.status) for p in run.points], [v])
+    _strings(g, "message", [p.message for p in run.points], [v], "status message per speed")
+    _data(g, "wall_time", [p.wall_time for p in run.points], [v], "s", "wall time per speed")
+    _data(g, "nfev", np.array([p.nfev for p in run.points], dtype=np.int64), [v], "1",
+          "integrand or residual evaluations")
+    _data(g, "delta_theta_asymptote", [p.delta_theta_asymptote for p in run.points], [v], "rad",
+          "small-speed power law of the front line's delta_theta (MODEL.md section 7)")
+    for line in ("front", "rear"):
+        lg = g.create_group(line)
+        lg["velocity"] = v  # the same dimension scale, so the group opens labelled on its own
+        lg.attrs["line"] = line
+        lg.attrs["position"] = "x = +R (advancing for v > 0)" if line == "front" else "x = -R (receding for v > 0)"
+        for name, (units, meaning) in LINE_QUANTITIES.items():
+            values = [getattr(getattr(p, line), name) for p in run.points]
+            ds = _data(lg, name, np.asarray(values, dtype=float), [v], units, meaning)
+            if name in ("eps_minus", "eps_plus") and scene.method == "linear":
+                ds.attrs["undefined"] = EPS_UNDEFINED
+            if name == "theta_s_error" and scene.method == "linear":
+                ds.attrs["note"] = "closed form in the linear theory: exact up to rounding"
+    if run.profiles:
+        _write_profiles(g, run)
+
+
+def _write_profiles(g: h5py.Group, run: SceneRun) -> None:
+    pg = g.create_group("profiles")
+    pg.attrs["line"] = "front"
+    pg.attrs["x_origin"] = "the front contact line; liquid at x < 0"
+    pv = _scale(pg, "velocity", [p.velocity for p in run.profiles], "v*", "speed of the stored profile")
+    x = _scale(pg, "x", run.profiles[0].x, "gamma/G", "position from the contact line")
+    dims = [pv, x]
+    stack = lambda name: np.vstack([getattr(p, name) for p in run.profiles])  # noqa: E731
+    _data(pg, "phi", stack("phi"), dims, "rad", "surface angle")
+    _data(pg, "phi_error", stack("phi_error"), dims, "rad", "absolute error estimate of phi")
+    _data(pg, "h", stack("h"), dims, "gamma/G", "ridge height relative to the contact line, h(0) = 0")
+    _data(pg, "h_error", stack("h_error"), dims, "gamma/G", "absolute error estimate of h")
+    eps = _data(pg, "eps", stack("eps"), dims, "1", "surface strain")
+    if run.scene.method == "linear":
+        eps.attrs["undefined"] = EPS_UNDEFINED
+    _data(pg, "phi_minus", [p.phi_minus for p in run.profiles], [pv], "rad", "surface angle just left of the line")
+    _data(pg, "phi_plus", [p.phi_plus for p in run.profiles], [pv], "rad", "surface angle just right of the line")
+    _status(pg, "status", [int(p.status) for p in run.profiles], [pv])
+    _strings(pg, "message", [p.message for p in run.profiles], [pv], "status message per profile")
+
+
+def write_run(path: str | Path, runs: list[SceneRun], *, command_line: str = "",
+              scene_file: str = "", scene_text: str = "") -> Path:
+    """Write all scene runs to ``path`` atomically (temporary file, then rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["format"] = FORMAT
+            f.attrs["format_version"] = FORMAT_VERSION
+            f.attrs["software"] = "softridge"
+            f.attrs["software_version"] = __version__
+            f.attrs["command_line"] = command_line
+            f.attrs["scene_file"] = scene_file
+            f.attrs["scene_file_text"] = scene_text
+            f.attrs["conventions"] = (
+                "MODEL.md: f(x) = int f(q) exp(iqx) dq/2pi; drop in |x| < R moving towards +x for v > 0; "
+                "angles in rad; lengths in gamma/G; speeds in v* = gamma/(G tau); tensions in gamma"
+            )
+            f.attrs["scenes"] = np.array([r.scene.name for r in runs], dtype=object)
+            for run in runs:
+                _write_scene(f, run)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+# ---------------------------------------------------------------------------
+# reading
+# ---------------------------------------------------------------------------
+
+@dataclass
+class SceneData:
+    """One scene read back from a run file: plain arrays and attributes."""
+
+    name: str
+    attrs: dict
+    velocity: np.ndarray
+    status: np.ndarray
+    message: list[str]
+    delta_theta_asymptote: np.ndarray
+    front: dict[str, np.ndarray]
+    rear: dict[str, np.ndarray]
+    profiles: dict[str, np.ndarray] | None = None
+    profile_attrs: dict = field(default_factory=dict)
+
+    @property
+    def converged(self) -> np.ndarray:
+        """Boolean mask of the speeds that carry results."""
+        return self.status == int(Status.CONVERGED)
+
+
+def read_run(path: str | Path) -> tuple[dict, list[SceneData]]:
+    """The root attributes and every scene of a run file."""
+    path = Path(path)
+    if not path.is_file():
+        raise RunFileError(f"{path}: no such file")
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        raise RunFileError(f"{path}: not an HDF5 file ({exc})") from None
+    with f:
+        if f.attrs.get("format") != FORMAT:
+            raise RunFileError(f"{path}: not a softridge run file (format attribute missing)")
+        root = {k: _attr(v) for k, v in f.attrs.items()}
+        scenes = []
+        for name in [_attr(s) for s in f.attrs["scenes"]]:
+            g = f[name]
+            prof = None
+            pattrs: dict = {}
+            if "profiles" in g:
+                pg = g["profiles"]
+                prof = {k: (pg[k].asstr()[()] if pg[k].dtype.kind == "O" else pg[k][()]) for k in pg.keys()}
+                pattrs = {k: _attr(v) for k, v in pg.attrs.items()}
+            scenes.append(SceneData(
+                name=name,
+                attrs={k: _attr(v) for k, v in g.attrs.items()},
+                velocity=g["velocity"][()],
+                status=g["status"][()],
+                message=list(g["message"].asstr()[()]),
+                delta_theta_asymptote=g["delta_theta_asymptote"][()],
+                front={k: g["front"][k][()] for k in LINE_QUANTITIES},
+                rear={k: g["rear"][k][()] for k in LINE_QUANTITIES},
+                profiles=prof,
+                profile_attrs=pattrs,
+            ))
+    return root, scenes
+
+
+def _attr(value):
+    if isinstance(value, bytes):
+        return value.decode()
+    if isinstance(value, np.ndarray) and value.dtype.kind == "O":
+        return [v.decode() if isinstance(v, bytes) else v for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value

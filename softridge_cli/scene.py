@@ -1,0 +1,539 @@
+"""Scene files: TOML parameter sets, validated up front and resolved into
+:class:`Scene` objects (SI at the edges, natural units for the solvers).
+
+A file holds top-level keys, optionally ``[[scene]]`` tables that inherit and
+override them, and an optional ``[sweep]`` table of key paths to lists that is
+expanded as a Cartesian product. ``--set key.path=value`` overrides apply to
+every scene. Any problem raises :class:`SceneError` with a one-line message
+naming the file, the key and what is allowed.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import itertools
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from .surfaces import SurfaceEnergy, neumann_triangle_closes, young_angle
+
+
+class SceneError(ValueError):
+    """A scene file or override that cannot be used; the message is one line."""
+
+
+# ---------------------------------------------------------------------------
+# schema: table -> key -> Spec
+# ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Spec:
+    """One key: a checker that returns the cleaned value or raises ValueError(allowed)."""
+
+    check: Callable[[Any], Any]
+    allowed: str
+    default: Any = None
+    required: bool = False
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _number(x) -> float:
+    if not _is_number(x) or not math.isfinite(float(x)):
+        raise ValueError
+    return float(x)
+
+
+def _positive(x) -> float:
+    x = _number(x)
+    if not x > 0.0:
+        raise ValueError
+    return x
+
+
+def _exponent(x) -> float:
+    x = _number(x)
+    if not 0.0 < x < 1.0:
+        raise ValueError
+    return x
+
+
+def _choice(*options):
+    def check(x):
+        if x not in options:
+            raise ValueError
+        return x
+    return check
+
+
+def _string(x) -> str:
+    if not isinstance(x, str) or not x.strip():
+        raise ValueError
+    return x
+
+
+def _scene_name(x) -> str:
+    x = _string(x)
+    if "/" in x or x.startswith("."):
+        raise ValueError
+    return x
+
+
+def _triple(x) -> tuple[float, float, float]:
+    if not isinstance(x, list) or len(x) != 3:
+        raise ValueError
+    return tuple(_number(v) for v in x)
+
+
+def _thickness(x):
+    if x == "inf":
+        return math.inf
+    return _positive(x)
+
+
+def _number_list(x) -> list[float]:
+    if not isinstance(x, list):
+        raise ValueError
+    return [_number(v) for v in x]
+
+
+def _nonempty_number_list(x) -> list[float]:
+    x = _number_list(x)
+    if not x:
+        raise ValueError
+    return x
+
+
+def _int_at_least(lo):
+    def check(x):
+        if not isinstance(x, int) or isinstance(x, bool) or x < lo:
+            raise ValueError
+        return x
+    return check
+
+
+def _rtol(x) -> float:
+    x = _number(x)
+    if not 1e-14 <= x < 1e-1:
+        raise ValueError
+    return x
+
+
+def _theta(x) -> float:
+    x = _number(x)
+    if not 0.0 < x < 180.0:
+        raise ValueError
+    return x
+
+
+def _window(x):
+    if x == "auto":
+        return None
+    return _positive(x)
+
+
+_RANGE = {
+    "min": Spec(_number, "a number", required=True),
+    "max": Spec(_number, "a number", required=True),
+    "num": Spec(_int_at_least(1), "an integer >= 1", required=True),
+    "spacing": Spec(_choice("log", "linear"), '"log" or "linear"', default="log"),
+}
+
+SCHEMA: dict[str, Any] = {
+    "name": Spec(_scene_name, "a non-empty string without '/'", required=True),
+    "description": Spec(_string, "a string", default=""),
+    "liquid": {
+        "gamma": Spec(_positive, "a positive number (liquid-vapour tension, N/m)", required=True),
+    },
+    "rheology": {
+        "G": Spec(_positive, "a positive number (static shear modulus, Pa)", required=True),
+        "tau": Spec(_positive, "a positive number (rheological time, s)", required=True),
+        "n": Spec(_exponent, "a number in (0, 1) (for n >= 1 the contact-line stress is not integrable)",
+                  required=True),
+    },
+    "surface": {
+        "units": Spec(_choice("gamma", "N/m"), '"gamma" or "N/m"', default="gamma"),
+        "SV": Spec(_triple, "a list of three numbers [g0, g1, g2]", required=True),
+        "SL": Spec(_triple, "a list of three numbers [g0, g1, g2]", required=True),
+    },
+    "substrate": {
+        "thickness": Spec(_thickness, '"inf" or a positive layer thickness in m', default="inf"),
+    },
+    "velocity": {
+        "units": Spec(_choice("v*", "m/s"), '"v*" or "m/s"', default="v*"),
+        "values": Spec(_nonempty_number_list, "a non-empty list of numbers"),
+        "range": _RANGE,
+        "profiles": Spec(_number_list, "a list of numbers (speeds whose profiles are stored)", default=[]),
+    },
+    "solver": {
+        "method": Spec(_choice("linear", "nonlinear"), '"linear"', default="linear"),
+        "rtol": Spec(_rtol, "a number in [1e-14, 0.1) (relative tolerance)", default=1e-10),
+    },
+    "linear": {
+        "theta_eq": Spec(_theta, "a number in (0, 180) (static liquid angle, degrees)"),
+        "upsilon": Spec(_positive, "a positive number (solid tension, surface units)"),
+    },
+    "output": {
+        "profile_window": Spec(_window, '"auto" or a positive half-width in units of gamma/G', default="auto"),
+        "profile_points": Spec(_int_at_least(8), "an integer >= 8", default=400),
+    },
+}
+
+_META_KEYS = ("scene", "sweep")
+
+
+# ---------------------------------------------------------------------------
+# the resolved scene
+# ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Scene:
+    """One resolved parameter set; SI values and the natural-unit quantities the solvers use."""
+
+    name: str
+    gamma: float                 # liquid–vapour tension, N/m
+    G: float                     # static shear modulus, Pa
+    tau: float                   # rheological time, s
+    n: float                     # rheological exponent
+    sv: SurfaceEnergy            # solid–vapour energy, units of γ
+    sl: SurfaceEnergy            # solid–liquid energy, units of γ
+    thickness: float             # layer thickness, m (inf: half-space)
+    velocities: np.ndarray       # v / v*
+    profile_velocities: np.ndarray  # v / v*
+    method: str = "linear"
+    rtol: float = 1e-10
+    theta_eq: float = math.nan   # static liquid angle of the linear theory, rad
+    upsilon: float = math.nan    # solid tension of the linear theory, units of γ
+    profile_window: float | None = None  # half-width, units of γ/G (None: automatic)
+    profile_points: int = 400
+    description: str = ""
+    source: str = ""             # the scene file's path
+    settings: dict = field(default_factory=dict, compare=False)  # the merged table, as given
+
+    @property
+    def v_star(self) -> float:
+        """Characteristic speed v* = γ/(G τ), m/s."""
+        return self.gamma / (self.G * self.tau)
+
+    @property
+    def ell(self) -> float:
+        """Elastocapillary length γ/G, m."""
+        return self.gamma / self.G
+
+    @property
+    def thickness_hat(self) -> float:
+        """Layer thickness in units of γ/G (inf on a half-space)."""
+        return self.thickness / self.ell
+
+    @property
+    def upsilon_sv0(self) -> float:
+        """Zero-strain solid–vapour surface stress Υ_SV(0), units of γ."""
+        return float(self.sv.stress(0.0))
+
+    @property
+    def upsilon_sl0(self) -> float:
+        """Zero-strain solid–liquid surface stress Υ_SL(0), units of γ."""
+        return float(self.sl.stress(0.0))
+
+    @property
+    def young_angle(self) -> float | None:
+        """Young's angle from the zero-strain energies (None: no partial wetting)."""
+        return young_angle(self.sv, self.sl)
+
+    @property
+    def neumann_closes(self) -> bool:
+        """Whether Υ_SV(0), Υ_SL(0) and γ close a Neumann triangle."""
+        return neumann_triangle_closes(self.upsilon_sv0, self.upsilon_sl0, 1.0)
+
+    @property
+    def has_shuttleworth(self) -> bool:
+        """Whether either solid surface stress depends on strain."""
+        return self.sv.has_shuttleworth or self.sl.has_shuttleworth
+
+    def si_attributes(self) -> dict[str, Any]:
+        """Every resolved parameter, in SI, with a units entry beside each."""
+        g = self.gamma
+        attrs: dict[str, Any] = {
+            "name": self.name,
+            "description": self.description,
+            "method": self.method,
+            "rtol": self.rtol,
+            "gamma": g, "gamma_units": "N/m",
+            "G": self.G, "G_units": "Pa",
+            "tau": self.tau, "tau_units": "s",
+            "n": self.n, "n_units": "1",
+            "gamma_SV": np.array([self.sv.g0, self.sv.g1, self.sv.g2]) * g, "gamma_SV_units": "N/m",
+            "gamma_SL": np.array([self.sl.g0, self.sl.g1, self.sl.g2]) * g, "gamma_SL_units": "N/m",
+            "thickness": self.thickness, "thickness_units": "m",
+            "v_star": self.v_star, "v_star_units": "m/s",
+            "ell": self.ell, "ell_units": "m",
+            "upsilon_SV0": self.upsilon_sv0 * g, "upsilon_SV0_units": "N/m",
+            "upsilon_SL0": self.upsilon_sl0 * g, "upsilon_SL0_units": "N/m",
+            "neumann_triangle_closes": int(self.neumann_closes),
+        }
+        if self.method == "linear":
+            attrs.update({
+                "theta_eq": self.theta_eq, "theta_eq_units": "rad",
+                "upsilon": self.upsilon * g, "upsilon_units": "N/m",
+            })
+        return attrs
+
+
+# ---------------------------------------------------------------------------
+# loading
+# ---------------------------------------------------------------------------
+
+def _fail(where: str, key: str, problem: str) -> SceneError:
+    return SceneError(f"{where}: {key}: {problem}")
+
+
+def _suggest(key: str, options) -> str:
+    close = difflib.get_close_matches(key, list(options), n=1, cutoff=0.6)
+    allowed = ", ".join(sorted(options))
+    hint = f" (did you mean '{close[0]}'?)" if close else ""
+    return f"unknown key{hint}; allowed: {allowed}"
+
+
+def _spec_at(path: str):
+    """The Spec (or sub-table) for a dotted key path, or raise KeyError with the failing part."""
+    node: Any = SCHEMA
+    parts = path.split(".")
+    for i, part in enumerate(parts):
+        if not isinstance(node, dict) or part not in node:
+            raise KeyError(".".join(parts[: i + 1]), node if isinstance(node, dict) else {})
+        node = node[part]
+    return node
+
+
+def _validate(table: dict, schema: dict, where: str, prefix: str = "") -> dict:
+    """Check types and ranges of a merged table; return the cleaned values (defaults filled)."""
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        path = f"{prefix}{key}"
+        if key not in schema:
+            raise _fail(where, path, _suggest(key, schema))
+        spec = schema[key]
+        if isinstance(spec, dict):
+            if not isinstance(value, dict):
+                raise _fail(where, path, f"must be a table with keys {', '.join(sorted(spec))}")
+            out[key] = _validate(value, spec, where, path + ".")
+        else:
+            try:
+                out[key] = spec.check(value)
+            except (ValueError, TypeError):
+                raise _fail(where, path, f"{_show(value)} is not allowed; allowed: {spec.allowed}") from None
+    for key, spec in schema.items():
+        if key in out:
+            continue
+        if isinstance(spec, dict):
+            out[key] = None if spec is _RANGE else _validate({}, spec, where, f"{prefix}{key}.")
+        elif spec.required:
+            raise _fail(where, f"{prefix}{key}", f"missing; required: {spec.allowed}")
+        else:
+            out[key] = spec.check(spec.default) if spec.default is not None else None
+    return out
+
+
+def _show(value) -> str:
+    text = repr(value) if not isinstance(value, str) else f'"{value}"'
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _merge(base: dict, over: dict) -> dict:
+    out = copy.deepcopy(base)
+    for key, value in over.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def _set_path(table: dict, path: str, value) -> None:
+    parts = path.split(".")
+    node = table
+    for i, part in enumerate(parts[:-1]):
+        node = node.setdefault(part, {})
+        if not isinstance(node, dict):
+            raise SceneError(f"{'.'.join(parts[: i + 1])}: must be a table to set {path}")
+    node[parts[-1]] = value
+
+
+def parse_override(text: str, where: str = "--set") -> tuple[str, Any]:
+    """Parse one ``key.path=value`` override; the value is TOML (bare words are strings)."""
+    if "=" not in text:
+        raise SceneError(f"{where}: '{text}': expected key.path=value")
+    key, raw = (s.strip() for s in text.split("=", 1))
+    try:
+        node = _spec_at(key)
+    except KeyError as exc:
+        bad, options = exc.args
+        raise _fail(where, bad, _suggest(bad.split(".")[-1], options)) from None
+    if isinstance(node, dict) and key != "velocity.range":
+        raise _fail(where, key, f"is a table; set one of its keys: {', '.join(sorted(node))}")
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return key, value
+
+
+def _velocities(vel: dict, where: str) -> np.ndarray:
+    has_values = vel.get("values") is not None
+    has_range = vel.get("range") is not None
+    if has_values == has_range:
+        raise _fail(where, "velocity", "give exactly one of velocity.values or velocity.range")
+    if has_values:
+        return np.asarray(vel["values"], dtype=float)
+    r = vel["range"]
+    lo, hi, num = r["min"], r["max"], r["num"]
+    if r["spacing"] == "log":
+        if lo == 0.0 or hi == 0.0 or (lo > 0) != (hi > 0):
+            raise _fail(where, "velocity.range", "log spacing needs min and max non-zero and of one sign")
+        sign = 1.0 if lo > 0 else -1.0
+        return sign * np.logspace(math.log10(abs(lo)), math.log10(abs(hi)), num)
+    return np.linspace(lo, hi, num)
+
+
+def _resolve(merged: dict, where: str, source: str) -> Scene:
+    t = _validate(merged, SCHEMA, where)
+    gamma = t["liquid"]["gamma"]
+    rheo = t["rheology"]
+    surf = t["surface"]
+    scale = 1.0 / gamma if surf["units"] == "N/m" else 1.0
+    sv = SurfaceEnergy(*(c * scale for c in surf["SV"]))
+    sl = SurfaceEnergy(*(c * scale for c in surf["SL"]))
+    method = t["solver"]["method"]
+    if method == "nonlinear":
+        raise _fail(where, "solver.method", '"nonlinear" is not available in this version; allowed: "linear"')
+    v_star = gamma / (rheo["G"] * rheo["tau"])
+    vel = t["velocity"]
+    vunit = 1.0 / v_star if vel["units"] == "m/s" else 1.0
+    velocities = _velocities(vel, where) * vunit
+    profiles = np.asarray(vel["profiles"], dtype=float) * vunit
+    lin = t["linear"]
+    upsilon = lin["upsilon"]
+    upsilon = 0.5 * (float(sv.stress(0.0)) + float(sl.stress(0.0))) if upsilon is None else upsilon * scale
+    if not upsilon > 0.0:
+        raise _fail(where, "linear.upsilon", "the mean zero-strain stress is not positive; set a positive value")
+    theta_eq = lin["theta_eq"]
+    if theta_eq is None:
+        young = young_angle(sv, sl)
+        if young is None:
+            raise _fail(
+                where, "linear.theta_eq",
+                f"missing, and there is no Young angle (|gamma_SV0 - gamma_SL0| = {abs(sv.g0 - sl.g0):.4g} gamma > gamma); "
+                "allowed: a number in (0, 180)",
+            )
+        theta_eq = young
+    else:
+        theta_eq = math.radians(theta_eq)
+    return Scene(
+        name=t["name"], gamma=gamma, G=rheo["G"], tau=rheo["tau"], n=rheo["n"], sv=sv, sl=sl,
+        thickness=t["substrate"]["thickness"], velocities=velocities, profile_velocities=profiles,
+        method=method, rtol=t["solver"]["rtol"], theta_eq=theta_eq, upsilon=upsilon,
+        profile_window=t["output"]["profile_window"], profile_points=t["output"]["profile_points"],
+        description=t["description"] or "", source=source, settings=merged,
+    )
+
+
+def _label(value) -> str:
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, list):
+        return "_".join(_label(v) for v in value)
+    return str(value)
+
+
+def load_scenes(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> list[Scene]:
+    """Read, expand and validate every scene of a file; raise SceneError on the first problem."""
+    path = Path(path)
+    where = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise SceneError(f"{where}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SceneError(f"{where}: cannot read: {exc}") from None
+    return scenes_from_text(text, where, overrides)
+
+
+def scenes_from_text(text: str, where: str = "<scene>", overrides=()) -> list[Scene]:
+    """Like :func:`load_scenes`, from the text of a scene file."""
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"{where}: malformed TOML: {exc}") from None
+    sets = [parse_override(o) for o in overrides]
+    entries = raw.pop("scene", None)
+    if entries is None:
+        entries = [{}]
+    elif not isinstance(entries, list) or not all(isinstance(e, dict) for e in entries) or not entries:
+        raise _fail(where, "scene", "must be an array of tables ([[scene]])")
+    base_sweep = raw.pop("sweep", {})
+    if not isinstance(base_sweep, dict):
+        raise _fail(where, "sweep", "must be a table of key paths to lists")
+    scenes: list[Scene] = []
+    for i, entry in enumerate(entries):
+        entry = dict(entry)
+        if "scene" in entry:
+            raise _fail(where, f"scene[{i}].scene", "[[scene]] tables cannot nest")
+        own_sweep = entry.pop("sweep", {})
+        if not isinstance(own_sweep, dict):
+            raise _fail(where, f"scene[{i}].sweep", "must be a table of key paths to lists")
+        sweep = dict(_flatten(base_sweep)) | dict(_flatten(own_sweep))
+        merged = _merge(raw, entry)
+        loc = where if len(entries) == 1 else f"{where}: scene[{i}]"
+        for key, value in sets:
+            _set_path(merged, key, value)
+            sweep.pop(key, None)
+        axes = _sweep_axes(sweep, loc)
+        combos = list(itertools.product(*(values for _, values in axes))) if axes else [()]
+        for combo in combos:
+            scene_table = copy.deepcopy(merged)
+            suffix = []
+            for (key, _), value in zip(axes, combo):
+                _set_path(scene_table, key, value)
+                suffix.append(f"{key.split('.')[-1]}{_label(value)}")
+            if suffix and isinstance(scene_table.get("name"), str):
+                scene_table["name"] = "-".join([scene_table["name"], *suffix])
+            scenes.append(_resolve(scene_table, loc, where))
+    names = [s.name for s in scenes]
+    dupes = sorted({n for n in names if names.count(n) > 1})
+    if dupes:
+        raise _fail(where, "name", f"scene names must be unique; repeated: {', '.join(dupes)}")
+    return scenes
+
+
+def _sweep_axes(sweep: dict, where: str) -> list[tuple[str, list]]:
+    axes = []
+    for key, values in sweep.items():
+        try:
+            node = _spec_at(key)
+        except KeyError as exc:
+            bad, options = exc.args
+            raise _fail(where, f"sweep.{bad}", _suggest(bad.split(".")[-1], options)) from None
+        if key == "name" or (isinstance(node, dict) and key != "velocity.range"):
+            raise _fail(where, f"sweep.{key}", "cannot be swept; allowed: a key path such as rheology.n")
+        if not isinstance(values, list) or not values:
+            raise _fail(where, f"sweep.{key}", "must be a non-empty list of values")
+        axes.append((key, values))
+    return axes
+
+
+def _flatten(table: dict, prefix: str = ""):
+    """Key paths of a sweep table: quoted dotted keys and nested tables both work."""
+    for key, value in table.items():
+        path = f"{prefix}{key}"
+        if isinstance(value, dict) and path != "velocity.range":
+            yield from _flatten(value, path + ".")
+        else:
+            yield path, value

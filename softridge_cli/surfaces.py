@@ -1,0 +1,70 @@
+"""Strain-dependent solid surface energies γ_α(ε), surface stresses Υ_α(ε) and
+the chemical potential of surface material (the Shuttleworth effect).
+
+Tensions are in units of the liquid–vapour tension γ; ε is the surface strain,
+ds = (1 + ε) dS.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class SurfaceEnergy:
+    """γ(ε) = γ⁰ + γ¹ ε + ½ γ² ε² for one solid interface (SV or SL), in units of γ."""
+
+    g0: float
+    g1: float = 0.0
+    g2: float = 0.0
+
+    @property
+    def has_shuttleworth(self) -> bool:
+        """True when the surface stress depends on strain (γ¹ or γ² non-zero)."""
+        return self.g1 != 0.0 or self.g2 != 0.0
+
+    def energy(self, eps):
+        """Surface energy γ(ε) per unit deformed area."""
+        eps = np.asarray(eps, dtype=float)
+        return self.g0 + self.g1 * eps + 0.5 * self.g2 * eps**2
+
+    def energy_derivative(self, eps):
+        """γ'(ε) = γ¹ + γ² ε."""
+        eps = np.asarray(eps, dtype=float)
+        return self.g1 + self.g2 * eps
+
+    def stress(self, eps):
+        """Shuttleworth surface stress Υ(ε) = γ + (1+ε) γ' = (γ⁰+γ¹) + (2γ¹+γ²) ε + (3/2) γ² ε²."""
+        eps = np.asarray(eps, dtype=float)
+        return (self.g0 + self.g1) + (2.0 * self.g1 + self.g2) * eps + 1.5 * self.g2 * eps**2
+
+    def stress_derivative(self, eps):
+        """dΥ/dε = (2γ¹+γ²) + 3γ² ε."""
+        eps = np.asarray(eps, dtype=float)
+        return (2.0 * self.g1 + self.g2) + 3.0 * self.g2 * eps
+
+    def chemical_potential(self, eps):
+        """Chemical potential of surface material μ(ε) = (1+ε)² γ'(ε); equal on both sides of a line."""
+        eps = np.asarray(eps, dtype=float)
+        return (1.0 + eps) ** 2 * self.energy_derivative(eps)
+
+
+def young_angle(sv: SurfaceEnergy, sl: SurfaceEnergy) -> float | None:
+    """Young's angle from the zero-strain energies, cos θ_Y = γ_SV⁰ − γ_SL⁰ (units of γ).
+
+    Returns None when |γ_SV⁰ − γ_SL⁰| > γ: the liquid wets completely or not at all.
+    """
+    c = sv.g0 - sl.g0
+    if abs(c) > 1.0:
+        return None
+    return math.acos(c)
+
+
+def neumann_triangle_closes(a: float, b: float, c: float = 1.0) -> bool:
+    """Whether three tensions (all > 0) can balance as a closed vector triangle."""
+    if min(a, b, c) <= 0.0:
+        return False
+    return a <= b + c and b <= a + c and c <= a + b

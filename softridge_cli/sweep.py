@@ -1,0 +1,95 @@
+"""Velocity sweeps: turn a :class:`Scene` into solver problems and run them.
+
+This module knows the physics' entry points but nothing of files or the
+terminal; progress is reported through an optional callback.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from .linear import LinearProblem, LinearTheory
+from .results import PointResult, Profile, Status
+from .scene import Scene
+from .substrate import HalfSpace, Layer
+
+Progress = Callable[[PointResult], None]
+
+
+@dataclass
+class SceneRun:
+    """The outcome of one scene's sweep: one PointResult per requested speed, and the profiles."""
+
+    scene: Scene
+    points: list[PointResult]
+    profiles: list[Profile] = field(default_factory=list)
+    wall_time: float = 0.0
+    started: float = 0.0
+
+    @property
+    def all_converged(self) -> bool:
+        """True when every speed point converged."""
+        return all(p.success for p in self.points)
+
+
+def substrate_of(scene: Scene) -> HalfSpace | Layer:
+    """The substrate model of a scene (natural units)."""
+    return HalfSpace() if math.isinf(scene.thickness) else Layer(scene.thickness_hat)
+
+
+def linear_problem(scene: Scene) -> LinearProblem:
+    """The linear-theory specification of a scene."""
+    return LinearProblem(
+        n=scene.n, upsilon=scene.upsilon, theta_eq=scene.theta_eq,
+        substrate=substrate_of(scene), rtol=scene.rtol,
+    )
+
+
+def profile_grid(half_width: float, points: int) -> np.ndarray:
+    """Points clustered at the contact line, symmetric, never exactly on it (liquid at x < 0)."""
+    m = points + (points % 2)  # an even count keeps x = 0 off the grid
+    s = np.linspace(-1.0, 1.0, m)
+    beta = 4.0
+    return half_width * np.sinh(beta * s) / math.sinh(beta)
+
+
+def _safe_solve(solver, v: float) -> PointResult:
+    t0 = time.perf_counter()
+    try:
+        return solver.solve(v)
+    except Exception as exc:  # a bad point must not stop the sweep
+        point = PointResult(velocity=float(v), wall_time=time.perf_counter() - t0)
+        return point.failed(Status.ERROR, f"{type(exc).__name__}: {exc}")
+
+
+def run_scene(scene: Scene, progress: Progress | None = None) -> SceneRun:
+    """Solve every speed of a scene, then its profiles."""
+    started = time.time()
+    t0 = time.perf_counter()
+    if scene.method != "linear":
+        raise ValueError(f"solver method {scene.method!r} is not available")
+    theory = LinearTheory(linear_problem(scene))
+    points = []
+    for v in scene.velocities:
+        point = _safe_solve(theory, float(v))
+        points.append(point)
+        if progress is not None:
+            progress(point)
+    profiles = []
+    if scene.profile_velocities.size:
+        width = scene.profile_window or 6.0 * theory.ridge_size()
+        x = profile_grid(width, scene.profile_points)
+        for v in scene.profile_velocities:
+            check = theory.solve(float(v))
+            if check.status == Status.NO_SOLUTION:
+                nan = np.full_like(x, math.nan)
+                profiles.append(Profile(float(v), x, nan, nan.copy(), nan.copy(), nan.copy(), nan.copy(),
+                                        check.status, check.message))
+                continue
+            profiles.append(theory.profile(float(v), x))
+    return SceneRun(scene, points, profiles, wall_time=time.perf_counter() - t0, started=started)
