@@ -165,6 +165,10 @@ def _describe(s: Scene) -> str:
     if s.method == "linear":
         lines.append(f"  linear      theta_eq = {math.degrees(s.theta_eq):.6g} deg, Upsilon = {s.upsilon:.6g} gamma"
                      f", static theta_S = {math.degrees(math.pi - math.sin(s.theta_eq) / s.upsilon):.6g} deg")
+        kink = math.sin(s.theta_eq) / s.upsilon
+        if kink > 0.5:
+            lines.append(f"  warning     gamma sin(theta)/Upsilon = {kink:.3g} rad: the slopes are not small, "
+                         "the linear theory is outside its range")
     v = s.velocities
     lines.append(f"  speeds      {v.size} from {v.min():.4g} to {v.max():.4g} v*"
                  f" ({v.min() * s.v_star:.4g} to {v.max() * s.v_star:.4g} m/s)")

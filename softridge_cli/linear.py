@@ -115,6 +115,42 @@ def integrate_positive_axis(ghat, n: float, scales, epsrel: float) -> Quadrature
     return Quadrature(total, error, nfev)
 
 
+def _quad_decades(fun, b: float, scales, epsabs: float, weight_fn=None) -> tuple[float, float]:
+    """∫₀^b fun(q) [× weight_fn(q)] dq by adaptive quadrature, split at decades above the smallest scale."""
+    lo = min(0.1 * min(scales), b)
+    edges = [0.0, lo]
+    while edges[-1] < b:
+        edges.append(min(10.0 * edges[-1], b))
+    g = fun if weight_fn is None else (lambda q: fun(q) * weight_fn(q))
+    total = err = 0.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", integrate.IntegrationWarning)
+        for a0, a1 in zip(edges[:-1], edges[1:]):
+            if a1 > a0:
+                val, e = integrate.quad(g, a0, a1, epsabs=epsabs / len(edges), epsrel=0.0, limit=_QUAD_LIMIT)
+                total += val
+                err += e
+    return total, err
+
+
+def _fourier(fun, w: float, kind: str, A: float, scales, epsabs: float) -> tuple[float, float]:
+    """∫₀^∞ fun(q) K(qw) dq for K = sin, cos, or cos − 1 (w > 0): quadrature below A, QAWF above."""
+    if kind == "sin":
+        near, e0 = _quad_decades(fun, A, scales, epsabs, lambda q: math.sin(q * w))
+    else:
+        near, e0 = _quad_decades(fun, A, scales, epsabs,
+                                 lambda q: math.cos(q * w) - (1.0 if kind == "cos-1" else 0.0))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", integrate.IntegrationWarning)
+        far, e1 = integrate.quad(fun, A, math.inf, weight="sin" if kind == "sin" else "cos", wvar=w,
+                                 epsabs=epsabs, limlst=200)
+        total, err = near + far, e0 + e1
+        if kind == "cos-1":
+            mean, e2 = integrate.quad(fun, A, math.inf, epsabs=epsabs, epsrel=0.0, limit=_QUAD_LIMIT)
+            total, err = total - mean, err + e2
+    return total, err
+
+
 class LinearTheory:
     """Closed-form-plus-quadrature solution of the linear problem; consumes a :class:`LinearProblem`."""
 
@@ -267,65 +303,62 @@ class LinearTheory:
                 kind = "advancing" if (name == "front") == (v > 0) else "receding"
                 return point.failed(
                     Status.NO_SOLUTION,
-                    f"no travelling wave: the {kind} ({name}) liquid angle would be "
+                    f"no travelling wave: the linear theory puts the {kind} ({name}) liquid angle at "
                     f"{math.degrees(theta):.6g} deg, outside (0, 180)",
                 )
         return point
 
     # -- profiles --------------------------------------------------------
     def profile(self, v: float, x, epsabs: float = 1e-10) -> Profile:
-        """Surface angle φ(x) and height h(x) − h(0) of the front line at speed v (liquid at x < 0)."""
+        """Surface angle φ(x) and height h(x) − h(0) of the front line at speed v (liquid at x < 0).
+
+        φ(x) = −(1/π) ∫₀^∞ Im[q h̃ e^{iqx}] dq and h(x) − h(0) = (1/π) ∫₀^∞ Re[h̃ (e^{iqx} − 1)] dq.
+        The kink's 1/q tail of q h̃ is subtracted in closed form (f q / Υ(q² + a²) ↔ e^{−a|x|}).
+        Below A = π/(2|x|) the integrands are not oscillatory and have the q^n endpoint of the
+        rheology: adaptive quadrature split at decades; above A, QAWF for the Fourier tail.
+        """
         x = np.asarray(x, dtype=float)
-        phi = np.empty_like(x)
-        h = np.empty_like(x)
-        phi_err = np.empty_like(x)
-        h_err = np.empty_like(x)
+        phi = np.full_like(x, math.nan)
+        h = np.zeros_like(x)
+        phi_err = np.zeros_like(x)
+        h_err = np.zeros_like(x)
         p = self.problem
         f, U = self.force, p.upsilon
         a = 2.0 / U  # regularisation wavenumber of the subtracted kink
+        scales = self.scales(v)
+        qh = self._q_height
 
         def r_sin(q):  # q Re h̃ minus the kink's f q / (Υ (q² + a²))
-            return self._q_height(q, v).real - f * q / (U * (q * q + a * a))
+            return qh(q, v).real - f * q / (U * (q * q + a * a))
 
         def r_cos(q):
-            return self._q_height(q, v).imag
+            return qh(q, v).imag
 
         def re_h(q):
-            return self._q_height(q, v).real / q
+            return qh(q, v).real / q
 
         def im_h(q):
-            return self._q_height(q, v).imag / q
+            return qh(q, v).imag / q
 
-        def h_near(q, xi):  # Re h̃ (cos qx − 1) − Im h̃ sin qx on [0, A]
-            if q == 0.0:
-                return 0.0
-            z = self._q_height(q, v) / q
-            return z.real * (math.cos(q * xi) - 1.0) - z.imag * math.sin(q * xi)
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", integrate.IntegrationWarning)
-            for i, xi in enumerate(x):
-                ax, sx = abs(xi), math.copysign(1.0, xi)
-                if xi == 0.0:
-                    phi[i], phi_err[i], h[i], h_err[i] = math.nan, math.nan, 0.0, 0.0
-                    continue
-                s1, e1 = integrate.quad(r_sin, 0.0, math.inf, weight="sin", wvar=ax, epsabs=epsabs, limlst=100)
-                c1, e2 = integrate.quad(r_cos, 0.0, math.inf, weight="cos", wvar=ax, epsabs=epsabs, limlst=100)
-                phi[i] = -(sx * s1 + c1) / math.pi - 0.5 * f / U * sx * math.exp(-a * ax)
-                phi_err[i] = (e1 + e2) / math.pi
-                A = 0.5 * math.pi / ax
-                n1, e3 = integrate.quad(h_near, 0.0, A, args=(xi,), epsabs=epsabs, epsrel=0.0, limit=_QUAD_LIMIT)
-                c2, e4 = integrate.quad(re_h, A, math.inf, weight="cos", wvar=ax, epsabs=epsabs, limlst=100)
-                s2, e5 = integrate.quad(im_h, A, math.inf, weight="sin", wvar=ax, epsabs=epsabs, limlst=100)
-                m2, e6 = integrate.quad(re_h, A, math.inf, epsabs=epsabs, epsrel=0.0, limit=_QUAD_LIMIT)
-                h[i] = (n1 + c2 - sx * s2 - m2) / math.pi
-                h_err[i] = (e3 + e4 + e5 + e6) / math.pi
+        for i, xi in enumerate(x):
+            if xi == 0.0:
+                continue
+            ax, sx = abs(xi), math.copysign(1.0, xi)
+            A = 0.5 * math.pi / ax
+            s1, e1 = _fourier(r_sin, ax, "sin", A, scales, epsabs)
+            c1, e2 = _fourier(r_cos, ax, "cos", A, scales, epsabs)
+            phi[i] = -(sx * s1 + c1) / math.pi - 0.5 * f / U * sx * math.exp(-a * ax)
+            phi_err[i] = (e1 + e2) / math.pi
+            c2, e3 = _fourier(re_h, ax, "cos-1", A, scales, epsabs)
+            s2, e4 = _fourier(im_h, ax, "sin", A, scales, epsabs)
+            h[i] = (c2 - sx * s2) / math.pi
+            h_err[i] = (e3 + e4) / math.pi
         eps = np.full_like(x, math.nan)
-        worst = float(np.nanmax(np.concatenate([phi_err, h_err]))) if x.size else 0.0
         dth = self.delta_theta(v).value
         prof = Profile(float(v), x, phi, h, eps, phi_err, h_err,
                        phi_minus=-dth + 0.5 * f / U, phi_plus=-dth - 0.5 * f / U)
-        if not (worst <= 1e3 * epsabs):
+        worst = float(max(phi_err.max(initial=0.0), h_err.max(initial=0.0)))
+        if not worst <= 1e3 * epsabs:
             prof.status = Status.NOT_CONVERGED
             prof.message = f"profile quadrature error {worst:.2e} exceeds {1e3 * epsabs:.1e}"
         return prof

@@ -80,6 +80,12 @@ def _string(x) -> str:
     return x
 
 
+def _text(x) -> str:
+    if not isinstance(x, str):
+        raise ValueError
+    return x
+
+
 def _scene_name(x) -> str:
     x = _string(x)
     if "/" in x or x.startswith("."):
@@ -94,7 +100,7 @@ def _triple(x) -> tuple[float, float, float]:
 
 
 def _thickness(x):
-    if x == "inf":
+    if x == "inf" or (_is_number(x) and x == math.inf):  # the string, or TOML's bare inf (as --set gives it)
         return math.inf
     return _positive(x)
 
@@ -149,7 +155,7 @@ _RANGE = {
 
 SCHEMA: dict[str, Any] = {
     "name": Spec(_scene_name, "a non-empty string without '/'", required=True),
-    "description": Spec(_string, "a string", default=""),
+    "description": Spec(_text, "a string", default=""),
     "liquid": {
         "gamma": Spec(_positive, "a positive number (liquid-vapour tension, N/m)", required=True),
     },
@@ -187,7 +193,8 @@ SCHEMA: dict[str, Any] = {
     },
 }
 
-_META_KEYS = ("scene", "sweep")
+# keys that replace each other when one is given (by --set, a [[scene]] table or a sweep axis)
+_ALTERNATIVES = {"velocity.values": "velocity.range", "velocity.range": "velocity.values"}
 
 
 # ---------------------------------------------------------------------------
@@ -357,14 +364,17 @@ def _merge(base: dict, over: dict) -> dict:
     return out
 
 
-def _set_path(table: dict, path: str, value) -> None:
+def _set_path(table: dict, path: str, value, where: str) -> None:
     parts = path.split(".")
     node = table
     for i, part in enumerate(parts[:-1]):
         node = node.setdefault(part, {})
         if not isinstance(node, dict):
-            raise SceneError(f"{'.'.join(parts[: i + 1])}: must be a table to set {path}")
+            raise _fail(where, ".".join(parts[: i + 1]), f"must be a table to set {path}")
     node[parts[-1]] = value
+    other = _ALTERNATIVES.get(path)
+    if other and isinstance(table.get("velocity"), dict):  # giving one replaces the other
+        table["velocity"].pop(other.split(".")[1], None)
 
 
 def parse_override(text: str, where: str = "--set") -> tuple[str, Any]:
@@ -491,21 +501,36 @@ def scenes_from_text(text: str, where: str = "<scene>", overrides=()) -> list[Sc
             raise _fail(where, f"scene[{i}].sweep", "must be a table of key paths to lists")
         sweep = dict(_flatten(base_sweep)) | dict(_flatten(own_sweep))
         merged = _merge(raw, entry)
+        own_velocity = entry.get("velocity")
+        if isinstance(own_velocity, dict) and isinstance(merged.get("velocity"), dict):
+            for key, other in _ALTERNATIVES.items():  # a [[scene]]'s values/range replaces the inherited other
+                leaf, other_leaf = key.split(".")[1], other.split(".")[1]
+                if leaf in own_velocity and other_leaf not in own_velocity:
+                    merged["velocity"].pop(other_leaf, None)
         loc = where if len(entries) == 1 else f"{where}: scene[{i}]"
         for key, value in sets:
-            _set_path(merged, key, value)
+            _set_path(merged, key, value, loc)
             sweep.pop(key, None)
+            sweep.pop(_ALTERNATIVES.get(key), None)
         axes = _sweep_axes(sweep, loc)
         combos = list(itertools.product(*(values for _, values in axes))) if axes else [()]
         for combo in combos:
             scene_table = copy.deepcopy(merged)
             suffix = []
             for (key, _), value in zip(axes, combo):
-                _set_path(scene_table, key, value)
+                _set_path(scene_table, key, value, loc)
                 suffix.append(f"{key.split('.')[-1]}{_label(value)}")
             if suffix and isinstance(scene_table.get("name"), str):
                 scene_table["name"] = "-".join([scene_table["name"], *suffix])
-            scenes.append(_resolve(scene_table, loc, where))
+            try:
+                scenes.append(_resolve(scene_table, loc, where))
+            except SceneError as exc:
+                text = str(exc)
+                for key, _ in sets:
+                    marker = f": {key}: "
+                    if marker in text:
+                        text = text.replace(marker, f": {key} (from --set): ", 1)
+                raise SceneError(text) from None
     names = [s.name for s in scenes]
     dupes = sorted({n for n in names if names.count(n) > 1})
     if dupes:

@@ -89,7 +89,7 @@ def run_scene(scene: Scene, progress: Progress | None = None) -> SceneRun:
             if check.status == Status.NO_SOLUTION:
                 nan = np.full_like(x, math.nan)
                 profiles.append(Profile(float(v), x, nan, nan.copy(), nan.copy(), nan.copy(), nan.copy(),
-                                        check.status, check.message))
+                                        status=check.status, message=check.message))
                 continue
             profiles.append(theory.profile(float(v), x))
     return SceneRun(scene, points, profiles, wall_time=time.perf_counter() - t0, started=started)

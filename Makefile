@@ -1,0 +1,37 @@
+# softridge: two commands do everything on a fresh machine with only Python.
+#   make sweep   create .venv, install, run the default scene, write runs/<name>.h5 and its plots
+#   make test    create .venv if needed, install, run the whole test suite
+PYTHON ?= python3
+VENV   ?= .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+SCENE  ?= configs/seed-linear-check.toml
+RUN    := runs/$(basename $(notdir $(SCENE))).h5
+
+.PHONY: all sweep test smoke bench venv clean
+
+all: test
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+venv: $(STAMP)
+
+sweep: $(STAMP)
+	$(BIN)/softridge sweep $(SCENE) -o $(RUN)
+	$(BIN)/softridge plot $(RUN)
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+smoke: $(STAMP)
+	$(BIN)/python -m pytest -q -m smoke
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/bench_linear.py
+
+clean:
+	rm -rf $(VENV) build *.egg-info .pytest_cache

@@ -1,0 +1,67 @@
+"""Smoke sweeps of every shipped scene file: a few coarse points each, then the files they write."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from softridge_cli.results import Status
+from softridge_cli.runfile import read_run
+from softridge_cli.scene import load_scenes
+
+CONFIGS = sorted((Path(__file__).resolve().parents[1] / "configs").glob("**/*.toml"))
+SMOKE = ["--set", "velocity.units=\"v*\"", "--set", "velocity.values=[-0.001, 0.0, 0.001, 0.01]",
+         "--set", "velocity.profiles=[0.0, 0.01]", "--set", "output.profile_points=16"]
+NO_CONTACT_LINE = {"asymmetric-printed"}  # Young angle 0 (MODEL.md section 8)
+
+
+def softridge(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "softridge_cli.cli", *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_every_config_is_found():
+    names = {p.name for p in CONFIGS}
+    for expected in ("seed-linear-check.toml", "seed-large-deformation.toml", "seed-symmetric-shuttleworth.toml",
+                     "seed-asymmetric-printed.toml", "seed-asymmetric-working.toml", "pdms-water.toml",
+                     "pvs-water.toml"):
+        assert expected in names
+
+
+@pytest.mark.smoke
+@pytest.mark.parametrize("config", CONFIGS, ids=[p.stem for p in CONFIGS])
+def test_smoke_sweep(config, tmp_path):
+    out = tmp_path / f"{config.stem}.h5"
+    scenes = load_scenes(config)
+    res = softridge("sweep", str(config), "-o", str(out), *SMOKE, cwd=tmp_path)
+    blocked = {s.name for s in scenes} & NO_CONTACT_LINE
+    assert res.returncode == (1 if blocked else 0), res.stderr
+    assert "Traceback" not in res.stderr
+    root, data = read_run(out)
+    assert [s.name for s in data] == [s.name for s in scenes]
+    for s in data:
+        np.testing.assert_array_equal(s.velocity, [-0.001, 0.0, 0.001, 0.01])
+        if s.name in NO_CONTACT_LINE:
+            assert np.all(s.status == int(Status.NO_SOLUTION))
+            assert all("no contact line" in m for m in s.message)
+            continue
+        assert np.all(s.status == 0), s.message
+        for line in ("front", "rear"):
+            for key in ("theta", "delta_theta", "theta_s", "rotation", "phi_minus", "phi_plus"):
+                assert np.all(np.isfinite(s.__dict__[line][key])), (line, key)
+            assert np.all(s.__dict__[line]["delta_theta_error"] <= 1e-9 * np.abs(s.front["delta_theta"]) + 1e-16)
+        v = s.velocity
+        assert np.all(s.front["delta_theta"][v > 0] > 0) and np.all(s.front["delta_theta"][v < 0] < 0)
+        assert s.front["delta_theta"][v == 0] == 0
+        assert s.profiles is not None and s.profiles["phi"].shape == (2, 16)
+        assert np.all(s.profiles["status"] == 0)
+    figs = tmp_path / "figs"
+    res = softridge("plot", str(out), "-o", str(figs), cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    pngs = list(figs.glob("*.png"))
+    assert len(pngs) >= 3 * len(data)
+    assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
