@@ -37,7 +37,34 @@ def _load(scene_file: str, overrides) -> list[Scene]:
         raise BadInput(str(exc)) from None
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+_NO_ARGS = getattr(click.exceptions, "NoArgsIsHelpError", ())
+
+
+class _Group(click.Group):
+    """Usage errors as one line, like every other bad input."""
+
+    def main(self, *args, **kwargs):
+        kwargs["standalone_mode"] = False
+        try:
+            rv = super().main(*args, **kwargs)
+        except _NO_ARGS as exc:  # bare `softridge`: show the help
+            click.echo(exc.ctx.get_help() if exc.ctx else exc.format_message())
+            sys.exit(EXIT_OK)
+        except click.UsageError as exc:
+            hint = f" (see 'softridge {exc.ctx.info_name} --help')" if exc.ctx and exc.ctx.parent else \
+                " (see 'softridge --help')"
+            click.echo(f"softridge: error: {exc.format_message()}{hint}", err=True)
+            sys.exit(EXIT_BAD_INPUT)
+        except click.ClickException as exc:
+            exc.show()
+            sys.exit(exc.exit_code)
+        except click.exceptions.Abort:
+            click.echo("softridge: interrupted", err=True)
+            sys.exit(EXIT_INTERRUPTED)
+        sys.exit(rv if isinstance(rv, int) else EXIT_OK)
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="softridge")
 def main() -> None:
     """Moving contact lines on soft viscoelastic solids: wetting ridges and dynamic contact angles."""

@@ -163,7 +163,7 @@ class LinearTheory:
     # -- spectra ---------------------------------------------------------
     def _factor(self, w: float) -> float:
         """K(q) = 2|q| k(q) at q = 1/w."""
-        return float(self.problem.substrate.compliance_factor(np.array([1.0 / w]))[0]) if w > 0 else 1.0
+        return self.problem.substrate.factor(1.0 / w) if w > 0 else 1.0
 
     def _denominator(self, w: float, v: float) -> tuple[complex, float]:
         """D̂ = (kΥq² + μ(−qv))/q = KΥ/2 + w + (−iv)ⁿ w^{1−n} and K, for q = 1/w > 0."""

@@ -303,6 +303,8 @@ def _fail(where: str, key: str, problem: str) -> SceneError:
 
 
 def _suggest(key: str, options) -> str:
+    if not options:
+        return "unknown key: its parent is a value, not a table"
     close = difflib.get_close_matches(key, list(options), n=1, cutoff=0.6)
     allowed = ", ".join(sorted(options))
     hint = f" (did you mean '{close[0]}'?)" if close else ""
@@ -326,7 +328,8 @@ def _validate(table: dict, schema: dict, where: str, prefix: str = "") -> dict:
     for key, value in table.items():
         path = f"{prefix}{key}"
         if key not in schema:
-            raise _fail(where, path, _suggest(key, schema))
+            options = [*schema, "scene", "sweep"] if not prefix else list(schema)
+            raise _fail(where, path, _suggest(key, options))
         spec = schema[key]
         if isinstance(spec, dict):
             if not isinstance(value, dict):
@@ -456,11 +459,14 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
 
 
 def _label(value) -> str:
+    """A short, unique, path-safe label of a swept value."""
     if isinstance(value, float):
-        return f"{value:g}"
+        return repr(value)
     if isinstance(value, list):
         return "_".join(_label(v) for v in value)
-    return str(value)
+    if isinstance(value, dict):
+        return "_".join(f"{k}{_label(v)}" for k, v in value.items())
+    return str(value).replace("/", "_")
 
 
 def load_scenes(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> list[Scene]:
@@ -482,7 +488,7 @@ def scenes_from_text(text: str, where: str = "<scene>", overrides=()) -> list[Sc
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(f"{where}: malformed TOML: {exc}") from None
-    sets = [parse_override(o) for o in overrides]
+    sets = [parse_override(o, f"{where}: --set") for o in overrides]
     entries = raw.pop("scene", None)
     if entries is None:
         entries = [{}]

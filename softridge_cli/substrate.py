@@ -34,6 +34,10 @@ class HalfSpace:
         """k(q) = 1/(2|q|)."""
         return 0.5 / np.abs(np.asarray(q, dtype=float))
 
+    def factor(self, q: float) -> float:
+        """K(q) for one wavenumber (scalar fast path for quadratures)."""
+        return 1.0
+
 
 @dataclass(frozen=True)
 class Layer:
@@ -69,6 +73,20 @@ class Layer:
             e2 = np.exp(-2.0 * xl)
             out[~small] = (1.0 - e2 * e2 - 4.0 * xl * e2) / (1.0 + e2 * e2 + (4.0 * xl * xl + 2.0) * e2)
         return out
+
+    def factor(self, q: float) -> float:
+        """K(q) for one wavenumber (scalar fast path for quadratures)."""
+        x = abs(q) * self.thickness
+        if x < _SERIES_BELOW:
+            y = 2.0 * x
+            term = y**3 / 6.0
+            num = term
+            for j in range(2, 12):
+                term *= y * y / ((2 * j) * (2 * j + 1))
+                num += term
+            return num / (math.cosh(y) + 0.5 * y * y + 1.0)
+        e2 = math.exp(-2.0 * x)
+        return (1.0 - e2 * e2 - 4.0 * x * e2) / (1.0 + e2 * e2 + (4.0 * x * x + 2.0) * e2)
 
     def compliance(self, q):
         """k(q) in units of γ/G per unit stress."""

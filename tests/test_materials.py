@@ -79,6 +79,7 @@ def test_layer_factor_matches_extended_precision(x):
     mp.mp.dps = 40
     K = float(Layer(1.0).compliance_factor(np.array([x]))[0])
     assert K == pytest.approx(float(_layer_factor_mp(x)), rel=1e-14)
+    assert Layer(1.0).factor(x) == pytest.approx(K, rel=1e-15)
 
 
 def test_layer_limits():
