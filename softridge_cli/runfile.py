@@ -140,7 +140,9 @@ def _write_profiles(g: h5py.Group, run: SceneRun) -> None:
     pg = g.create_group("profiles")
     pg.attrs["line"] = "front"
     pg.attrs["x_origin"] = "the front contact line; liquid at x < 0"
-    pv = _scale(pg, "velocity", [p.velocity for p in run.profiles], "v*", "speed of the stored profile")
+    # its own dimension name, so that xarray's DataTree aligns it with the parent's `velocity`
+    pv = _scale(pg, "profile_velocity", [p.velocity for p in run.profiles], "v*", "speed of the stored profile")
+    _data(pg, "velocity", [p.velocity for p in run.profiles], [pv], "v*", "speed of the stored profile")
     x = _scale(pg, "x", run.profiles[0].x, "gamma/G", "position from the contact line")
     dims = [pv, x]
     stack = lambda name: np.vstack([getattr(p, name) for p in run.profiles])  # noqa: E731

@@ -101,10 +101,18 @@ def test_xarray_reads_labelled_arrays(written):
     sel = front["delta_theta"].sel(velocity=1.0).item()
     assert sel == pytest.approx(1.3012e-2, abs=5e-7)
     prof = xr.open_dataset(written, group="demo/profiles", engine="h5netcdf")
-    assert prof["phi"].dims == ("velocity", "x")
-    assert prof["h"].sel(velocity=10.0).shape == (12,)
+    assert prof["phi"].dims == ("profile_velocity", "x")
+    assert prof["h"].sel(profile_velocity=10.0).shape == (12,)
+    np.testing.assert_array_equal(prof["velocity"].values, [0.0, 10.0])
     for d in (ds, front, prof):
         d.close()
+
+
+def test_xarray_datatree_opens_the_whole_file(written):
+    tree = xr.open_datatree(written, engine="h5netcdf")
+    assert tree["demo/front"].dataset["delta_theta"].sel(velocity=1.0).item() == pytest.approx(1.3012e-2, abs=5e-7)
+    assert tree["demo/profiles"].dataset["phi"].dims == ("profile_velocity", "x")
+    tree.close()
 
 
 def test_failed_points_are_never_numbers(tmp_path):
