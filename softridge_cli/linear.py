@@ -47,6 +47,7 @@ class LinearProblem:
     theta_eq: float             # static liquid angle θ(0), rad
     substrate: HalfSpace | Layer = HalfSpace()
     rtol: float = 1e-10         # relative tolerance of the quadratures
+    force: float | None = None  # normal pull f in units of γ; default γ sin θ_eq
 
     def __post_init__(self) -> None:
         PowerLawGel(self.n)  # validates n
@@ -151,13 +152,38 @@ def _fourier(fun, w: float, kind: str, A: float, scales, epsabs: float) -> tuple
     return total, err
 
 
+def integrate_above(ghat, n: float, q_cut: float, scales, epsrel: float) -> Quadrature:
+    """∫_{q_cut}^∞ g(q) dq for g = ĝ(1/q) q^{n−2}: decades up to 10 × the largest scale, then the tail map."""
+    q1 = max(q_cut, 10.0 * max(s for s in scales if s > 0.0 and math.isfinite(s)))
+
+    def middle(s):
+        w = math.exp(-s)
+        return ghat(w) * w ** (1.0 - n)
+
+    def tail(t):
+        w = t ** (1.0 / (1.0 - n)) / q1
+        return ghat(w) * q1 ** (n - 1.0) / (1.0 - n)
+
+    total, error, nfev = 0.0, 0.0, 0
+    pieces = [(tail, 0.0, 1.0)]
+    if q1 > q_cut:
+        s0, s1 = math.log(q_cut), math.log(q1)
+        edges = np.linspace(s0, s1, max(1, math.ceil((s1 - s0) / math.log(10.0))) + 1)
+        pieces += [(middle, a, b) for a, b in zip(edges[:-1], edges[1:])]
+    for fun, a, b in pieces:
+        value, err, neval = _quad(fun, a, b, epsrel)
+        total, error, nfev = total + value, error + err, nfev + neval
+    error += 4.0 * np.finfo(float).eps * len(pieces) * abs(total)
+    return Quadrature(total, error, nfev)
+
+
 class LinearTheory:
     """Closed-form-plus-quadrature solution of the linear problem; consumes a :class:`LinearProblem`."""
 
     def __init__(self, problem: LinearProblem):
         self.problem = problem
         self.gel = PowerLawGel(problem.n)
-        self.force = math.sin(problem.theta_eq)  # f = γ sin θ, units of γ
+        self.force = math.sin(problem.theta_eq) if problem.force is None else problem.force  # units of γ
         self._sin = math.sin(0.5 * math.pi * problem.n)
 
     # -- spectra ---------------------------------------------------------
@@ -211,6 +237,21 @@ class LinearTheory:
             return pref * K / (d.real * d.real + d.imag * d.imag)
 
         quad = integrate_positive_axis(ghat, self.problem.n, self.scales(av), 0.1 * self.problem.rtol)
+        return Quadrature(sgn * quad.value, quad.error, quad.nfev)
+
+    def rotation_tail(self, v: float, q_cut: float) -> Quadrature:
+        """The part of Δθ(v) carried by wavenumbers above q_cut: what a spectral solve cut at q_cut misses."""
+        if v == 0.0 or self.force == 0.0:
+            return Quadrature(0.0, 0.0, 0)
+        av, sgn = abs(v), math.copysign(1.0, v)
+        n = self.problem.n
+        pref = self.force * self._sin * av**n / (2.0 * math.pi)
+
+        def ghat(w):
+            d, K = self._denominator(w, av)
+            return pref * K / (d.real * d.real + d.imag * d.imag)
+
+        quad = integrate_above(ghat, n, q_cut, self.scales(av), 0.1 * self.problem.rtol)
         return Quadrature(sgn * quad.value, quad.error, quad.nfev)
 
     def delta_theta_dissipation(self, v: float) -> Quadrature:

@@ -180,7 +180,9 @@ SCHEMA: dict[str, Any] = {
         "profiles": Spec(_number_list, "a list of numbers (speeds whose profiles are stored)", default=[]),
     },
     "solver": {
-        "method": Spec(_choice("linear", "nonlinear"), '"linear"', default="linear"),
+        "method": Spec(_choice("linear", "nonlinear"), '"linear" or "nonlinear"', default="linear"),
+        "fft": Spec(_choice("pyfftw", "numpy"), '"pyfftw" or "numpy" (FFT backend of the nonlinear solver)',
+                    default="pyfftw"),
         "rtol": Spec(_rtol, "a number in [1e-14, 0.1) (relative tolerance)", default=1e-10),
     },
     "linear": {
@@ -224,6 +226,7 @@ class Scene:
     description: str = ""
     source: str = ""             # the scene file's path
     settings: dict = field(default_factory=dict, compare=False)  # the merged table, as given
+    fft: str = "pyfftw"          # FFT backend of the nonlinear solver
 
     @property
     def v_star(self) -> float:
@@ -426,7 +429,16 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
     sl = SurfaceEnergy(*(c * scale for c in surf["SL"]))
     method = t["solver"]["method"]
     if method == "nonlinear":
-        raise _fail(where, "solver.method", '"nonlinear" is not available in this version; allowed: "linear"')
+        for key, energy in (("surface.SV", sv), ("surface.SL", sl)):
+            if energy.has_shuttleworth:
+                raise _fail(where, key, "the nonlinear solver of this version has constant tensions only "
+                            "(no Shuttleworth effect); allowed with solver.method = \"nonlinear\": [g0, 0, 0]")
+        if math.isfinite(t["substrate"]["thickness"]):
+            raise _fail(where, "substrate.thickness", 'finite layers are not available in the nonlinear solver '
+                        'yet; allowed with solver.method = "nonlinear": "inf"')
+        if t["velocity"]["profiles"]:
+            raise _fail(where, "velocity.profiles", 'profiles of the nonlinear solver are not stored in this '
+                        'version; allowed with solver.method = "nonlinear": []')
     v_star = gamma / (rheo["G"] * rheo["tau"])
     vel = t["velocity"]
     vunit = 1.0 / v_star if vel["units"] == "m/s" else 1.0
@@ -438,7 +450,9 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
     if not upsilon > 0.0:
         raise _fail(where, "linear.upsilon", "the mean zero-strain stress is not positive; set a positive value")
     theta_eq = lin["theta_eq"]
-    if theta_eq is None:
+    if theta_eq is None and method == "nonlinear":
+        theta_eq = young_angle(sv, sl) if young_angle(sv, sl) is not None else math.nan  # solved for, not used
+    elif theta_eq is None:
         young = young_angle(sv, sl)
         if young is None:
             raise _fail(
@@ -454,7 +468,7 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
         thickness=t["substrate"]["thickness"], velocities=velocities, profile_velocities=profiles,
         method=method, rtol=t["solver"]["rtol"], theta_eq=theta_eq, upsilon=upsilon,
         profile_window=t["output"]["profile_window"], profile_points=t["output"]["profile_points"],
-        description=t["description"] or "", source=source, settings=merged,
+        description=t["description"] or "", source=source, settings=merged, fft=t["solver"]["fft"],
     )
 
 

@@ -71,8 +71,8 @@ def run_scene(scene: Scene, progress: Progress | None = None) -> SceneRun:
     """Solve every speed of a scene, then its profiles."""
     started = time.time()
     t0 = time.perf_counter()
-    if scene.method != "linear":
-        raise ValueError(f"solver method {scene.method!r} is not available")
+    if scene.method == "nonlinear":
+        return _run_nonlinear(scene, progress, started, t0)
     theory = LinearTheory(linear_problem(scene))
     points = []
     for v in scene.velocities:
@@ -93,3 +93,14 @@ def run_scene(scene: Scene, progress: Progress | None = None) -> SceneRun:
                 continue
             profiles.append(theory.profile(float(v), x))
     return SceneRun(scene, points, profiles, wall_time=time.perf_counter() - t0, started=started)
+
+
+def _run_nonlinear(scene: Scene, progress, started: float, t0: float) -> SceneRun:
+    """The nonlinear isolated-line solver over a scene's speeds (stage 1: constant tensions)."""
+    from .nonlinear import IsolatedLineSolver, auto_ladder, solve_points
+
+    v_max = float(np.max(np.abs(scene.velocities))) if scene.velocities.size else 0.0
+    ladder = auto_ladder(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, v_max)
+    solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft)
+    points = solve_points(solver, [float(v) for v in scene.velocities], progress)
+    return SceneRun(scene, points, [], wall_time=time.perf_counter() - t0, started=started)

@@ -170,7 +170,7 @@ BAD_SCENES = {
     "exponent": (SMALL.replace("n = 0.5", "n = 1.5"), (), ["rheology.n", "(0, 1)"]),
     "wrong-type": (SMALL.replace("G = 390.0", 'G = "390"'), (), ["rheology.G", "positive number"]),
     "malformed": (SMALL.replace("n = 0.5", "n = = 0.5"), (), ["malformed TOML", f"line {SMALL.splitlines().index('n = 0.5') + 1},"]),
-    "nonlinear": (SMALL + '[solver]\nmethod = "nonlinear"\n', (), ["solver.method", '"linear"']),
+    "nonlinear-profiles": (SMALL + '[solver]\nmethod = "nonlinear"\n', (), ["velocity.profiles", "nonlinear"]),
     "both-velocities": (SMALL.replace("profiles = [1.0]", "range = { min = 1.0, max = 2.0, num = 2 }"), (),
                         ["velocity.values or velocity.range"]),
     "no-young-angle": (with_surfaces("[3.0, 0.0, 0.0]", "[1.0, 0.0, 0.0]"), (), ["linear.theta_eq", "Young"]),

@@ -14,8 +14,8 @@ from softridge_cli.runfile import read_run
 from softridge_cli.scene import load_scenes
 
 CONFIGS = sorted((Path(__file__).resolve().parents[1] / "configs").glob("**/*.toml"))
-SMOKE = ["--set", "velocity.units=\"v*\"", "--set", "velocity.values=[-0.001, 0.0, 0.001, 0.01]",
-         "--set", "velocity.profiles=[0.0, 0.01]", "--set", "output.profile_points=16"]
+SMOKE = ["--set", "velocity.units=\"v*\"", "--set", "velocity.values=[-0.001, 0.0, 0.001, 0.01]"]
+PROFILES = ["--set", "velocity.profiles=[0.0, 0.01]", "--set", "output.profile_points=16"]
 NO_CONTACT_LINE = {"asymmetric-printed"}  # Young angle 0 (MODEL.md section 8)
 
 
@@ -37,7 +37,8 @@ def test_every_config_is_found():
 def test_smoke_sweep(config, tmp_path):
     out = tmp_path / f"{config.stem}.h5"
     scenes = load_scenes(config)
-    res = softridge("sweep", str(config), "-o", str(out), *SMOKE, cwd=tmp_path)
+    linear = all(s.method == "linear" for s in scenes)
+    res = softridge("sweep", str(config), "-o", str(out), *SMOKE, *(PROFILES if linear else []), cwd=tmp_path)
     blocked = {s.name for s in scenes} & NO_CONTACT_LINE
     assert res.returncode == (1 if blocked else 0), res.stderr
     assert "Traceback" not in res.stderr
@@ -53,15 +54,18 @@ def test_smoke_sweep(config, tmp_path):
         for line in ("front", "rear"):
             for key in ("theta", "delta_theta", "theta_s", "rotation", "phi_minus", "phi_plus"):
                 assert np.all(np.isfinite(s.__dict__[line][key])), (line, key)
-            assert np.all(s.__dict__[line]["delta_theta_error"] <= 1e-9 * np.abs(s.front["delta_theta"]) + 1e-16)
+            # error estimates: quadrature (linear) or extrapolation (nonlinear, MODEL.md section 7)
+            bound = 1e-9 if s.attrs["method"] == "linear" else 1e-2
+            assert np.all(s.__dict__[line]["delta_theta_error"] <= bound * np.abs(s.front["delta_theta"]) + 1e-12)
         v = s.velocity
         assert np.all(s.front["delta_theta"][v > 0] > 0) and np.all(s.front["delta_theta"][v < 0] < 0)
         assert s.front["delta_theta"][v == 0] == 0
-        assert s.profiles is not None and s.profiles["phi"].shape == (2, 16)
-        assert np.all(s.profiles["status"] == 0)
+        if s.attrs["method"] == "linear":
+            assert s.profiles is not None and s.profiles["phi"].shape == (2, 16)
+            assert np.all(s.profiles["status"] == 0)
     figs = tmp_path / "figs"
     res = softridge("plot", str(out), "-o", str(figs), cwd=tmp_path)
     assert res.returncode == 0, res.stderr
     pngs = list(figs.glob("*.png"))
-    assert len(pngs) >= 3 * len(data)
+    assert len(pngs) >= 3 * len(data)  # delta_theta, theta_s, rotation per scene
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)

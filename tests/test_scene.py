@@ -333,14 +333,24 @@ def test_theta_eq_outside_open_interval(theta):
     refused(scene_text(append=f"[linear]\ntheta_eq = {theta}\n"), "linear.theta_eq", "allowed: a number in (0, 180)")
 
 
-def test_nonlinear_method_refused():
-    msg = refused(scene_text(append='[solver]\nmethod = "nonlinear"\n'), "solver.method", '"nonlinear"',
-                  "not available", 'allowed: "linear"')
-    assert msg.startswith(f"{WHERE}: solver.method: ")
+def test_nonlinear_method_and_what_it_refuses():
+    nl = '[solver]\nmethod = "nonlinear"\n'
+    s = one(scene_text(append=nl))
+    assert s.method == "nonlinear" and s.fft == "pyfftw"
+    assert one(scene_text(append=nl + 'fft = "numpy"\n')).fft == "numpy"
+    msg = refused(scene_text({"SV = [10.0, 0.0, 0.0]": "SV = [5.0, 5.0, 10.0]"}, append=nl),
+                  "surface.SV", "Shuttleworth", "allowed with solver.method")
+    assert msg.startswith(f"{WHERE}: surface.SV: ")
+    refused(scene_text(append=nl + "[substrate]\nthickness = 1e-3\n"), "substrate.thickness", '"inf"')
+    refused(scene_text({"values = [0.01, 1.0, 100.0]": "values = [0.01, 1.0, 100.0]\nprofiles = [1.0]"},
+                       append=nl), "velocity.profiles", "[]")
+    # no Young angle is no input error for the nonlinear solver: it solves for the angles
+    assert one(scene_text({"SV = [10.0, 0.0, 0.0]": "SV = [12.0, 0.0, 0.0]"}, append=nl)).method == "nonlinear"
 
 
 def test_unknown_method_refused():
-    refused(scene_text(append='[solver]\nmethod = "spectral"\n'), "solver.method", '"spectral"', 'allowed: "linear"')
+    refused(scene_text(append='[solver]\nmethod = "spectral"\n'), "solver.method", '"spectral"',
+            'allowed: "linear" or "nonlinear"')
 
 
 def test_missing_file(tmp_path):
@@ -559,7 +569,7 @@ def test_override_without_equals_or_of_a_table():
     ("liquid.gamma=-1", "liquid.gamma"),
     ("velocity.values=[]", "velocity.values"),
     ("linear.theta_eq=180", "linear.theta_eq"),
-    ("solver.method=nonlinear", "solver.method"),
+    ("solver.fft=fftpack", "solver.fft"),
 ])
 def test_override_making_a_value_invalid_says_from_set(override, key):
     refused(BASE, f"{key} (from --set)", overrides=[override])

@@ -1,0 +1,209 @@
+"""The nonlinear solver (stage 1, constant tensions): Jacobian, Neumann balance, symmetry, the
+linear limit, the convergence order of spectral truncation, and honest error estimates."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from softridge_cli.fftplans import RealFFT, plan
+from softridge_cli.linear import LinearProblem, LinearTheory
+from softridge_cli.nonlinear import (IsolatedLineSolver, Ladder, NonlinearProblem, NonlinearSolver,
+                                     auto_ladder, extrapolate_in_r, solve_points)
+from softridge_cli.results import Status
+from softridge_cli.surfaces import SurfaceEnergy
+
+
+def solver(U_sv=10.0, U_sl=10.0, n=0.5, R=100.0, L=400.0, N=4096, fft="pyfftw"):
+    return NonlinearSolver(NonlinearProblem(n, SurfaceEnergy(U_sv), SurfaceEnergy(U_sl), R, L, N, fft))
+
+
+# -- FFT plans -----------------------------------------------------------------
+
+@pytest.mark.parametrize("n", [8, 1000, 4096, 6000])
+def test_fft_backends_agree(n):
+    rng = np.random.default_rng(1)
+    x = rng.standard_normal(n)
+    a, b = RealFFT(n, "pyfftw"), RealFFT(n, "numpy")
+    np.testing.assert_allclose(a.forward(x), b.forward(x), atol=1e-12 * n)
+    c = b.forward(x).copy()
+    np.testing.assert_allclose(a.backward(c), x, atol=1e-13)
+    np.testing.assert_allclose(b.backward(c), x, atol=1e-13)
+
+
+def test_fft_plans_are_cached_and_checked():
+    assert plan(512, "numpy") is plan(512, "numpy")
+    with pytest.raises(ValueError, match="backend"):
+        RealFFT(16, "fftpack")
+    with pytest.raises(ValueError, match="even"):
+        RealFFT(15, "numpy")
+
+
+# -- the discrete problem ----------------------------------------------------------
+
+def test_lines_sit_midway_between_nodes_on_every_level():
+    for N in (1024, 2048, 4096):
+        s = solver(N=N)
+        d = np.abs(np.abs(s.x) - s.R)
+        assert d.min() == pytest.approx(0.5 * s.dx, rel=1e-9)
+
+
+@pytest.mark.parametrize("v", [0.0, 3.0])
+def test_jacobian_matches_finite_differences(v):
+    s = solver(U_sv=4.0, U_sl=3.0, N=512, fft="numpy")
+    s.set_velocity(v)
+    rng = np.random.default_rng(2)
+    u = s.initial_state()
+    u[:512] = 0.05 * np.sin(2 * np.pi * s.x / s.L) + 0.01 * rng.standard_normal(512)
+    du = rng.standard_normal(u.size)
+    h = 1e-6
+    fd = (s.residual(u + h * du) - s.residual(u - h * du)) / (2 * h)
+    an = s.jvp(u, du)
+    assert np.abs(fd - an).max() <= 1e-6 * np.abs(an).max()
+
+
+def _law_of_cosines_jump(a, b):
+    """The jump φ⁺ − φ⁻ of a Neumann triangle with solid tensions a, b and γ = 1 (ridge up: negative)."""
+    return -math.acos((a * a + b * b - 1.0) / (2 * a * b))
+
+
+def _neumann(a_plus, a_minus, phi_minus, phi_plus, t_lv):
+    return np.array([a_plus * math.cos(phi_plus) - a_minus * math.cos(phi_minus) + t_lv[0],
+                     a_plus * math.sin(phi_plus) - a_minus * math.sin(phi_minus) + t_lv[1]])
+
+
+@pytest.mark.parametrize("U_sv, U_sl, v", [(10.0, 10.0, 0.0), (1.0, 1.0, 1.0), (1.3, 0.8, 10.0)])
+def test_neumann_balance_and_solid_angle_at_both_tips(U_sv, U_sl, v):
+    s = solver(U_sv, U_sl, R=40.0, L=160.0, N=4096)
+    r0 = s.solve(0.0)
+    r = s.solve(v, r0.state) if v else r0
+    assert r.success, r.message
+    fm, fp = r.phi_f
+    rm, rp = r.phi_r
+    front = _neumann(U_sv, U_sl, fm, fp, (-math.cos(r.theta_f), math.sin(r.theta_f)))
+    rear = _neumann(U_sl, U_sv, rm, rp, (math.cos(r.theta_r), math.sin(r.theta_r)))
+    assert np.abs(front).max() <= 1e-10 and np.abs(rear).max() <= 1e-10
+    jump = _law_of_cosines_jump(U_sv, U_sl)
+    assert r.theta_s_f == pytest.approx(math.pi + jump, abs=1e-10)
+    assert r.theta_s_r == pytest.approx(math.pi + jump, abs=1e-10)
+    # Young's law on the rigid triangle's horizontal component needs θ near the Young angle statically
+    if v == 0.0 and U_sv == U_sl:
+        assert r.theta_f == pytest.approx(r.theta_r, abs=1e-12)  # a static drop is symmetric
+
+
+def test_rigid_triangle_gives_delta_theta_equal_rotation_and_causal_sign():
+    s = solver(N=4096)
+    r0 = s.solve(0.0)
+    for v in (0.1, 10.0):
+        r = s.solve(v, r0.state)
+        dth_f, dth_r = r.theta_f - r0.theta_f, r.theta_r - r0.theta_r
+        assert dth_f > 0 and dth_r < 0  # advancing front, receding rear
+        assert dth_f == pytest.approx(r.rotation_f - r0.rotation_f, abs=1e-10)
+        assert dth_r == pytest.approx(r.rotation_r - r0.rotation_r, abs=1e-10)
+
+
+def test_fft_backends_give_the_same_solution():
+    a = solver(N=2048, fft="pyfftw").solve(1.0)
+    b = solver(N=2048, fft="numpy").solve(1.0)
+    assert a.success and b.success
+    assert a.theta_f == pytest.approx(b.theta_f, abs=1e-12)
+    assert a.phi_r[0] == pytest.approx(b.phi_r[0], abs=1e-12)
+
+
+def test_plain_truncation_converges_with_order_one_minus_n_and_the_tail_correction_removes_it():
+    """Raw Δθ(N) − Δθ(2N) shrinks by 2^{n−1} per doubling (MODEL.md section 7); tail-corrected, the
+    differences are over 30 times smaller."""
+    n, v = 0.5, 1.0
+    raw, corrected = [], []
+    for N in (8192, 16384, 32768):
+        s = solver(n=n, R=100.0, L=400.0, N=N)
+        r0 = s.solve(0.0)
+        r = s.solve(v, r0.state)
+        d = r.theta_f - r0.theta_f
+        raw.append(d)
+        tail = LinearTheory(LinearProblem(n, 10.0 * math.cos(r.phi_f[0]) ** 2, math.pi / 2,
+                                          force=abs(r.phi_f[1] - r.phi_f[0]) * 10.0 * math.cos(r.phi_f[0]) ** 2)
+                            ).rotation_tail(v, s.q[-1]).value
+        corrected.append(d + tail)
+    d_raw = np.diff(raw)
+    order = math.log2(d_raw[0] / d_raw[1])
+    assert order == pytest.approx(1 - n, abs=0.05)
+    assert np.abs(np.diff(corrected)).max() < np.abs(d_raw).min() / 30
+
+
+# -- isolated lines ------------------------------------------------------------------
+
+def test_far_field_extrapolation_recovers_a_synthetic_limit():
+    n = 0.5
+    R = 100.0 * 2.0 ** np.arange(4)
+    Q = 0.3 + 0.7 / R - 2.0 * R ** -(1 + n) + 5.0 * R ** -(1 + 2 * n)
+    est = extrapolate_in_r(R, Q, n)
+    assert est.value == pytest.approx(0.3, abs=1e-13)
+
+
+def _isolated(U, v, ladder=None):
+    lad = ladder or auto_ladder(0.5, U, U, v)
+    s = IsolatedLineSolver(0.5, SurfaceEnergy(U), SurfaceEnergy(U), lad)
+    assert s.prepare() is None
+    front, rear, _ = s.solve(v)
+    return front["delta_theta"], rear["delta_theta"]
+
+
+def test_linear_limit_as_the_solid_tension_grows():
+    """Υ_SV = Υ_SL = U: the isolated-line Δθ tends to the linear theory, the gap closing like U^{−2}
+    (the first nonlinear correction is even in the slope), down to the solver's own error."""
+    v = 1.0
+    devs, errs = [], []
+    for U in (10.0, 100.0, 1000.0):
+        lin = LinearTheory(LinearProblem(0.5, U, math.pi / 2)).delta_theta(v).value
+        front, rear = _isolated(U, v)
+        devs.append(abs((front.value - rear.value) / 2 / lin - 1))
+        errs.append(max(front.error, rear.error) / lin)
+    assert devs[0] > 10 * devs[1] > 10 * devs[2] * 0.5
+    order = math.log10(devs[0] / devs[1])
+    assert 1.5 < order < 2.5
+    # at U = 1000 the physical gap (~ devs[1] / 100) is below the numerical error, which is estimated
+    assert devs[2] <= devs[1] / 100 + 3 * errs[2]
+
+
+def test_error_estimate_is_honest_against_a_finer_solve():
+    U, v = 10.0, 1.0
+    base = auto_ladder(0.5, U, U, v)
+    front, rear = _isolated(U, v, base)
+    fine = Ladder(2 * base.half_width, 0.5 * base.spacing, levels=4)
+    f2, r2 = _isolated(U, v, fine)
+    for est, ref in ((front, f2), (rear, r2)):
+        actual = abs(est.value - ref.value)
+        assert actual <= 3 * est.error + 2 * ref.error
+        assert est.error <= 100 * max(actual, 1e-7)
+        assert est.error <= 1e-4 * abs(est.value) * 10  # within 1e-3 relative on the default ladder
+
+
+def test_solve_points_refuses_without_a_neumann_triangle():
+    s = IsolatedLineSolver(0.5, SurfaceEnergy(0.375), SurfaceEnergy(0.375), Ladder(10.0, 0.1, levels=2))
+    points = solve_points(s, [0.0, 1.0, -1.0])
+    assert all(p.status == Status.NO_SOLUTION for p in points)
+    assert all("Neumann triangle" in p.message for p in points)
+    assert all(math.isnan(p.front.delta_theta) for p in points)
+
+
+def test_solve_points_orders_and_signs():
+    s = IsolatedLineSolver(0.5, SurfaceEnergy(10.0), SurfaceEnergy(10.0), auto_ladder(0.5, 10.0, 10.0, 1.0))
+    points = solve_points(s, [1.0, -1.0, 0.0, 0.1])
+    assert [p.velocity for p in points] == [1.0, -1.0, 0.0, 0.1]
+    assert all(p.success for p in points)
+    a, b, z, c = points
+    assert z.front.delta_theta == pytest.approx(0.0, abs=1e-14)
+    assert a.front.delta_theta > c.front.delta_theta > 0
+    # the front at −v is the mirror of the rear at +v
+    assert b.front.delta_theta == pytest.approx(a.rear.delta_theta, rel=1e-6)
+    assert b.rear.delta_theta == pytest.approx(a.front.delta_theta, rel=1e-6)
+
+
+def test_problem_refuses_the_shuttleworth_effect_and_bad_domains():
+    with pytest.raises(ValueError, match="Shuttleworth"):
+        NonlinearProblem(0.5, SurfaceEnergy(5, 5, 10), SurfaceEnergy(5, 5, 10), 10.0, 40.0, 256)
+    with pytest.raises(ValueError, match="2R < L"):
+        NonlinearProblem(0.5, SurfaceEnergy(1.0), SurfaceEnergy(1.0), 10.0, 15.0, 256)
