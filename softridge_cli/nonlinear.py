@@ -375,6 +375,68 @@ class NonlinearSolver:
             last_step = float(np.abs(step * du).max())
             u, r, norm = trial, rt, nt
 
+    def surface_fields(self, u) -> dict:
+        """φ, ε, h on the grid for state u, with the values at the lines and far from the drop.
+
+        ε is the passive strain of constant tensions, m ⋆ ε = cos φ (−Υ φ' sin φ + P_x); its mean and
+        Nyquist parts are gauged to zero and the discarded mean tangential traction is returned.
+        h = ∫ tan φ dx with the jump cells split at the line, made periodic, and of zero mean.
+        """
+        _, _, _, thf, thr = self.unpack(u)
+        phi, dphi, _, at_f, at_r, c = self.fields(u)
+        (fm, fp), (rm, rp) = self.tips(u, at_f, at_r)
+        cp, sp = np.cos(phi), np.sin(phi)
+        px = np.where(self.inside, (math.cos(thf) - math.cos(thr)) / (2.0 * self.R), 0.0)
+        rhs = cp * (-self.ups * dphi * sp + px)
+        mean_tangential = float(rhs.mean())
+        spec = self.fft.forward(rhs).copy()
+        with np.errstate(divide="ignore", invalid="ignore"):
+            spec = np.where(np.abs(self.m) > 0, spec / self.m, 0.0)
+        eps = self.fft.backward(spec).copy()
+        # height: cell averages of tan φ, the two cells holding a line split at the line
+        t = np.tan(phi)
+        cell = 0.5 * (t + np.roll(t, -1)) * self.dx
+        N = self.problem.points
+        for x0, lo, hi in ((self.R, fm, fp), (-self.R, rm, rp)):
+            j = int(np.floor((x0 - self.x[0]) / self.dx)) % N
+            cell[j] = 0.25 * self.dx * (t[j] + math.tan(lo) + math.tan(hi) + t[(j + 1) % N])
+        h = np.concatenate([[0.0], np.cumsum(cell[:-1])])
+        drift = cell.sum() / self.L
+        h -= drift * (self.x - self.x[0])
+        h -= h.mean()
+
+        def at_line(x0, lo):
+            j = int(np.floor((x0 - self.x[0]) / self.dx)) % N
+            return h[j] + 0.25 * self.dx * (t[j] + math.tan(lo)) - drift * 0.5 * self.dx
+
+        far = int(np.argmax(np.abs(self.x)))
+        return dict(phi=phi, eps=eps, h=h, phi_f=(fm, fp), phi_r=(rm, rp),
+                    h_f=at_line(self.R, fm), h_r=at_line(-self.R, rm), far_phi=float(phi[far]),
+                    far_eps=float(eps[far]), mean_tangential=mean_tangential, height_drift=float(drift))
+
+    def dissipation_angle(self, u, static_u) -> float:
+        """Δθ_P = P / (γ v (sin θ_f(0) + sin θ_r(0))), P = 2v ∫ dq/2π sgn(q) G''(qv) (|ε̃|² + |φ̃|²) per
+        period, from the solver's own representation (exact jump coefficients, truncated at Nyquist)."""
+        v = self.velocity
+        if not v:
+            return 0.0
+        phic, Jf, Jr, _, _ = self.unpack(u)
+        N, L, q = self.problem.points, self.L, self.q
+        x0 = self.x[0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.where(q > 0, 1.0 / (1j * q), 0.0)
+        # continuous Fourier coefficients ∫ f e^{−iqx} dx over one period
+        phi_hat = self.fft.forward(phic).copy() * (L / N)
+        phi_hat += step * (Jf * np.exp(-1j * q * (self.R - x0)) + Jr * np.exp(-1j * q * (-self.R - x0)))
+        eps = self.surface_fields(u)["eps"]
+        eps_hat = self.fft.forward(eps).copy() * (L / N)
+        loss = math.sin(0.5 * math.pi * self.problem.n) * (q * abs(v)) ** self.problem.n * math.copysign(1.0, v)
+        weight = np.full(q.shape, 2.0)  # ±q halves of the spectrum
+        weight[0] = weight[-1] = 0.0
+        power = 2.0 * v * np.sum(weight * loss * (np.abs(phi_hat) ** 2 + np.abs(eps_hat) ** 2)) / L ** 2 * L
+        _, _, _, th0f, th0r = self.unpack(static_u)
+        return float(power / (v * (math.sin(th0f) + math.sin(th0r))))
+
     def residual_scale(self, u) -> float:
         """Size of the terms that the normal force balance equates (for a relative tolerance)."""
         phi, dphi, mphi, *_ = self.fields(u)
@@ -516,11 +578,12 @@ class IsolatedLineSolver:
         st = self.static[k]
         t_f = self._tail(v, res.phi_f, (self.u_sl, self.u_sv), qn)
         t_r = self._tail(-v, res.phi_r, (self.u_sv, self.u_sl), qn)
-        front = dict(theta=res.theta_f + t_f, delta_theta=res.theta_f - st.theta_f + t_f,
+        dthp = solver.dissipation_angle(res.state, st.state) + 0.5 * (t_f - t_r)
+        front = dict(delta_theta_p=dthp, theta=res.theta_f + t_f, delta_theta=res.theta_f - st.theta_f + t_f,
                      rotation=res.rotation_f + t_f, delta_rotation=res.rotation_f - st.rotation_f + t_f,
                      phi_minus=res.phi_f[0] - t_f, phi_plus=res.phi_f[1] - t_f, theta_s=res.theta_s_f,
                      tail=t_f)
-        rear = dict(theta=res.theta_r + t_r, delta_theta=res.theta_r - st.theta_r + t_r,
+        rear = dict(delta_theta_p=-dthp, theta=res.theta_r + t_r, delta_theta=res.theta_r - st.theta_r + t_r,
                     rotation=res.rotation_r + t_r, delta_rotation=res.rotation_r - st.rotation_r + t_r,
                     phi_minus=res.phi_r[0] + t_r, phi_plus=res.phi_r[1] + t_r, theta_s=res.theta_s_r,
                     tail=t_r)
@@ -559,7 +622,47 @@ class IsolatedLineSolver:
                     ext = LineEstimate(ext.value + corr, ext.error + abs(corr))
                 est[key] = ext
             lines[line] = est
+        self.last = (v, levels)
         return lines["front"], lines["rear"], levels
+
+    def profile(self, max_period_points: int = 2048):
+        """Profiles of the last solve: windows of ±5 ridge sizes around each line at full resolution on
+        the largest drop, and its whole period thinned. Errors: the change from the next smaller drop
+        plus the rotation the grid cannot carry (the tail), which bounds the near-tip error."""
+        from .results import Profile
+
+        v, levels = self.last
+        nR = self.ladder.levels
+        big, small = self.solvers[nR - 1], self.solvers[nR - 2]
+        fb = big.surface_fields(levels[nR - 1].result.state)
+        fs = small.surface_fields(levels[nR - 2].result.state)
+        width = self.ladder.half_width / 4.0
+
+        def window(solver, fields, x0, h0):
+            mask = np.abs(solver.x - x0) <= width
+            return solver.x[mask] - x0, {k: fields[k][mask] for k in ("phi", "eps", "h")}, h0
+
+        out = {}
+        for name, sign in (("front", 1.0), ("rear", -1.0)):
+            xb, b, hb = window(big, fb, sign * big.R, fb["h_f" if sign > 0 else "h_r"])
+            xs, sm, hs = window(small, fs, sign * small.R, fs["h_f" if sign > 0 else "h_r"])
+            n = min(xb.size, xs.size)
+            tail = abs(getattr(levels[nR - 1], name)["tail"])
+            out[name] = dict(
+                x=xb[:n], phi=b["phi"][:n], eps=b["eps"][:n], h=b["h"][:n] - hb,
+                phi_error=np.abs(b["phi"][:n] - sm["phi"][:n]) + tail,
+                h_error=np.abs((b["h"][:n] - hb) - (sm["h"][:n] - hs)) + tail * np.abs(xb[:n]),
+                eps_error=np.abs(b["eps"][:n] - sm["eps"][:n]),
+            )
+        stride = max(1, math.ceil(big.problem.points / max_period_points))
+        period = dict(x=big.x[::stride], phi=fb["phi"][::stride], eps=fb["eps"][::stride], h=fb["h"][::stride])
+        f = out["front"]
+        prof = Profile(float(v), f["x"], f["phi"], f["h"], f["eps"], f["phi_error"], f["h_error"],
+                       phi_minus=fb["phi_f"][0], phi_plus=fb["phi_f"][1])
+        prof.extra = {"rear": out["rear"], "period": period, "front_eps_error": f["eps_error"],
+                      "attrs": {"half_width": big.R, "period": big.L, "spacing": big.dx,
+                                "tip_height_front": fb["h_f"], "tip_height_rear": fb["h_r"]}}
+        return prof
 
 
 EPS_UNDEFINED_CONSTANT = (
@@ -595,6 +698,18 @@ def solve_points(solver: IsolatedLineSolver, velocities, progress=None):
                 else:
                     front, rear, levels = got
                     point.nfev = sum(l.result.nit for l in levels)
+                    top = levels[solver.ladder.levels - 1]
+                    fields = solver.solvers[solver.ladder.levels - 1].surface_fields(top.result.state)
+                    point.diagnostics = {
+                        "newton_iterations": float(point.nfev),
+                        "gmres_iterations": float(sum(l.result.gmres_iterations for l in levels)),
+                        "residual": max(l.result.residual for l in levels),
+                        "mean_traction": top.result.mean_traction,
+                        "mean_tangential_traction": fields["mean_tangential"],
+                        "far_phi": fields["far_phi"], "far_eps": fields["far_eps"],
+                        "tip_height_front": fields["h_f"], "tip_height_rear": fields["h_r"],
+                        "tail_front": front["tail"].value, "tail_rear": rear["tail"].value,
+                    }
                     for name, est, ups in (("front", front, (solver.u_sl, solver.u_sv)),
                                            ("rear", rear, (solver.u_sv, solver.u_sl))):
                         line = LineResult(
@@ -605,6 +720,8 @@ def solve_points(solver: IsolatedLineSolver, velocities, progress=None):
                             rotation=est["rotation"].value, delta_rotation=est["delta_rotation"].value,
                             phi_minus=est["phi_minus"].value, phi_plus=est["phi_plus"].value,
                             upsilon_minus=ups[0], upsilon_plus=ups[1],
+                            delta_theta_p=est["delta_theta_p"].value,
+                            delta_theta_p_error=est["delta_theta_p"].error + 1e-13,
                         )
                         setattr(point, name, line)
                         if not 0.0 < line.theta < math.pi:

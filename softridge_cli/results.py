@@ -55,6 +55,22 @@ class LineResult:
         return [f.name for f in fields(cls)]
 
 
+# solver diagnostics stored per speed: name -> (units, meaning)
+DIAGNOSTICS = {
+    "newton_iterations": ("1", "Newton iterations, summed over the ladder's drops"),
+    "gmres_iterations": ("1", "GMRES iterations, summed over the ladder's drops"),
+    "residual": ("G", "largest final max-norm residual of the ladder's solves"),
+    "mean_traction": ("G", "discarded q = 0 part of the normal balance on the largest drop (O(phi^2/L))"),
+    "mean_tangential_traction": ("G", "discarded q = 0 part of the tangential balance on the largest drop"),
+    "far_phi": ("rad", "phi farthest from the drop on the largest drop (domain-size check)"),
+    "far_eps": ("1", "eps farthest from the drop on the largest drop (domain-size check)"),
+    "tip_height_front": ("gamma/G", "front tip height over the mean surface, largest drop (grows like log R)"),
+    "tip_height_rear": ("gamma/G", "rear tip height over the mean surface, largest drop (grows like log R)"),
+    "tail_front": ("rad", "rotation above the grid's Nyquist wavenumber added by the tail correction, front"),
+    "tail_rear": ("rad", "rotation above the grid's Nyquist wavenumber added by the tail correction, rear"),
+}
+
+
 @dataclass
 class PointResult:
     """One speed v (units of v* = γ/(Gτ)); front and rear contact lines."""
@@ -65,7 +81,8 @@ class PointResult:
     front: LineResult = field(default_factory=LineResult)
     rear: LineResult = field(default_factory=LineResult)
     delta_theta_asymptote: float = math.nan  # small-speed power law for the front line
-    nfev: int = 0                            # integrand or residual evaluations
+    nfev: int = 0                            # integrand evaluations or Newton iterations
+    diagnostics: dict = field(default_factory=dict)  # solver-specific numbers, see DIAGNOSTICS
     wall_time: float = 0.0                   # seconds spent on this point
 
     @property
@@ -97,3 +114,4 @@ class Profile:
     phi_plus: float = math.nan
     status: Status = Status.CONVERGED
     message: str = "converged"
+    extra: dict = field(default_factory=dict)  # further named arrays (rear line, whole period), by group

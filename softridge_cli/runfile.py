@@ -25,7 +25,7 @@ import numpy as np
 
 from . import __version__
 from .linear import EPS_UNDEFINED
-from .results import LineResult, Status
+from .results import DIAGNOSTICS, LineResult, Status
 from .sweep import SceneRun
 
 FORMAT = "softridge-run"
@@ -132,6 +132,12 @@ def _write_scene(root: h5py.File, run: SceneRun) -> None:
                 ds.attrs["undefined"] = EPS_UNDEFINED
             if name == "theta_s_error" and scene.method == "linear":
                 ds.attrs["note"] = "closed form in the linear theory: exact up to rounding"
+    if any(p.diagnostics for p in run.points):
+        dg = g.create_group("diagnostics")
+        dg["velocity"] = v
+        for name, (units, meaning) in DIAGNOSTICS.items():
+            values = [p.diagnostics.get(name, math.nan) for p in run.points]
+            _data(dg, name, np.asarray(values, dtype=float), [v], units, meaning)
     if run.profiles:
         _write_profiles(g, run)
 
@@ -151,12 +157,35 @@ def _write_profiles(g: h5py.Group, run: SceneRun) -> None:
     _data(pg, "h", stack("h"), dims, "gamma/G", "ridge height relative to the contact line, h(0) = 0")
     _data(pg, "h_error", stack("h_error"), dims, "gamma/G", "absolute error estimate of h")
     eps = _data(pg, "eps", stack("eps"), dims, "1", "surface strain")
+    pg.attrs["method"] = run.scene.method
     if run.scene.method == "linear":
         eps.attrs["undefined"] = EPS_UNDEFINED
     _data(pg, "phi_minus", [p.phi_minus for p in run.profiles], [pv], "rad", "surface angle just left of the line")
     _data(pg, "phi_plus", [p.phi_plus for p in run.profiles], [pv], "rad", "surface angle just right of the line")
     _status(pg, "status", [int(p.status) for p in run.profiles], [pv])
     _strings(pg, "message", [p.message for p in run.profiles], [pv], "status message per profile")
+    extra = run.profiles[0].extra
+    if extra:
+        eps.attrs["long_name"] = "passive surface strain of constant tensions (no one-sided limits at the line)"
+        _data(pg, "eps_error", np.vstack([p.extra["front_eps_error"] for p in run.profiles]), dims, "1",
+              "change of eps from the next smaller drop")
+        for key, value in extra["attrs"].items():
+            pg.attrs[key] = value
+        pg.attrs["note"] = ("nonlinear profiles are those of the largest drop of the ladder, without the "
+                            "tail correction; phi_error includes the rotation the grid cannot carry")
+        xr_ = _scale(pg, "x_rear", extra["rear"]["x"], "gamma/G", "position from the rear line; liquid at x > 0")
+        for key, units, meaning in (("phi", "rad", "surface angle at the rear line"),
+                                    ("eps", "1", "surface strain at the rear line"),
+                                    ("h", "gamma/G", "height relative to the rear line"),
+                                    ("phi_error", "rad", "error estimate of phi_rear"),
+                                    ("h_error", "gamma/G", "error estimate of h_rear")):
+            _data(pg, f"{key}_rear", np.vstack([p.extra["rear"][key] for p in run.profiles]), [pv, xr_], units,
+                  meaning)
+        xp = _scale(pg, "x_period", extra["period"]["x"], "gamma/G", "drop-frame position over one period, thinned")
+        for key, units, meaning in (("phi", "rad", "surface angle"), ("eps", "1", "surface strain"),
+                                    ("h", "gamma/G", "height, zero mean over the period")):
+            _data(pg, f"{key}_period", np.vstack([p.extra["period"][key] for p in run.profiles]), [pv, xp], units,
+                  meaning)
 
 
 def write_run(path: str | Path, runs: list[SceneRun], *, command_line: str = "",

@@ -436,9 +436,6 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
         if math.isfinite(t["substrate"]["thickness"]):
             raise _fail(where, "substrate.thickness", 'finite layers are not available in the nonlinear solver '
                         'yet; allowed with solver.method = "nonlinear": "inf"')
-        if t["velocity"]["profiles"]:
-            raise _fail(where, "velocity.profiles", 'profiles of the nonlinear solver are not stored in this '
-                        'version; allowed with solver.method = "nonlinear": []')
     v_star = gamma / (rheo["G"] * rheo["tau"])
     vel = t["velocity"]
     vunit = 1.0 / v_star if vel["units"] == "m/s" else 1.0

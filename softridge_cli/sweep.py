@@ -103,4 +103,14 @@ def _run_nonlinear(scene: Scene, progress, started: float, t0: float) -> SceneRu
     ladder = auto_ladder(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, v_max)
     solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft)
     points = solve_points(solver, [float(v) for v in scene.velocities], progress)
-    return SceneRun(scene, points, [], wall_time=time.perf_counter() - t0, started=started)
+    profiles = []
+    for v in scene.profile_velocities:
+        if not solver.static:
+            break
+        solver._states = [st.state for st in solver.static]
+        got = solver.solve(float(v))
+        if isinstance(got, tuple):
+            profiles.append(solver.profile())
+    if len(profiles) != scene.profile_velocities.size:
+        profiles = []  # no profile without a solution: the points' status says why
+    return SceneRun(scene, points, profiles, wall_time=time.perf_counter() - t0, started=started)

@@ -207,3 +207,55 @@ def test_problem_refuses_the_shuttleworth_effect_and_bad_domains():
         NonlinearProblem(0.5, SurfaceEnergy(5, 5, 10), SurfaceEnergy(5, 5, 10), 10.0, 40.0, 256)
     with pytest.raises(ValueError, match="2R < L"):
         NonlinearProblem(0.5, SurfaceEnergy(1.0), SurfaceEnergy(1.0), 10.0, 15.0, 256)
+
+
+def test_profiles_of_the_largest_drop(tmp_path):
+    """Windows around both lines and the thinned period: h' = tan φ, ε finite away from the tips,
+    error fields present; the run file holds them and opens as a DataTree."""
+    import xarray as xr
+
+    from softridge_cli.runfile import read_run, write_run
+    from softridge_cli.scene import scenes_from_text
+    from softridge_cli.sweep import run_scene
+
+    text = """
+name = "nl"
+[liquid]
+gamma = 0.072
+[rheology]
+G = 390.0
+tau = 0.54
+n = 0.5
+[surface]
+SV = [2.0, 0.0, 0.0]
+SL = [2.0, 0.0, 0.0]
+[velocity]
+values = [0.0, 1.0]
+profiles = [0.0, 1.0]
+[solver]
+method = "nonlinear"
+"""
+    (scene,) = scenes_from_text(text, "nl.toml")
+    run = run_scene(scene)
+    assert all(p.success for p in run.points)
+    assert len(run.profiles) == 2
+    static, moving = run.profiles
+    # h' = tan φ away from the tip (centred differences on the uniform window grid)
+    x, h, phi = moving.x, moving.h, moving.phi
+    far = np.abs(x) > 0.5
+    dh = np.gradient(h, x)
+    assert np.abs(dh[far][2:-2] - np.tan(phi[far][2:-2])).max() < 2e-3
+    assert abs(h[np.argmin(np.abs(x))]) < 0.05 and h.max() <= 1e-3  # the tip is the highest point
+    # a static drop is mirror-symmetric about its centre: φ_front(x) = −φ_rear(−x)
+    rear = static.extra["rear"]
+    np.testing.assert_allclose(rear["x"], -static.x[::-1], atol=1e-12)
+    np.testing.assert_allclose(static.phi, -rear["phi"][::-1], atol=1e-9)
+    np.testing.assert_allclose(static.h, rear["h"][::-1], atol=1e-9)
+    assert np.all(np.isfinite(moving.eps)) and np.all(moving.phi_error >= 0)
+    path = write_run(tmp_path / "nl.h5", [run])
+    _, (data,) = read_run(path)
+    for key in ("phi_rear", "x_rear", "phi_period", "x_period", "eps_error"):
+        assert key in data.profiles
+    tree = xr.open_datatree(path, engine="h5netcdf")
+    assert tree["nl/profiles"].dataset["phi_rear"].dims == ("profile_velocity", "x_rear")
+    tree.close()

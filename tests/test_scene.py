@@ -342,8 +342,6 @@ def test_nonlinear_method_and_what_it_refuses():
                   "surface.SV", "Shuttleworth", "allowed with solver.method")
     assert msg.startswith(f"{WHERE}: surface.SV: ")
     refused(scene_text(append=nl + "[substrate]\nthickness = 1e-3\n"), "substrate.thickness", '"inf"')
-    refused(scene_text({"values = [0.01, 1.0, 100.0]": "values = [0.01, 1.0, 100.0]\nprofiles = [1.0]"},
-                       append=nl), "velocity.profiles", "[]")
     # no Young angle is no input error for the nonlinear solver: it solves for the angles
     assert one(scene_text({"SV = [10.0, 0.0, 0.0]": "SV = [12.0, 0.0, 0.0]"}, append=nl)).method == "nonlinear"
 
