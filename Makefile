@@ -32,6 +32,7 @@ smoke: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_linear.py
+	$(BIN)/python benchmarks/bench_nonlinear.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache

@@ -1,0 +1,81 @@
+"""Benchmark of the nonlinear isolated-line solver: time per speed point on the default ladder,
+Newton and GMRES iterations, the FFT share of the time, and pyfftw against numpy's FFT.
+
+Medians of repeated runs in one process; ratios are within this run. Run with `make bench`.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+from softridge_cli import fftplans
+from softridge_cli.nonlinear import IsolatedLineSolver, auto_ladder
+from softridge_cli.surfaces import SurfaceEnergy
+
+SCENES = {"linear-check (U = 10)": 10.0, "large-deformation (U = 1)": 1.0}
+
+
+class FFTClock:
+    """Adds up the time spent inside RealFFT.forward/backward."""
+
+    def __init__(self):
+        self.seconds = 0.0
+        self._fwd, self._bwd = fftplans.RealFFT.forward, fftplans.RealFFT.backward
+
+    def __enter__(self):
+        clock = self
+
+        def timed(fn):
+            def wrapper(*args, **kwargs):
+                t0 = time.perf_counter()
+                try:
+                    return fn(*args, **kwargs)
+                finally:
+                    clock.seconds += time.perf_counter() - t0
+            return wrapper
+
+        fftplans.RealFFT.forward = timed(self._fwd)
+        fftplans.RealFFT.backward = timed(self._bwd)
+        return self
+
+    def __exit__(self, *exc):
+        fftplans.RealFFT.forward, fftplans.RealFFT.backward = self._fwd, self._bwd
+
+
+def run(U: float, v: float, backend: str, repeat: int = 3):
+    ladder = auto_ladder(0.5, U, U, v)
+    solver = IsolatedLineSolver(0.5, SurfaceEnergy(U), SurfaceEnergy(U), ladder, backend)
+    solver.prepare()
+    static = [s.state for s in solver.static]
+    times, ffts = [], []
+    for _ in range(repeat):
+        solver._states = list(static)
+        with FFTClock() as clock:
+            t0 = time.perf_counter()
+            front, rear, levels = solver.solve(v)
+            times.append(time.perf_counter() - t0)
+        ffts.append(clock.seconds)
+    newton = sum(l.result.nit for l in levels)
+    gm = sum(l.result.gmres_iterations for l in levels)
+    rel = front["delta_theta"].error / abs(front["delta_theta"].value)
+    sizes = [s.problem.points for s in solver.solvers]
+    return statistics.median(times), statistics.median(ffts), newton, gm, rel, sizes
+
+
+def main() -> None:
+    print("nonlinear solver, one speed point from the static state (default ladder), median of 3")
+    print(f"{'scene':>26} {'v/v*':>6} {'fft':>7} {'s/point':>8} {'FFT share':>9} {'Newton':>6} {'GMRES':>6}"
+          f" {'est. rel. err':>13}  grid sizes")
+    for name, U in SCENES.items():
+        for v in (1.0, 100.0):
+            res = {}
+            for backend in ("pyfftw", "numpy"):
+                t, tf, nit, gm, rel, sizes = run(U, v, backend)
+                res[backend] = t
+                print(f"{name:>26} {v:>6g} {backend:>7} {t:>8.3f} {tf / t:>9.0%} {nit:>6d} {gm:>6d} {rel:>13.1e}  {sizes}")
+            print(f"{'':>26} {'':>6} numpy/pyfftw time ratio {res['numpy'] / res['pyfftw']:.2f}")
+
+
+if __name__ == "__main__":
+    main()
