@@ -53,8 +53,6 @@ class NonlinearProblem:
     def __post_init__(self) -> None:
         if not 0.0 < self.n < 1.0:
             raise ValueError(f"n = {self.n} must lie in (0, 1)")
-        if self.sv.has_shuttleworth or self.sl.has_shuttleworth:
-            raise ValueError("the Shuttleworth effect is not available in this solver stage")
         if not self.period > 2.0 * self.half_width > 0.0:
             raise ValueError("need 0 < 2R < L")
 
@@ -75,6 +73,8 @@ class NonlinearResult:
     theta_r: float = math.nan
     phi_f: tuple[float, float] = (math.nan, math.nan)   # (φ⁻, φ⁺) at x = +R
     phi_r: tuple[float, float] = (math.nan, math.nan)   # (φ⁻, φ⁺) at x = −R
+    eps_f: tuple[float, float] = (math.nan, math.nan)   # (ε⁻, ε⁺) at x = +R, Shuttleworth scenes only
+    eps_r: tuple[float, float] = (math.nan, math.nan)
     neumann_residual: float = math.nan
     mean_traction: float = math.nan   # the discarded q = 0 part of the normal force balance
     far_phi: float = math.nan         # φ at x = −L/2, farthest from the drop
@@ -108,11 +108,15 @@ def _t(phi):
 class NonlinearSolver:
     """Newton–Krylov solver of a :class:`NonlinearProblem`; the FFT plan and grid are built once."""
 
+    strain_coupled = False
+
     def __init__(self, problem: NonlinearProblem):
         self.problem = p = problem
         N = p.points
         if N % 2:
             raise ValueError("points must be even")
+        if (p.sv.has_shuttleworth or p.sl.has_shuttleworth) and not self.strain_coupled:
+            raise ValueError("the Shuttleworth effect couples the strain: use ShuttleworthSolver")
         k = max(1, round(p.half_width * N / p.period))
         self.dx = dx = p.half_width / k           # R = k Δ exactly
         self.L = L = N * dx
@@ -326,7 +330,7 @@ class NonlinearSolver:
         """Newton–Krylov solve at speed v, from ``guess`` (a previous state) or a flat ridge."""
         t0 = time.perf_counter()
         p = self.problem
-        if not neumann_triangle_closes(self.u_sv, self.u_sl, 1.0):
+        if not self.strain_coupled and not neumann_triangle_closes(self.u_sv, self.u_sl, 1.0):
             return NonlinearResult(v, False, Status.NO_SOLUTION,
                                    "no Neumann triangle: Upsilon_SV, Upsilon_SL and gamma violate the triangle inequality")
         if self.velocity != v:
@@ -348,7 +352,7 @@ class NonlinearSolver:
                                     f"(residual {norm:.2e}, scale {scale:.2e})")
             it += 1
             cache = self.linearisation(u)
-            J = LinearOperator((N + 4, N + 4), matvec=lambda d: self.jvp(u, d, cache), dtype=float)
+            J = LinearOperator((u.size, u.size), matvec=lambda d: self.jvp(u, d, cache), dtype=float)
             M = self.preconditioner(u, cache)
             count = [0]
 
@@ -414,6 +418,21 @@ class NonlinearSolver:
                     h_f=at_line(self.R, fm), h_r=at_line(-self.R, rm), far_phi=float(phi[far]),
                     far_eps=float(eps[far]), mean_tangential=mean_tangential, height_drift=float(drift))
 
+    def _hat(self, cont, Jf, Jr):
+        """Continuous Fourier coefficients ∫ f e^{−iqx} dx of f = cont + Jf S_f + Jr S_r (q ≥ 0)."""
+        N, L, q = self.problem.points, self.L, self.q
+        x0 = self.x[0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.where(q > 0, 1.0 / (1j * q), 0.0)
+        out = self.fft.forward(cont).copy() * (L / N)
+        out += step * (Jf * np.exp(-1j * q * (self.R - x0)) + Jr * np.exp(-1j * q * (-self.R - x0)))
+        return out
+
+    def eps_hat(self, u):
+        """Fourier coefficients of the passive strain."""
+        eps = self.surface_fields(u)["eps"]
+        return self.fft.forward(eps).copy() * (self.L / self.problem.points)
+
     def dissipation_angle(self, u, static_u) -> float:
         """Δθ_P = P / (γ v (sin θ_f(0) + sin θ_r(0))), P = 2v ∫ dq/2π sgn(q) G''(qv) (|ε̃|² + |φ̃|²) per
         period, from the solver's own representation (exact jump coefficients, truncated at Nyquist)."""
@@ -421,15 +440,9 @@ class NonlinearSolver:
         if not v:
             return 0.0
         phic, Jf, Jr, _, _ = self.unpack(u)
-        N, L, q = self.problem.points, self.L, self.q
-        x0 = self.x[0]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            step = np.where(q > 0, 1.0 / (1j * q), 0.0)
-        # continuous Fourier coefficients ∫ f e^{−iqx} dx over one period
-        phi_hat = self.fft.forward(phic).copy() * (L / N)
-        phi_hat += step * (Jf * np.exp(-1j * q * (self.R - x0)) + Jr * np.exp(-1j * q * (-self.R - x0)))
-        eps = self.surface_fields(u)["eps"]
-        eps_hat = self.fft.forward(eps).copy() * (L / N)
+        q, L = self.q, self.L
+        phi_hat = self._hat(phic, Jf, Jr)
+        eps_hat = self.eps_hat(u)
         loss = math.sin(0.5 * math.pi * self.problem.n) * (q * abs(v)) ** self.problem.n * math.copysign(1.0, v)
         weight = np.full(q.shape, 2.0)  # ±q halves of the spectrum
         weight[0] = weight[-1] = 0.0
@@ -459,6 +472,299 @@ class NonlinearSolver:
         if not (0.0 < thf < math.pi and 0.0 < thr < math.pi) and res.success:
             res.success, res.status = False, Status.NO_SOLUTION
             res.message = f"no travelling wave: liquid angles {math.degrees(thf):.4g}, {math.degrees(thr):.4g} deg"
+        return res
+
+
+class ShuttleworthSolver(NonlinearSolver):
+    """Strain-dependent tensions Υ_α(ε): φ and ε both carry explicit jumps at the lines,
+
+        ε(x) = K_f S(x − R) + K_r S(x + R) + ε_c(x),
+
+    and both force balances hold at every node,
+
+        m ⋆ φ = cos φ [Υ φ' cos φ + Υ_ε ε' sin φ + P_y'],
+        m ⋆ ε = cos φ [−Υ φ' sin φ + Υ_ε ε' cos φ + P_x'],
+
+    with the exact Neumann balance (Υ at the strained one-sided limits) and the equality of the
+    chemical potentials (1+ε)² γ'(ε) across each line. State: φ_c, ε_c, J_f, J_r, K_f, K_r, θ_f, θ_r.
+    """
+
+    strain_coupled = True
+
+    def __init__(self, problem: NonlinearProblem):
+        super().__init__(problem)
+        p = problem
+        self.e_sv, self.e_sl = p.sv, p.sl
+        self._alpha_inside = self.inside
+
+    # -- state -------------------------------------------------------------
+    def unpack_all(self, u):
+        N = self.problem.points
+        return u[:N], u[N:2 * N], u[2 * N], u[2 * N + 1], u[2 * N + 2], u[2 * N + 3], u[2 * N + 4], u[2 * N + 5]
+
+    def unpack(self, u):
+        """(φ_c, J_f, J_r, θ_f, θ_r), the view the base class's helpers use."""
+        phic, _, Jf, Jr, _, _, thf, thr = self.unpack_all(u)
+        return phic, Jf, Jr, thf, thr
+
+    def _surf(self, eps):
+        """Υ, Υ_ε, Υ_εε on the grid for strain eps (SL inside the drop, SV outside)."""
+        ins = self.inside
+        sv, sl = self.e_sv, self.e_sl
+        ups = np.where(ins, sl.stress(eps), sv.stress(eps))
+        ups_e = np.where(ins, sl.stress_derivative(eps), sv.stress_derivative(eps))
+        ups_ee = np.where(ins, 3.0 * sl.g2, 3.0 * sv.g2)
+        return ups, ups_e, ups_ee
+
+    def all_fields(self, u):
+        phic, epsc, Jf, Jr, Kf, Kr, thf, thr = self.unpack_all(u)
+        fft = self.fft
+        cphi = fft.forward(phic).copy()
+        ceps = fft.forward(epsc).copy()
+        phi = phic + Jf * self.S_f + Jr * self.S_r
+        eps = epsc + Kf * self.S_f + Kr * self.S_r
+        dphi = fft.backward(self.iq * cphi).copy() - (Jf + Jr) / self.L
+        deps = fft.backward(self.iq * ceps).copy() - (Kf + Kr) / self.L
+        mphi = fft.backward(self.m * cphi).copy() + Jf * self.sig_f + Jr * self.sig_r
+        meps = fft.backward(self.m * ceps).copy() + Kf * self.sig_f + Kr * self.sig_r
+        at = (self._interp(cphi, self._interp_f), self._interp(cphi, self._interp_r),
+              self._interp(ceps, self._interp_f), self._interp(ceps, self._interp_r))
+        return phi, eps, dphi, deps, mphi, meps, at, cphi, ceps
+
+    def tips_all(self, u, at):
+        _, _, Jf, Jr, Kf, Kr, _, _ = self.unpack_all(u)
+        pf, pr, ef, er = at
+        bpf, bpr = pf + Jr * self.S_r_at_f, pr + Jf * self.S_f_at_r
+        bef, ber = ef + Kr * self.S_r_at_f, er + Kf * self.S_f_at_r
+        return ((bpf - 0.5 * Jf, bpf + 0.5 * Jf), (bpr - 0.5 * Jr, bpr + 0.5 * Jr),
+                (bef - 0.5 * Kf, bef + 0.5 * Kf), (ber - 0.5 * Kr, ber + 0.5 * Kr))
+
+    def fields(self, u):
+        phi, eps, dphi, deps, mphi, meps, at, cphi, ceps = self.all_fields(u)
+        return phi, dphi, mphi, at[0], at[1], cphi
+
+    def tips(self, u, at_f, at_r):
+        phi_f, phi_r, _, _ = self.tips_all(u, (at_f, at_r, *self._eps_at(u)))
+        return phi_f, phi_r
+
+    def _eps_at(self, u):
+        epsc = self.unpack_all(u)[1]
+        c = self.fft.forward(epsc).copy()
+        return self._interp(c, self._interp_f), self._interp(c, self._interp_r)
+
+    def _traction(self, thf, thr):
+        ins = self.inside
+        py = np.where(ins, -(math.sin(thf) + math.sin(thr)) / (2.0 * self.R), 0.0)
+        px = np.where(ins, (math.cos(thf) - math.cos(thr)) / (2.0 * self.R), 0.0)
+        return py, px
+
+    # -- residual ------------------------------------------------------------
+    def _lines(self, u, at):
+        """Neumann (2 + 2) and chemical-potential (1 + 1) residuals at the front and rear lines."""
+        _, _, _, _, _, _, thf, thr = self.unpack_all(u)
+        (fm, fp), (rm, rp), (efm, efp), (erm, erp) = self.tips_all(u, at)
+        sv, sl = self.e_sv, self.e_sl
+        a_p, a_m = float(sv.stress(efp)), float(sl.stress(efm))
+        b_p, b_m = float(sl.stress(erp)), float(sv.stress(erm))
+        return np.array([
+            a_p * math.cos(fp) - a_m * math.cos(fm) - math.cos(thf),
+            a_p * math.sin(fp) - a_m * math.sin(fm) + math.sin(thf),
+            float(sv.chemical_potential(efp) - sl.chemical_potential(efm)),
+            b_p * math.cos(rp) - b_m * math.cos(rm) + math.cos(thr),
+            b_p * math.sin(rp) - b_m * math.sin(rm) + math.sin(thr),
+            float(sl.chemical_potential(erp) - sv.chemical_potential(erm)),
+        ])
+
+    def residual(self, u):
+        phic, epsc, _, _, _, _, thf, thr = self.unpack_all(u)
+        phi, eps, dphi, deps, mphi, meps, at, _, _ = self.all_fields(u)
+        ups, ups_e, _ = self._surf(eps)
+        cp, sp = np.cos(phi), np.sin(phi)
+        py, px = self._traction(thf, thr)
+        Fy = mphi - cp * (ups * dphi * cp + ups_e * deps * sp + py)
+        Fx = meps - cp * (-ups * dphi * sp + ups_e * deps * cp + px)
+        N = self.problem.points
+        out = np.empty_like(u)
+        self.mean_traction = float(Fy.mean())
+        self.mean_tangential = float(Fx.mean())
+        out[:N] = self._gauge(Fy, phic)
+        out[N:2 * N] = self._gauge(Fx, epsc)
+        out[2 * N:] = self._lines(u, at)
+        return out
+
+    def linearisation(self, u):
+        _, _, _, _, _, _, thf, thr = self.unpack_all(u)
+        phi, eps, dphi, deps, mphi, meps, at, _, _ = self.all_fields(u)
+        ups, ups_e, ups_ee = self._surf(eps)
+        cp, sp = np.cos(phi), np.sin(phi)
+        py, px = self._traction(thf, thr)
+        A = ups * dphi * cp + ups_e * deps * sp + py
+        B = -ups * dphi * sp + ups_e * deps * cp + px
+        return dict(phi=phi, eps=eps, dphi=dphi, deps=deps, ups=ups, ups_e=ups_e, ups_ee=ups_ee, cp=cp, sp=sp,
+                    A=A, B=B, at=at, thf=thf, thr=thr, tips=self.tips_all(u, at))
+
+    def jvp(self, u, du, cache=None):
+        if cache is None:
+            cache = self.linearisation(u)
+        c = cache
+        N = self.problem.points
+        dphic, depsc, dJf, dJr, dKf, dKr, dthf, dthr = self.unpack_all(du)
+        fft = self.fft
+        cphi = fft.forward(dphic).copy()
+        ceps = fft.forward(depsc).copy()
+        dphi = dphic + dJf * self.S_f + dJr * self.S_r
+        deps = depsc + dKf * self.S_f + dKr * self.S_r
+        ddphi = fft.backward(self.iq * cphi).copy() - (dJf + dJr) / self.L
+        ddeps = fft.backward(self.iq * ceps).copy() - (dKf + dKr) / self.L
+        mdphi = fft.backward(self.m * cphi).copy() + dJf * self.sig_f + dJr * self.sig_r
+        mdeps = fft.backward(self.m * ceps).copy() + dKf * self.sig_f + dKr * self.sig_r
+        ins = self.inside
+        thf, thr = c["thf"], c["thr"]
+        dpy = np.where(ins, -(math.cos(thf) * dthf + math.cos(thr) * dthr) / (2.0 * self.R), 0.0)
+        dpx = np.where(ins, (-math.sin(thf) * dthf + math.sin(thr) * dthr) / (2.0 * self.R), 0.0)
+        ups, ue, uee, cp, sp = c["ups"], c["ups_e"], c["ups_ee"], c["cp"], c["sp"]
+        phid, epsd = c["dphi"], c["deps"]
+        dA = (ue * deps * phid * cp + ups * ddphi * cp - ups * phid * sp * dphi
+              + uee * deps * epsd * sp + ue * ddeps * sp + ue * epsd * cp * dphi + dpy)
+        dB = (-ue * deps * phid * sp - ups * ddphi * sp - ups * phid * cp * dphi
+              + uee * deps * epsd * cp + ue * ddeps * cp - ue * epsd * sp * dphi + dpx)
+        dFy = mdphi + sp * dphi * c["A"] - cp * dA
+        dFx = mdeps + sp * dphi * c["B"] - cp * dB
+        out = np.empty_like(du)
+        out[:N] = self._gauge(dFy, dphic)
+        out[N:2 * N] = self._gauge(dFx, depsc)
+        # line conditions
+        ip = (self._interp(cphi, self._interp_f), self._interp(cphi, self._interp_r),
+              self._interp(ceps, self._interp_f), self._interp(ceps, self._interp_r))
+        d_fm = ip[0] + dJr * self.S_r_at_f - 0.5 * dJf
+        d_fp = ip[0] + dJr * self.S_r_at_f + 0.5 * dJf
+        d_rm = ip[1] + dJf * self.S_f_at_r - 0.5 * dJr
+        d_rp = ip[1] + dJf * self.S_f_at_r + 0.5 * dJr
+        d_efm = ip[2] + dKr * self.S_r_at_f - 0.5 * dKf
+        d_efp = ip[2] + dKr * self.S_r_at_f + 0.5 * dKf
+        d_erm = ip[3] + dKf * self.S_f_at_r - 0.5 * dKr
+        d_erp = ip[3] + dKf * self.S_f_at_r + 0.5 * dKr
+        (fm, fp), (rm, rp), (efm, efp), (erm, erp) = c["tips"]
+        sv, sl = self.e_sv, self.e_sl
+
+        def dmu(e, ea):
+            return 2 * (1 + ea) * float(e.energy_derivative(ea)) + (1 + ea) ** 2 * e.g2
+
+        a_p, a_m = float(sv.stress(efp)), float(sl.stress(efm))
+        a_pe, a_me = float(sv.stress_derivative(efp)), float(sl.stress_derivative(efm))
+        b_p, b_m = float(sl.stress(erp)), float(sv.stress(erm))
+        b_pe, b_me = float(sl.stress_derivative(erp)), float(sv.stress_derivative(erm))
+        out[2 * N:] = (
+            a_pe * d_efp * math.cos(fp) - a_p * math.sin(fp) * d_fp
+            - a_me * d_efm * math.cos(fm) + a_m * math.sin(fm) * d_fm + math.sin(thf) * dthf,
+            a_pe * d_efp * math.sin(fp) + a_p * math.cos(fp) * d_fp
+            - a_me * d_efm * math.sin(fm) - a_m * math.cos(fm) * d_fm + math.cos(thf) * dthf,
+            dmu(sv, efp) * d_efp - dmu(sl, efm) * d_efm,
+            b_pe * d_erp * math.cos(rp) - b_p * math.sin(rp) * d_rp
+            - b_me * d_erm * math.cos(rm) + b_m * math.sin(rm) * d_rm - math.sin(thr) * dthr,
+            b_pe * d_erp * math.sin(rp) + b_p * math.cos(rp) * d_rp
+            - b_me * d_erm * math.sin(rm) - b_m * math.cos(rm) * d_rm + math.cos(thr) * dthr,
+            dmu(sl, erp) * d_erp - dmu(sv, erm) * d_erm,
+        )
+        return out
+
+    def preconditioner(self, u, cache):
+        """Fourier-diagonal blocks m − iqῩ (φ) and m − iqῩ_ε (ε), exact Schur complement for the 6 scalars."""
+        N = self.problem.points
+        cp = cache["cp"]
+        fft = self.fft
+        ops = []
+        for tension in (cache["ups"], cache["ups_e"]):
+            A = self.m - self.iq * float(np.mean(tension * cp * cp))
+            A[0] = 1.0
+            A[-1] = 1.0
+            ops.append(A)
+
+        def a_inv(r):
+            out = np.empty_like(r)
+            out[:N] = fft.backward(fft.forward(r[:N]) / ops[0]).copy()
+            out[N:] = fft.backward(fft.forward(r[N:]) / ops[1]).copy()
+            return out
+
+        M = 2 * N
+        cols = []
+        for j in range(6):
+            e = np.zeros(M + 6)
+            e[M + j] = 1.0
+            cols.append(self.jvp(u, e, cache))
+        B = np.column_stack([col[:M] for col in cols])
+        D = np.column_stack([col[M:] for col in cols])
+
+        def c_apply(y):
+            e = np.zeros(M + 6)
+            e[:M] = y
+            return self.jvp(u, e, cache)[M:]
+
+        AiB = np.column_stack([a_inv(B[:, j]) for j in range(6)])
+        schur = D - np.column_stack([c_apply(AiB[:, j]) for j in range(6)])
+
+        def apply(r):
+            y1 = a_inv(r[:M])
+            y2 = np.linalg.solve(schur, r[M:] - c_apply(y1))
+            out = np.empty_like(r)
+            out[:M] = y1 - AiB @ y2
+            out[M:] = y2
+            return out
+
+        return LinearOperator((M + 6, M + 6), matvec=apply, dtype=float)
+
+    def initial_state(self, theta_guess: float | None = None) -> np.ndarray:
+        """Zero strain, the zero-strain Neumann jumps, Young's angle (clipped into (0, π))."""
+        N = self.problem.points
+        base = super().initial_state(theta_guess)
+        u = np.zeros(2 * N + 6)
+        u[2 * N:2 * N + 2] = base[N:N + 2]
+        u[2 * N + 4:] = np.clip(base[N + 2:], 0.05, math.pi - 0.05)
+        return u
+
+    def surface_fields(self, u) -> dict:
+        """As the base class, with the solved (not passive) strain."""
+        out = super().surface_fields(u)
+        phi, eps, *_ = self.all_fields(u)
+        far = int(np.argmax(np.abs(self.x)))
+        self.residual(u)
+        out.update(eps=eps, far_eps=float(eps[far]), mean_tangential=self.mean_tangential)
+        return out
+
+    def eps_hat(self, u):
+        """Continuous Fourier coefficients of ε over one period (exact jump coefficients)."""
+        _, epsc, _, _, Kf, Kr, _, _ = self.unpack_all(u)
+        return self._hat(epsc, Kf, Kr)
+
+    def residual_scale(self, u) -> float:
+        phi, eps, dphi, deps, mphi, meps, *_ = self.all_fields(u)
+        ups, ups_e, _ = self._surf(eps)
+        return float(max(np.abs(mphi).max(), np.abs(meps).max(), np.abs(ups * dphi).max(),
+                         np.abs(ups_e * deps).max(), 1.0))
+
+    def _result(self, v, u, r, norm, it, ngm, t0, status, message) -> NonlinearResult:
+        N = self.problem.points
+        _, _, _, _, _, _, thf, thr = self.unpack_all(u)
+        phi, eps, *_rest = self.all_fields(u)
+        at = _rest[4]
+        (fm, fp), (rm, rp), ef, er = self.tips_all(u, at)
+        far = int(np.argmax(np.abs(self.x)))
+        res = NonlinearResult(
+            velocity=v, success=status == Status.CONVERGED, status=status, message=message, nit=it,
+            residual=norm, gmres_iterations=ngm, wall_time=time.perf_counter() - t0,
+            theta_f=thf, theta_r=thr, phi_f=(fm, fp), phi_r=(rm, rp), eps_f=ef, eps_r=er,
+            neumann_residual=float(np.abs(r[2 * N:]).max()), mean_traction=self.mean_traction,
+            far_phi=float(phi[far]), state=u.copy(),
+        )
+        if res.success:
+            bad = [e for e in (*ef, *er) if not 1.0 + e > 0.0]
+            if bad:
+                res.success, res.status = False, Status.NO_SOLUTION
+                res.message = f"no solution: 1 + eps = {1 + bad[0]:.3g} <= 0 at a contact line"
+            elif not (0.0 < thf < math.pi and 0.0 < thr < math.pi):
+                res.success, res.status = False, Status.NO_SOLUTION
+                res.message = (f"no travelling wave: liquid angles {math.degrees(thf):.4g}, "
+                               f"{math.degrees(thr):.4g} deg, outside (0, 180)")
         return res
 
 
@@ -551,22 +857,63 @@ class IsolatedLineSolver:
         if ladder.refine:
             grids.append((ladder.half_width, 0.5 * ladder.spacing))
         self.grids = grids
+        self.shuttleworth = sv.has_shuttleworth or sl.has_shuttleworth
+        cls = ShuttleworthSolver if self.shuttleworth else NonlinearSolver
         self.solvers = [
-            NonlinearSolver(NonlinearProblem(n, sv, sl, R, ladder.period_ratio * R, ladder.points(R, dx), fft))
+            cls(NonlinearProblem(n, sv, sl, R, ladder.period_ratio * R, ladder.points(R, dx), fft))
             for R, dx in grids
         ]
         self.static: list[NonlinearResult] = []
         self._states: list[np.ndarray | None] = [None] * len(grids)
 
-    def _tail(self, v: float, phis: tuple[float, float], ups: tuple[float, float], q_cut: float) -> float:
-        """Rotation carried above q_cut by the tip's linear theory (effective tension and pull)."""
+    def _tail(self, v: float, amplitude: float, tension: float, q_cut: float) -> float:
+        """Mean shift carried above q_cut by a tip whose cusp is `amplitude` × (the linear theory's
+        J/Υ): the linear theory's rotation tail with tension Υ_eff and pull f = −amplitude Υ_eff²."""
         from .linear import LinearProblem, LinearTheory
 
-        (pm, pp), (um, up) = phis, ups
-        u_eff = 0.5 * (um * math.cos(pm) ** 2 + up * math.cos(pp) ** 2)
-        f_eff = abs(pp - pm) * u_eff
-        theory = LinearTheory(LinearProblem(self.n, u_eff, 0.5 * math.pi, force=f_eff, rtol=1e-8))
+        theory = LinearTheory(LinearProblem(self.n, tension, 0.5 * math.pi, force=-amplitude * tension**2,
+                                            rtol=1e-8))
         return theory.rotation_tail(v, q_cut).value
+
+    def _line_conditions(self, line: str, phi_mean: float, eps_mean: float, guess) -> tuple[float, float, float]:
+        """Re-solve one line's Neumann and chemical-potential conditions for (J, K, θ) with the mean
+        values φ̄, ε̄ at the line held fixed: φ± = φ̄ ± J/2, ε± = ε̄ ± K/2."""
+        plus, minus = (self.sv, self.sl) if line == "front" else (self.sl, self.sv)
+        sgn = -1.0 if line == "front" else 1.0   # t_LV = (∓cos θ, sin θ)
+
+        def F(z):
+            J, K, th = z
+            pm, pp, em, ep = phi_mean - 0.5 * J, phi_mean + 0.5 * J, eps_mean - 0.5 * K, eps_mean + 0.5 * K
+            a, b = float(plus.stress(ep)), float(minus.stress(em))
+            return np.array([a * math.cos(pp) - b * math.cos(pm) + sgn * math.cos(th),
+                             a * math.sin(pp) - b * math.sin(pm) + math.sin(th),
+                             float(plus.chemical_potential(ep) - minus.chemical_potential(em))])
+
+        z = np.array(guess, dtype=float)
+        for _ in range(20):
+            f = F(z)
+            if np.abs(f).max() < 1e-14:
+                break
+            jac = np.empty((3, 3))
+            for j in range(3):
+                dz = np.zeros(3)
+                dz[j] = 1e-7
+                jac[:, j] = (F(z + dz) - F(z - dz)) / 2e-7
+            z = z - np.linalg.solve(jac, f)
+        return float(z[0]), float(z[1]), float(z[2])
+
+    def _tip_amplitudes(self, phis, epss, ups, jump_phi, jump_eps):
+        """Cusp amplitudes and effective tensions of φ and ε at a tip, from the tip's local balance
+        Υcos²φ φ' + Υ_ε sinφ cosφ ε' = J σ_S, −Υ sinφ cosφ φ' + Υ_ε cos²φ ε' = K σ_S:
+        φ' ∝ (J − K tanφ)/Υ and ε' ∝ (K + J tanφ)/Υ_ε (constant tensions: φ' ∝ J/(Υ cos²φ))."""
+        (pm, pp), (um, up) = phis, ups
+        if not self.shuttleworth:
+            a_phi = 0.5 * (jump_phi / (um * math.cos(pm) ** 2) + jump_phi / (up * math.cos(pp) ** 2))
+            return a_phi, 0.5 * (um * math.cos(pm) ** 2 + up * math.cos(pp) ** 2), 0.0, 1.0
+        (em, ep), (dm, dp) = epss
+        a_phi = 0.5 * ((jump_phi - jump_eps * math.tan(pm)) / um + (jump_phi - jump_eps * math.tan(pp)) / up)
+        a_eps = 0.5 * ((jump_eps + jump_phi * math.tan(pm)) / dm + (jump_eps + jump_phi * math.tan(pp)) / dp)
+        return a_phi, 0.5 * (um + up), a_eps, 0.5 * (dm + dp)
 
     def _level(self, k: int, v: float) -> LevelSolve | NonlinearResult:
         solver = self.solvers[k]
@@ -576,28 +923,76 @@ class IsolatedLineSolver:
         self._states[k] = res.state
         qn = solver.q[-1]
         st = self.static[k]
-        t_f = self._tail(v, res.phi_f, (self.u_sl, self.u_sv), qn)
-        t_r = self._tail(-v, res.phi_r, (self.u_sv, self.u_sl), qn)
+        sv, sl = self.sv, self.sl
+        if self.shuttleworth:
+            ups_f = (float(sl.stress(res.eps_f[0])), float(sv.stress(res.eps_f[1])))
+            ups_r = (float(sv.stress(res.eps_r[0])), float(sl.stress(res.eps_r[1])))
+        else:
+            ups_f, ups_r = (self.u_sl, self.u_sv), (self.u_sv, self.u_sl)
+        if self.shuttleworth:
+            de_f = (float(sl.stress_derivative(res.eps_f[0])), float(sv.stress_derivative(res.eps_f[1])))
+            de_r = (float(sv.stress_derivative(res.eps_r[0])), float(sl.stress_derivative(res.eps_r[1])))
+        else:
+            de_f = de_r = (1.0, 1.0)
+        jf, jr = res.phi_f[1] - res.phi_f[0], res.phi_r[1] - res.phi_r[0]
+        kf, kr = res.eps_f[1] - res.eps_f[0], res.eps_r[1] - res.eps_r[0]
+        af, uf, bf, wf = self._tip_amplitudes(res.phi_f, (res.eps_f, de_f), ups_f, jf, kf)
+        ar, ur, br, wr = self._tip_amplitudes(res.phi_r, (res.eps_r, de_r), ups_r, jr, kr)
+        t_f = self._tail(v, af, uf, qn)
+        t_r = self._tail(-v, ar, ur, qn)
+        # strain: the mean of ε± shifts like φ's (front −t, rear +t); nothing to shift without coupling
+        s_f = self._tail(v, bf, wf, qn) if self.shuttleworth else 0.0
+        s_r = self._tail(-v, br, wr, qn) if self.shuttleworth else 0.0
         dthp = solver.dissipation_angle(res.state, st.state) + 0.5 * (t_f - t_r)
-        front = dict(delta_theta_p=dthp, theta=res.theta_f + t_f, delta_theta=res.theta_f - st.theta_f + t_f,
-                     rotation=res.rotation_f + t_f, delta_rotation=res.rotation_f - st.rotation_f + t_f,
-                     phi_minus=res.phi_f[0] - t_f, phi_plus=res.phi_f[1] - t_f, theta_s=res.theta_s_f,
-                     tail=t_f)
-        rear = dict(delta_theta_p=-dthp, theta=res.theta_r + t_r, delta_theta=res.theta_r - st.theta_r + t_r,
-                    rotation=res.rotation_r + t_r, delta_rotation=res.rotation_r - st.rotation_r + t_r,
-                    phi_minus=res.phi_r[0] + t_r, phi_plus=res.phi_r[1] + t_r, theta_s=res.theta_s_r,
-                    tail=t_r)
+        lines = {}
+        for name, phis, epss, t, sh, theta, sgn, ups_line in (
+                ("front", res.phi_f, res.eps_f, t_f, s_f, res.theta_f, -1.0, ups_f),
+                ("rear", res.phi_r, res.eps_r, t_r, s_r, res.theta_r, 1.0, ups_r)):
+            # the tail shifts the means at the line: front φ̄ − t, ε̄ − s; rear φ̄ + t, ε̄ + s
+            pbar = 0.5 * (phis[0] + phis[1]) + sgn * t
+            ebar = 0.5 * (epss[0] + epss[1]) + sgn * sh
+            if self.shuttleworth:
+                J, K, th = self._line_conditions(name, pbar, ebar, (phis[1] - phis[0], epss[1] - epss[0], theta))
+                pm, pp, em, ep = pbar - 0.5 * J, pbar + 0.5 * J, ebar - 0.5 * K, ebar + 0.5 * K
+                plus, minus = (sv, sl) if name == "front" else (sl, sv)
+                ups_line = (float(minus.stress(em)), float(plus.stress(ep)))
+            else:   # rigid triangle: the whole triangle rotates with the ridge
+                J = phis[1] - phis[0]
+                pm, pp, em, ep = pbar - 0.5 * J, pbar + 0.5 * J, math.nan, math.nan
+                th = theta + t  # Δθ = Δφ_rot on both lines
+            rotation = -pbar if name == "front" else pbar
+            lines[name] = dict(theta=th, phi_minus=pm, phi_plus=pp, eps_minus=em, eps_plus=ep,
+                               theta_s=math.pi + J, rotation=rotation,
+                               upsilon_minus=ups_line[0], upsilon_plus=ups_line[1], tail=t)
+        stf, str_ = st.theta_f, st.theta_r
+        front = dict(delta_theta_p=dthp, **lines["front"])
+        front.update(delta_theta=front["theta"] - stf, delta_rotation=front["rotation"] - st.rotation_f,
+                     delta_theta_s=front["theta_s"] - st.theta_s_f)
+        rear = dict(delta_theta_p=-dthp, **lines["rear"])
+        rear.update(delta_theta=rear["theta"] - str_, delta_rotation=rear["rotation"] - st.rotation_r,
+                    delta_theta_s=rear["theta_s"] - st.theta_s_r)
         return LevelSolve(res, front, rear)
 
     def prepare(self) -> NonlinearResult | None:
         """Static solves of every level; returns the first failure, if any."""
         self.static = []
+        c = self.sv.g0 - self.sl.g0
+        if abs(c) >= 1.0:
+            kind = "0" if c > 0 else "180 deg"
+            return NonlinearResult(0.0, False, Status.NO_SOLUTION,
+                                   f"no travelling wave: Young's angle is {kind} (gamma_SV0 - gamma_SL0 = {c:.6g} gamma): "
+                                   "the static line has theta -> " + ("0" if c > 0 else "pi") + ", and a "
+                                   + ("receding" if c > 0 else "advancing") + " line would need theta outside (0, pi)")
         for k, solver in enumerate(self.solvers):
             res = solver.solve(0.0)
             if not res.success:
                 return res
             self.static.append(res)
             self._states[k] = res.state
+        self.static_limits = {}
+        if self.shuttleworth:   # the isolated-line static angles, the references of Δθ and Δθ_S
+            self.solve(0.0)
+            self._states = [s.state for s in self.static]
         return None
 
     def solve(self, v: float):
@@ -622,6 +1017,30 @@ class IsolatedLineSolver:
                     ext = LineEstimate(ext.value + corr, ext.error + abs(corr))
                 est[key] = ext
             lines[line] = est
+        if self.shuttleworth:
+            # extrapolation is linear, the line conditions are not: re-impose them on the limits
+            for name, sgn in (("front", -1.0), ("rear", 1.0)):
+                e = lines[name]
+                pbar = 0.5 * (e["phi_minus"].value + e["phi_plus"].value)
+                ebar = 0.5 * (e["eps_minus"].value + e["eps_plus"].value)
+                guess = (e["phi_plus"].value - e["phi_minus"].value, e["eps_plus"].value - e["eps_minus"].value,
+                         e["theta"].value)
+                J, K, th = self._line_conditions(name, pbar, ebar, guess)
+                plus, minus = (self.sv, self.sl) if name == "front" else (self.sl, self.sv)
+                st = self.static_limits[name] if v != 0.0 else None
+                for key, value in (("phi_minus", pbar - 0.5 * J), ("phi_plus", pbar + 0.5 * J),
+                                   ("eps_minus", ebar - 0.5 * K), ("eps_plus", ebar + 0.5 * K),
+                                   ("theta", th), ("theta_s", math.pi + J),
+                                   ("upsilon_minus", float(minus.stress(ebar - 0.5 * K))),
+                                   ("upsilon_plus", float(plus.stress(ebar + 0.5 * K)))):
+                    e[key] = LineEstimate(value, e[key].error)
+                if st is not None:
+                    e["delta_theta"] = LineEstimate(th - st["theta"], e["delta_theta"].error)
+                    e["delta_theta_s"] = LineEstimate(math.pi + J - st["theta_s"], e["delta_theta_s"].error)
+                else:
+                    self.static_limits[name] = {"theta": th, "theta_s": math.pi + J}
+                    e["delta_theta"] = LineEstimate(0.0, e["delta_theta"].error)
+                    e["delta_theta_s"] = LineEstimate(0.0, e["delta_theta_s"].error)
         self.last = (v, levels)
         return lines["front"], lines["rear"], levels
 
@@ -710,16 +1129,16 @@ def solve_points(solver: IsolatedLineSolver, velocities, progress=None):
                         "tip_height_front": fields["h_f"], "tip_height_rear": fields["h_r"],
                         "tail_front": front["tail"].value, "tail_rear": rear["tail"].value,
                     }
-                    for name, est, ups in (("front", front, (solver.u_sl, solver.u_sv)),
-                                           ("rear", rear, (solver.u_sv, solver.u_sl))):
+                    for name, est in (("front", front), ("rear", rear)):
                         line = LineResult(
                             theta=est["theta"].value, delta_theta=est["delta_theta"].value,
                             delta_theta_error=est["delta_theta"].error + 1e-13,
-                            theta_s=est["theta_s"].value, delta_theta_s=0.0,
+                            theta_s=est["theta_s"].value, delta_theta_s=est["delta_theta_s"].value,
                             theta_s_error=est["theta_s"].error + 1e-13,
                             rotation=est["rotation"].value, delta_rotation=est["delta_rotation"].value,
                             phi_minus=est["phi_minus"].value, phi_plus=est["phi_plus"].value,
-                            upsilon_minus=ups[0], upsilon_plus=ups[1],
+                            eps_minus=est["eps_minus"].value, eps_plus=est["eps_plus"].value,
+                            upsilon_minus=est["upsilon_minus"].value, upsilon_plus=est["upsilon_plus"].value,
                             delta_theta_p=est["delta_theta_p"].value,
                             delta_theta_p_error=est["delta_theta_p"].error + 1e-13,
                         )

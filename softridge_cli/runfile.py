@@ -25,6 +25,7 @@ import numpy as np
 
 from . import __version__
 from .linear import EPS_UNDEFINED
+from .nonlinear import EPS_UNDEFINED_CONSTANT
 from .results import DIAGNOSTICS, LineResult, Status
 from .sweep import SceneRun
 
@@ -130,6 +131,8 @@ def _write_scene(root: h5py.File, run: SceneRun) -> None:
             ds = _data(lg, name, np.asarray(values, dtype=float), [v], units, meaning)
             if name in ("eps_minus", "eps_plus") and scene.method == "linear":
                 ds.attrs["undefined"] = EPS_UNDEFINED
+            elif name in ("eps_minus", "eps_plus") and not scene.has_shuttleworth:
+                ds.attrs["undefined"] = EPS_UNDEFINED_CONSTANT
             if name == "theta_s_error" and scene.method == "linear":
                 ds.attrs["note"] = "closed form in the linear theory: exact up to rounding"
     if any(p.diagnostics for p in run.points):

@@ -429,10 +429,6 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
     sl = SurfaceEnergy(*(c * scale for c in surf["SL"]))
     method = t["solver"]["method"]
     if method == "nonlinear":
-        for key, energy in (("surface.SV", sv), ("surface.SL", sl)):
-            if energy.has_shuttleworth:
-                raise _fail(where, key, "the nonlinear solver of this version has constant tensions only "
-                            "(no Shuttleworth effect); allowed with solver.method = \"nonlinear\": [g0, 0, 0]")
         if math.isfinite(t["substrate"]["thickness"]):
             raise _fail(where, "substrate.thickness", 'finite layers are not available in the nonlinear solver '
                         'yet; allowed with solver.method = "nonlinear": "inf"')

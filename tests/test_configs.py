@@ -16,7 +16,7 @@ from softridge_cli.scene import load_scenes
 CONFIGS = sorted((Path(__file__).resolve().parents[1] / "configs").glob("**/*.toml"))
 SMOKE = ["--set", "velocity.units=\"v*\"", "--set", "velocity.values=[-0.001, 0.0, 0.001, 0.01]"]
 PROFILES = ["--set", "velocity.profiles=[0.0, 0.01]", "--set", "output.profile_points=16"]
-NO_CONTACT_LINE = {"asymmetric-printed"}  # Young angle 0 (MODEL.md section 8)
+NO_CONTACT_LINE = {"asymmetric-printed", "asymmetric-printed-nonlinear"}  # Young angle 0 (MODEL.md section 8)
 
 
 def softridge(*args, cwd):
@@ -48,7 +48,7 @@ def test_smoke_sweep(config, tmp_path):
         np.testing.assert_array_equal(s.velocity, [-0.001, 0.0, 0.001, 0.01])
         if s.name in NO_CONTACT_LINE:
             assert np.all(s.status == int(Status.NO_SOLUTION))
-            assert all("no contact line" in m for m in s.message)
+            assert all("no contact line" in m or "Young's angle is 0" in m for m in s.message), s.message
             continue
         assert np.all(s.status == 0), s.message
         for line in ("front", "rear"):

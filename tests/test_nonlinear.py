@@ -202,9 +202,9 @@ def test_solve_points_orders_and_signs():
     assert b.rear.delta_theta == pytest.approx(a.front.delta_theta, rel=1e-6)
 
 
-def test_problem_refuses_the_shuttleworth_effect_and_bad_domains():
-    with pytest.raises(ValueError, match="Shuttleworth"):
-        NonlinearProblem(0.5, SurfaceEnergy(5, 5, 10), SurfaceEnergy(5, 5, 10), 10.0, 40.0, 256)
+def test_constant_tension_solver_refuses_the_shuttleworth_effect_and_bad_domains():
+    with pytest.raises(ValueError, match="ShuttleworthSolver"):
+        NonlinearSolver(NonlinearProblem(0.5, SurfaceEnergy(5, 5, 10), SurfaceEnergy(5, 5, 10), 10.0, 40.0, 256))
     with pytest.raises(ValueError, match="2R < L"):
         NonlinearProblem(0.5, SurfaceEnergy(1.0), SurfaceEnergy(1.0), 10.0, 15.0, 256)
 
