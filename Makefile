@@ -5,7 +5,7 @@ PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
-SCENE  ?= configs/seed-linear-check.toml
+SCENE  ?= configs/seed-asymmetric-working-nonlinear.toml
 RUN    := runs/$(basename $(notdir $(SCENE))).h5
 
 .PHONY: all sweep test smoke bench venv clean

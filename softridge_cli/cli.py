@@ -127,15 +127,19 @@ def sweep(scene_file: str, output: str | None, overrides: tuple[str, ...], quiet
 
 
 def _summary(run) -> str:
-    head = f"{'v/v*':>11} {'dtheta_adv':>12} {'dtheta_rec':>12} {'theta_S':>9}  status"
-    rows = [f"scene {run.scene.name}  ({run.scene.method}, {run.wall_time:.2f} s)", head]
+    head = (f"{'v/v*':>11} {'dtheta_adv':>12} {'dtheta_rec':>12} {'err_adv':>8} {'thetaS_adv':>10}"
+            f" {'thetaS_rec':>10}  status")
+    rows = [f"scene {run.scene.name}  ({run.scene.method}, {run.wall_time:.2f} s; angles in rad, theta_S in deg)",
+            head]
     for p in run.points:
         adv, rec = (p.front, p.rear) if p.velocity >= 0 else (p.rear, p.front)
         if p.success:
             rows.append(f"{p.velocity:>11.4g} {adv.delta_theta:>12.5e} {rec.delta_theta:>12.5e} "
-                        f"{math.degrees(p.front.theta_s):>8.4f}°  ok")
+                        f"{adv.delta_theta_error:>8.1e} {math.degrees(adv.theta_s):>10.4f} "
+                        f"{math.degrees(rec.theta_s):>10.4f}  ok")
         else:
-            rows.append(f"{p.velocity:>11.4g} {'-':>12} {'-':>12} {'-':>9}  {p.status.name.lower()}: {p.message}")
+            rows.append(f"{p.velocity:>11.4g} {'-':>12} {'-':>12} {'-':>8} {'-':>10} {'-':>10}  "
+                        f"{p.status.name.lower()}: {p.message}")
     return "\n".join(rows)
 
 

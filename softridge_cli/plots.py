@@ -74,10 +74,13 @@ def plot_delta_theta(plt, s: SceneData, path: Path) -> Path:
 
 
 def plot_theta_s(plt, s: SceneData, path: Path) -> Path:
-    """Solid opening angle at the tip against speed."""
-    fig, ax = plt.subplots(figsize=(5.6, 4.2))
+    """Solid opening angle at the tip against speed, and |Δθ_S| log–log where it varies."""
     v, adv, rec = _split(s, "theta_s")
+    _, dadv, drec = _split(s, "delta_theta_s")
     pos = v > 0
+    varies = pos.any() and np.nanmax(np.abs(np.concatenate([dadv[pos], drec[pos]]))) > 1e-9
+    fig, axes = plt.subplots(1, 2 if varies else 1, figsize=(10.4 if varies else 5.6, 4.2), squeeze=False)
+    ax = axes[0, 0]
     if pos.any():
         ax.semilogx(v[pos], np.degrees(adv[pos]), "o-", ms=3.5, color=_ADV, label="advancing")
         ax.semilogx(v[pos], np.degrees(rec[pos]), "s--", ms=3.0, color=_REC, mfc="none", label="receding")
@@ -87,6 +90,18 @@ def plot_theta_s(plt, s: SceneData, path: Path) -> Path:
     ax.set_title(_title(s), fontsize=9)
     ax.legend()
     _failed_note(ax, s)
+    if varies:
+        ax = axes[0, 1]
+        ax.loglog(v[pos], np.abs(dadv[pos]), "o-", ms=3.5, color=_ADV, label=r"advancing, $-\Delta\theta_S$"
+                  if np.nanmean(dadv[pos]) < 0 else r"advancing, $\Delta\theta_S$")
+        ax.loglog(v[pos], np.abs(drec[pos]), "s--", ms=3.0, color=_REC, mfc="none",
+                  label=r"receding, $\Delta\theta_S$" if np.nanmean(drec[pos]) > 0 else r"receding, $-\Delta\theta_S$")
+        ref = v[pos] ** s.attrs["n"]
+        k = np.nanargmin(v[pos])
+        ax.loglog(v[pos], ref * abs(dadv[pos][k]) / ref[k], ":", color=_LAW, label=r"$\propto v^n$")
+        ax.set_xlabel(r"contact-line speed $|v|/v^*$")
+        ax.set_ylabel(r"$|\Delta\theta_S|$ (rad)")
+        ax.legend(loc="upper left")
     return _save(plt, fig, path)
 
 

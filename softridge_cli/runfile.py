@@ -119,8 +119,11 @@ def _write_scene(root: h5py.File, run: SceneRun) -> None:
     _data(g, "wall_time", [p.wall_time for p in run.points], [v], "s", "wall time per speed")
     _data(g, "nfev", np.array([p.nfev for p in run.points], dtype=np.int64), [v], "1",
           "integrand or residual evaluations")
-    _data(g, "delta_theta_asymptote", [p.delta_theta_asymptote for p in run.points], [v], "rad",
-          "small-speed power law of the front line's delta_theta (MODEL.md section 7)")
+    law = _data(g, "delta_theta_asymptote", [p.delta_theta_asymptote for p in run.points], [v], "rad",
+                "small-speed power law of the front line's delta_theta (MODEL.md section 7)")
+    if scene.method == "nonlinear":
+        law.attrs["note"] = ("the linear theory's law with Upsilon = mean zero-strain stress and theta = "
+                             "the static angle of the largest drop: a reference, not a limit of this solver")
     for line in ("front", "rear"):
         lg = g.create_group(line)
         lg["velocity"] = v  # the same dimension scale, so the group opens labelled on its own

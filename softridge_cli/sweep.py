@@ -103,6 +103,12 @@ def _run_nonlinear(scene: Scene, progress, started: float, t0: float) -> SceneRu
     ladder = auto_ladder(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, v_max)
     solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft)
     points = solve_points(solver, [float(v) for v in scene.velocities], progress)
+    if solver.static:   # reference law: the linear theory's small-speed asymptote at Υ(0) and θ(0)
+        upsilon = 0.5 * (scene.upsilon_sv0 + scene.upsilon_sl0)
+        theta0 = 0.5 * (solver.static[-1].theta_f + solver.static[-1].theta_r)
+        law = LinearTheory(LinearProblem(scene.n, upsilon, theta0))
+        for p in points:
+            p.delta_theta_asymptote = law.delta_theta_asymptote(p.velocity)
     profiles = []
     for v in scene.profile_velocities:
         if not solver.static:

@@ -1,0 +1,141 @@
+"""The Shuttleworth effect in the nonlinear solver: coupled strain, strain jumps, the chemical-potential
+condition, and the seed paper's statements (MODEL.md section 8)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from softridge_cli.nonlinear import (IsolatedLineSolver, Ladder, NonlinearProblem, ShuttleworthSolver,
+                                     auto_ladder, solve_points)
+from softridge_cli.results import Status
+from softridge_cli.surfaces import SurfaceEnergy
+
+SYMMETRIC = (SurfaceEnergy(5.0, 5.0, 10.0), SurfaceEnergy(5.0, 5.0, 10.0))
+WORKING = (SurfaceEnergy(5.5, 5.5, 10.0), SurfaceEnergy(5.0, 4.5, 10.0))
+PRINTED = (SurfaceEnergy(5.5, 5.5, 10.0), SurfaceEnergy(4.5, 4.5, 10.0))
+
+
+def line_conditions(line, sv, sl, pm, pp, em, ep, theta):
+    """Neumann (x, y) and chemical-potential residuals of one line, written out here."""
+    plus, minus = (sv, sl) if line == "front" else (sl, sv)
+    t_lv = (-math.cos(theta), math.sin(theta)) if line == "front" else (math.cos(theta), math.sin(theta))
+    a, b = float(plus.stress(ep)), float(minus.stress(em))
+    mu = lambda s, e: (1 + e) ** 2 * (s.g1 + s.g2 * e)  # noqa: E731
+    return np.array([a * math.cos(pp) - b * math.cos(pm) + t_lv[0],
+                     a * math.sin(pp) - b * math.sin(pm) + t_lv[1],
+                     mu(plus, ep) - mu(minus, em)])
+
+
+@pytest.fixture(scope="module")
+def working_points():
+    sv, sl = WORKING
+    s = IsolatedLineSolver(0.5, sv, sl, auto_ladder(0.5, 11.0, 9.5, 1000.0))
+    return solve_points(s, [0.0, 1e-4, 1e-3, 1.0, 100.0, 1000.0])
+
+
+@pytest.mark.parametrize("v", [0.0, 2.0])
+def test_jacobian_matches_finite_differences(v):
+    sv, sl = WORKING
+    N = 512
+    s = ShuttleworthSolver(NonlinearProblem(0.5, sv, sl, 40.0, 160.0, N, "numpy"))
+    s.set_velocity(v)
+    rng = np.random.default_rng(3)
+    u = s.initial_state()
+    u[:N] = 0.03 * np.sin(2 * np.pi * s.x / s.L)
+    u[N:2 * N] = 0.02 * np.cos(2 * np.pi * s.x / s.L) + 1e-3 * rng.standard_normal(N)
+    u[2 * N + 2:2 * N + 4] = (0.05, -0.04)
+    du = rng.standard_normal(u.size)
+    h = 1e-6
+    fd = (s.residual(u + h * du) - s.residual(u - h * du)) / (2 * h)
+    an = s.jvp(u, du)
+    assert np.abs(fd - an).max() <= 1e-8 * np.abs(an).max()
+
+
+def test_raw_solve_satisfies_the_line_conditions_and_both_backends_agree():
+    sv, sl = WORKING
+    results = []
+    for fft in ("pyfftw", "numpy"):
+        s = ShuttleworthSolver(NonlinearProblem(0.5, sv, sl, 60.0, 240.0, 4800, fft))
+        r0 = s.solve(0.0)
+        r = s.solve(3.0, r0.state)
+        assert r0.success and r.success, r.message
+        for res in (r0, r):
+            front = line_conditions("front", sv, sl, *res.phi_f, *res.eps_f, res.theta_f)
+            rear = line_conditions("rear", sv, sl, *res.phi_r, *res.eps_r, res.theta_r)
+            assert np.abs(front).max() <= 1e-10 and np.abs(rear).max() <= 1e-10
+        results.append(r)
+    a, b = results
+    assert a.theta_f == pytest.approx(b.theta_f, abs=1e-11)
+    assert a.eps_r[1] == pytest.approx(b.eps_r[1], abs=1e-11)
+
+
+def test_stored_isolated_line_results_satisfy_the_line_conditions(working_points):
+    sv, sl = WORKING
+    for p in working_points:
+        assert p.success, p.message
+        for name, line in (("front", p.front), ("rear", p.rear)):
+            res = line_conditions(name, sv, sl, line.phi_minus, line.phi_plus, line.eps_minus, line.eps_plus,
+                                  line.theta)
+            assert np.abs(res).max() <= 1e-10
+            assert line.theta_s == pytest.approx(math.pi - (line.phi_minus - line.phi_plus), abs=1e-14)
+            assert line.upsilon_plus == pytest.approx(float((sv if name == "front" else sl).stress(line.eps_plus)))
+
+
+def test_working_asymmetric_scene_statements_of_the_seed(working_points):
+    """Strain jump ≈ 0.05 at the line; advancing ≠ receding; θ_S varies like vⁿ at small v and saturates."""
+    static, v4, v3, v1, v100, v1000 = working_points
+    jump = static.front.eps_plus - static.front.eps_minus
+    assert abs(jump) == pytest.approx(0.05, abs=0.005)
+    assert static.front.theta == pytest.approx(math.radians(60.0), abs=2e-3)   # Young's angle, 60 deg
+    for p in (v1, v100):
+        gap = abs(p.front.delta_theta) - abs(p.rear.delta_theta)
+        assert gap > 10 * (p.front.delta_theta_error + p.rear.delta_theta_error)
+        assert p.front.delta_theta > 0 > p.rear.delta_theta
+    slope = math.log(v3.front.delta_theta_s / v4.front.delta_theta_s) / math.log(10.0)
+    assert slope == pytest.approx(0.5, abs=0.02)   # Δθ_S ∝ vⁿ, n = 0.5
+    assert v1000.front.delta_theta_s / v100.front.delta_theta_s < 1.3   # saturating
+    assert v1000.front.delta_theta / v100.front.delta_theta < 1.25
+    # advancing and receding solid angles move in opposite directions
+    assert v1.front.delta_theta_s < 0 < v1.rear.delta_theta_s
+
+
+def test_symmetric_shuttleworth_is_the_linear_check():
+    """Equal strain laws on both sides: the strain is continuous at the line and small, and Δθ is
+    that of constant tensions Υ = Υ(0) = 10γ (MODEL.md section 8)."""
+    v = 1.0
+    sv, sl = SYMMETRIC
+    sym = solve_points(IsolatedLineSolver(0.5, sv, sl, auto_ladder(0.5, 10.0, 10.0, v)), [v])[0]
+    const = solve_points(IsolatedLineSolver(0.5, SurfaceEnergy(10.0), SurfaceEnergy(10.0),
+                                            auto_ladder(0.5, 10.0, 10.0, v)), [v])[0]
+    assert sym.success and const.success
+    for line in (sym.front, sym.rear):
+        assert abs(line.eps_plus - line.eps_minus) < 1e-10
+        assert abs(line.eps_plus) < 1e-2
+    assert sym.front.delta_theta == pytest.approx(const.front.delta_theta, rel=5e-3)
+
+
+def test_printed_asymmetric_scene_has_no_travelling_wave():
+    sv, sl = PRINTED
+    points = solve_points(IsolatedLineSolver(0.5, sv, sl, Ladder(110.0, 0.5, levels=2)), [0.0, 1.0, -1.0])
+    assert all(p.status == Status.NO_SOLUTION for p in points)
+    assert all("Young's angle is 0" in p.message and "receding" in p.message for p in points)
+    assert all(math.isnan(p.front.theta) for p in points)
+
+
+def test_error_estimate_is_honest_against_a_finer_solve():
+    sv, sl = WORKING
+    v = 1.0
+    base = auto_ladder(0.5, 11.0, 9.5, v)
+    fine = Ladder(2 * base.half_width, 0.5 * base.spacing, levels=4)
+    a = solve_points(IsolatedLineSolver(0.5, sv, sl, base), [v])[0]
+    b = solve_points(IsolatedLineSolver(0.5, sv, sl, fine), [v])[0]
+    for la, lb in ((a.front, b.front), (a.rear, b.rear)):
+        for key in ("delta_theta", "theta_s"):
+            actual = abs(getattr(la, key) - getattr(lb, key))
+            est, est_fine = getattr(la, f"{key}_error"), getattr(lb, f"{key}_error")
+            assert actual <= 3 * est + est_fine, (key, actual, est)
+            assert est <= 100 * max(actual, 1e-9)
+    assert a.front.delta_theta_error <= 3e-4 * abs(a.front.delta_theta)
