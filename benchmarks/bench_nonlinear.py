@@ -13,7 +13,11 @@ from softridge_cli import fftplans
 from softridge_cli.nonlinear import IsolatedLineSolver, auto_ladder
 from softridge_cli.surfaces import SurfaceEnergy
 
-SCENES = {"linear-check (U = 10)": 10.0, "large-deformation (U = 1)": 1.0}
+SCENES = {
+    "linear-check (U = 10)": (SurfaceEnergy(10.0), SurfaceEnergy(10.0)),
+    "large-deformation (U = 1)": (SurfaceEnergy(1.0), SurfaceEnergy(1.0)),
+    "asymmetric-working": (SurfaceEnergy(5.5, 5.5, 10.0), SurfaceEnergy(5.0, 4.5, 10.0)),
+}
 
 
 class FFTClock:
@@ -43,9 +47,10 @@ class FFTClock:
         fftplans.RealFFT.forward, fftplans.RealFFT.backward = self._fwd, self._bwd
 
 
-def run(U: float, v: float, backend: str, repeat: int = 3):
-    ladder = auto_ladder(0.5, U, U, v)
-    solver = IsolatedLineSolver(0.5, SurfaceEnergy(U), SurfaceEnergy(U), ladder, backend)
+def run(surfaces, v: float, backend: str, repeat: int = 3):
+    sv, sl = surfaces
+    ladder = auto_ladder(0.5, float(sv.stress(0.0)), float(sl.stress(0.0)), v)
+    solver = IsolatedLineSolver(0.5, sv, sl, ladder, backend)
     solver.prepare()
     static = [s.state for s in solver.static]
     times, ffts = [], []
@@ -64,14 +69,14 @@ def run(U: float, v: float, backend: str, repeat: int = 3):
 
 
 def main() -> None:
-    print("nonlinear solver, one speed point from the static state (default ladder), median of 3")
+    print("nonlinear solver, one speed point from the static state (default ladder for that speed), median of 3")
     print(f"{'scene':>26} {'v/v*':>6} {'fft':>7} {'s/point':>8} {'FFT share':>9} {'Newton':>6} {'GMRES':>6}"
           f" {'est. rel. err':>13}  grid sizes")
-    for name, U in SCENES.items():
+    for name, surfaces in SCENES.items():
         for v in (1.0, 100.0):
             res = {}
             for backend in ("pyfftw", "numpy"):
-                t, tf, nit, gm, rel, sizes = run(U, v, backend)
+                t, tf, nit, gm, rel, sizes = run(surfaces, v, backend)
                 res[backend] = t
                 print(f"{name:>26} {v:>6g} {backend:>7} {t:>8.3f} {tf / t:>9.0%} {nit:>6d} {gm:>6d} {rel:>13.1e}  {sizes}")
             print(f"{'':>26} {'':>6} numpy/pyfftw time ratio {res['numpy'] / res['pyfftw']:.2f}")

@@ -902,17 +902,31 @@ class IsolatedLineSolver:
             z = z - np.linalg.solve(jac, f)
         return float(z[0]), float(z[1]), float(z[2])
 
-    def _tip_amplitudes(self, phis, epss, ups, jump_phi, jump_eps):
+    def _side_weights(self, v: float) -> tuple[float, float]:
+        """Shares (left, right) of the tip's two cusps in the rotation tail. The viscous part of the
+        jump's stress, −2vⁿ(−iq)ⁿ/|q| = A (iq)^{n−1} + B (−iq)^{n−1}, is A = 1/sin(nπ) times |x|^{−n} on
+        the side the line moves into and B = cot(nπ) times |x|^{−n} behind it: shares 1/(1 + cos nπ)
+        and cos nπ/(1 + cos nπ)."""
+        n = self.n
+        if getattr(self, "_model", "weighted") == "mean" or n < 0.15:
+            return 0.5, 0.5   # (the weights diverge as n → 0, where the tail vanishes)
+        c = math.cos(math.pi * n)
+        lead, trail = 1.0 / (1.0 + c), c / (1.0 + c)
+        return (trail, lead) if v >= 0 else (lead, trail)
+
+    def _tip_amplitudes(self, v, phis, epss, ups, jump_phi, jump_eps):
         """Cusp amplitudes and effective tensions of φ and ε at a tip, from the tip's local balance
         Υcos²φ φ' + Υ_ε sinφ cosφ ε' = J σ_S, −Υ sinφ cosφ φ' + Υ_ε cos²φ ε' = K σ_S:
-        φ' ∝ (J − K tanφ)/Υ and ε' ∝ (K + J tanφ)/Υ_ε (constant tensions: φ' ∝ J/(Υ cos²φ))."""
+        φ' ∝ (J − K tanφ)/Υ and ε' ∝ (K + J tanφ)/Υ_ε (constant tensions: φ' ∝ J/(Υ cos²φ)),
+        each side weighted by its share of the jump's singular stress."""
         (pm, pp), (um, up) = phis, ups
+        wm, wp = self._side_weights(v)
         if not self.shuttleworth:
-            a_phi = 0.5 * (jump_phi / (um * math.cos(pm) ** 2) + jump_phi / (up * math.cos(pp) ** 2))
+            a_phi = wm * jump_phi / (um * math.cos(pm) ** 2) + wp * jump_phi / (up * math.cos(pp) ** 2)
             return a_phi, 0.5 * (um * math.cos(pm) ** 2 + up * math.cos(pp) ** 2), 0.0, 1.0
         (em, ep), (dm, dp) = epss
-        a_phi = 0.5 * ((jump_phi - jump_eps * math.tan(pm)) / um + (jump_phi - jump_eps * math.tan(pp)) / up)
-        a_eps = 0.5 * ((jump_eps + jump_phi * math.tan(pm)) / dm + (jump_eps + jump_phi * math.tan(pp)) / dp)
+        a_phi = wm * (jump_phi - jump_eps * math.tan(pm)) / um + wp * (jump_phi - jump_eps * math.tan(pp)) / up
+        a_eps = wm * (jump_eps + jump_phi * math.tan(pm)) / dm + wp * (jump_eps + jump_phi * math.tan(pp)) / dp
         return a_phi, 0.5 * (um + up), a_eps, 0.5 * (dm + dp)
 
     def _level(self, k: int, v: float) -> LevelSolve | NonlinearResult:
@@ -921,6 +935,13 @@ class IsolatedLineSolver:
         if not res.success:
             return res
         self._states[k] = res.state
+        return self._post(k, v, res, "weighted")
+
+    def _post(self, k: int, v: float, res: NonlinearResult, model: str) -> LevelSolve:
+        """Tail-corrected line quantities of one raw solve; `model` is "weighted" (each cusp by its
+        share of the jump's singular stress) or "mean" (the two sides alike), for the model spread."""
+        self._model = model
+        solver = self.solvers[k]
         qn = solver.q[-1]
         st = self.static[k]
         sv, sl = self.sv, self.sl
@@ -936,8 +957,8 @@ class IsolatedLineSolver:
             de_f = de_r = (1.0, 1.0)
         jf, jr = res.phi_f[1] - res.phi_f[0], res.phi_r[1] - res.phi_r[0]
         kf, kr = res.eps_f[1] - res.eps_f[0], res.eps_r[1] - res.eps_r[0]
-        af, uf, bf, wf = self._tip_amplitudes(res.phi_f, (res.eps_f, de_f), ups_f, jf, kf)
-        ar, ur, br, wr = self._tip_amplitudes(res.phi_r, (res.eps_r, de_r), ups_r, jr, kr)
+        af, uf, bf, wf = self._tip_amplitudes(v, res.phi_f, (res.eps_f, de_f), ups_f, jf, kf)
+        ar, ur, br, wr = self._tip_amplitudes(v, res.phi_r, (res.eps_r, de_r), ups_r, jr, kr)
         t_f = self._tail(v, af, uf, qn)
         t_r = self._tail(-v, ar, ur, qn)
         # strain: the mean of ε± shifts like φ's (front −t, rear +t); nothing to shift without coupling
@@ -995,14 +1016,8 @@ class IsolatedLineSolver:
             self._states = [s.state for s in self.static]
         return None
 
-    def solve(self, v: float):
-        """(front, rear) dicts of LineEstimate per quantity, the level solves, or a failed NonlinearResult."""
-        levels = []
-        for k in range(len(self.solvers)):
-            out = self._level(k, v)
-            if isinstance(out, NonlinearResult):
-                return out
-            levels.append(out)
+    def _extrapolate(self, levels) -> dict:
+        """R → ∞ fit over the ladder's drops, then the resolution correction from the refined solve."""
         nR = self.ladder.levels
         p = 1.0 - self.n
         lines = {}
@@ -1012,11 +1027,32 @@ class IsolatedLineSolver:
                 series = [getattr(levels[k], line)[key] for k in range(nR)]
                 ext = extrapolate_in_r([g[0] for g in self.grids[:nR]], series, self.n)
                 if self.ladder.refine:
+                    # Q(Δ) = Q* + A Δ^p: from the base spacing Q* − Q(Δ) = δ/(1 − 2^{−p}), δ = Q(Δ/2) − Q(Δ);
+                    # the error counts the step from the finest solve, |Q* − Q(Δ/2)|
                     delta = getattr(levels[-1], line)[key] - series[0]
-                    corr = delta * 2.0**-p / (1.0 - 2.0**-p)
-                    ext = LineEstimate(ext.value + corr, ext.error + abs(corr))
+                    corr = delta / (1.0 - 2.0**-p)
+                    ext = LineEstimate(ext.value + corr, ext.error + abs(corr - delta))
                 est[key] = ext
             lines[line] = est
+        return lines
+
+    def solve(self, v: float):
+        """(front, rear) dicts of LineEstimate per quantity, the level solves, or a failed NonlinearResult."""
+        levels = []
+        for k in range(len(self.solvers)):
+            out = self._level(k, v)
+            if isinstance(out, NonlinearResult):
+                return out
+            levels.append(out)
+        lines = self._extrapolate(levels)
+        # the spread between the two tail models bounds what the tail correction cannot know
+        alt = self._extrapolate([self._post(k, v, lv.result, "mean") for k, lv in enumerate(levels)])
+        self._model = "weighted"
+        for line in ("front", "rear"):
+            for key, est in lines[line].items():
+                spread = abs(est.value - alt[line][key].value)
+                if math.isfinite(spread):
+                    lines[line][key] = LineEstimate(est.value, est.error + spread)
         if self.shuttleworth:
             # extrapolation is linear, the line conditions are not: re-impose them on the limits
             for name, sgn in (("front", -1.0), ("rear", 1.0)):

@@ -55,7 +55,7 @@ def test_smoke_sweep(config, tmp_path):
             for key in ("theta", "delta_theta", "theta_s", "rotation", "phi_minus", "phi_plus"):
                 assert np.all(np.isfinite(s.__dict__[line][key])), (line, key)
             # error estimates: quadrature (linear) or extrapolation (nonlinear, MODEL.md section 7)
-            bound = 1e-9 if s.attrs["method"] == "linear" else 1e-2
+            bound = 1e-9 if s.attrs["method"] == "linear" else 5e-2  # accuracy: tests/test_nonlinear.py
             assert np.all(s.__dict__[line]["delta_theta_error"] <= bound * np.abs(s.front["delta_theta"]) + 1e-12)
         v = s.velocity
         assert np.all(s.front["delta_theta"][v > 0] > 0) and np.all(s.front["delta_theta"][v < 0] < 0)
