@@ -780,7 +780,7 @@ class Ladder:
     spacing: float             # grid spacing Δ on every level
     levels: int = 4            # drops R₀, 2R₀, 4R₀, 8R₀
     period_ratio: float = 4.0  # L / R
-    refine: bool = True        # one more solve at R₀ with Δ/2, for the resolution error
+    refine: int = 2            # solves at R₀ with Δ/2, Δ/4, … for the resolution error and its order
 
     def points(self, half_width: float, spacing: float) -> int:
         """Even grid size for a drop of half-width R at spacing Δ."""
@@ -810,6 +810,29 @@ class LineEstimate:
 
     value: float
     error: float
+
+
+def resolution_correction(values, expected_order: float) -> tuple[float, float]:
+    """Correction Q* − Q(Δ) and its error from Q(Δ), Q(Δ/2)[, Q(Δ/4)].
+
+    With three spacings the order is measured, p = log₂(δ₁/δ₂), and used if the differences shrink
+    monotonically (clipped to [0.25, 3]); with two, the expected order is assumed. The error is the
+    step from the finest solve to the extrapolated value, or the last difference if not monotone.
+    """
+    q = [float(x) for x in values]
+    if len(q) < 2:
+        return 0.0, 0.0
+    d = np.diff(q)
+    if len(q) == 2:
+        p = expected_order
+        step = d[-1] / (2.0**p - 1.0)
+        return q[-1] + step - q[0], abs(step) + 0.0
+    d1, d2 = d[-2], d[-1]
+    if d1 != 0.0 and d2 != 0.0 and np.sign(d1) == np.sign(d2) and abs(d2) < abs(d1):
+        p = min(max(math.log2(d1 / d2), 0.25), 3.0)
+        step = d2 / (2.0**p - 1.0)
+        return q[-1] + step - q[0], abs(step)
+    return q[-1] - q[0], max(abs(d1), abs(d2))
 
 
 def far_field_exponents(n: float) -> tuple[float, ...]:
@@ -854,8 +877,8 @@ class IsolatedLineSolver:
         self.n, self.sv, self.sl, self.ladder = n, sv, sl, ladder
         self.u_sv, self.u_sl = float(sv.stress(0.0)), float(sl.stress(0.0))
         grids = [(ladder.half_width * 2**k, ladder.spacing) for k in range(ladder.levels)]
-        if ladder.refine:
-            grids.append((ladder.half_width, 0.5 * ladder.spacing))
+        for j in range(1, int(ladder.refine) + 1):
+            grids.append((ladder.half_width, ladder.spacing / 2**j))
         self.grids = grids
         self.shuttleworth = sv.has_shuttleworth or sl.has_shuttleworth
         cls = ShuttleworthSolver if self.shuttleworth else NonlinearSolver
@@ -1027,11 +1050,9 @@ class IsolatedLineSolver:
                 series = [getattr(levels[k], line)[key] for k in range(nR)]
                 ext = extrapolate_in_r([g[0] for g in self.grids[:nR]], series, self.n)
                 if self.ladder.refine:
-                    # Q(Δ) = Q* + A Δ^p: from the base spacing Q* − Q(Δ) = δ/(1 − 2^{−p}), δ = Q(Δ/2) − Q(Δ);
-                    # the error counts the step from the finest solve, |Q* − Q(Δ/2)|
-                    delta = getattr(levels[-1], line)[key] - series[0]
-                    corr = delta / (1.0 - 2.0**-p)
-                    ext = LineEstimate(ext.value + corr, ext.error + abs(corr - delta))
+                    fine = [series[0]] + [getattr(levels[k], line)[key] for k in range(nR, len(levels))]
+                    corr, err = resolution_correction(fine, 1.0 - self.n)
+                    ext = LineEstimate(ext.value + corr, ext.error + err)
                 est[key] = ext
             lines[line] = est
         return lines
