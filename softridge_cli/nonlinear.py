@@ -956,9 +956,24 @@ class IsolatedLineSolver:
         solver = self.solvers[k]
         res = solver.solve(v, self._states[k])
         if not res.success:
+            self._explain(res)
             return res
         self._states[k] = res.state
         return self._post(k, v, res, "weighted")
+
+    def _explain(self, res: NonlinearResult) -> None:
+        """A Shuttleworth solve that did not converge because the strained tensions close no Neumann
+        triangle is a point without solution (MODEL.md section 9): say so."""
+        if not (self.shuttleworth and res.status == Status.NOT_CONVERGED):
+            return
+        for name, (em, ep), (minus, plus) in (("front", res.eps_f, (self.sl, self.sv)),
+                                              ("rear", res.eps_r, (self.sv, self.sl))):
+            a, b = float(minus.stress(em)), float(plus.stress(ep))
+            if math.isfinite(a + b) and not neumann_triangle_closes(a, b, 1.0):
+                res.status = Status.NO_SOLUTION
+                res.message = (f"no Neumann triangle at the {name} line with the strained tensions "
+                               f"Upsilon = {a:.4g}, {b:.4g} gamma ({res.message})")
+                return
 
     def _post(self, k: int, v: float, res: NonlinearResult, model: str) -> LevelSolve:
         """Tail-corrected line quantities of one raw solve; `model` is "weighted" (each cusp by its
@@ -1030,6 +1045,7 @@ class IsolatedLineSolver:
         for k, solver in enumerate(self.solvers):
             res = solver.solve(0.0)
             if not res.success:
+                self._explain(res)
                 return res
             self.static.append(res)
             self._states[k] = res.state

@@ -139,3 +139,12 @@ def test_error_estimate_is_honest_against_a_finer_solve():
             assert actual <= 3 * est + est_fine, (key, actual, est)
             assert est <= 100 * max(actual, 1e-9)
     assert a.front.delta_theta_error <= 3e-3 * abs(a.front.delta_theta)  # see docs/accuracy.md
+
+
+def test_no_neumann_triangle_at_the_strained_tensions_is_reported():
+    """Υ(0) = 0.4γ on both sides with a weak Shuttleworth effect: no triangle closes, and the
+    reason is given per point instead of a bare convergence failure (MODEL.md section 9)."""
+    weak = SurfaceEnergy(0.3, 0.1, 0.2)
+    points = solve_points(IsolatedLineSolver(0.5, weak, weak, Ladder(10.0, 0.1, levels=2, refine=0)), [0.0, 1.0])
+    assert all(p.status == Status.NO_SOLUTION for p in points)
+    assert all("no Neumann triangle" in p.message and "strained" in p.message for p in points)
