@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.installed
 SCENE  ?= configs/seed-asymmetric-working-nonlinear.toml
 RUN    := runs/$(basename $(notdir $(SCENE))).h5
 
-.PHONY: all sweep test smoke bench venv clean
+.PHONY: all sweep seed test smoke bench venv clean
 
 all: test
 
@@ -23,6 +23,12 @@ venv: $(STAMP)
 sweep: $(STAMP)
 	$(BIN)/softridge sweep $(SCENE) -o $(RUN)
 	$(BIN)/softridge plot $(RUN)
+
+# the seed paper's nonlinear scenes over 1e-4 ... 1e3 v* and their overview figure (several minutes)
+SEED := linear-check large-deformation symmetric-shuttleworth asymmetric-working asymmetric-printed
+seed: $(STAMP)
+	for s in $(SEED); do $(BIN)/softridge sweep configs/seed-$$s-nonlinear.toml -o runs/seed/$$s.h5 || true; done
+	$(BIN)/softridge plot $(foreach s,$(SEED),runs/seed/$(s).h5) -o runs/seed/figures
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

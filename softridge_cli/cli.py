@@ -144,18 +144,27 @@ def _summary(run) -> str:
 
 
 @main.command()
-@click.argument("run_file", metavar="RUN.h5")
-@click.option("-o", "--output", "outdir", metavar="DIR", help="Folder for the PNG figures [default: beside RUN.h5].")
-def plot(run_file: str, outdir: str | None) -> None:
-    """Draw the figures of a run file as PNG."""
+@click.argument("run_files", metavar="RUN.h5...", nargs=-1, required=True)
+@click.option("-o", "--output", "outdir", metavar="DIR",
+              help="Folder for the PNG figures [default: beside the first RUN.h5].")
+def plot(run_files: tuple[str, ...], outdir: str | None) -> None:
+    """Draw the figures of one or more run files as PNG (several: one overview of all their scenes)."""
     from .plots import plot_run
     from .runfile import RunFileError, read_run
 
+    scenes = []
+    root: dict = {}
     try:
-        root, scenes = read_run(run_file)
+        for run_file in run_files:
+            root, found = read_run(run_file)
+            scenes += found
     except RunFileError as exc:
         raise BadInput(str(exc)) from None
-    target = Path(outdir) if outdir else Path(run_file).with_suffix("")
+    names = [s.name for s in scenes]
+    if len(set(names)) != len(names):
+        raise BadInput("RUN.h5: the files hold scenes of the same name; allowed: files with distinct scene names")
+    first = Path(run_files[0])
+    target = Path(outdir) if outdir else first.with_suffix("")
     if target.exists() and not target.is_dir():
         raise BadInput(f"--output: {target} is a file; allowed: a folder")
     for path in plot_run(root, scenes, target):
@@ -191,8 +200,16 @@ def _describe(s: Scene) -> str:
         "  Young angle " + (f"{math.degrees(young):.6g} deg" if young is not None else
                             "none (|gamma_SV0 - gamma_SL0| > gamma)"),
         f"  Shuttleworth {'yes' if s.has_shuttleworth else 'no'}",
-        f"  solver      {s.method}, rtol = {s.rtol:.1e}",
+        f"  solver      {s.method}" + (f", rtol = {s.rtol:.1e}" if s.method == "linear" else f", fft = {s.fft}"),
     ]
+    if s.method == "nonlinear":
+        from .nonlinear import auto_ladder
+
+        v_max = float(abs(s.velocities).max()) if s.velocities.size else 0.0
+        lad = auto_ladder(s.n, s.upsilon_sv0, s.upsilon_sl0, v_max)
+        sizes = [lad.points(lad.half_width * 2**k, lad.spacing) for k in range(lad.levels)]
+        lines.append(f"  ladder      drops R = {lad.half_width:.4g} x 2^k (k < {lad.levels}) gamma/G, spacing "
+                     f"{lad.spacing:.4g} gamma/G, grids {sizes} + refinements at R0")
     if s.method == "linear":
         lines.append(f"  linear      theta_eq = {math.degrees(s.theta_eq):.6g} deg, Upsilon = {s.upsilon:.6g} gamma"
                      f", static theta_S = {math.degrees(math.pi - math.sin(s.theta_eq) / s.upsilon):.6g} deg")

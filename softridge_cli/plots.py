@@ -34,7 +34,8 @@ def _split(s: SceneData, key: str):
     front, rear = s.front[key][ok], s.rear[key][ok]
     adv = np.where(v >= 0, front, rear)
     rec = np.where(v >= 0, rear, front)
-    return np.abs(v), adv, rec
+    order = np.argsort(np.abs(v), kind="stable")   # ±v overlay; no zig-zag between them
+    return np.abs(v)[order], adv[order], rec[order]
 
 
 def _title(s: SceneData) -> str:
@@ -60,7 +61,8 @@ def plot_delta_theta(plt, s: SceneData, path: Path) -> Path:
         ax.loglog(v[pos], np.abs(adv[pos]), "o-", ms=3.5, color=_ADV, label=r"advancing, $\Delta\theta$")
         ax.loglog(v[pos], np.abs(rec[pos]), "s--", ms=3.0, color=_REC, mfc="none",
                   label=r"receding, $-\Delta\theta$")
-        law = np.abs(s.delta_theta_asymptote[s.converged][pos])
+        law = np.abs(s.delta_theta_asymptote[s.converged][np.argsort(np.abs(s.velocity[s.converged]),
+                                                                      kind="stable")][pos])
         if np.isfinite(law).any():
             ax.loglog(v[pos], law, ":", color=_LAW, lw=1.4, label=r"small-speed law $\propto v^n$")
             top = np.nanmax(np.abs(adv[pos])) if np.isfinite(adv[pos]).any() else 1.0
@@ -168,6 +170,11 @@ def plot_overview(plt, scenes: list[SceneData], path: Path) -> Path:
         pos = (v > 0) & np.isfinite(adv) & (adv != 0)
         if pos.any():
             ax.loglog(v[pos], np.abs(adv[pos]), "o-", ms=3, color=cmap(i % 10), label=s.name)
+            law = np.abs(s.delta_theta_asymptote[s.converged][np.argsort(np.abs(s.velocity[s.converged]),
+                                                                          kind="stable")][pos])
+            if np.isfinite(law).any():
+                ax.loglog(v[pos], law, ":", color=cmap(i % 10), lw=1.0)
+    ax.plot([], [], ":", color=_LAW, label="small-speed laws (linear theory)")
     ax.set_xlabel(r"contact-line speed $|v|/v^*$")
     ax.set_ylabel(r"advancing $\Delta\theta$ (rad)")
     ax.legend(fontsize=8)

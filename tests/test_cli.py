@@ -367,3 +367,18 @@ def test_version_cli_runner():
     result = CliRunner().invoke(main, ["--version"])
     assert result.exit_code == 0
     assert __version__ in result.stdout
+
+
+def test_plot_several_run_files_draws_one_overview(tmp_path):
+    for name in ("a", "b"):
+        text = SMALL.replace('name = "small"', f'name = "{name}"')
+        write(tmp_path, text, f"{name}.toml")
+        proc = softridge("sweep", f"{name}.toml", "-o", f"{name}.h5", "-q", cwd=tmp_path)
+        assert proc.returncode == 0, proc.stderr
+    proc = softridge("plot", "a.h5", "b.h5", "-o", "figs", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    overview = tmp_path / "figs" / "all-delta_theta.png"
+    assert overview.read_bytes()[:8] == PNG_SIGNATURE
+    proc = softridge("plot", "a.h5", "a.h5", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "distinct scene names" in one_error_line(proc.stderr)
