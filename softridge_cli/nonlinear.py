@@ -137,6 +137,8 @@ class NonlinearSolver:
         self._interp_f = self._interp_weights(R)
         self._interp_r = self._interp_weights(-R)
         self._interp_far = self._interp_weights(-0.5 * L)
+        # the same functionals in real space: φ_c(x0) = r · φ_c (for the preconditioner's Schur rows)
+        self._rvec_f, self._rvec_r = (self._real_functional(w) for w in (self._interp_f, self._interp_r))
         self._alt = np.where(np.arange(N) % 2 == 0, 1.0, -1.0)   # the Nyquist mode
         self.velocity = None
 
@@ -153,6 +155,12 @@ class NonlinearSolver:
         w[0] = 1.0 / N
         w[-1] = math.cos(self.q[-1] * (x0 - self.x[0])) / N
         return w
+
+    def _real_functional(self, w) -> np.ndarray:
+        N = self.problem.points
+        pad = np.zeros(N, dtype=complex)
+        pad[: w.size] = w
+        return np.real(np.fft.fft(pad))
 
     def _interp(self, c, w) -> float:
         return float(np.real(np.dot(c, w)))
@@ -233,7 +241,7 @@ class NonlinearSolver:
         dphic, dJf, dJr, dthf, dthr = self.unpack(du)
         if cache is None:
             cache = self.linearisation(u)
-        phi, dphi, cp, sp, press, fm, fp, rm, rp = cache
+        phi, dphi, cp, sp, press = cache[:5]
         c = self.fft.forward(dphic).copy()
         d_dphic = self.fft.backward(self.iq * c).copy()
         m_dphic = self.fft.backward(self.m * c).copy()
@@ -247,26 +255,31 @@ class NonlinearSolver:
         N = self.problem.points
         out = np.empty_like(du)
         out[:N] = self._gauge(dF, dphic)
-        af = self._interp(c, self._interp_f)
-        ar = self._interp(c, self._interp_r)
+        out[N:] = self._lines_lin(cache, (self._interp(c, self._interp_f), self._interp(c, self._interp_r)),
+                                  dJf, dJr, dthf, dthr)
+        return out
+
+    def _lines_lin(self, cache, ip, dJf, dJr, dthf, dthr):
+        """Linearised Neumann rows for the values of δφ_c at the lines, ip = (δφ_c(R), δφ_c(−R))."""
+        fm, fp, rm, rp, thf, thr = cache[5:]
+        af, ar = ip
         d_fm = af + dJr * self.S_r_at_f - 0.5 * dJf
         d_fp = af + dJr * self.S_r_at_f + 0.5 * dJf
         d_rm = ar + dJf * self.S_f_at_r - 0.5 * dJr
         d_rp = ar + dJf * self.S_f_at_r + 0.5 * dJr
-        out[N:] = (
+        return np.array([
             -self.u_sv * math.sin(fp) * d_fp + self.u_sl * math.sin(fm) * d_fm + math.sin(thf) * dthf,
             self.u_sv * math.cos(fp) * d_fp - self.u_sl * math.cos(fm) * d_fm + math.cos(thf) * dthf,
             -self.u_sl * math.sin(rp) * d_rp + self.u_sv * math.sin(rm) * d_rm - math.sin(thr) * dthr,
             self.u_sl * math.cos(rp) * d_rp - self.u_sv * math.cos(rm) * d_rm + math.cos(thr) * dthr,
-        )
-        return out
+        ])
 
     def linearisation(self, u):
         """Quantities of state u that the Jacobian reuses."""
         _, _, _, thf, thr = self.unpack(u)
         phi, dphi, _, at_f, at_r, _ = self.fields(u)
         (fm, fp), (rm, rp) = self.tips(u, at_f, at_r)
-        return phi, dphi, np.cos(phi), np.sin(phi), self.pressure(thf, thr), fm, fp, rm, rp
+        return phi, dphi, np.cos(phi), np.sin(phi), self.pressure(thf, thr), fm, fp, rm, rp, thf, thr
 
     # -- preconditioner ----------------------------------------------------
     def preconditioner(self, u, cache):
@@ -291,11 +304,9 @@ class NonlinearSolver:
             col = self.jvp(u, e, cache)
             B[:, j] = col[:N]
             D[:, j] = col[N:]
-        # C: Neumann rows acting on φ_c through its interpolated values at the lines
+        # C: Neumann rows acting on φ_c through its values at the lines (real-space functionals)
         def c_apply(y):
-            e = np.zeros(N + 4)
-            e[:N] = y
-            return self.jvp(u, e, cache)[N:]
+            return self._lines_lin(cache, (self._rvec_f @ y, self._rvec_r @ y), 0.0, 0.0, 0.0, 0.0)
 
         AiB = np.column_stack([a_inv(B[:, j]) for j in range(4)])
         CAiB = np.column_stack([c_apply(AiB[:, j]) for j in range(4)])
@@ -633,9 +644,14 @@ class ShuttleworthSolver(NonlinearSolver):
         out = np.empty_like(du)
         out[:N] = self._gauge(dFy, dphic)
         out[N:2 * N] = self._gauge(dFx, depsc)
-        # line conditions
         ip = (self._interp(cphi, self._interp_f), self._interp(cphi, self._interp_r),
               self._interp(ceps, self._interp_f), self._interp(ceps, self._interp_r))
+        out[2 * N:] = self._lines_lin(c, ip, dJf, dJr, dKf, dKr, dthf, dthr)
+        return out
+
+    def _lines_lin(self, c, ip, dJf, dJr, dKf, dKr, dthf, dthr):
+        """Linearised Neumann and chemical-potential rows for the values of δφ_c, δε_c at the lines."""
+        thf, thr = c["thf"], c["thr"]
         d_fm = ip[0] + dJr * self.S_r_at_f - 0.5 * dJf
         d_fp = ip[0] + dJr * self.S_r_at_f + 0.5 * dJf
         d_rm = ip[1] + dJf * self.S_f_at_r - 0.5 * dJr
@@ -654,7 +670,7 @@ class ShuttleworthSolver(NonlinearSolver):
         a_pe, a_me = float(sv.stress_derivative(efp)), float(sl.stress_derivative(efm))
         b_p, b_m = float(sl.stress(erp)), float(sv.stress(erm))
         b_pe, b_me = float(sl.stress_derivative(erp)), float(sv.stress_derivative(erm))
-        out[2 * N:] = (
+        return np.array([
             a_pe * d_efp * math.cos(fp) - a_p * math.sin(fp) * d_fp
             - a_me * d_efm * math.cos(fm) + a_m * math.sin(fm) * d_fm + math.sin(thf) * dthf,
             a_pe * d_efp * math.sin(fp) + a_p * math.cos(fp) * d_fp
@@ -665,8 +681,7 @@ class ShuttleworthSolver(NonlinearSolver):
             b_pe * d_erp * math.sin(rp) + b_p * math.cos(rp) * d_rp
             - b_me * d_erm * math.sin(rm) - b_m * math.cos(rm) * d_rm + math.cos(thr) * dthr,
             dmu(sl, erp) * d_erp - dmu(sv, erm) * d_erm,
-        )
-        return out
+        ])
 
     def preconditioner(self, u, cache):
         """Fourier-diagonal blocks m − iqῩ (φ) and m − iqῩ_ε (ε), exact Schur complement for the 6 scalars."""
@@ -695,10 +710,11 @@ class ShuttleworthSolver(NonlinearSolver):
         B = np.column_stack([col[:M] for col in cols])
         D = np.column_stack([col[M:] for col in cols])
 
+        rf, rr = self._rvec_f, self._rvec_r
+
         def c_apply(y):
-            e = np.zeros(M + 6)
-            e[:M] = y
-            return self.jvp(u, e, cache)[M:]
+            yp, ye = y[:N], y[N:]
+            return self._lines_lin(cache, (rf @ yp, rr @ yp, rf @ ye, rr @ ye), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
         AiB = np.column_stack([a_inv(B[:, j]) for j in range(6)])
         schur = D - np.column_stack([c_apply(AiB[:, j]) for j in range(6)])
@@ -790,18 +806,24 @@ class Ladder:
 
 def auto_ladder(n: float, upsilon_sv: float, upsilon_sl: float, v_max: float, max_points: int = 2**17) -> Ladder:
     """A ladder that resolves the static ridge and, within ``max_points`` on the largest drop, the
-    dynamic one at the largest speed; what the grid cannot resolve, the tail correction carries."""
+    dynamic one at speed v_max; what the grid cannot resolve, the tail correction carries. The spacing
+    is the static one halved k times, so that nearby speeds share a ladder (and a continuation)."""
     U = max(upsilon_sv, upsilon_sl)
     ridge = max(0.5 * U, 0.5)
     R0 = 20.0 * ridge
-    spacing = ridge / 100.0
+    base = ridge / 100.0
+    spacing = base
     if v_max > 0.0:
         qc = (2.0 * v_max**n / U) ** (1.0 / (1.0 - n))   # dynamic crossover wavenumber
-        spacing = min(spacing, 0.2 / qc)
+        need = 0.2 / qc
+        if need < base:
+            spacing = base / 2.0 ** math.ceil(math.log2(base / need))
     ladder = Ladder(R0, spacing)
     largest = R0 * 2 ** (ladder.levels - 1)
     floor = ladder.period_ratio * largest / max_points
-    return Ladder(R0, max(spacing, floor))
+    if spacing < floor:
+        spacing = base / 2.0 ** math.floor(math.log2(base / floor)) if floor < base else base
+    return Ladder(R0, spacing)
 
 
 @dataclass

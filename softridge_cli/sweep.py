@@ -96,27 +96,43 @@ def run_scene(scene: Scene, progress: Progress | None = None) -> SceneRun:
 
 
 def _run_nonlinear(scene: Scene, progress, started: float, t0: float) -> SceneRun:
-    """The nonlinear isolated-line solver over a scene's speeds (stage 1: constant tensions)."""
+    """The nonlinear isolated-line solver over a scene's speeds. Speeds that need the same grid share
+    one ladder and are continued from its static solve; each ladder is one continuation chain."""
     from .nonlinear import IsolatedLineSolver, auto_ladder, solve_points
 
-    v_max = float(np.max(np.abs(scene.velocities))) if scene.velocities.size else 0.0
-    ladder = auto_ladder(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, v_max)
-    solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft)
-    points = solve_points(solver, [float(v) for v in scene.velocities], progress)
-    if solver.static:   # reference law: the linear theory's small-speed asymptote at Υ(0) and θ(0)
+    speeds = [float(v) for v in scene.velocities]
+    ladder_of = lambda v: auto_ladder(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, abs(v))  # noqa: E731
+    groups: dict = {}
+    for v in speeds + [float(v) for v in scene.profile_velocities]:
+        groups.setdefault(ladder_of(v), [])
+    for v in speeds:
+        groups[ladder_of(v)].append(v)
+    solvers, found = {}, {}
+    for ladder in sorted(groups, key=lambda lad: -lad.spacing):
+        solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft)
+        solvers[ladder] = solver
+        for point in solve_points(solver, groups[ladder], progress):
+            found[point.velocity] = point
+    points = [found[v] for v in speeds]
+    reference = solvers[ladder_of(0.0)] if ladder_of(0.0) in solvers else next(iter(solvers.values()))
+    if not reference.static:
+        reference.prepare()
+    if reference.static:   # reference law: the linear theory's small-speed asymptote at Υ(0) and θ(0)
         upsilon = 0.5 * (scene.upsilon_sv0 + scene.upsilon_sl0)
-        theta0 = 0.5 * (solver.static[-1].theta_f + solver.static[-1].theta_r)
+        theta0 = 0.5 * (reference.static[-1].theta_f + reference.static[-1].theta_r)
         law = LinearTheory(LinearProblem(scene.n, upsilon, theta0))
         for p in points:
             p.delta_theta_asymptote = law.delta_theta_asymptote(p.velocity)
     profiles = []
     for v in scene.profile_velocities:
-        if not solver.static:
+        solver = solvers[ladder_of(float(v))]
+        if not solver.static and solver.prepare() is not None:
             break
         solver._states = [st.state for st in solver.static]
         got = solver.solve(float(v))
-        if isinstance(got, tuple):
-            profiles.append(solver.profile())
+        if not isinstance(got, tuple):
+            break
+        profiles.append(solver.profile())
     if len(profiles) != scene.profile_velocities.size:
         profiles = []  # no profile without a solution: the points' status says why
     return SceneRun(scene, points, profiles, wall_time=time.perf_counter() - t0, started=started)
