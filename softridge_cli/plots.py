@@ -47,6 +47,11 @@ def _title(s: SceneData) -> str:
 
 def _failed_note(ax, s: SceneData) -> None:
     bad = int((~s.converged).sum())
+    if bad == s.velocity.size and bad:
+        import textwrap
+
+        ax.text(0.5, 0.5, "no point has a result:\n" + "\n".join(textwrap.wrap(s.message[0], 60)),
+                transform=ax.transAxes, ha="center", va="center", fontsize=8, color="0.3")
     if bad:
         ax.text(0.02, 0.02, f"{bad} of {s.velocity.size} points without result (see status)",
                 transform=ax.transAxes, fontsize=8, color="0.3")
@@ -70,7 +75,8 @@ def plot_delta_theta(plt, s: SceneData, path: Path) -> Path:
     ax.set_xlabel(r"contact-line speed $|v|/v^*$")
     ax.set_ylabel(r"$|\Delta\theta|$ (rad)")
     ax.set_title(_title(s), fontsize=9)
-    ax.legend(loc="upper left")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="upper left")
     _failed_note(ax, s)
     return _save(plt, fig, path)
 
@@ -90,7 +96,8 @@ def plot_theta_s(plt, s: SceneData, path: Path) -> Path:
     ax.set_ylabel(r"solid angle $\theta_S$ (deg)")
     ax.ticklabel_format(axis="y", useOffset=False)
     ax.set_title(_title(s), fontsize=9)
-    ax.legend()
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend()
     _failed_note(ax, s)
     if varies:
         ax = axes[0, 1]
@@ -121,7 +128,8 @@ def plot_rotation(plt, s: SceneData, path: Path) -> Path:
     ax.set_xlabel(r"ridge rotation $\Delta\phi_{rot}$ (rad)")
     ax.set_ylabel(r"$\Delta\theta$ (rad)")
     ax.set_title(_title(s), fontsize=9)
-    ax.legend()
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend()
     return _save(plt, fig, path)
 
 
