@@ -773,10 +773,11 @@ class ShuttleworthSolver(NonlinearSolver):
             far_phi=float(phi[far]), state=u.copy(),
         )
         if res.success:
-            bad = [e for e in (*ef, *er) if not 1.0 + e > 0.0]
-            if bad:
+            lowest = float(min(np.min(eps), *ef, *er))
+            if not 1.0 + lowest > 0.0:
                 res.success, res.status = False, Status.NO_SOLUTION
-                res.message = f"no solution: 1 + eps = {1 + bad[0]:.3g} <= 0 at a contact line"
+                res.message = (f"no solution: the surface is compressed to 1 + eps = {1 + lowest:.3g} <= 0 "
+                               "(MODEL.md section 9)")
             elif not (0.0 < thf < math.pi and 0.0 < thr < math.pi):
                 res.success, res.status = False, Status.NO_SOLUTION
                 res.message = (f"no travelling wave: liquid angles {math.degrees(thf):.4g}, "

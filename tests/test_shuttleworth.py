@@ -148,3 +148,17 @@ def test_no_neumann_triangle_at_the_strained_tensions_is_reported():
     points = solve_points(IsolatedLineSolver(0.5, weak, weak, Ladder(10.0, 0.1, levels=2, refine=0)), [0.0, 1.0])
     assert all(p.status == Status.NO_SOLUTION for p in points)
     assert all("no Neumann triangle" in p.message and "strained" in p.message for p in points)
+
+
+def test_a_surface_compressed_to_zero_length_is_no_solution():
+    """1 + ε ≤ 0 anywhere is refused (MODEL.md section 9): a converged state with a strain below −1
+    somewhere must not be reported as a result."""
+    sv, sl = WORKING
+    N = 512
+    s = ShuttleworthSolver(NonlinearProblem(0.5, sv, sl, 40.0, 160.0, N, "numpy"))
+    r0 = s.solve(0.0)
+    assert r0.success
+    u = r0.state.copy()
+    u[N + 10] = -1.5   # one node of ε_c pushed through zero length
+    res = s._result(0.0, u, s.residual(u), 0.0, 1, 1, 0.0, Status.CONVERGED, "converged")
+    assert res.status == Status.NO_SOLUTION and "1 + eps" in res.message
