@@ -75,6 +75,35 @@ def _quad(fun, a, b, epsrel):
     return value, error, info["neval"]
 
 
+def _pieces_above(ghat, n: float, q_cut: float, q1: float) -> list:
+    """Quadrature pieces of ∫_{q_cut}^∞ g dq: ln q decades up to q1 ≥ q_cut, then q = q1 t^{−1/(1−n)}."""
+
+    def middle(s):  # q = e^s:  g dq = ĝ w^{1−n} ds
+        w = math.exp(-s)
+        return ghat(w) * w ** (1.0 - n)
+
+    def tail(t):  # q = q1 t^{−1/(1−n)}:  g dq = ĝ q1^{n−1}/(1−n) dt
+        w = t ** (1.0 / (1.0 - n)) / q1
+        return ghat(w) * q1 ** (n - 1.0) / (1.0 - n)
+
+    pieces = [(tail, 0.0, 1.0)]
+    if q1 > q_cut:
+        s0, s1 = math.log(q_cut), math.log(q1)
+        edges = np.linspace(s0, s1, max(1, math.ceil((s1 - s0) / math.log(10.0))) + 1)
+        pieces += [(middle, a, b) for a, b in zip(edges[:-1], edges[1:])]
+    return pieces
+
+
+def _sum_pieces(pieces, epsrel: float) -> Quadrature:
+    """Adaptive quadrature of every piece; the error adds the pieces' estimates and their rounding."""
+    total, error, nfev = 0.0, 0.0, 0
+    for fun, a, b in pieces:
+        value, err, neval = _quad(fun, a, b, epsrel)
+        total, error, nfev = total + value, error + err, nfev + neval
+    error += 4.0 * np.finfo(float).eps * len(pieces) * abs(total)
+    return Quadrature(total, error, nfev)
+
+
 def integrate_positive_axis(ghat, n: float, scales, epsrel: float) -> Quadrature:
     """∫₀^∞ g(q) dq for g = ĝ(1/q) q^{n−2}, with g ~ q^n (or smoother) at 0.
 
@@ -92,28 +121,13 @@ def integrate_positive_axis(ghat, n: float, scales, epsrel: float) -> Quadrature
         w = 1.0 / (q0 * t ** (1.0 / (1.0 + n)))
         return ghat(w) * w * w * q0 ** (1.0 + n) / (1.0 + n)
 
-    def middle(s):  # q = e^s:  g dq = ĝ w^{1−n} ds
-        w = math.exp(-s)
-        return ghat(w) * w ** (1.0 - n)
+    return _sum_pieces([(head, 0.0, 1.0)] + _pieces_above(ghat, n, q0, q1), epsrel)
 
-    def tail(t):  # q = q1 t^{−1/(1−n)}:  g dq = ĝ q1^{n−1}/(1−n) dt
-        w = t ** (1.0 / (1.0 - n)) / q1
-        return ghat(w) * q1 ** (n - 1.0) / (1.0 - n)
 
-    total, error, nfev = 0.0, 0.0, 0
-    pieces = [(head, 0.0, 1.0), (tail, 0.0, 1.0)]
-    s0, s1 = math.log(q0), math.log(q1)
-    ndec = max(1, math.ceil((s1 - s0) / math.log(10.0)))
-    edges = np.linspace(s0, s1, ndec + 1)
-    pieces += [(middle, a, b) for a, b in zip(edges[:-1], edges[1:])]
-    for fun, a, b in pieces:
-        value, err, neval = _quad(fun, a, b, epsrel)
-        total += value
-        error += err
-        nfev += neval
-    # rounding of the sum of the pieces
-    error += 4.0 * np.finfo(float).eps * len(pieces) * abs(total)
-    return Quadrature(total, error, nfev)
+def integrate_above(ghat, n: float, q_cut: float, scales, epsrel: float) -> Quadrature:
+    """∫_{q_cut}^∞ g(q) dq for g = ĝ(1/q) q^{n−2}: decades up to 10 × the largest scale, then the tail map."""
+    q1 = max(q_cut, 10.0 * max(s for s in scales if s > 0.0 and math.isfinite(s)))
+    return _sum_pieces(_pieces_above(ghat, n, q_cut, q1), epsrel)
 
 
 def _quad_decades(fun, b: float, scales, epsabs: float, weight_fn=None) -> tuple[float, float]:
@@ -150,31 +164,6 @@ def _fourier(fun, w: float, kind: str, A: float, scales, epsabs: float) -> tuple
             mean, e2 = integrate.quad(fun, A, math.inf, epsabs=epsabs, epsrel=0.0, limit=_QUAD_LIMIT)
             total, err = total - mean, err + e2
     return total, err
-
-
-def integrate_above(ghat, n: float, q_cut: float, scales, epsrel: float) -> Quadrature:
-    """∫_{q_cut}^∞ g(q) dq for g = ĝ(1/q) q^{n−2}: decades up to 10 × the largest scale, then the tail map."""
-    q1 = max(q_cut, 10.0 * max(s for s in scales if s > 0.0 and math.isfinite(s)))
-
-    def middle(s):
-        w = math.exp(-s)
-        return ghat(w) * w ** (1.0 - n)
-
-    def tail(t):
-        w = t ** (1.0 / (1.0 - n)) / q1
-        return ghat(w) * q1 ** (n - 1.0) / (1.0 - n)
-
-    total, error, nfev = 0.0, 0.0, 0
-    pieces = [(tail, 0.0, 1.0)]
-    if q1 > q_cut:
-        s0, s1 = math.log(q_cut), math.log(q1)
-        edges = np.linspace(s0, s1, max(1, math.ceil((s1 - s0) / math.log(10.0))) + 1)
-        pieces += [(middle, a, b) for a, b in zip(edges[:-1], edges[1:])]
-    for fun, a, b in pieces:
-        value, err, neval = _quad(fun, a, b, epsrel)
-        total, error, nfev = total + value, error + err, nfev + neval
-    error += 4.0 * np.finfo(float).eps * len(pieces) * abs(total)
-    return Quadrature(total, error, nfev)
 
 
 class LinearTheory:
@@ -225,18 +214,23 @@ class LinearTheory:
         return s
 
     # -- angles ----------------------------------------------------------
+    def _rotation_ghat(self, av: float):
+        """ĝ(w) of the rotation integrand (1/π) q Im h̃ at speed |v| = av, Im D̂ = −sin(nπ/2) vⁿ w^{1−n} factored out."""
+        pref = self.force * self._sin * av**self.problem.n / (2.0 * math.pi)
+
+        def ghat(w):
+            d, K = self._denominator(w, av)
+            return pref * K / (d.real * d.real + d.imag * d.imag)
+
+        return ghat
+
     def delta_theta(self, v: float) -> Quadrature:
         """Front-line Δθ(v) = φ_rot(v) from the ridge rotation (odd in v)."""
         if v == 0.0 or self.force == 0.0:
             return Quadrature(0.0, 0.0, 0)
         av, sgn = abs(v), math.copysign(1.0, v)
-        pref = self.force * self._sin * av**self.problem.n / (2.0 * math.pi)
-
-        def ghat(w):  # (1/π) q Im h̃ q^{2−n}, with Im D̂ = −sin(nπ/2) vⁿ w^{1−n} factored out
-            d, K = self._denominator(w, av)
-            return pref * K / (d.real * d.real + d.imag * d.imag)
-
-        quad = integrate_positive_axis(ghat, self.problem.n, self.scales(av), 0.1 * self.problem.rtol)
+        quad = integrate_positive_axis(self._rotation_ghat(av), self.problem.n, self.scales(av),
+                                       0.1 * self.problem.rtol)
         return Quadrature(sgn * quad.value, quad.error, quad.nfev)
 
     def rotation_tail(self, v: float, q_cut: float) -> Quadrature:
@@ -244,14 +238,8 @@ class LinearTheory:
         if v == 0.0 or self.force == 0.0:
             return Quadrature(0.0, 0.0, 0)
         av, sgn = abs(v), math.copysign(1.0, v)
-        n = self.problem.n
-        pref = self.force * self._sin * av**n / (2.0 * math.pi)
-
-        def ghat(w):
-            d, K = self._denominator(w, av)
-            return pref * K / (d.real * d.real + d.imag * d.imag)
-
-        quad = integrate_above(ghat, n, q_cut, self.scales(av), 0.1 * self.problem.rtol)
+        quad = integrate_above(self._rotation_ghat(av), self.problem.n, q_cut, self.scales(av),
+                               0.1 * self.problem.rtol)
         return Quadrature(sgn * quad.value, quad.error, quad.nfev)
 
     def delta_theta_dissipation(self, v: float) -> Quadrature:

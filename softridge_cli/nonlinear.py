@@ -1,22 +1,24 @@
 """Nonlinear travelling wetting ridge on a periodic half-space (MODEL.md sections 3–6).
 
-Stage 1: constant surface tensions (no Shuttleworth effect). The surface angle is
-split into explicit jumps at the contact lines x = ±R and a continuous periodic
-remainder,
+The surface angle (and, with a Shuttleworth effect, the strain) is split into
+explicit jumps at the contact lines x = ±R and a continuous periodic remainder,
 
     φ(x) = J_f S(x − R) + J_r S(x + R) + φ_c(x),
 
-with S the zero-mean periodic sawtooth of unit jump. The unknowns are φ_c on the
-grid, the jumps J_f, J_r and the liquid angles θ_f, θ_r. The equations are the
-normal force balance at every grid point, with its mean (the q = 0 traction that
-the half-space cannot carry) discarded and replaced by the gauge mean φ_c = 0,
+with S the zero-mean periodic sawtooth of unit jump. :class:`NonlinearSolver`
+has constant tensions: unknowns φ_c, J_f, J_r, θ_f, θ_r; the normal balance at
+every node, its mean (the q = 0 traction the half-space cannot carry) replaced by
+the gauge mean φ_c = 0,
 
     (m ⋆ φ)(x) = cos φ · d/dx [Υ sin φ + P_y],   m(q) = −2i sgn(q) μ(−qv),
 
-and the exact Neumann vector balance at both lines (four equations). Neumann
-makes Υt + P continuous, so the derivative carries no delta function. Newton's
-method with GMRES; the preconditioner is the Fourier-diagonal operator
-m(q) − iqῩ for the field with an exact Schur complement for the four scalars.
+and the exact Neumann vector balance at both lines. Neumann makes Υt + P
+continuous, so the derivative carries no delta function.
+:class:`ShuttleworthSolver` adds the strain, its jumps, the tangential balance
+and the chemical-potential condition. Both use Newton's method with GMRES,
+preconditioned by Fourier-diagonal operators m(q) − iqῩ with an exact Schur
+complement for the scalar unknowns. :class:`IsolatedLineSolver` turns solves on
+a ladder of drops into isolated-line limits with error estimates.
 
 Grid: x_j = −L/2 + (j + ½)Δ with R an integer multiple of Δ, so the lines sit
 midway between nodes at every resolution of a doubling ladder.
@@ -77,7 +79,6 @@ class NonlinearResult:
     eps_r: tuple[float, float] = (math.nan, math.nan)
     neumann_residual: float = math.nan
     mean_traction: float = math.nan   # the discarded q = 0 part of the normal force balance
-    far_phi: float = math.nan         # φ at x = −L/2, farthest from the drop
     state: np.ndarray | None = field(default=None, repr=False)
 
     @property
@@ -101,8 +102,20 @@ class NonlinearResult:
         return 0.5 * (self.phi_r[0] + self.phi_r[1])
 
 
-def _t(phi):
-    return np.cos(phi), np.sin(phi)
+def line_balance(line: str, plus: SurfaceEnergy, minus: SurfaceEnergy, phi_minus: float, phi_plus: float,
+                 eps_minus: float, eps_plus: float, theta: float) -> np.ndarray:
+    """Neumann (x, y) and chemical-potential residuals of one line: Υ₊ t(φ⁺) − Υ₋ t(φ⁻) + γ t_LV and
+    μ₊(ε⁺) − μ₋(ε⁻), with t_LV = (−cos θ, sin θ) at the front and (cos θ, sin θ) at the rear."""
+    a, b = float(plus.stress(eps_plus)), float(minus.stress(eps_minus))
+    sgn = -1.0 if line == "front" else 1.0
+    return np.array([a * math.cos(phi_plus) - b * math.cos(phi_minus) + sgn * math.cos(theta),
+                     a * math.sin(phi_plus) - b * math.sin(phi_minus) + math.sin(theta),
+                     float(plus.chemical_potential(eps_plus) - minus.chemical_potential(eps_minus))])
+
+
+def _sides(line: str, sv: SurfaceEnergy, sl: SurfaceEnergy) -> tuple[SurfaceEnergy, SurfaceEnergy]:
+    """(right, left) surfaces of a line: SV right of the front, SL right of the rear."""
+    return (sv, sl) if line == "front" else (sl, sv)
 
 
 class NonlinearSolver:
@@ -127,8 +140,9 @@ class NonlinearSolver:
         self.iq = 1j * self.q
         self.iq[-1] = 0.0                          # Nyquist mode: no derivative
         self.inside = np.abs(self.x) < R
-        self.ups = np.where(self.inside, p.sl.g0 + p.sl.g1, p.sv.g0 + p.sv.g1)
+        self.sv, self.sl = p.sv, p.sl
         self.u_sv, self.u_sl = float(p.sv.stress(0.0)), float(p.sl.stress(0.0))
+        self.ups = np.where(self.inside, self.u_sl, self.u_sv)
         self.S_f = self._sawtooth(self.x - R)
         self.S_r = self._sawtooth(self.x + R)
         self.S_f_at_r = float(self._sawtooth(np.array([-2.0 * R]))[0])   # S_f evaluated at x = −R
@@ -136,7 +150,6 @@ class NonlinearSolver:
         # Fourier interpolation weights: φ_c(x0) = Σ w_k c_k
         self._interp_f = self._interp_weights(R)
         self._interp_r = self._interp_weights(-R)
-        self._interp_far = self._interp_weights(-0.5 * L)
         # the same functionals in real space: φ_c(x0) = r · φ_c (for the preconditioner's Schur rows)
         self._rvec_f, self._rvec_r = (self._real_functional(w) for w in (self._interp_f, self._interp_r))
         self._alt = np.where(np.arange(N) % 2 == 0, 1.0, -1.0)   # the Nyquist mode
@@ -208,9 +221,20 @@ class NonlinearSolver:
         base_r = at_r + Jf * self.S_f_at_r
         return (base_f - 0.5 * Jf, base_f + 0.5 * Jf), (base_r - 0.5 * Jr, base_r + 0.5 * Jr)
 
-    def pressure(self, thf, thr):
-        """Normal component of the liquid's traction density inside the drop (Laplace pressure)."""
-        return np.where(self.inside, -(math.sin(thf) + math.sin(thr)) / (2.0 * self.R), 0.0)
+    def _traction(self, thf, thr):
+        """The liquid's traction density (P_y', P_x'): zero outside the drop, uniform inside (Laplace
+        pressure and the shear that balances a moving drop)."""
+        ins = self.inside
+        py = np.where(ins, -(math.sin(thf) + math.sin(thr)) / (2.0 * self.R), 0.0)
+        px = np.where(ins, (math.cos(thf) - math.cos(thr)) / (2.0 * self.R), 0.0)
+        return py, px
+
+    def _traction_lin(self, thf, thr, dthf, dthr):
+        """Linearisation of :meth:`_traction` in the liquid angles."""
+        ins = self.inside
+        dpy = np.where(ins, -(math.cos(thf) * dthf + math.cos(thr) * dthr) / (2.0 * self.R), 0.0)
+        dpx = np.where(ins, (-math.sin(thf) * dthf + math.sin(thr) * dthr) / (2.0 * self.R), 0.0)
+        return dpy, dpx
 
     def _gauge(self, F, phic):
         """Replace the unresolvable modes of the balance (mean, Nyquist) by φ_c's own: gauge and pinning."""
@@ -222,33 +246,30 @@ class NonlinearSolver:
         phic, Jf, Jr, thf, thr = self.unpack(u)
         phi, dphi, mphi, at_f, at_r, _ = self.fields(u)
         cp, sp = np.cos(phi), np.sin(phi)
-        F = mphi - cp * (self.ups * cp * dphi + self.pressure(thf, thr))
+        F = mphi - cp * (self.ups * cp * dphi + self._traction(thf, thr)[0])
         out = np.empty_like(u)
         N = self.problem.points
         self.mean_traction = float(F.mean())
         out[:N] = self._gauge(F, phic)
         (fm, fp), (rm, rp) = self.tips(u, at_f, at_r)
-        nf = (self.u_sv * math.cos(fp) - self.u_sl * math.cos(fm) - math.cos(thf),
-              self.u_sv * math.sin(fp) - self.u_sl * math.sin(fm) + math.sin(thf))
-        nr = (self.u_sl * math.cos(rp) - self.u_sv * math.cos(rm) + math.cos(thr),
-              self.u_sl * math.sin(rp) - self.u_sv * math.sin(rm) + math.sin(thr))
-        out[N:] = (*nf, *nr)
+        out[N:N + 2] = line_balance("front", self.sv, self.sl, fm, fp, 0.0, 0.0, thf)[:2]
+        out[N + 2:] = line_balance("rear", self.sl, self.sv, rm, rp, 0.0, 0.0, thr)[:2]
         return out
 
     def jvp(self, u, du, cache=None):
         """Exact Jacobian-vector product of :meth:`residual`."""
-        phic, Jf, Jr, thf, thr = self.unpack(u)
         dphic, dJf, dJr, dthf, dthr = self.unpack(du)
         if cache is None:
             cache = self.linearisation(u)
         phi, dphi, cp, sp, press = cache[:5]
+        thf, thr = cache[9:]
         c = self.fft.forward(dphic).copy()
         d_dphic = self.fft.backward(self.iq * c).copy()
         m_dphic = self.fft.backward(self.m * c).copy()
         dphi_ = dphic + dJf * self.S_f + dJr * self.S_r
         ddphi_ = d_dphic - (dJf + dJr) / self.L
         mdphi = m_dphic + dJf * self.sig_f + dJr * self.sig_r
-        dpress = np.where(self.inside, -(math.cos(thf) * dthf + math.cos(thr) * dthr) / (2.0 * self.R), 0.0)
+        dpress = self._traction_lin(thf, thr, dthf, dthr)[0]
         ups = self.ups
         dF = (mdphi + dphi_ * (sp * (ups * cp * dphi + press) + ups * cp * sp * dphi)
               - ups * cp * cp * ddphi_ - cp * dpress)
@@ -279,49 +300,53 @@ class NonlinearSolver:
         _, _, _, thf, thr = self.unpack(u)
         phi, dphi, _, at_f, at_r, _ = self.fields(u)
         (fm, fp), (rm, rp) = self.tips(u, at_f, at_r)
-        return phi, dphi, np.cos(phi), np.sin(phi), self.pressure(thf, thr), fm, fp, rm, rp, thf, thr
+        return phi, dphi, np.cos(phi), np.sin(phi), self._traction(thf, thr)[0], fm, fp, rm, rp, thf, thr
 
     # -- preconditioner ----------------------------------------------------
     def preconditioner(self, u, cache):
         """Fourier-diagonal field operator with an exact Schur complement for the four scalars."""
-        N = self.problem.points
-        phi, dphi, cp, sp, *_ = cache
-        ups_eff = float(np.mean(self.ups * cp * cp))
-        A = self.m - self.iq * ups_eff
-        A[0] = 1.0
-        A[-1] = 1.0 if A[-1] == 0 else A[-1]
+        cp = cache[2]
+        A = self._diagonal_operator(self.ups * cp * cp)
         fft = self.fft
 
         def a_inv(r):
             return fft.backward(fft.forward(r) / A).copy()
 
-        # columns of the scalars, and the rows of the Neumann block, from the exact Jacobian
-        B = np.empty((N, 4))
-        D = np.empty((4, 4))
-        for j in range(4):
-            e = np.zeros(N + 4)
-            e[N + j] = 1.0
-            col = self.jvp(u, e, cache)
-            B[:, j] = col[:N]
-            D[:, j] = col[N:]
-        # C: Neumann rows acting on φ_c through its values at the lines (real-space functionals)
-        def c_apply(y):
+        def c_apply(y):   # the Neumann rows act on φ_c through its values at the lines
             return self._lines_lin(cache, (self._rvec_f @ y, self._rvec_r @ y), 0.0, 0.0, 0.0, 0.0)
 
-        AiB = np.column_stack([a_inv(B[:, j]) for j in range(4)])
-        CAiB = np.column_stack([c_apply(AiB[:, j]) for j in range(4)])
-        schur = D - CAiB
+        return self._schur(u, cache, a_inv, c_apply, 4)
+
+    def _diagonal_operator(self, tension) -> np.ndarray:
+        """m(q) − iqῩ for the mean of a tension field; the gauged modes (mean, Nyquist) map to 1."""
+        A = self.m - self.iq * float(np.mean(tension))
+        A[0] = 1.0
+        A[-1] = 1.0
+        return A
+
+    def _schur(self, u, cache, a_inv, c_apply, nscalar: int) -> LinearOperator:
+        """Block preconditioner [[A, B], [C, D]] with A ≈ a_inv⁻¹ on the fields and the exact Jacobian's
+        scalar columns (B, D) and rows (C = c_apply); the scalars by their exact Schur complement."""
+        M = u.size - nscalar
+        cols = []
+        for j in range(nscalar):
+            e = np.zeros(u.size)
+            e[M + j] = 1.0
+            cols.append(self.jvp(u, e, cache))
+        B = np.column_stack([col[:M] for col in cols])
+        D = np.column_stack([col[M:] for col in cols])
+        AiB = np.column_stack([a_inv(B[:, j]) for j in range(nscalar)])
+        schur = D - np.column_stack([c_apply(AiB[:, j]) for j in range(nscalar)])
 
         def apply(r):
-            r1, r2 = r[:N], r[N:]
-            y1 = a_inv(r1)
-            y2 = np.linalg.solve(schur, r2 - c_apply(y1))
+            y1 = a_inv(r[:M])
+            y2 = np.linalg.solve(schur, r[M:] - c_apply(y1))
             out = np.empty_like(r)
-            out[:N] = y1 - AiB @ y2
-            out[N:] = y2
+            out[:M] = y1 - AiB @ y2
+            out[M:] = y2
             return out
 
-        return LinearOperator((N + 4, N + 4), matvec=apply, dtype=float)
+        return LinearOperator((u.size, u.size), matvec=apply, dtype=float)
 
     # -- Newton ------------------------------------------------------------
     def initial_state(self, theta_guess: float | None = None) -> np.ndarray:
@@ -397,17 +422,9 @@ class NonlinearSolver:
         Nyquist parts are gauged to zero and the discarded mean tangential traction is returned.
         h = ∫ tan φ dx with the jump cells split at the line, made periodic, and of zero mean.
         """
-        _, _, _, thf, thr = self.unpack(u)
-        phi, dphi, _, at_f, at_r, c = self.fields(u)
+        phi, _, _, at_f, at_r, _ = self.fields(u)
         (fm, fp), (rm, rp) = self.tips(u, at_f, at_r)
-        cp, sp = np.cos(phi), np.sin(phi)
-        px = np.where(self.inside, (math.cos(thf) - math.cos(thr)) / (2.0 * self.R), 0.0)
-        rhs = cp * (-self.ups * dphi * sp + px)
-        mean_tangential = float(rhs.mean())
-        spec = self.fft.forward(rhs).copy()
-        with np.errstate(divide="ignore", invalid="ignore"):
-            spec = np.where(np.abs(self.m) > 0, spec / self.m, 0.0)
-        eps = self.fft.backward(spec).copy()
+        eps, mean_tangential = self.strain(u)
         # height: cell averages of tan φ, the two cells holding a line split at the line
         t = np.tan(phi)
         cell = 0.5 * (t + np.roll(t, -1)) * self.dx
@@ -429,6 +446,17 @@ class NonlinearSolver:
                     h_f=at_line(self.R, fm), h_r=at_line(-self.R, rm), far_phi=float(phi[far]),
                     far_eps=float(eps[far]), mean_tangential=mean_tangential, height_drift=float(drift))
 
+    def strain(self, u) -> tuple[np.ndarray, float]:
+        """The passive strain of constant tensions, m ⋆ ε = cos φ (−Υ φ' sin φ + P_x') with its mean and
+        Nyquist parts gauged to zero, and the discarded mean tangential traction."""
+        _, _, _, thf, thr = self.unpack(u)
+        phi, dphi = self.fields(u)[:2]
+        rhs = np.cos(phi) * (-self.ups * dphi * np.sin(phi) + self._traction(thf, thr)[1])
+        spec = self.fft.forward(rhs).copy()
+        with np.errstate(divide="ignore", invalid="ignore"):
+            spec = np.where(np.abs(self.m) > 0, spec / self.m, 0.0)
+        return self.fft.backward(spec).copy(), float(rhs.mean())
+
     def _hat(self, cont, Jf, Jr):
         """Continuous Fourier coefficients ∫ f e^{−iqx} dx of f = cont + Jf S_f + Jr S_r (q ≥ 0)."""
         N, L, q = self.problem.points, self.L, self.q
@@ -441,8 +469,7 @@ class NonlinearSolver:
 
     def eps_hat(self, u):
         """Fourier coefficients of the passive strain."""
-        eps = self.surface_fields(u)["eps"]
-        return self.fft.forward(eps).copy() * (self.L / self.problem.points)
+        return self.fft.forward(self.strain(u)[0]).copy() * (self.L / self.problem.points)
 
     def dissipation_angle(self, u, static_u) -> float:
         """Δθ_P = P / (γ v (sin θ_f(0) + sin θ_r(0))), P = 2v ∫ dq/2π sgn(q) G''(qv) (|ε̃|² + |φ̃|²) per
@@ -457,7 +484,7 @@ class NonlinearSolver:
         loss = math.sin(0.5 * math.pi * self.problem.n) * (q * abs(v)) ** self.problem.n * math.copysign(1.0, v)
         weight = np.full(q.shape, 2.0)  # ±q halves of the spectrum
         weight[0] = weight[-1] = 0.0
-        power = 2.0 * v * np.sum(weight * loss * (np.abs(phi_hat) ** 2 + np.abs(eps_hat) ** 2)) / L ** 2 * L
+        power = 2.0 * v * np.sum(weight * loss * (np.abs(phi_hat) ** 2 + np.abs(eps_hat) ** 2)) / L
         _, _, _, th0f, th0r = self.unpack(static_u)
         return float(power / (v * (math.sin(th0f) + math.sin(th0r))))
 
@@ -469,15 +496,13 @@ class NonlinearSolver:
     def _result(self, v, u, r, norm, it, ngm, t0, status, message) -> NonlinearResult:
         N = self.problem.points
         _, _, _, thf, thr = self.unpack(u)
-        _, _, _, at_f, at_r, c = self.fields(u)
+        _, _, _, at_f, at_r, _ = self.fields(u)
         (fm, fp), (rm, rp) = self.tips(u, at_f, at_r)
         res = NonlinearResult(
             velocity=v, success=status == Status.CONVERGED, status=status, message=message, nit=it,
             residual=norm, gmres_iterations=ngm, wall_time=time.perf_counter() - t0,
             theta_f=thf, theta_r=thr, phi_f=(fm, fp), phi_r=(rm, rp),
             neumann_residual=float(np.abs(r[N:]).max()), mean_traction=self.mean_traction,
-            far_phi=self._interp(c, self._interp_far) + u[N] * float(self._sawtooth(np.array([-0.5 * self.L - self.R]))[0])
-            + u[N + 1] * float(self._sawtooth(np.array([-0.5 * self.L + self.R]))[0]),
             state=u.copy(),
         )
         if not (0.0 < thf < math.pi and 0.0 < thr < math.pi) and res.success:
@@ -502,12 +527,6 @@ class ShuttleworthSolver(NonlinearSolver):
 
     strain_coupled = True
 
-    def __init__(self, problem: NonlinearProblem):
-        super().__init__(problem)
-        p = problem
-        self.e_sv, self.e_sl = p.sv, p.sl
-        self._alpha_inside = self.inside
-
     # -- state -------------------------------------------------------------
     def unpack_all(self, u):
         N = self.problem.points
@@ -521,7 +540,7 @@ class ShuttleworthSolver(NonlinearSolver):
     def _surf(self, eps):
         """Υ, Υ_ε, Υ_εε on the grid for strain eps (SL inside the drop, SV outside)."""
         ins = self.inside
-        sv, sl = self.e_sv, self.e_sl
+        sv, sl = self.sv, self.sl
         ups = np.where(ins, sl.stress(eps), sv.stress(eps))
         ups_e = np.where(ins, sl.stress_derivative(eps), sv.stress_derivative(eps))
         ups_ee = np.where(ins, 3.0 * sl.g2, 3.0 * sv.g2)
@@ -563,41 +582,33 @@ class ShuttleworthSolver(NonlinearSolver):
         c = self.fft.forward(epsc).copy()
         return self._interp(c, self._interp_f), self._interp(c, self._interp_r)
 
-    def _traction(self, thf, thr):
-        ins = self.inside
-        py = np.where(ins, -(math.sin(thf) + math.sin(thr)) / (2.0 * self.R), 0.0)
-        px = np.where(ins, (math.cos(thf) - math.cos(thr)) / (2.0 * self.R), 0.0)
-        return py, px
-
     # -- residual ------------------------------------------------------------
     def _lines(self, u, at):
         """Neumann (2 + 2) and chemical-potential (1 + 1) residuals at the front and rear lines."""
         _, _, _, _, _, _, thf, thr = self.unpack_all(u)
-        (fm, fp), (rm, rp), (efm, efp), (erm, erp) = self.tips_all(u, at)
-        sv, sl = self.e_sv, self.e_sl
-        a_p, a_m = float(sv.stress(efp)), float(sl.stress(efm))
-        b_p, b_m = float(sl.stress(erp)), float(sv.stress(erm))
-        return np.array([
-            a_p * math.cos(fp) - a_m * math.cos(fm) - math.cos(thf),
-            a_p * math.sin(fp) - a_m * math.sin(fm) + math.sin(thf),
-            float(sv.chemical_potential(efp) - sl.chemical_potential(efm)),
-            b_p * math.cos(rp) - b_m * math.cos(rm) + math.cos(thr),
-            b_p * math.sin(rp) - b_m * math.sin(rm) + math.sin(thr),
-            float(sl.chemical_potential(erp) - sv.chemical_potential(erm)),
-        ])
+        phi_f, phi_r, eps_f, eps_r = self.tips_all(u, at)
+        return np.concatenate([line_balance("front", self.sv, self.sl, *phi_f, *eps_f, thf),
+                               line_balance("rear", self.sl, self.sv, *phi_r, *eps_r, thr)])
 
-    def residual(self, u):
-        phic, epsc, _, _, _, _, thf, thr = self.unpack_all(u)
-        phi, eps, dphi, deps, mphi, meps, at, _, _ = self.all_fields(u)
+    def _balances(self, u):
+        """The normal and tangential balances Fy, Fx on the grid, and the fields they came from."""
+        _, _, _, _, _, _, thf, thr = self.unpack_all(u)
+        fields = self.all_fields(u)
+        phi, eps, dphi, deps, mphi, meps = fields[:6]
         ups, ups_e, _ = self._surf(eps)
         cp, sp = np.cos(phi), np.sin(phi)
         py, px = self._traction(thf, thr)
         Fy = mphi - cp * (ups * dphi * cp + ups_e * deps * sp + py)
         Fx = meps - cp * (-ups * dphi * sp + ups_e * deps * cp + px)
+        return Fy, Fx, fields
+
+    def residual(self, u):
+        phic, epsc = self.unpack_all(u)[:2]
+        Fy, Fx, fields = self._balances(u)
+        at = fields[6]
         N = self.problem.points
         out = np.empty_like(u)
         self.mean_traction = float(Fy.mean())
-        self.mean_tangential = float(Fx.mean())
         out[:N] = self._gauge(Fy, phic)
         out[N:2 * N] = self._gauge(Fx, epsc)
         out[2 * N:] = self._lines(u, at)
@@ -629,10 +640,7 @@ class ShuttleworthSolver(NonlinearSolver):
         ddeps = fft.backward(self.iq * ceps).copy() - (dKf + dKr) / self.L
         mdphi = fft.backward(self.m * cphi).copy() + dJf * self.sig_f + dJr * self.sig_r
         mdeps = fft.backward(self.m * ceps).copy() + dKf * self.sig_f + dKr * self.sig_r
-        ins = self.inside
-        thf, thr = c["thf"], c["thr"]
-        dpy = np.where(ins, -(math.cos(thf) * dthf + math.cos(thr) * dthr) / (2.0 * self.R), 0.0)
-        dpx = np.where(ins, (-math.sin(thf) * dthf + math.sin(thr) * dthr) / (2.0 * self.R), 0.0)
+        dpy, dpx = self._traction_lin(c["thf"], c["thr"], dthf, dthr)
         ups, ue, uee, cp, sp = c["ups"], c["ups_e"], c["ups_ee"], c["cp"], c["sp"]
         phid, epsd = c["dphi"], c["deps"]
         dA = (ue * deps * phid * cp + ups * ddphi * cp - ups * phid * sp * dphi
@@ -661,7 +669,7 @@ class ShuttleworthSolver(NonlinearSolver):
         d_erm = ip[3] + dKf * self.S_f_at_r - 0.5 * dKr
         d_erp = ip[3] + dKf * self.S_f_at_r + 0.5 * dKr
         (fm, fp), (rm, rp), (efm, efp), (erm, erp) = c["tips"]
-        sv, sl = self.e_sv, self.e_sl
+        sv, sl = self.sv, self.sl
 
         def dmu(e, ea):
             return 2 * (1 + ea) * float(e.energy_derivative(ea)) + (1 + ea) ** 2 * e.g2
@@ -686,14 +694,9 @@ class ShuttleworthSolver(NonlinearSolver):
     def preconditioner(self, u, cache):
         """Fourier-diagonal blocks m − iqῩ (φ) and m − iqῩ_ε (ε), exact Schur complement for the 6 scalars."""
         N = self.problem.points
-        cp = cache["cp"]
+        cp2 = cache["cp"] ** 2
+        ops = [self._diagonal_operator(cache["ups"] * cp2), self._diagonal_operator(cache["ups_e"] * cp2)]
         fft = self.fft
-        ops = []
-        for tension in (cache["ups"], cache["ups_e"]):
-            A = self.m - self.iq * float(np.mean(tension * cp * cp))
-            A[0] = 1.0
-            A[-1] = 1.0
-            ops.append(A)
 
         def a_inv(r):
             out = np.empty_like(r)
@@ -701,33 +704,13 @@ class ShuttleworthSolver(NonlinearSolver):
             out[N:] = fft.backward(fft.forward(r[N:]) / ops[1]).copy()
             return out
 
-        M = 2 * N
-        cols = []
-        for j in range(6):
-            e = np.zeros(M + 6)
-            e[M + j] = 1.0
-            cols.append(self.jvp(u, e, cache))
-        B = np.column_stack([col[:M] for col in cols])
-        D = np.column_stack([col[M:] for col in cols])
-
         rf, rr = self._rvec_f, self._rvec_r
 
         def c_apply(y):
             yp, ye = y[:N], y[N:]
             return self._lines_lin(cache, (rf @ yp, rr @ yp, rf @ ye, rr @ ye), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
-        AiB = np.column_stack([a_inv(B[:, j]) for j in range(6)])
-        schur = D - np.column_stack([c_apply(AiB[:, j]) for j in range(6)])
-
-        def apply(r):
-            y1 = a_inv(r[:M])
-            y2 = np.linalg.solve(schur, r[M:] - c_apply(y1))
-            out = np.empty_like(r)
-            out[:M] = y1 - AiB @ y2
-            out[M:] = y2
-            return out
-
-        return LinearOperator((M + 6, M + 6), matvec=apply, dtype=float)
+        return self._schur(u, cache, a_inv, c_apply, 6)
 
     def initial_state(self, theta_guess: float | None = None) -> np.ndarray:
         """Zero strain, the zero-strain Neumann jumps, Young's angle (clipped into (0, π))."""
@@ -738,14 +721,10 @@ class ShuttleworthSolver(NonlinearSolver):
         u[2 * N + 4:] = np.clip(base[N + 2:], 0.05, math.pi - 0.05)
         return u
 
-    def surface_fields(self, u) -> dict:
-        """As the base class, with the solved (not passive) strain."""
-        out = super().surface_fields(u)
-        phi, eps, *_ = self.all_fields(u)
-        far = int(np.argmax(np.abs(self.x)))
-        self.residual(u)
-        out.update(eps=eps, far_eps=float(eps[far]), mean_tangential=self.mean_tangential)
-        return out
+    def strain(self, u) -> tuple[np.ndarray, float]:
+        """The solved strain on the grid and the discarded mean tangential traction."""
+        _, Fx, fields = self._balances(u)
+        return fields[1], float(Fx.mean())
 
     def eps_hat(self, u):
         """Continuous Fourier coefficients of ε over one period (exact jump coefficients)."""
@@ -770,7 +749,7 @@ class ShuttleworthSolver(NonlinearSolver):
             residual=norm, gmres_iterations=ngm, wall_time=time.perf_counter() - t0,
             theta_f=thf, theta_r=thr, phi_f=(fm, fp), phi_r=(rm, rp), eps_f=ef, eps_r=er,
             neumann_residual=float(np.abs(r[2 * N:]).max()), mean_traction=self.mean_traction,
-            far_phi=float(phi[far]), state=u.copy(),
+            state=u.copy(),
         )
         if res.success:
             lowest = float(min(np.min(eps), *ef, *er))
@@ -849,7 +828,7 @@ def resolution_correction(values, expected_order: float) -> tuple[float, float]:
     if len(q) == 2:
         p = expected_order
         step = d[-1] / (2.0**p - 1.0)
-        return q[-1] + step - q[0], abs(step) + 0.0
+        return q[-1] + step - q[0], abs(step)
     d1, d2 = d[-2], d[-1]
     if d1 != 0.0 and d2 != 0.0 and np.sign(d1) == np.sign(d2) and abs(d2) < abs(d1):
         p = min(max(math.log2(d1 / d2), 0.25), 3.0)
@@ -893,8 +872,8 @@ class LevelSolve:
 
 class IsolatedLineSolver:
     """Isolated contact lines from a ladder of drops: each solve tail-corrected with the linear
-    theory of its tip beyond the grid's Nyquist wavenumber, then R → ∞ by Richardson extrapolation
-    in 1/R, and the remaining resolution error from one solve at half the spacing."""
+    theory of its tip beyond the grid's Nyquist wavenumber, then R → ∞ by a fit in powers of 1/R,
+    and the remaining resolution error, with its measured order, from solves at Δ/2 and Δ/4."""
 
     def __init__(self, n: float, sv: SurfaceEnergy, sl: SurfaceEnergy, ladder: Ladder, fft: str = "pyfftw"):
         self.n, self.sv, self.sl, self.ladder = n, sv, sl, ladder
@@ -924,16 +903,12 @@ class IsolatedLineSolver:
     def _line_conditions(self, line: str, phi_mean: float, eps_mean: float, guess) -> tuple[float, float, float]:
         """Re-solve one line's Neumann and chemical-potential conditions for (J, K, θ) with the mean
         values φ̄, ε̄ at the line held fixed: φ± = φ̄ ± J/2, ε± = ε̄ ± K/2."""
-        plus, minus = (self.sv, self.sl) if line == "front" else (self.sl, self.sv)
-        sgn = -1.0 if line == "front" else 1.0   # t_LV = (∓cos θ, sin θ)
+        plus, minus = _sides(line, self.sv, self.sl)
 
         def F(z):
             J, K, th = z
-            pm, pp, em, ep = phi_mean - 0.5 * J, phi_mean + 0.5 * J, eps_mean - 0.5 * K, eps_mean + 0.5 * K
-            a, b = float(plus.stress(ep)), float(minus.stress(em))
-            return np.array([a * math.cos(pp) - b * math.cos(pm) + sgn * math.cos(th),
-                             a * math.sin(pp) - b * math.sin(pm) + math.sin(th),
-                             float(plus.chemical_potential(ep) - minus.chemical_potential(em))])
+            return line_balance(line, plus, minus, phi_mean - 0.5 * J, phi_mean + 0.5 * J,
+                                eps_mean - 0.5 * K, eps_mean + 0.5 * K, th)
 
         z = np.array(guess, dtype=float)
         for _ in range(20):
@@ -948,25 +923,25 @@ class IsolatedLineSolver:
             z = z - np.linalg.solve(jac, f)
         return float(z[0]), float(z[1]), float(z[2])
 
-    def _side_weights(self, v: float) -> tuple[float, float]:
+    def _side_weights(self, v: float, model: str) -> tuple[float, float]:
         """Shares (left, right) of the tip's two cusps in the rotation tail. The viscous part of the
         jump's stress, −2vⁿ(−iq)ⁿ/|q| = A (iq)^{n−1} + B (−iq)^{n−1}, is A = 1/sin(nπ) times |x|^{−n} on
         the side the line moves into and B = cot(nπ) times |x|^{−n} behind it: shares 1/(1 + cos nπ)
         and cos nπ/(1 + cos nπ)."""
         n = self.n
-        if getattr(self, "_model", "weighted") == "mean" or n < 0.15:
+        if model == "mean" or n < 0.15:
             return 0.5, 0.5   # (the weights diverge as n → 0, where the tail vanishes)
         c = math.cos(math.pi * n)
         lead, trail = 1.0 / (1.0 + c), c / (1.0 + c)
         return (trail, lead) if v >= 0 else (lead, trail)
 
-    def _tip_amplitudes(self, v, phis, epss, ups, jump_phi, jump_eps):
+    def _tip_amplitudes(self, v, model, phis, epss, ups, jump_phi, jump_eps):
         """Cusp amplitudes and effective tensions of φ and ε at a tip, from the tip's local balance
         Υcos²φ φ' + Υ_ε sinφ cosφ ε' = J σ_S, −Υ sinφ cosφ φ' + Υ_ε cos²φ ε' = K σ_S:
         φ' ∝ (J − K tanφ)/Υ and ε' ∝ (K + J tanφ)/Υ_ε (constant tensions: φ' ∝ J/(Υ cos²φ)),
         each side weighted by its share of the jump's singular stress."""
         (pm, pp), (um, up) = phis, ups
-        wm, wp = self._side_weights(v)
+        wm, wp = self._side_weights(v, model)
         if not self.shuttleworth:
             a_phi = wm * jump_phi / (um * math.cos(pm) ** 2) + wp * jump_phi / (up * math.cos(pp) ** 2)
             return a_phi, 0.5 * (um * math.cos(pm) ** 2 + up * math.cos(pp) ** 2), 0.0, 1.0
@@ -1001,7 +976,6 @@ class IsolatedLineSolver:
     def _post(self, k: int, v: float, res: NonlinearResult, model: str) -> LevelSolve:
         """Tail-corrected line quantities of one raw solve; `model` is "weighted" (each cusp by its
         share of the jump's singular stress) or "mean" (the two sides alike), for the model spread."""
-        self._model = model
         solver = self.solvers[k]
         qn = solver.q[-1]
         st = self.static[k]
@@ -1009,17 +983,15 @@ class IsolatedLineSolver:
         if self.shuttleworth:
             ups_f = (float(sl.stress(res.eps_f[0])), float(sv.stress(res.eps_f[1])))
             ups_r = (float(sv.stress(res.eps_r[0])), float(sl.stress(res.eps_r[1])))
-        else:
-            ups_f, ups_r = (self.u_sl, self.u_sv), (self.u_sv, self.u_sl)
-        if self.shuttleworth:
             de_f = (float(sl.stress_derivative(res.eps_f[0])), float(sv.stress_derivative(res.eps_f[1])))
             de_r = (float(sv.stress_derivative(res.eps_r[0])), float(sl.stress_derivative(res.eps_r[1])))
         else:
+            ups_f, ups_r = (self.u_sl, self.u_sv), (self.u_sv, self.u_sl)
             de_f = de_r = (1.0, 1.0)
         jf, jr = res.phi_f[1] - res.phi_f[0], res.phi_r[1] - res.phi_r[0]
         kf, kr = res.eps_f[1] - res.eps_f[0], res.eps_r[1] - res.eps_r[0]
-        af, uf, bf, wf = self._tip_amplitudes(v, res.phi_f, (res.eps_f, de_f), ups_f, jf, kf)
-        ar, ur, br, wr = self._tip_amplitudes(v, res.phi_r, (res.eps_r, de_r), ups_r, jr, kr)
+        af, uf, bf, wf = self._tip_amplitudes(v, model, res.phi_f, (res.eps_f, de_f), ups_f, jf, kf)
+        ar, ur, br, wr = self._tip_amplitudes(v, model, res.phi_r, (res.eps_r, de_r), ups_r, jr, kr)
         t_f = self._tail(v, af, uf, qn)
         t_r = self._tail(-v, ar, ur, qn)
         # strain: the mean of ε± shifts like φ's (front −t, rear +t); nothing to shift without coupling
@@ -1036,7 +1008,7 @@ class IsolatedLineSolver:
             if self.shuttleworth:
                 J, K, th = self._line_conditions(name, pbar, ebar, (phis[1] - phis[0], epss[1] - epss[0], theta))
                 pm, pp, em, ep = pbar - 0.5 * J, pbar + 0.5 * J, ebar - 0.5 * K, ebar + 0.5 * K
-                plus, minus = (sv, sl) if name == "front" else (sl, sv)
+                plus, minus = _sides(name, sv, sl)
                 ups_line = (float(minus.stress(em)), float(plus.stress(ep)))
             else:   # rigid triangle: the whole triangle rotates with the ridge
                 J = phis[1] - phis[0]
@@ -1046,12 +1018,11 @@ class IsolatedLineSolver:
             lines[name] = dict(theta=th, phi_minus=pm, phi_plus=pp, eps_minus=em, eps_plus=ep,
                                theta_s=math.pi + J, rotation=rotation,
                                upsilon_minus=ups_line[0], upsilon_plus=ups_line[1], tail=t)
-        stf, str_ = st.theta_f, st.theta_r
         front = dict(delta_theta_p=dthp, **lines["front"])
-        front.update(delta_theta=front["theta"] - stf, delta_rotation=front["rotation"] - st.rotation_f,
+        front.update(delta_theta=front["theta"] - st.theta_f, delta_rotation=front["rotation"] - st.rotation_f,
                      delta_theta_s=front["theta_s"] - st.theta_s_f)
         rear = dict(delta_theta_p=-dthp, **lines["rear"])
-        rear.update(delta_theta=rear["theta"] - str_, delta_rotation=rear["rotation"] - st.rotation_r,
+        rear.update(delta_theta=rear["theta"] - st.theta_r, delta_rotation=rear["rotation"] - st.rotation_r,
                     delta_theta_s=rear["theta_s"] - st.theta_s_r)
         return LevelSolve(res, front, rear)
 
@@ -1107,7 +1078,6 @@ class IsolatedLineSolver:
         lines = self._extrapolate(levels)
         # the spread between the two tail models bounds what the tail correction cannot know
         alt = self._extrapolate([self._post(k, v, lv.result, "mean") for k, lv in enumerate(levels)])
-        self._model = "weighted"
         for line in ("front", "rear"):
             for key, est in lines[line].items():
                 spread = abs(est.value - alt[line][key].value)
@@ -1122,7 +1092,7 @@ class IsolatedLineSolver:
                 guess = (e["phi_plus"].value - e["phi_minus"].value, e["eps_plus"].value - e["eps_minus"].value,
                          e["theta"].value)
                 J, K, th = self._line_conditions(name, pbar, ebar, guess)
-                plus, minus = (self.sv, self.sl) if name == "front" else (self.sl, self.sv)
+                plus, minus = _sides(name, self.sv, self.sl)
                 st = self.static_limits[name] if v != 0.0 else None
                 for key, value in (("phi_minus", pbar - 0.5 * J), ("phi_plus", pbar + 0.5 * J),
                                    ("eps_minus", ebar - 0.5 * K), ("eps_plus", ebar + 0.5 * K),

@@ -34,8 +34,18 @@ def _split(s: SceneData, key: str):
     front, rear = s.front[key][ok], s.rear[key][ok]
     adv = np.where(v >= 0, front, rear)
     rec = np.where(v >= 0, rear, front)
-    order = np.argsort(np.abs(v), kind="stable")   # ±v overlay; no zig-zag between them
+    order = _by_speed(s)
     return np.abs(v)[order], adv[order], rec[order]
+
+
+def _by_speed(s: SceneData) -> np.ndarray:
+    """Order of the converged points by |v| (±v overlay; no zig-zag between them)."""
+    return np.argsort(np.abs(s.velocity[s.converged]), kind="stable")
+
+
+def _law(s: SceneData) -> np.ndarray:
+    """|small-speed law| at the converged points, in the order of :func:`_split`."""
+    return np.abs(s.delta_theta_asymptote[s.converged][_by_speed(s)])
 
 
 def _title(s: SceneData) -> str:
@@ -66,8 +76,7 @@ def plot_delta_theta(plt, s: SceneData, path: Path) -> Path:
         ax.loglog(v[pos], np.abs(adv[pos]), "o-", ms=3.5, color=_ADV, label=r"advancing, $\Delta\theta$")
         ax.loglog(v[pos], np.abs(rec[pos]), "s--", ms=3.0, color=_REC, mfc="none",
                   label=r"receding, $-\Delta\theta$")
-        law = np.abs(s.delta_theta_asymptote[s.converged][np.argsort(np.abs(s.velocity[s.converged]),
-                                                                      kind="stable")][pos])
+        law = _law(s)[pos]
         if np.isfinite(law).any():
             ax.loglog(v[pos], law, ":", color=_LAW, lw=1.4, label=r"small-speed law $\propto v^n$")
             top = np.nanmax(np.abs(adv[pos])) if np.isfinite(adv[pos]).any() else 1.0
@@ -178,8 +187,7 @@ def plot_overview(plt, scenes: list[SceneData], path: Path) -> Path:
         pos = (v > 0) & np.isfinite(adv) & (adv != 0)
         if pos.any():
             ax.loglog(v[pos], np.abs(adv[pos]), "o-", ms=3, color=cmap(i % 10), label=s.name)
-            law = np.abs(s.delta_theta_asymptote[s.converged][np.argsort(np.abs(s.velocity[s.converged]),
-                                                                          kind="stable")][pos])
+            law = _law(s)[pos]
             if np.isfinite(law).any():
                 ax.loglog(v[pos], law, ":", color=cmap(i % 10), lw=1.0)
     ax.plot([], [], ":", color=_LAW, label="small-speed laws (linear theory)")

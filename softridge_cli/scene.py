@@ -360,13 +360,17 @@ def _show(value) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def _merge(base: dict, over: dict) -> dict:
+def _merge(base: dict, over: dict, prefix: str = "") -> dict:
+    """Deep merge; a key of ``over`` that has an alternative (values/range) replaces the inherited other."""
     out = copy.deepcopy(base)
     for key, value in over.items():
         if isinstance(value, dict) and isinstance(out.get(key), dict):
-            out[key] = _merge(out[key], value)
+            out[key] = _merge(out[key], value, f"{prefix}{key}.")
         else:
             out[key] = copy.deepcopy(value)
+            other = _ALTERNATIVES.get(prefix + key)
+            if other and other.rsplit(".", 1)[1] not in over:
+                out.pop(other.rsplit(".", 1)[1], None)
     return out
 
 
@@ -379,8 +383,8 @@ def _set_path(table: dict, path: str, value, where: str) -> None:
             raise _fail(where, ".".join(parts[: i + 1]), f"must be a table to set {path}")
     node[parts[-1]] = value
     other = _ALTERNATIVES.get(path)
-    if other and isinstance(table.get("velocity"), dict):  # giving one replaces the other
-        table["velocity"].pop(other.split(".")[1], None)
+    if other:  # giving one replaces the other
+        node.pop(other.rsplit(".", 1)[1], None)
 
 
 def parse_override(text: str, where: str = "--set") -> tuple[str, Any]:
@@ -513,13 +517,7 @@ def scenes_from_text(text: str, where: str = "<scene>", overrides=()) -> list[Sc
         if not isinstance(own_sweep, dict):
             raise _fail(where, f"scene[{i}].sweep", "must be a table of key paths to lists")
         sweep = dict(_flatten(base_sweep)) | dict(_flatten(own_sweep))
-        merged = _merge(raw, entry)
-        own_velocity = entry.get("velocity")
-        if isinstance(own_velocity, dict) and isinstance(merged.get("velocity"), dict):
-            for key, other in _ALTERNATIVES.items():  # a [[scene]]'s values/range replaces the inherited other
-                leaf, other_leaf = key.split(".")[1], other.split(".")[1]
-                if leaf in own_velocity and other_leaf not in own_velocity:
-                    merged["velocity"].pop(other_leaf, None)
+        merged = _merge(raw, entry)   # a [[scene]]'s values/range replaces the inherited other
         loc = where if len(entries) == 1 else f"{where}: scene[{i}]"
         for key, value in sets:
             _set_path(merged, key, value, loc)

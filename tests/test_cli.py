@@ -15,33 +15,14 @@ from softridge_cli import __version__
 from softridge_cli.cli import main
 from softridge_cli.results import Status
 from softridge_cli.runfile import read_run
+from scenes import scene_toml
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 GAMMA, G, TAU = 0.072, 390.0, 0.54
 
-SMALL = """\
-name = "small"
-description = "Upsilon = 10 gamma, n = 0.5"
-
-[liquid]
-gamma = 0.072
-
-[rheology]
-G = 390.0
-tau = 0.54
-n = 0.5
-
-[surface]
-SV = [10.0, 0.0, 0.0]
-SL = [10.0, 0.0, 0.0]
-
-[velocity]
-values = [0.01, 1, 100]
-profiles = [1.0]
-
-[output]
-profile_points = 16
-"""
+SMALL = scene_toml("small", description="Upsilon = 10 gamma, n = 0.5",
+                   velocity=("values = [0.01, 1, 100]", "profiles = [1.0]"),
+                   extra="\n[output]\nprofile_points = 16\n")
 
 
 def with_surfaces(sv: str, sl: str, text: str = SMALL) -> str:

@@ -218,23 +218,10 @@ def test_profiles_of_the_largest_drop(tmp_path):
     from softridge_cli.scene import scenes_from_text
     from softridge_cli.sweep import run_scene
 
-    text = """
-name = "nl"
-[liquid]
-gamma = 0.072
-[rheology]
-G = 390.0
-tau = 0.54
-n = 0.5
-[surface]
-SV = [2.0, 0.0, 0.0]
-SL = [2.0, 0.0, 0.0]
-[velocity]
-values = [0.0, 1.0]
-profiles = [0.0, 1.0]
-[solver]
-method = "nonlinear"
-"""
+    from scenes import scene_toml
+
+    text = scene_toml("nl", sv="[2.0, 0.0, 0.0]", velocity=("values = [0.0, 1.0]", "profiles = [0.0, 1.0]"),
+                      extra='[solver]\nmethod = "nonlinear"\n')
     (scene,) = scenes_from_text(text, "nl.toml")
     run = run_scene(scene)
     assert all(p.success for p in run.points)

@@ -15,24 +15,10 @@ from softridge_cli.results import LineResult, Status
 from softridge_cli.runfile import LINE_QUANTITIES, RunFileError, read_run, write_run
 from softridge_cli.scene import scenes_from_text
 from softridge_cli.sweep import run_scene
+from scenes import scene_toml
 
-SCENE = """
-name = "demo"
-[liquid]
-gamma = 0.072
-[rheology]
-G = 390.0
-tau = 0.54
-n = 0.5
-[surface]
-SV = [10.0, 0.0, 0.0]
-SL = [10.0, 0.0, 0.0]
-[velocity]
-values = [-1.0, 0.0, 0.01, 1.0, 100.0]
-profiles = [0.0, 10.0]
-[output]
-profile_points = 12
-"""
+SCENE = scene_toml("demo", velocity=("values = [-1.0, 0.0, 0.01, 1.0, 100.0]", "profiles = [0.0, 10.0]"),
+                   extra="[output]\nprofile_points = 12\n")
 
 
 @pytest.fixture(scope="module")

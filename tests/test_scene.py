@@ -11,29 +11,13 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from softridge_cli.scene import SceneError, load_scenes, scenes_from_text
+from scenes import scene_toml
 
 WHERE = "test-scene.toml"
 
 # A small valid scene; no description (it is optional), no [linear] table
 # (theta_eq and upsilon default from the surface energies).
-BASE = """\
-name = "base"
-
-[liquid]
-gamma = 0.072
-
-[rheology]
-G = 390.0
-tau = 0.54
-n = 0.5
-
-[surface]
-SV = [10.0, 0.0, 0.0]
-SL = [10.0, 0.0, 0.0]
-
-[velocity]
-values = [0.01, 1.0, 100.0]
-"""
+BASE = scene_toml("base")
 
 GAMMA, G, TAU = 0.072, 390.0, 0.54
 
