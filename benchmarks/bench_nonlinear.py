@@ -52,10 +52,9 @@ def run(surfaces, v: float, backend: str, repeat: int = 3):
     ladder = auto_ladder(0.5, float(sv.stress(0.0)), float(sl.stress(0.0)), v)
     solver = IsolatedLineSolver(0.5, sv, sl, ladder, backend)
     solver.prepare()
-    static = [s.state for s in solver.static]
     times, ffts = [], []
     for _ in range(repeat):
-        solver._states = list(static)
+        solver.restart()
         with FFTClock() as clock:
             t0 = time.perf_counter()
             front, rear, levels = solver.solve(v)

@@ -1046,8 +1046,12 @@ class IsolatedLineSolver:
         self.static_limits = {}
         if self.shuttleworth:   # the isolated-line static angles, the references of Δθ and Δθ_S
             self.solve(0.0)
-            self._states = [s.state for s in self.static]
+            self.restart()
         return None
+
+    def restart(self) -> None:
+        """Start the next continuation from the static solutions."""
+        self._states = [s.state for s in self.static]
 
     def _extrapolate(self, levels) -> dict:
         """R → ∞ fit over the ladder's drops, then the resolution correction from the refined solve."""
@@ -1163,11 +1167,10 @@ def solve_points(solver: IsolatedLineSolver, velocities, progress=None):
     failure = solver.prepare()
     order_pos = sorted((v for v in velocities if v >= 0), key=abs)
     order_neg = sorted((v for v in velocities if v < 0), key=abs)
-    static_states = [s.state for s in solver.static] if failure is None else []
     out: dict[float, PointResult] = {}
     for branch in (order_pos, order_neg):
         if failure is None:
-            solver._states = list(static_states)
+            solver.restart()
         for v in branch:
             t0 = time.perf_counter()
             point = PointResult(velocity=float(v))

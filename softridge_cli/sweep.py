@@ -114,10 +114,8 @@ def _run_nonlinear(scene: Scene, progress, started: float, t0: float) -> SceneRu
         for point in solve_points(solver, groups[ladder], progress):
             found[point.velocity] = point
     points = [found[v] for v in speeds]
-    reference = solvers[ladder_of(0.0)] if ladder_of(0.0) in solvers else next(iter(solvers.values()))
-    if not reference.static:
-        reference.prepare()
-    if reference.static:   # reference law: the linear theory's small-speed asymptote at Υ(0) and θ(0)
+    reference = solvers.get(ladder_of(0.0)) or next(iter(solvers.values()))
+    if reference.static:   # the reference law: the linear theory's small-speed asymptote at Υ(0) and θ(0)
         upsilon = 0.5 * (scene.upsilon_sv0 + scene.upsilon_sl0)
         theta0 = 0.5 * (reference.static[-1].theta_f + reference.static[-1].theta_r)
         law = LinearTheory(LinearProblem(scene.n, upsilon, theta0))
@@ -126,9 +124,9 @@ def _run_nonlinear(scene: Scene, progress, started: float, t0: float) -> SceneRu
     profiles = []
     for v in scene.profile_velocities:
         solver = solvers[ladder_of(float(v))]
-        if not solver.static and solver.prepare() is not None:
+        if not solver.static:
             break
-        solver._states = [st.state for st in solver.static]
+        solver.restart()
         got = solver.solve(float(v))
         if not isinstance(got, tuple):
             break
