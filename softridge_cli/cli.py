@@ -8,15 +8,23 @@ Exit status: 0 when every point converged, 1 when some points carry no result
 from __future__ import annotations
 
 import math
+import os
 import shlex
 import sys
 from pathlib import Path
 
-import click
+from .worker import SINGLE_THREAD
 
-from . import __version__
-from .results import PointResult, Status
-from .scene import Scene, SceneError, load_scenes
+# the numerics run one thread per process, here as in the workers, so that every scheduler
+# gives the same bits and N workers use N cores (set before numpy is first imported)
+for _key, _value in SINGLE_THREAD.items():
+    os.environ[_key] = _value
+
+import click  # noqa: E402
+
+from . import __version__  # noqa: E402
+from .results import PointResult, Status  # noqa: E402
+from .scene import Scene, SceneError, load_scenes  # noqa: E402
 
 EXIT_OK, EXIT_POINTS_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -75,55 +83,156 @@ def main() -> None:
 @click.option("-o", "--output", metavar="OUT.h5", help="Run file to write [default: runs/<SCENE>.h5].")
 @click.option("--set", "overrides", multiple=True, metavar="KEY.PATH=VALUE",
               help="Override a scene key, e.g. --set rheology.n=0.5 (TOML value; repeatable).")
+@click.option("-w", "--workers", type=click.IntRange(min=1), default=None, metavar="N",
+              help="Worker processes (or LocalCluster workers) [default: the cores available].")
+@click.option("--scheduler", default="processes", metavar="WHERE",
+              help='"processes" (a local pool) [default], "serial" (this process, no isolation), "local" '
+                   "(a Dask LocalCluster), or a Dask scheduler address or scheduler file (.json).")
+@click.option("--time-limit", type=click.FloatRange(min=0, min_open=True), default=600.0, metavar="SECONDS",
+              show_default=True, help="Per-point time limit; a worker past it is stopped and the point recorded.")
+@click.option("--overwrite", is_flag=True,
+              help="Replace an output, or partial results, of a different scene instead of refusing.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary table.")
-def sweep(scene_file: str, output: str | None, overrides: tuple[str, ...], quiet: bool) -> None:
-    """Run the velocity sweeps of SCENE.toml and write them to an HDF5 run file."""
-    from tqdm import tqdm
+def sweep(scene_file: str, output: str | None, overrides: tuple[str, ...], workers: int | None, scheduler: str,
+          time_limit: float, overwrite: bool, quiet: bool) -> None:
+    """Run the velocity sweeps of SCENE.toml and write them to an HDF5 run file.
 
-    from .runfile import write_run
-    from .sweep import run_scene
+    A sweep killed at any point is resumed by running the same command again.
+    """
+    from .executors import available_cores
 
     scenes = _load(scene_file, overrides)
     out = Path(output) if output else Path("runs") / (Path(scene_file).stem + ".h5")
     if out.is_dir():
         raise BadInput(f"--output: {out} is a directory; allowed: a file path such as {out / 'run.h5'}")
-    total = sum(len(s.velocities) for s in scenes)
-    bar = tqdm(total=total, unit="pt", disable=quiet or not sys.stderr.isatty(), leave=False)
-    failures: list[str] = []
-
-    def progress(scene_name: str):
-        def report(point: PointResult) -> None:
-            bar.update(1)
-            if not point.success:
-                line = f"{scene_name}: v = {point.velocity:.4g} v*: {point.status.name.lower()}: {point.message}"
-                failures.append(line)
-                bar.write(line, file=sys.stderr)
-        return report
-
-    runs = []
+    workers = workers or available_cores()
     try:
-        for scene in scenes:
-            bar.set_description(scene.name)
-            runs.append(run_scene(scene, progress=progress(scene.name)))
-    except KeyboardInterrupt:
-        bar.close()
-        click.echo("softridge: interrupted; nothing was written", err=True)
-        sys.exit(EXIT_INTERRUPTED)
-    bar.close()
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise BadInput(f"--output: cannot create {out.parent}: {exc.strerror or exc}") from None
     text = Path(scene_file).read_text(encoding="utf-8")
     command = shlex.join(["softridge", *sys.argv[1:]])
-    try:
-        write_run(out, runs, command_line=command, scene_file=str(scene_file), scene_text=text)
-    except OSError as exc:
-        raise BadInput(f"--output: cannot write {out}: {exc.strerror or exc}") from None
-    if not quiet:
-        for run in runs:
-            click.echo(_summary(run))
-    click.echo(f"wrote {out}")
-    if failures:
-        n_points = sum(len(r.points) for r in runs)
-        click.echo(f"{len(failures)} of {n_points} points have no result (see status/message)", err=True)
-        sys.exit(EXIT_POINTS_FAILED)
+    _Sweep(scenes, out, workers, scheduler, time_limit, overwrite, quiet, scene_file, text, command).run()
+
+
+class _Interrupted(Exception):
+    def __init__(self, signum: int):
+        self.signum = signum
+
+
+class _Sweep:
+    """One `softridge sweep`: lock, journal, executor, progress, run file."""
+
+    def __init__(self, scenes, out, workers, scheduler, time_limit, overwrite, quiet, scene_file, text, command):
+        self.scenes, self.out, self.workers, self.scheduler = scenes, out, workers, scheduler
+        self.time_limit, self.overwrite, self.quiet = time_limit, overwrite, quiet
+        self.scene_file, self.text, self.command = scene_file, text, command
+
+    def run(self) -> None:
+        from .journal import LockedError, OutputLock
+
+        lock = OutputLock(self.out)
+        try:
+            lock.acquire()
+        except LockedError as exc:
+            raise BadInput(f"--output: {self.out} is being written by another sweep ({exc}); allowed: wait for "
+                           "it to finish, or another --output") from None
+        except OSError as exc:
+            raise BadInput(f"--output: cannot lock {self.out}: {exc.strerror or exc}") from None
+        try:
+            self._locked()
+        finally:
+            lock.release()
+
+    def _locked(self) -> None:
+        import signal
+        import time
+
+        from tqdm import tqdm
+
+        from .executors import execute, make_executor
+        from .journal import Journal, JournalError
+        from .runfile import fingerprint_of, sweep_fingerprint, write_run
+        from .sweep import assemble, plan
+
+        fingerprint = sweep_fingerprint(self.scenes)
+        if self.out.exists() and not self.overwrite and fingerprint_of(self.out) != fingerprint:
+            raise BadInput(f"--output: {self.out} holds a run of a different scene; allowed: --overwrite to "
+                           "replace it, or another --output")
+        journal_path = Path(str(self.out) + ".journal")
+        try:
+            journal = Journal(journal_path, fingerprint, __version__, discard=self.overwrite)
+        except JournalError as exc:
+            raise BadInput(f"--output: {exc}; allowed: --overwrite to discard it, or another --output") from None
+        tasks = plan(self.scenes)
+        records: dict = {}
+        for rec in journal.records:
+            records.setdefault(rec.key, []).append(rec)
+        total = sum(len(s.velocities) for s in self.scenes)
+        resumed = len({(t.scene_index, p.velocity) for t in tasks for r in records.get(t.key, []) for p in r.points})
+        if resumed:
+            click.echo(f"softridge: resuming: {resumed} of {total} points from {journal_path}", err=True)
+        bar = tqdm(total=total, initial=resumed, unit="pt", disable=self.quiet or not sys.stderr.isatty(),
+                   leave=False)
+
+        def on_point(task, point: PointResult) -> None:
+            bar.update(1)
+            if not point.success:
+                line = (f"{task.scene.name}: v = {point.velocity:.4g} v*: {point.status.name.lower()}: "
+                        f"{point.message}")
+                bar.write(line, file=sys.stderr)
+
+        def on_signal(signum, frame):
+            raise _Interrupted(signum)
+
+        previous = signal.signal(signal.SIGTERM, on_signal)
+        started = time.time()
+        executor = None
+        try:
+            try:
+                executor = make_executor(self.scheduler, self.workers, self.time_limit)
+            except (RuntimeError, OSError, ValueError, TimeoutError) as exc:
+                raise BadInput(f"--scheduler: {self.scheduler}: {exc}; allowed: processes, serial, local, or the "
+                               "address of a running Dask scheduler") from None
+            execute(tasks, executor, records, on_record=lambda task, rec: journal.append(rec), on_point=on_point)
+            executor.close()
+        except (KeyboardInterrupt, _Interrupted) as exc:
+            bar.close()
+            if executor is not None:
+                executor.kill()
+            journal.close()
+            done = sum(len(r.points) for recs in records.values() for r in recs)
+            click.echo(f"softridge: interrupted; {done} of {total} points are saved in {journal_path}: "
+                       "run the same command again to resume", err=True)
+            sys.exit(EXIT_INTERRUPTED if isinstance(exc, KeyboardInterrupt) else 128 + exc.signum)
+        finally:
+            signal.signal(signal.SIGTERM, previous)
+        bar.close()
+        runs = [assemble(scene, [t for t in tasks if t.scene_index == i], records)
+                for i, scene in enumerate(self.scenes)]
+        info = {"executor": executor.name, "scheduler": self.scheduler, "workers": executor.workers,
+                "time_limit": self.time_limit, "started": _iso(started), "ended": _iso(time.time()),
+                "resumed_points": resumed}
+        try:
+            write_run(self.out, runs, command_line=self.command, scene_file=str(self.scene_file),
+                      scene_text=self.text, fingerprint=fingerprint, run_info=info)
+        except OSError as exc:
+            raise BadInput(f"--output: cannot write {self.out}: {exc.strerror or exc}") from None
+        journal.remove()
+        if not self.quiet:
+            for run in runs:
+                click.echo(_summary(run))
+        click.echo(f"wrote {self.out}")
+        failed = sum(not p.success for r in runs for p in r.points)
+        if failed:
+            click.echo(f"{failed} of {total} points have no result (see status/message)", err=True)
+            sys.exit(EXIT_POINTS_FAILED)
+
+
+def _iso(t: float) -> str:
+    import time
+
+    return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t))
 
 
 def _summary(run) -> str:

@@ -1049,6 +1049,13 @@ class IsolatedLineSolver:
             self.restart()
         return None
 
+    @property
+    def static_theta(self) -> tuple[float, float] | None:
+        """(θ_f, θ_r) of the static solve on the finest grid; None until prepare() succeeded."""
+        if len(self.static) < len(self.solvers):
+            return None
+        return (self.static[-1].theta_f, self.static[-1].theta_r)
+
     def restart(self) -> None:
         """Start the next continuation from the static solutions."""
         self._states = [s.state for s in self.static]
@@ -1162,63 +1169,80 @@ EPS_UNDEFINED_CONSTANT = (
 
 def solve_points(solver: IsolatedLineSolver, velocities, progress=None):
     """PointResults for every speed, with continuation along each sign of v from the static state."""
-    from .results import LineResult, PointResult
-
     failure = solver.prepare()
-    order_pos = sorted((v for v in velocities if v >= 0), key=abs)
-    order_neg = sorted((v for v in velocities if v < 0), key=abs)
-    out: dict[float, PointResult] = {}
-    for branch in (order_pos, order_neg):
-        if failure is None:
-            solver.restart()
-        for v in branch:
-            t0 = time.perf_counter()
-            point = PointResult(velocity=float(v))
-            if failure is not None:
-                point.failed(failure.status, failure.message)
-            else:
-                try:
-                    got = solver.solve(float(v))
-                except Exception as exc:  # one bad point must not stop a sweep
-                    got = NonlinearResult(v, False, Status.ERROR, f"{type(exc).__name__}: {exc}")
-                if isinstance(got, NonlinearResult):
-                    point.failed(got.status, f"{got.message} (v = {v:g} v*)")
-                else:
-                    front, rear, levels = got
-                    point.nfev = sum(l.result.nit for l in levels)
-                    top = levels[solver.ladder.levels - 1]
-                    fields = solver.solvers[solver.ladder.levels - 1].surface_fields(top.result.state)
-                    point.diagnostics = {
-                        "newton_iterations": float(point.nfev),
-                        "gmres_iterations": float(sum(l.result.gmres_iterations for l in levels)),
-                        "residual": max(l.result.residual for l in levels),
-                        "mean_traction": top.result.mean_traction,
-                        "mean_tangential_traction": fields["mean_tangential"],
-                        "far_phi": fields["far_phi"], "far_eps": fields["far_eps"],
-                        "tip_height_front": fields["h_f"], "tip_height_rear": fields["h_r"],
-                        "tail_front": front["tail"].value, "tail_rear": rear["tail"].value,
-                    }
-                    for name, est in (("front", front), ("rear", rear)):
-                        line = LineResult(
-                            theta=est["theta"].value, delta_theta=est["delta_theta"].value,
-                            delta_theta_error=est["delta_theta"].error + 1e-13,
-                            theta_s=est["theta_s"].value, delta_theta_s=est["delta_theta_s"].value,
-                            theta_s_error=est["theta_s"].error + 1e-13,
-                            rotation=est["rotation"].value, delta_rotation=est["delta_rotation"].value,
-                            phi_minus=est["phi_minus"].value, phi_plus=est["phi_plus"].value,
-                            eps_minus=est["eps_minus"].value, eps_plus=est["eps_plus"].value,
-                            upsilon_minus=est["upsilon_minus"].value, upsilon_plus=est["upsilon_plus"].value,
-                            delta_theta_p=est["delta_theta_p"].value,
-                            delta_theta_p_error=est["delta_theta_p"].error + 1e-13,
-                        )
-                        setattr(point, name, line)
-                        if not 0.0 < line.theta < math.pi:
-                            point.failed(Status.NO_SOLUTION,
-                                         f"no travelling wave: the {name} liquid angle is "
-                                         f"{math.degrees(line.theta):.4g} deg, outside (0, 180)")
-                            break
-            point.wall_time = time.perf_counter() - t0
-            out[float(v)] = point
+    out = {}
+    for branch in continuation_branches(velocities):
+        for point in solve_chain(solver, branch, failure):
+            out[point.velocity] = point
             if progress is not None:
                 progress(point)
     return [out[float(v)] for v in velocities]
+
+
+def continuation_branches(velocities) -> list[list[float]]:
+    """The speeds in continuation order: v >= 0 by growing v, then v < 0 by growing |v|."""
+    pos = sorted((float(v) for v in velocities if v >= 0), key=abs)
+    neg = sorted((float(v) for v in velocities if v < 0), key=abs)
+    return [b for b in (pos, neg) if b]
+
+
+def solve_chain(solver: IsolatedLineSolver, speeds, failure: NonlinearResult | None = None):
+    """PointResults of one continuation chain: from the static state (``solver.prepare()`` done,
+    ``failure`` its outcome) through ``speeds`` in the order given, each solve started from the last."""
+    if failure is None:
+        solver.restart()
+    for v in speeds:
+        yield solve_point(solver, v, failure)
+
+
+def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult | None = None):
+    """The PointResult of one speed, started from the solver's current states (the last speed's)."""
+    from .results import LineResult, PointResult
+
+    t0 = time.perf_counter()
+    point = PointResult(velocity=float(v))
+    if failure is not None:
+        point.failed(failure.status, failure.message)
+    else:
+        try:
+            got = solver.solve(float(v))
+        except Exception as exc:  # one bad point must not stop a sweep
+            got = NonlinearResult(v, False, Status.ERROR, f"{type(exc).__name__}: {exc}")
+        if isinstance(got, NonlinearResult):
+            point.failed(got.status, f"{got.message} (v = {v:g} v*)")
+        else:
+            front, rear, levels = got
+            point.nfev = sum(l.result.nit for l in levels)
+            top = levels[solver.ladder.levels - 1]
+            fields = solver.solvers[solver.ladder.levels - 1].surface_fields(top.result.state)
+            point.diagnostics = {
+                "newton_iterations": float(point.nfev),
+                "gmres_iterations": float(sum(l.result.gmres_iterations for l in levels)),
+                "residual": max(l.result.residual for l in levels),
+                "mean_traction": top.result.mean_traction,
+                "mean_tangential_traction": fields["mean_tangential"],
+                "far_phi": fields["far_phi"], "far_eps": fields["far_eps"],
+                "tip_height_front": fields["h_f"], "tip_height_rear": fields["h_r"],
+                "tail_front": front["tail"].value, "tail_rear": rear["tail"].value,
+            }
+            for name, est in (("front", front), ("rear", rear)):
+                line = LineResult(
+                    theta=est["theta"].value, delta_theta=est["delta_theta"].value,
+                    delta_theta_error=est["delta_theta"].error + 1e-13,
+                    theta_s=est["theta_s"].value, delta_theta_s=est["delta_theta_s"].value,
+                    theta_s_error=est["theta_s"].error + 1e-13,
+                    rotation=est["rotation"].value, delta_rotation=est["delta_rotation"].value,
+                    phi_minus=est["phi_minus"].value, phi_plus=est["phi_plus"].value,
+                    eps_minus=est["eps_minus"].value, eps_plus=est["eps_plus"].value,
+                    upsilon_minus=est["upsilon_minus"].value, upsilon_plus=est["upsilon_plus"].value,
+                    delta_theta_p=est["delta_theta_p"].value,
+                    delta_theta_p_error=est["delta_theta_p"].error + 1e-13,
+                )
+                setattr(point, name, line)
+                if not 0.0 < line.theta < math.pi:
+                    point.failed(Status.NO_SOLUTION,
+                                 f"no travelling wave: the {name} liquid angle is "
+                                 f"{math.degrees(line.theta):.4g} deg, outside (0, 180)")
+                    break
+    point.wall_time = time.perf_counter() - t0
+    return point

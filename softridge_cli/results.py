@@ -20,7 +20,8 @@ class Status(IntEnum):
     CONVERGED = 0
     NO_SOLUTION = 1      # the model has no solution here (MODEL.md section 9)
     NOT_CONVERGED = 2    # the numerics did not reach the requested tolerance
-    ERROR = 3            # an unexpected exception; message holds it
+    ERROR = 3            # an unexpected exception or a worker that died; message holds it
+    TIMEOUT = 4          # the point ran past the per-point time limit and its worker was stopped
 
     @classmethod
     def meanings(cls) -> str:

@@ -108,7 +108,7 @@ def _write_scene(root: h5py.File, run: SceneRun) -> None:
         g.attrs[key] = value
     g.attrs["wall_time"] = run.wall_time
     g.attrs["wall_time_units"] = "s"
-    g.attrs["started"] = run.started
+    g.attrs["wall_time_note"] = "the sum of the points' wall times (points may run in parallel)"
     v = _scale(g, "velocity", [p.velocity for p in run.points], "v*", "contact-line speed v/v*, drop moving towards +x")
     v.attrs["v_star"] = scene.v_star
     v.attrs["v_star_units"] = "m/s"
@@ -194,9 +194,63 @@ def _write_profiles(g: h5py.Group, run: SceneRun) -> None:
                   meaning)
 
 
+def sweep_fingerprint(scenes) -> str:
+    """The name of a sweep's content: its scenes' fingerprints, in order."""
+    import hashlib
+
+    return hashlib.sha256("|".join(s.fingerprint() for s in scenes).encode()).hexdigest()
+
+
+def fingerprint_of(path: str | Path) -> str | None:
+    """The sweep fingerprint stored in a run file; None if it has none or is no run file."""
+    try:
+        with h5py.File(path, "r") as f:
+            value = f.attrs.get("sweep_fingerprint")
+    except (OSError, ValueError):
+        return None
+    return _attr(value) if value is not None else None
+
+
+def _git_commit() -> str:
+    import subprocess
+
+    here = Path(__file__).resolve().parent
+    try:
+        head = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True, text=True,
+                              timeout=10)
+        if head.returncode != 0:
+            return ""
+        dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain", "--", "."], capture_output=True,
+                               text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return ""
+    return head.stdout.strip() + ("+modified" if dirty.stdout.strip() else "")
+
+
+def provenance(**run) -> dict[str, Any]:
+    """What made a run: software and package versions, git commit, host, and the given run facts
+    (executor, workers, times)."""
+    import platform
+    import socket
+    import sys
+    from importlib.metadata import PackageNotFoundError, version
+
+    out: dict[str, Any] = {"software_version": __version__, "git_commit": _git_commit(),
+                           "python_version": sys.version.split()[0], "host": socket.gethostname(),
+                           "platform": platform.platform()}
+    for pkg in ("numpy", "scipy", "pyfftw", "h5py", "click"):
+        try:
+            out[f"{pkg}_version"] = version(pkg)
+        except PackageNotFoundError:
+            out[f"{pkg}_version"] = ""
+    out.update(run)
+    return out
+
+
 def write_run(path: str | Path, runs: list[SceneRun], *, command_line: str = "",
-              scene_file: str = "", scene_text: str = "") -> Path:
-    """Write all scene runs to ``path`` atomically (temporary file, then rename)."""
+              scene_file: str = "", scene_text: str = "", fingerprint: str = "",
+              run_info: dict | None = None) -> Path:
+    """Write all scene runs to ``path`` atomically (temporary file, flushed to disk, then renamed)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
@@ -215,9 +269,22 @@ def write_run(path: str | Path, runs: list[SceneRun], *, command_line: str = "",
                 "angles in rad; lengths in gamma/G; speeds in v* = gamma/(G tau); tensions in gamma"
             )
             f.attrs["scenes"] = np.array([r.scene.name for r in runs], dtype=object)
+            f.attrs["sweep_fingerprint"] = fingerprint or sweep_fingerprint([r.scene for r in runs])
+            for key, value in provenance(**(run_info or {})).items():
+                f.attrs[key] = value
             for run in runs:
                 _write_scene(f, run)
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
         os.replace(tmp, path)
+        fd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)

@@ -12,10 +12,12 @@ from __future__ import annotations
 
 import copy
 import difflib
+import hashlib
 import itertools
+import json
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, is_dataclass
 from pathlib import Path
 from typing import Any, Callable
 
@@ -184,6 +186,8 @@ SCHEMA: dict[str, Any] = {
         "fft": Spec(_choice("pyfftw", "numpy"), '"pyfftw" or "numpy" (FFT backend of the nonlinear solver)',
                     default="pyfftw"),
         "rtol": Spec(_rtol, "a number in [1e-14, 0.1) (relative tolerance)", default=1e-10),
+        "chain": Spec(_int_at_least(1), "an integer >= 1 (speeds per continuation chain of the nonlinear solver)",
+                      default=8),
     },
     "linear": {
         "theta_eq": Spec(_theta, "a number in (0, 180) (static liquid angle, degrees)"),
@@ -227,6 +231,7 @@ class Scene:
     source: str = ""             # the scene file's path
     settings: dict = field(default_factory=dict, compare=False)  # the merged table, as given
     fft: str = "pyfftw"          # FFT backend of the nonlinear solver
+    chain: int = 8               # speeds per continuation chain (the nonlinear solver's unit of work)
 
     @property
     def v_star(self) -> float:
@@ -267,6 +272,22 @@ class Scene:
     def has_shuttleworth(self) -> bool:
         """Whether either solid surface stress depends on strain."""
         return self.sv.has_shuttleworth or self.sl.has_shuttleworth
+
+    def fingerprint(self) -> str:
+        """SHA-256 of every resolved parameter that can change a result (not the file's path or the
+        description): two scenes with the same fingerprint give the same numbers."""
+        skip = {"source", "settings", "description"}
+        data = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}
+
+        def plain(x):
+            if isinstance(x, np.ndarray):
+                return [float(v) for v in x]
+            if is_dataclass(x):
+                return {f.name: plain(getattr(x, f.name)) for f in fields(x)}
+            return x
+
+        text = json.dumps({k: plain(v) for k, v in data.items()}, sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()
 
     def si_attributes(self) -> dict[str, Any]:
         """Every resolved parameter, in SI, with a units entry beside each."""
@@ -466,6 +487,7 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
         method=method, rtol=t["solver"]["rtol"], theta_eq=theta_eq, upsilon=upsilon,
         profile_window=t["output"]["profile_window"], profile_points=t["output"]["profile_points"],
         description=t["description"] or "", source=source, settings=merged, fft=t["solver"]["fft"],
+        chain=t["solver"]["chain"],
     )
 
 

@@ -6,10 +6,11 @@ terminal; progress is reported through an optional callback.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import time
-from dataclasses import dataclass, field
-from typing import Callable
+from dataclasses import dataclass, field, replace
+from typing import Callable, Iterator
 
 import numpy as np
 
@@ -28,8 +29,7 @@ class SceneRun:
     scene: Scene
     points: list[PointResult]
     profiles: list[Profile] = field(default_factory=list)
-    wall_time: float = 0.0
-    started: float = 0.0
+    wall_time: float = 0.0   # the sum of the points' wall times
 
     @property
     def all_converged(self) -> bool:
@@ -67,70 +67,222 @@ def _safe_solve(solver, v: float) -> PointResult:
         return point.failed(Status.ERROR, f"{type(exc).__name__}: {exc}")
 
 
-def run_scene(scene: Scene, progress: Progress | None = None) -> SceneRun:
-    """Solve every speed of a scene, then its profiles."""
-    started = time.time()
-    t0 = time.perf_counter()
-    if scene.method == "nonlinear":
-        return _run_nonlinear(scene, progress, started, t0)
-    theory = LinearTheory(linear_problem(scene))
-    points = []
-    for v in scene.velocities:
-        point = _safe_solve(theory, float(v))
-        points.append(point)
-        if progress is not None:
-            progress(point)
-    profiles = []
-    if scene.profile_velocities.size:
-        width = scene.profile_window or 6.0 * theory.ridge_size()
-        x = profile_grid(width, scene.profile_points)
-        for v in scene.profile_velocities:
-            check = theory.solve(float(v))
-            if check.status == Status.NO_SOLUTION:
-                nan = np.full_like(x, math.nan)
-                profiles.append(Profile(float(v), x, nan, nan.copy(), nan.copy(), nan.copy(), nan.copy(),
-                                        status=check.status, message=check.message))
-                continue
-            profiles.append(theory.profile(float(v), x))
-    return SceneRun(scene, points, profiles, wall_time=time.perf_counter() - t0, started=started)
+# ---------------------------------------------------------------------------
+# tasks: the units of work of a sweep
+# ---------------------------------------------------------------------------
+
+LINEAR_CHUNK = 64  # linear speeds per task: each is ~1 ms, so a task amortises the dispatch
 
 
-def _run_nonlinear(scene: Scene, progress, started: float, t0: float) -> SceneRun:
-    """The nonlinear isolated-line solver over a scene's speeds. Speeds that need the same grid share
-    one ladder and are continued from its static solve; each ladder is one continuation chain."""
-    from .nonlinear import IsolatedLineSolver, auto_ladder, solve_points
+@dataclass(frozen=True, eq=False)
+class Task:
+    """One unit of work: a continuation chain of speeds (``kind = "points"``) or one profile
+    (``kind = "profile"``) of one scene. Its numbers depend only on the task, never on where or
+    when it runs, so tasks can go to any worker in any order and a sweep can be resumed by task."""
 
-    speeds = [float(v) for v in scene.velocities]
-    ladder_of = lambda v: auto_ladder(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, abs(v))  # noqa: E731
+    scene: Scene
+    scene_index: int
+    kind: str                      # "points" or "profile"
+    speeds: tuple[float, ...]      # in the order solved (continuation order for nonlinear chains)
+    ladder: object = None          # the nonlinear solver's Ladder (None: linear theory)
+
+    @property
+    def key(self) -> str:
+        """A name that identifies the task's work across runs: scene, kind, grid, speeds."""
+        lad = "" if self.ladder is None else f"{self.ladder!r}"
+        text = f"{self.scene.fingerprint()}|{self.kind}|{lad}|{[float.hex(v) for v in self.speeds]}"
+        return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+    @property
+    def cost(self) -> float:
+        """A rough relative cost, to start the longest tasks first."""
+        if self.ladder is None:
+            return 1e-3 * len(self.speeds)
+        return (len(self.speeds) + 1) * self.ladder.period_ratio * self.ladder.half_width / self.ladder.spacing
+
+    def remainder(self, done) -> "Task | None":
+        """The task of this task's speeds not in ``done``, each solved afresh (from the static
+        state): what is left when a worker died, hung or raised during the task."""
+        rest = tuple(v for v in self.speeds if v not in set(done))
+        if not rest or rest == self.speeds:
+            return None if not rest else self
+        return replace(self, speeds=rest)
+
+
+@dataclass
+class TaskRecord:
+    """What a task produced: its points (in its order), its profiles, the static angles of its grid."""
+
+    key: str
+    points: list[PointResult] = field(default_factory=list)
+    profiles: list[Profile] = field(default_factory=list)
+    static_theta: tuple[float, float] | None = None   # (front, rear) at v = 0 on the task's ladder
+
+
+def _ladder_of(scene: Scene, v: float):
+    from .nonlinear import auto_ladder
+
+    return auto_ladder(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, abs(v))
+
+
+def plan_scene(scene: Scene, index: int = 0) -> list[Task]:
+    """The tasks of one scene. Nonlinear: speeds that need the same grid share a ladder; along each
+    sign of v they form continuation chains of at most ``scene.chain`` neighbouring speeds, each
+    started from the static solution. Linear: chunks of independent speeds. One task per profile."""
+    tasks = []
+    if scene.method != "nonlinear":
+        v = [float(x) for x in scene.velocities]
+        for i in range(0, len(v), LINEAR_CHUNK):
+            tasks.append(Task(scene, index, "points", tuple(v[i:i + LINEAR_CHUNK])))
+        tasks += [Task(scene, index, "profile", (float(p),)) for p in scene.profile_velocities]
+        return tasks
+    from .nonlinear import continuation_branches
+
     groups: dict = {}
-    for v in speeds + [float(v) for v in scene.profile_velocities]:
-        groups.setdefault(ladder_of(v), [])
-    for v in speeds:
-        groups[ladder_of(v)].append(v)
-    solvers, found = {}, {}
+    for v in scene.velocities:
+        groups.setdefault(_ladder_of(scene, float(v)), []).append(float(v))
     for ladder in sorted(groups, key=lambda lad: -lad.spacing):
-        solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft)
-        solvers[ladder] = solver
-        for point in solve_points(solver, groups[ladder], progress):
-            found[point.velocity] = point
-    points = [found[v] for v in speeds]
-    reference = solvers.get(ladder_of(0.0)) or next(iter(solvers.values()))
-    if reference.static:   # the reference law: the linear theory's small-speed asymptote at Υ(0) and θ(0)
-        upsilon = 0.5 * (scene.upsilon_sv0 + scene.upsilon_sl0)
-        theta0 = 0.5 * (reference.static[-1].theta_f + reference.static[-1].theta_r)
-        law = LinearTheory(LinearProblem(scene.n, upsilon, theta0))
-        for p in points:
-            p.delta_theta_asymptote = law.delta_theta_asymptote(p.velocity)
-    profiles = []
-    for v in scene.profile_velocities:
-        solver = solvers[ladder_of(float(v))]
-        if not solver.static:
-            break
-        solver.restart()
-        got = solver.solve(float(v))
-        if not isinstance(got, tuple):
-            break
-        profiles.append(solver.profile())
-    if len(profiles) != scene.profile_velocities.size:
-        profiles = []  # no profile without a solution: the points' status says why
-    return SceneRun(scene, points, profiles, wall_time=time.perf_counter() - t0, started=started)
+        for branch in continuation_branches(groups[ladder]):
+            for i in range(0, len(branch), scene.chain):
+                tasks.append(Task(scene, index, "points", tuple(branch[i:i + scene.chain]), ladder))
+    tasks += [Task(scene, index, "profile", (float(p),), _ladder_of(scene, float(p)))
+              for p in scene.profile_velocities]
+    return tasks
+
+
+def plan(scenes: list[Scene]) -> list[Task]:
+    """The tasks of every scene of a sweep."""
+    return [t for i, s in enumerate(scenes) for t in plan_scene(s, i)]
+
+
+# events a task emits while it runs: ("static", (theta_f, theta_r) | None) once the static state is
+# solved, ("start", v) before each speed, ("point", PointResult), ("profile", Profile)
+Event = tuple[str, object]
+
+
+class SolverCache:
+    """Nonlinear solvers with their static solutions, kept between the tasks a process runs so
+    that chains on one grid solve its static state once. A kept solver restarts from its static
+    state, which gives the same bits as a new one."""
+
+    def __init__(self, size: int = 2):
+        self.size = size
+        self._kept: dict = {}
+
+    def get(self, scene: Scene, ladder):
+        """The solver of (scene, ladder) and the outcome of its static solves."""
+        from .nonlinear import IsolatedLineSolver
+
+        key = (scene.fingerprint(), ladder)
+        if key not in self._kept:
+            while len(self._kept) >= self.size:
+                self._kept.pop(next(iter(self._kept)))
+            solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft)
+            self._kept[key] = (solver, solver.prepare())
+        self._kept[key] = self._kept.pop(key)   # most recently used last
+        return self._kept[key]
+
+
+def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
+    """Run one task, yielding its events as they happen."""
+    scene = task.scene
+    if scene.method != "nonlinear":
+        theory = LinearTheory(linear_problem(scene))
+        if task.kind == "points":
+            for v in task.speeds:
+                yield ("start", v)
+                yield ("point", _safe_solve(theory, v))
+        else:
+            yield ("start", task.speeds[0])
+            yield ("profile", _linear_profile(scene, theory, task.speeds[0]))
+        return
+    from .nonlinear import solve_point
+
+    solver, failure = (cache or SolverCache(1)).get(scene, task.ladder)
+    yield ("static", solver.static_theta if failure is None else None)
+    if task.kind == "points":   # one continuation chain from the static state
+        if failure is None:
+            solver.restart()
+        for v in task.speeds:
+            yield ("start", v)
+            yield ("point", solve_point(solver, v, failure))
+        return
+    v = task.speeds[0]
+    yield ("start", v)
+    if failure is not None:
+        return
+    solver.restart()
+    got = solver.solve(v)
+    if isinstance(got, tuple):
+        yield ("profile", solver.profile())
+
+
+def _linear_profile(scene: Scene, theory: LinearTheory, v: float) -> Profile:
+    width = scene.profile_window or 6.0 * theory.ridge_size()
+    x = profile_grid(width, scene.profile_points)
+    check = theory.solve(v)
+    if check.status == Status.NO_SOLUTION:
+        nan = np.full_like(x, math.nan)
+        return Profile(v, x, nan, nan.copy(), nan.copy(), nan.copy(), nan.copy(),
+                       status=check.status, message=check.message)
+    return theory.profile(v, x)
+
+
+def record_task(task: Task, events) -> TaskRecord:
+    """Collect a task's events into its record."""
+    record = TaskRecord(task.key)
+    for kind, value in events:
+        if kind == "point":
+            record.points.append(value)
+        elif kind == "profile":
+            record.profiles.append(value)
+        elif kind == "static":
+            record.static_theta = value
+    return record
+
+
+def assemble(scene: Scene, tasks: list[Task], records: dict[str, list[TaskRecord]]) -> SceneRun:
+    """The SceneRun of one scene from the records of its tasks (each task may have several records:
+    what it did before a failure, and its remainder's)."""
+    found: dict[float, PointResult] = {}
+    profiles: dict[float, Profile] = {}
+    static: dict = {}
+    for task in tasks:
+        for rec in records.get(task.key, []):
+            for p in rec.points:
+                found[p.velocity] = p
+            for prof in rec.profiles:
+                profiles[prof.velocity] = prof
+            if rec.static_theta is not None and task.ladder is not None:
+                static[task.ladder] = rec.static_theta
+    points = [found[float(v)] for v in scene.velocities]
+    if scene.method == "nonlinear":
+        ladders = sorted({t.ladder for t in tasks}, key=lambda lad: -lad.spacing)
+        ref = _ladder_of(scene, 0.0)
+        ref = ref if ref in ladders else (ladders[0] if ladders else None)
+        if ref in static:   # the reference law: the linear theory's small-speed asymptote at Υ(0), θ(0)
+            upsilon = 0.5 * (scene.upsilon_sv0 + scene.upsilon_sl0)
+            law = LinearTheory(LinearProblem(scene.n, upsilon, 0.5 * sum(static[ref])))
+            for p in points:
+                p.delta_theta_asymptote = law.delta_theta_asymptote(p.velocity)
+    wanted = [float(v) for v in scene.profile_velocities]
+    if scene.method == "nonlinear" and not all(v in profiles for v in wanted):
+        kept: list[Profile] = []   # no profile without a solution: the points' status says why
+    else:
+        kept = [profiles[v] for v in wanted]
+    return SceneRun(scene, points, kept, wall_time=sum(p.wall_time for p in points))
+
+
+def run_scene(scene: Scene, progress: Progress | None = None) -> SceneRun:
+    """Solve every speed of a scene, then its profiles, in this process."""
+    tasks = plan_scene(scene)
+    cache = SolverCache()
+    records: dict[str, list[TaskRecord]] = {}
+    for task in tasks:
+        events = []
+        for event in run_task(task, cache):
+            events.append(event)
+            if event[0] == "point" and progress is not None:
+                progress(event[1])
+        records[task.key] = [record_task(task, events)]
+    return assemble(scene, tasks, records)

@@ -1,0 +1,394 @@
+"""Where a sweep's tasks run: in this process, in a pool of worker processes, or on a Dask cluster.
+
+Every executor takes :class:`~softridge_cli.sweep.Task` objects and hands back
+their events. The process pool and Dask both run each task in a
+``softridge_cli.worker`` process with one thread, so a task gives the same bits
+wherever it runs. :func:`execute` is the one scheduling loop on top of them: it
+records what each task produced, turns a worker that raised, hung past the
+per-point time limit or died into a failed point with its reason, and sends the
+rest of that task (from the static state) to be solved again.
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import select
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+from .results import PointResult, Status
+from .sweep import Task, TaskRecord, record_task, run_task
+from .worker import SINGLE_THREAD, read_frame, write_frame
+
+DEFAULT_TIME_LIMIT = 600.0   # seconds per speed point
+
+
+def available_cores() -> int:
+    """The cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:   # not Linux
+        return os.cpu_count() or 1
+
+
+@dataclass
+class Failure:
+    """How a task ended when it did not finish: the status and message for the point in flight."""
+
+    status: Status
+    message: str
+
+
+# ---------------------------------------------------------------------------
+# one worker process, supervised
+# ---------------------------------------------------------------------------
+
+def _describe_exit(code: int | None) -> str:
+    if code is None:
+        return "still running"
+    if code < 0:
+        import signal
+
+        try:
+            return f"killed by {signal.Signals(-code).name}"
+        except ValueError:
+            return f"killed by signal {-code}"
+    return f"exit status {code}"
+
+
+class Supervisor:
+    """One worker process, started on demand, that runs one task at a time under a per-point time
+    limit; a worker that hangs is killed and a new one started for the next task."""
+
+    def __init__(self, time_limit: float = DEFAULT_TIME_LIMIT):
+        self.time_limit = time_limit
+        self.proc: subprocess.Popen | None = None
+        self.stopping = threading.Event()
+
+    def _start(self) -> None:
+        env = dict(os.environ, **SINGLE_THREAD)
+        src = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+        self.proc = subprocess.Popen([sys.executable, "-m", "softridge_cli.worker"], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, env=env, bufsize=0)
+        ready = self._next(time.monotonic() + 300.0)
+        if not (isinstance(ready, tuple) and ready[0] == "ready"):
+            self.kill()
+            raise RuntimeError(f"the worker process did not start ({ready})")
+
+    def _next(self, deadline: float):
+        """The next event, "timeout" past the deadline, "stopped", or None if the worker died."""
+        fd = self.proc.stdout.fileno()
+        while True:
+            if self.stopping.is_set():
+                return "stopped"
+            wait = min(1.0, deadline - time.monotonic())
+            if wait <= 0:
+                return "timeout"
+            ready, _, _ = select.select([fd], [], [], wait)
+            if ready:
+                return read_frame(fd)
+
+    def kill(self) -> None:
+        """Stop the worker process now."""
+        if self.proc is not None:
+            if self.proc.poll() is None:
+                self.proc.kill()
+            self.proc.wait()
+            for pipe in (self.proc.stdin, self.proc.stdout):
+                pipe.close()
+            self.proc = None
+
+    def close(self) -> None:
+        """Let the worker process finish and exit."""
+        if self.proc is not None:
+            try:
+                self.proc.stdin.close()
+                self.proc.wait(timeout=10)
+            except (OSError, subprocess.TimeoutExpired):
+                pass
+            self.kill()
+
+    def run(self, task: Task, emit: Callable[[tuple], None]) -> None:
+        """Run one task, passing each event to ``emit``; it ends with ("done", None) or
+        ("failed", Failure)."""
+        if self.proc is None or self.proc.poll() is not None:
+            self.kill()
+            self._start()
+        write_frame(self.proc.stdin.fileno(), task)
+        deadline = time.monotonic() + self.time_limit
+        while True:
+            event = self._next(deadline)
+            if event == "stopped":
+                self.kill()
+                return
+            if event == "timeout":
+                self.kill()
+                emit(("failed", Failure(Status.TIMEOUT, f"exceeded the time limit of {self.time_limit:g} s "
+                                        "per point (the worker was stopped)")))
+                return
+            if event is None:
+                code = self.proc.wait()
+                self.kill()
+                emit(("failed", Failure(Status.ERROR, f"the worker process died ({_describe_exit(code)})")))
+                return
+            kind, value = event
+            if kind == "error":
+                emit(("failed", Failure(Status.ERROR, value)))
+                return
+            if kind == "start":
+                deadline = time.monotonic() + self.time_limit
+            emit(event)
+            if kind == "done":
+                return
+
+
+# ---------------------------------------------------------------------------
+# executors
+# ---------------------------------------------------------------------------
+
+class SerialExecutor:
+    """Every task in this process, one after the other: no isolation and no time limit (for
+    debugging, profiling and as the plain-loop reference of the benchmarks)."""
+
+    name = "serial"
+    workers = 1
+
+    def __init__(self):
+        from .sweep import SolverCache
+
+        self._cache = SolverCache()
+        self._queue: list[Task] = []
+        self._events: list = []
+
+    def submit(self, task: Task) -> None:
+        self._queue.append(task)
+
+    def next(self):
+        """(task, event) of the next event."""
+        while not self._events:
+            task = self._queue.pop(0)
+            try:
+                for event in run_task(task, self._cache):
+                    self._events.append((task, event))
+                self._events.append((task, ("done", None)))
+            except Exception as exc:
+                self._events.append((task, ("failed", Failure(Status.ERROR, f"{type(exc).__name__}: {exc}"))))
+        return self._events.pop(0)
+
+    def close(self) -> None:
+        pass
+
+    def kill(self) -> None:
+        pass
+
+
+class ProcessExecutor:
+    """A pool of ``workers`` supervised worker processes, each taking the next task when free."""
+
+    name = "processes"
+
+    def __init__(self, workers: int, time_limit: float = DEFAULT_TIME_LIMIT):
+        self.workers = workers
+        self._tasks: queue.Queue = queue.Queue()
+        self._events: queue.Queue = queue.Queue()
+        self._supervisors = [Supervisor(time_limit) for _ in range(workers)]
+        self._threads = [threading.Thread(target=self._serve, args=(s,), daemon=True) for s in self._supervisors]
+        for t in self._threads:
+            t.start()
+
+    def _serve(self, sup: Supervisor) -> None:
+        while not sup.stopping.is_set():
+            task = self._tasks.get()
+            if task is None:
+                break
+            try:
+                sup.run(task, lambda event: self._events.put((task, event)))
+            except Exception as exc:   # the worker could not be started or written to
+                sup.kill()
+                self._events.put((task, ("failed", Failure(Status.ERROR, f"{type(exc).__name__}: {exc}"))))
+        sup.close()
+
+    def submit(self, task: Task) -> None:
+        self._tasks.put(task)
+
+    def next(self):
+        while True:   # a short timeout keeps Ctrl-C responsive
+            try:
+                return self._events.get(timeout=0.2)
+            except queue.Empty:
+                continue
+
+    def close(self) -> None:
+        """Let the workers exit once idle."""
+        for _ in self._threads:
+            self._tasks.put(None)
+        for t in self._threads:
+            t.join()
+
+    def kill(self) -> None:
+        """Stop every worker now."""
+        for s in self._supervisors:
+            s.stopping.set()
+        for _ in self._threads:
+            self._tasks.put(None)
+        for t in self._threads:
+            t.join(timeout=10)
+        for s in self._supervisors:
+            s.kill()
+
+
+_DASK_SUPERVISOR: Supervisor | None = None
+
+
+def _dask_run(task: Task, time_limit: float) -> list:
+    """A task on a Dask worker: in that worker's own supervised worker process, so it runs as in
+    the process pool (one thread, a time limit, a crash isolated)."""
+    global _DASK_SUPERVISOR
+    if _DASK_SUPERVISOR is None:
+        _DASK_SUPERVISOR = Supervisor(time_limit)
+    _DASK_SUPERVISOR.time_limit = time_limit
+    events: list = []
+    _DASK_SUPERVISOR.run(task, events.append)
+    return events
+
+
+class DaskExecutor:
+    """Tasks on a Dask cluster: ``address`` is a scheduler address (tcp://host:8786), a scheduler
+    file (JSON, as written by ``dask scheduler --scheduler-file``) or "local" for a LocalCluster
+    of ``workers`` single-threaded processes on this machine."""
+
+    name = "dask"
+
+    def __init__(self, address: str, workers: int, time_limit: float = DEFAULT_TIME_LIMIT):
+        try:
+            from dask.distributed import Client, LocalCluster, as_completed
+        except ImportError:
+            raise RuntimeError("--scheduler needs dask.distributed: pip install 'softridge[dask]'") from None
+        self.time_limit = time_limit
+        self._cluster = None
+        if address == "local":
+            self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                         dashboard_address=None)
+            self._client = Client(self._cluster)
+        elif address.endswith(".json"):
+            self._client = Client(scheduler_file=address)
+        else:
+            self._client = Client(address)
+        self.workers = workers if address == "local" else len(self._client.scheduler_info().get("workers", {}))
+        self._done = as_completed()
+        self._futures: dict = {}
+        self._events: list = []
+        self.address = address
+
+    def submit(self, task: Task) -> None:
+        fut = self._client.submit(_dask_run, task, self.time_limit, pure=False, key=f"softridge-{task.key}-"
+                                  f"{len(self._futures)}")
+        self._futures[fut.key] = (fut, task)
+        self._done.add(fut)
+
+    def next(self):
+        while not self._events:
+            fut = next(self._done)
+            _, task = self._futures.pop(fut.key)
+            try:
+                events = fut.result()
+            except Exception as exc:
+                events = [("failed", Failure(Status.ERROR, f"dask: {type(exc).__name__}: {exc}"))]
+            self._events += [(task, e) for e in events]
+        return self._events.pop(0)
+
+    def close(self) -> None:
+        self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+    def kill(self) -> None:
+        for fut, _ in self._futures.values():
+            fut.cancel()
+        self.close()
+
+
+def make_executor(scheduler: str, workers: int, time_limit: float):
+    """The executor named by --scheduler: "processes", "serial", "local" or a Dask address."""
+    if scheduler == "processes":
+        return ProcessExecutor(workers, time_limit)
+    if scheduler == "serial":
+        return SerialExecutor()
+    return DaskExecutor(scheduler, workers, time_limit)
+
+
+# ---------------------------------------------------------------------------
+# the scheduling loop
+# ---------------------------------------------------------------------------
+
+def covered(task: Task, records: dict[str, list[TaskRecord]]) -> list[Task]:
+    """The tasks still to run for ``task`` given the records already made: none, the task, or
+    the remainder of an interrupted one (followed recursively)."""
+    recs = records.get(task.key)
+    if not recs:
+        return [task]
+    if task.kind == "profile":
+        return []
+    done = {p.velocity for r in recs for p in r.points}
+    rest = task.remainder(done)
+    return [] if rest is None else covered(rest, records)
+
+
+def _failed_record(task: Task, events: list, failure: Failure) -> TaskRecord:
+    """The record of a task that ended abnormally: what it finished, and its point in flight failed."""
+    record = record_task(task, events)
+    if task.kind != "points":
+        return record
+    started = [v for kind, v in events if kind == "start"]
+    finished = {p.velocity for p in record.points}
+    in_flight = [v for v in started if v not in finished]
+    targets = in_flight or ([] if started else list(task.speeds))   # before any speed: the static solve
+    why = failure.message if in_flight else f"{failure.message} (in the static solve)"
+    for v in targets:
+        record.points.append(PointResult(velocity=v).failed(failure.status, f"{why} (v = {v:g} v*)"))
+    return record
+
+
+def execute(tasks: list[Task], executor, records: dict[str, list[TaskRecord]],
+            on_record: Callable[[Task, TaskRecord], None] | None = None,
+            on_point: Callable[[Task, PointResult], None] | None = None) -> dict[str, list[TaskRecord]]:
+    """Run what ``records`` lacks of ``tasks`` on ``executor``; every finished or failed task's
+    record is passed to ``on_record`` (the journal) and added to ``records``."""
+    todo = [t for task in tasks for t in covered(task, records)]
+    todo.sort(key=lambda t: -t.cost)   # longest first: the last tasks to finish are short
+    live: dict[int, list] = {}
+    for task in todo:
+        live[id(task)] = []
+        executor.submit(task)
+    keep = {id(t): t for t in todo}   # live tasks are keyed by id: keep them alive so no id is reused
+    while live:
+        task, (kind, value) = executor.next()
+        events = live[id(task)]
+        if kind not in ("done", "failed"):
+            events.append((kind, value))
+            if kind == "point" and on_point is not None:
+                on_point(task, value)
+            continue
+        del live[id(task)]
+        if kind == "done":
+            record = record_task(task, events)
+        else:
+            record = _failed_record(task, events, value)
+            if on_point is not None:
+                for p in record.points[len([e for e in events if e[0] == "point"]):]:
+                    on_point(task, p)
+        records.setdefault(task.key, []).append(record)
+        if on_record is not None:
+            on_record(task, record)
+        rest = task.remainder({p.velocity for p in record.points}) if task.kind == "points" else None
+        if rest is not None and rest is not task:
+            live[id(rest)] = []
+            keep[id(rest)] = rest
+            executor.submit(rest)
+    return records
