@@ -99,13 +99,16 @@ def sweep(scene_file: str, output: str | None, overrides: tuple[str, ...], worke
 
     A sweep killed at any point is resumed by running the same command again.
     """
-    from .executors import available_cores
+    from .executors import SCHEDULERS, available_cores, check_scheduler
 
     scenes = _load(scene_file, overrides)
     out = Path(output) if output else Path("runs") / (Path(scene_file).stem + ".h5")
     if out.is_dir():
         raise BadInput(f"--output: {out} is a directory; allowed: a file path such as {out / 'run.h5'}")
     workers = workers or available_cores()
+    why = check_scheduler(scheduler)
+    if why:
+        raise BadInput(f"--scheduler: {scheduler}: {why}; allowed: {SCHEDULERS}")
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -150,7 +153,7 @@ class _Sweep:
 
         from tqdm import tqdm
 
-        from .executors import execute, make_executor
+        from .executors import SCHEDULERS, execute, make_executor
         from .journal import Journal, JournalError
         from .runfile import fingerprint_of, sweep_fingerprint, write_run
         from .sweep import assemble, plan
@@ -161,15 +164,20 @@ class _Sweep:
                            "replace it, or another --output")
         journal_path = Path(str(self.out) + ".journal")
         try:
+            executor = make_executor(self.scheduler, self.workers, self.time_limit)
+        except (RuntimeError, OSError, ValueError, TimeoutError) as exc:
+            raise BadInput(f"--scheduler: {self.scheduler}: {exc}; allowed: {SCHEDULERS}") from None
+        try:
             journal = Journal(journal_path, fingerprint, __version__, discard=self.overwrite)
         except JournalError as exc:
+            executor.kill()
             raise BadInput(f"--output: {exc}; allowed: --overwrite to discard it, or another --output") from None
         tasks = plan(self.scenes)
         records: dict = {}
         for rec in journal.records:
             records.setdefault(rec.key, []).append(rec)
         total = sum(len(s.velocities) for s in self.scenes)
-        resumed = len({(t.scene_index, p.velocity) for t in tasks for r in records.get(t.key, []) for p in r.points})
+        resumed = sum(len(r.points) for r in journal.records)
         if resumed:
             click.echo(f"softridge: resuming: {resumed} of {total} points from {journal_path}", err=True)
         bar = tqdm(total=total, initial=resumed, unit="pt", disable=self.quiet or not sys.stderr.isatty(),
@@ -187,19 +195,12 @@ class _Sweep:
 
         previous = signal.signal(signal.SIGTERM, on_signal)
         started = time.time()
-        executor = None
         try:
-            try:
-                executor = make_executor(self.scheduler, self.workers, self.time_limit)
-            except (RuntimeError, OSError, ValueError, TimeoutError) as exc:
-                raise BadInput(f"--scheduler: {self.scheduler}: {exc}; allowed: processes, serial, local, or the "
-                               "address of a running Dask scheduler") from None
             execute(tasks, executor, records, on_record=lambda task, rec: journal.append(rec), on_point=on_point)
             executor.close()
         except (KeyboardInterrupt, _Interrupted) as exc:
             bar.close()
-            if executor is not None:
-                executor.kill()
+            executor.kill()
             journal.close()
             done = sum(len(r.points) for recs in records.values() for r in recs)
             click.echo(f"softridge: interrupted; {done} of {total} points are saved in {journal_path}: "

@@ -72,6 +72,9 @@ class Supervisor:
 
     def _start(self) -> None:
         env = dict(os.environ, **SINGLE_THREAD)
+        # a Dask nanny sets this for its workers; inherited, it sends every large array to mmap and
+        # doubles the solver's time
+        env.pop("MALLOC_TRIM_THRESHOLD_", None)
         src = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
         env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
         self.proc = subprocess.Popen([sys.executable, "-m", "softridge_cli.worker"], stdin=subprocess.PIPE,
@@ -277,9 +280,9 @@ class DaskExecutor:
                                          dashboard_address=None)
             self._client = Client(self._cluster)
         elif address.endswith(".json"):
-            self._client = Client(scheduler_file=address)
+            self._client = Client(scheduler_file=address, timeout="10s")
         else:
-            self._client = Client(address)
+            self._client = Client(address, timeout="10s")
         self.workers = workers if address == "local" else len(self._client.scheduler_info().get("workers", {}))
         self._done = as_completed()
         self._futures: dict = {}
@@ -312,6 +315,19 @@ class DaskExecutor:
         for fut, _ in self._futures.values():
             fut.cancel()
         self.close()
+
+
+SCHEDULERS = ('processes, serial, local, a Dask scheduler address (tcp://HOST:PORT, tls://…) or a scheduler '
+              'file (*.json)')
+
+
+def check_scheduler(scheduler: str) -> str | None:
+    """Why a --scheduler value cannot be used, or None."""
+    if scheduler in ("processes", "serial", "local") or "://" in scheduler:
+        return None
+    if scheduler.endswith(".json"):
+        return None if os.path.isfile(scheduler) else "no such scheduler file"
+    return "unknown scheduler"
 
 
 def make_executor(scheduler: str, workers: int, time_limit: float):

@@ -1,0 +1,115 @@
+"""Benchmark of parallel sweeps: a 32-point nonlinear sweep (the working asymmetric Shuttleworth
+scene of `make sweep`, 16 speeds each way from 1e-3 to 1e2 v*) in a plain loop in this process, in the process pool with
+1 and 2 workers, and on a Dask LocalCluster with 1 and 2 workers. Reports the median wall time of
+each, the speed-up of 2 workers over 1, and the per-point overhead of the pool and of Dask against
+the plain loop. Every variant must give the same numbers; the benchmark checks it.
+
+All timings come from this one run (the machine is shared): compare them with each other only.
+Run with `make bench`, or `python benchmarks/bench_parallel.py [--repeat N]`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+
+from softridge_cli.worker import SINGLE_THREAD
+
+os.environ.update(SINGLE_THREAD)   # the plain loop single-threaded too, as the CLI runs it
+
+import numpy as np  # noqa: E402
+
+from softridge_cli.executors import ProcessExecutor, SerialExecutor, available_cores, execute  # noqa: E402
+from softridge_cli.scene import load_scenes  # noqa: E402
+from softridge_cli.sweep import assemble, plan  # noqa: E402
+
+SCENE = """
+name = "bench-32"
+[liquid]
+gamma = 0.072
+[rheology]
+G = 390.0
+tau = 0.54
+n = 0.5
+[surface]
+SV = [5.5, 5.5, 10.0]
+SL = [5.0, 4.5, 10.0]
+[velocity]
+values = {values}
+[solver]
+method = "nonlinear"
+"""
+
+
+def scenes(tmp: str):
+    v = np.logspace(-3, 2, 16)
+    path = os.path.join(tmp, "bench-32.toml")
+    with open(path, "w") as f:
+        f.write(SCENE.format(values=[float(x) for x in np.concatenate([-v[::-1], v])]))
+    return load_scenes(path)
+
+
+def sweep(sc, make_executor):
+    """Wall time of one whole sweep (executor start-up included) and its Δθ values."""
+    t0 = time.perf_counter()
+    executor = make_executor()
+    tasks = plan(sc)
+    records = execute(tasks, executor, {})
+    executor.close()
+    wall = time.perf_counter() - t0
+    run = assemble(sc[0], tasks, records)
+    assert run.all_converged
+    return wall, np.array([p.front.delta_theta for p in run.points])
+
+
+def main() -> None:
+    import tempfile
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        sc = scenes(tmp)
+    variants = {
+        "plain loop": SerialExecutor,
+        "pool, 1 worker": lambda: ProcessExecutor(1),
+        "pool, 2 workers": lambda: ProcessExecutor(2),
+    }
+    try:
+        from softridge_cli.executors import DaskExecutor
+
+        import dask.distributed  # noqa: F401
+        variants["dask local, 1 worker"] = lambda: DaskExecutor("local", 1)
+        variants["dask local, 2 workers"] = lambda: DaskExecutor("local", 2)
+    except ImportError:
+        print("dask.distributed is not installed: no Dask rows")
+    tasks = plan(sc)
+    print(f"32-point sweep: {len(tasks)} tasks (continuation chains of <= {sc[0].chain} speeds), "
+          f"{available_cores()} cores, medians of {args.repeat}")
+    times, ref = {}, None
+    for name, make in variants.items():
+        walls = []
+        for _ in range(args.repeat):
+            wall, values = sweep(sc, make)
+            walls.append(wall)
+            if ref is None:
+                ref = values
+            assert np.array_equal(values, ref), f"{name} gave other numbers"
+        times[name] = statistics.median(walls)
+        print(f"  {name:<24} {times[name]:7.2f} s   ({' '.join(f'{w:.2f}' for w in walls)})")
+    base = times["plain loop"]
+    print(f"speed-up of 2 workers over 1 (pool): {times['pool, 1 worker'] / times['pool, 2 workers']:.2f}x")
+    print(f"per-point overhead of the pool (1 worker) against the plain loop: "
+          f"{(times['pool, 1 worker'] - base) / 32 * 1e3:+.0f} ms")
+    if "dask local, 1 worker" in times:
+        print(f"speed-up of 2 workers over 1 (dask): "
+              f"{times['dask local, 1 worker'] / times['dask local, 2 workers']:.2f}x")
+        print(f"per-point overhead of Dask (1 worker, cluster start-up included) against the plain loop: "
+              f"{(times['dask local, 1 worker'] - base) / 32 * 1e3:+.0f} ms")
+    print("all variants gave identical numbers")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,363 @@
+"""Sweeps that scale and survive: the process pool, Dask, resuming after kill -9, isolated faults,
+the output lock, refusal to overwrite another scene's run, provenance, and determinism."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import astuple
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from softridge_cli.journal import Journal, OutputLock
+from softridge_cli.results import PointResult, Status
+from softridge_cli.runfile import read_run
+from softridge_cli.scene import load_scenes
+from softridge_cli.sweep import TaskRecord, plan_scene
+from scenes import scene_toml
+
+# Upsilon = 10 gamma, constant tensions: ~0.3 s per nonlinear point; chains of two speeds
+SPEEDS = "values = [-10.0, -1.0, -0.1, 0.0, 0.1, 1.0, 10.0, 100.0]"
+NONLINEAR = scene_toml("chains", velocity=(SPEEDS, "profiles = [0.0, 10.0]"),
+                       extra='\n[solver]\nmethod = "nonlinear"\nchain = 2\n')
+LINEAR = scene_toml("lin", velocity=("range = {min = 1e-3, max = 1e3, num = 40}", "profiles = [1.0]"),
+                    extra="\n[output]\nprofile_points = 16\n")
+
+
+def run_cli(*args, cwd: Path, env: dict | None = None, timeout: float = 300) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "softridge_cli.cli", *args], cwd=cwd, capture_output=True,
+                          text=True, timeout=timeout, env=None if env is None else {**os.environ, **env})
+
+
+def values(path: Path) -> dict[str, np.ndarray]:
+    """Every dataset of a run file but the wall times (which are measurements, not results)."""
+    out = {}
+    with h5py.File(path) as f:
+        def visit(name, obj):
+            if isinstance(obj, h5py.Dataset) and not name.endswith("wall_time"):
+                out[name] = obj[()]
+        f.visititems(visit)
+    return out
+
+
+def assert_same_values(a: Path, b: Path) -> None:
+    va, vb = values(a), values(b)
+    assert va.keys() == vb.keys()
+    for key in va:
+        x, y = va[key], vb[key]
+        if x.dtype.kind in "fc":
+            assert np.array_equal(x, y, equal_nan=True), key   # bitwise, NaN where NaN
+        else:
+            assert np.array_equal(x, y), key
+
+
+@pytest.fixture(scope="module")
+def clean_run(tmp_path_factory) -> tuple[Path, Path]:
+    """The nonlinear test scene swept once with 2 workers: the reference of the determinism tests."""
+    d = tmp_path_factory.mktemp("clean")
+    scene = d / "chains.toml"
+    scene.write_text(NONLINEAR)
+    r = run_cli("sweep", str(scene), "-o", str(d / "clean.h5"), "-q", "-w", "2", cwd=d)
+    assert r.returncode == 0, r.stderr
+    return scene, d / "clean.h5"
+
+
+def test_the_scene_is_several_chains():
+    scene = load_scenes_text(NONLINEAR)
+    tasks = plan_scene(scene)
+    chains = [t.speeds for t in tasks if t.kind == "points"]
+    assert sorted(v for c in chains for v in c) == sorted(scene.velocities)
+    assert all(len(c) <= 2 for c in chains) and len(chains) >= 4
+    for c in chains:   # continuation order: growing |v|, one sign per chain
+        assert list(c) == sorted(c, key=abs) and len({np.sign(v) for v in c if v}) <= 1
+    assert [t.speeds for t in tasks if t.kind == "profile"] == [(0.0,), (10.0,)]
+
+
+def load_scenes_text(text: str, tmp=Path("/tmp")):
+    path = tmp / f"softridge-test-{os.getpid()}.toml"
+    path.write_text(text)
+    try:
+        return load_scenes(str(path))[0]
+    finally:
+        path.unlink()
+
+
+def test_one_and_two_workers_and_serial_give_identical_files(clean_run, tmp_path):
+    scene, clean = clean_run
+    for args in (("-w", "1"), ("--scheduler", "serial")):
+        out = tmp_path / f"{args[-1]}.h5"
+        r = run_cli("sweep", str(scene), "-o", str(out), "-q", *args, cwd=tmp_path)
+        assert r.returncode == 0, r.stderr
+        assert_same_values(clean, out)
+    _, scenes = read_run(clean)
+    assert (scenes[0].status == 0).all() and scenes[0].profiles is not None
+
+
+def test_dask_local_cluster_gives_the_pools_file(clean_run, tmp_path):
+    pytest.importorskip("dask.distributed")
+    scene, clean = clean_run
+    out = tmp_path / "dask.h5"
+    r = run_cli("sweep", str(scene), "-o", str(out), "-q", "--scheduler", "local", "-w", "2", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert_same_values(clean, out)
+    with h5py.File(out) as f:
+        assert f.attrs["executor"] == "dask" and f.attrs["workers"] == 2
+
+
+def test_kill_minus_9_then_resume_equals_a_clean_run(clean_run, tmp_path):
+    scene, clean = clean_run
+    out = tmp_path / "killed.h5"
+    journal = Path(str(out) + ".journal")
+    cmd = [sys.executable, "-m", "softridge_cli.cli", "sweep", str(scene), "-o", str(out), "-q", "-w", "2"]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    header = None
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 120:   # wait until some tasks, not all, are in the journal
+        if journal.exists():
+            header = header or journal.stat().st_size
+            if len(_journal_records(journal)) >= 2:
+                break
+        assert proc.poll() is None, "the sweep finished before it could be killed"
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not out.exists() and journal.exists()
+    done = _journal_records(journal)
+    assert 2 <= len(done) < len(plan_scene(load_scenes(str(scene))[0]))
+    with open(journal, "ab") as f:   # a record torn by the kill: dropped on resume
+        f.write(b"\x10\x00\x00\x00\x00\x00\x00\x00torn")
+    time.sleep(1.0)   # the workers notice their parent is gone
+    r = run_cli("sweep", str(scene), "-o", str(out), "-q", "-w", "2", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "resuming:" in r.stderr
+    assert not journal.exists() and not Path(str(out) + ".lock").exists()
+    assert_same_values(clean, out)
+    with h5py.File(out) as f:
+        assert f.attrs["resumed_points"] > 0
+
+
+def _journal_records(path: Path) -> list:
+    from softridge_cli.journal import _read_frames
+
+    frames, _ = _read_frames(path.read_bytes())
+    return frames[1:]
+
+
+def test_no_orphan_workers_after_kill_minus_9(clean_run, tmp_path):
+    scene, _ = clean_run
+    proc = subprocess.Popen([sys.executable, "-m", "softridge_cli.cli", "sweep", str(scene), "-o",
+                             str(tmp_path / "x.h5"), "-q", "-w", "2"], cwd=tmp_path)
+    children: set[int] = set()
+    t0 = time.monotonic()
+    while len(children) < 2 and time.monotonic() - t0 < 60:
+        children = _children(proc.pid)
+        time.sleep(0.1)
+    assert len(children) == 2
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    t0 = time.monotonic()
+    while any(_alive(c) for c in children) and time.monotonic() - t0 < 10:
+        time.sleep(0.1)
+    assert not any(_alive(c) for c in children)
+
+
+def _children(pid: int) -> set[int]:
+    out = set()
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                out.add(int(entry.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc")
+def test_sigterm_and_ctrl_c_stop_cleanly_and_say_how_to_resume(clean_run, tmp_path):
+    scene, clean = clean_run
+    for sig, code in ((signal.SIGTERM, 143), (signal.SIGINT, 130)):
+        out = tmp_path / f"stopped-{code}.h5"
+        proc = subprocess.Popen([sys.executable, "-m", "softridge_cli.cli", "sweep", str(scene), "-o", str(out),
+                                 "-q", "-w", "2"], cwd=tmp_path, stderr=subprocess.PIPE, text=True)
+        journal = Path(str(out) + ".journal")
+        t0 = time.monotonic()
+        while not (journal.exists() and _journal_records(journal)) and time.monotonic() - t0 < 120:
+            time.sleep(0.05)
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == code, err
+        assert "Traceback" not in err
+        assert "run the same command again to resume" in err
+        assert not out.exists() and journal.exists() and not Path(str(out) + ".lock").exists()
+    r = run_cli("sweep", str(scene), "-o", str(tmp_path / "stopped-130.h5"), "-q", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert_same_values(clean, tmp_path / "stopped-130.h5")
+
+
+def test_a_worker_that_raises_hangs_or_dies_is_isolated(clean_run, tmp_path):
+    scene, clean = clean_run
+    out = tmp_path / "faults.h5"
+    r = run_cli("sweep", str(scene), "-o", str(out), "-w", "2", "--time-limit", "3", cwd=tmp_path,
+                env={"SOFTRIDGE_FAULTS": "raise@0.1,hang@-1.0,exit@10.0"})
+    assert r.returncode == 1, r.stderr   # some points have no result
+    assert "Traceback" not in r.stderr
+    _, (s,) = read_run(out)
+    _, (ref,) = read_run(clean)
+    status = dict(zip(s.velocity, s.status))
+    message = dict(zip(s.velocity, s.message))
+    assert status[0.1] == Status.ERROR and "fault injected at v = 0.1" in message[0.1]
+    assert status[-1.0] == Status.TIMEOUT and "time limit of 3 s" in message[-1.0]
+    assert status[10.0] == Status.ERROR and "worker process died" in message[10.0]
+    for i, v in enumerate(s.velocity):
+        if v in (0.1, -1.0, 10.0):
+            assert np.isnan(s.front["delta_theta"][i])   # a failed point carries no numbers
+            continue
+        assert s.status[i] == 0
+        # the rest of a broken chain restarts from the static state: the same solution to the
+        # solver's tolerance, not the same bits
+        a, b = s.front["delta_theta"][i], ref.front["delta_theta"][i]
+        assert abs(a - b) <= 1e-9 * abs(b) + 1e-13, v
+    for line in ("fault injected", "time limit", "worker process died"):
+        assert line in r.stderr
+
+
+def test_the_lock_refuses_a_concurrent_writer(tmp_path):
+    scene = tmp_path / "lin.toml"
+    scene.write_text(LINEAR)
+    out = tmp_path / "run.h5"
+    with OutputLock(out):
+        r = run_cli("sweep", str(scene), "-o", str(out), "-q", cwd=tmp_path)
+    assert r.returncode == 2
+    line = r.stderr.strip()
+    assert line.startswith("softridge: error: --output:") and "being written by another sweep" in line
+    assert f"pid {os.getpid()}" in line and len(r.stderr.splitlines()) == 1
+    assert not out.exists()
+    r = run_cli("sweep", str(scene), "-o", str(out), "-q", cwd=tmp_path)   # released: it runs
+    assert r.returncode == 0, r.stderr
+
+
+def test_two_sweeps_at_once_on_one_file(clean_run, tmp_path):
+    scene, clean = clean_run
+    out = tmp_path / "both.h5"
+    cmd = [sys.executable, "-m", "softridge_cli.cli", "sweep", str(scene), "-o", str(out), "-q", "-w", "1"]
+    first = subprocess.Popen(cmd, cwd=tmp_path, stderr=subprocess.PIPE, text=True)
+    lock = Path(str(out) + ".lock")
+    t0 = time.monotonic()
+    while not lock.exists() and time.monotonic() - t0 < 60:
+        time.sleep(0.02)
+    second = run_cli(*cmd[3:], cwd=tmp_path)
+    assert second.returncode == 2 and "being written by another sweep" in second.stderr
+    assert first.wait(timeout=300) == 0
+    assert_same_values(clean, out)
+
+
+def test_another_scenes_output_is_not_overwritten(tmp_path):
+    scene = tmp_path / "lin.toml"
+    scene.write_text(LINEAR)
+    out = tmp_path / "run.h5"
+    assert run_cli("sweep", str(scene), "-o", str(out), "-q", cwd=tmp_path).returncode == 0
+    assert run_cli("sweep", str(scene), "-o", str(out), "-q", cwd=tmp_path).returncode == 0  # same scene: fine
+    before = out.read_bytes()
+    r = run_cli("sweep", str(scene), "-o", str(out), "-q", "--set", "rheology.n=0.6", cwd=tmp_path)
+    assert r.returncode == 2 and "holds a run of a different scene" in r.stderr and "--overwrite" in r.stderr
+    assert len(r.stderr.splitlines()) == 1 and out.read_bytes() == before
+    other = tmp_path / "not-a-run.h5"
+    other.write_bytes(b"precious data")
+    r = run_cli("sweep", str(scene), "-o", str(other), "-q", cwd=tmp_path)
+    assert r.returncode == 2 and other.read_bytes() == b"precious data"
+    r = run_cli("sweep", str(scene), "-o", str(out), "-q", "--set", "rheology.n=0.6", "--overwrite", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    _, (s,) = read_run(out)
+    assert s.attrs["n"] == 0.6
+
+
+def test_a_journal_of_another_scene_is_refused(tmp_path):
+    scene = tmp_path / "lin.toml"
+    scene.write_text(LINEAR)
+    out = tmp_path / "run.h5"
+    Journal(str(out) + ".journal", "another sweep", "0").close()
+    r = run_cli("sweep", str(scene), "-o", str(out), "-q", cwd=tmp_path)
+    assert r.returncode == 2 and "partial results of another scene" in r.stderr and not out.exists()
+    r = run_cli("sweep", str(scene), "-o", str(out), "-q", "--overwrite", cwd=tmp_path)
+    assert r.returncode == 0 and out.exists() and not Path(str(out) + ".journal").exists()
+
+
+def test_provenance_is_recorded(clean_run):
+    _, clean = clean_run
+    with h5py.File(clean) as f:
+        a = dict(f.attrs)
+        for key in ("software_version", "git_commit", "python_version", "numpy_version", "scipy_version",
+                    "pyfftw_version", "h5py_version", "host", "platform", "started", "ended"):
+            assert key in a, key
+        assert a["workers"] == 2 and a["executor"] == "processes" and a["time_limit"] == 600.0
+        assert a["numpy_version"] == np.__version__ and a["started"] <= a["ended"]
+        g = f["chains"]
+        assert (g["wall_time"][()] > 0).all() and g["wall_time"].attrs["units"] == "s"
+
+
+def test_the_journal_drops_a_torn_record(tmp_path):
+    path = tmp_path / "j"
+    j = Journal(path, "fp", "1")
+    records = [TaskRecord(f"k{i}", [PointResult(float(i))]) for i in range(3)]
+    for rec in records:
+        j.append(rec)
+    j.close()
+    data = path.read_bytes()
+    for cut in (len(data) - 1, len(data) - 40):   # a write cut short anywhere in the last record
+        path.write_bytes(data[:cut])
+        j = Journal(path, "fp", "1")
+        assert [r.key for r in j.records] == ["k0", "k1"]
+        j.append(records[2])   # appending goes on after the intact prefix
+        j.close()
+        assert [r.key for r in Journal(path, "fp", "1").records] == ["k0", "k1", "k2"]
+        path.write_bytes(data)
+    path.write_bytes(data[:-60] + bytes(60))   # a record whose bytes are wrong, not missing
+    assert [r.key for r in Journal(path, "fp", "1").records] == ["k0", "k1"]
+
+
+def test_points_keep_their_values_whatever_the_chain_worker(tmp_path):
+    """A solver reused for a second chain restarts from its static state: the same bits as a new one."""
+    from softridge_cli.sweep import SolverCache, record_task, run_task
+
+    scene = load_scenes_text(NONLINEAR)
+    tasks = [t for t in plan_scene(scene) if t.kind == "points"][:3]
+    shared = SolverCache()
+    a = [record_task(t, run_task(t, shared)) for t in tasks]
+    b = [record_task(t, run_task(t, SolverCache())) for t in reversed(tasks)][::-1]
+    for ra, rb in zip(a, b):
+        for pa, pb in zip(ra.points, rb.points):
+            for line in ("front", "rear"):
+                x, y = (np.array(astuple(getattr(p, line))) for p in (pa, pb))
+                assert np.array_equal(x, y, equal_nan=True)
+            assert pa.diagnostics == pb.diagnostics
+
+
+@pytest.mark.parametrize("scheduler, why", [("foo", "unknown scheduler"), ("nowhere.json", "no such scheduler file"),
+                                            ("tcp://127.0.0.1:9", "--scheduler: tcp://127.0.0.1:9:")])
+def test_a_bad_scheduler_is_one_line_and_writes_nothing(tmp_path, scheduler, why):
+    if scheduler.startswith("tcp"):
+        pytest.importorskip("dask.distributed")
+    scene = tmp_path / "lin.toml"
+    scene.write_text(LINEAR)
+    r = run_cli("sweep", str(scene), "-o", str(tmp_path / "run.h5"), "--scheduler", scheduler, cwd=tmp_path)
+    assert r.returncode == 2
+    assert len(r.stderr.splitlines()) == 1 and "Traceback" not in r.stderr, r.stderr
+    assert r.stderr.startswith("softridge: error: --scheduler:") and why in r.stderr
+    assert "allowed: processes, serial, local" in r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["lin.toml"]
