@@ -889,6 +889,7 @@ class IsolatedLineSolver:
             for R, dx in grids
         ]
         self.static: list[NonlinearResult] = []
+        self.at = 0.0   # the speed of the continuation states
         self._states: list[np.ndarray | None] = [None] * len(grids)
 
     def _tail(self, v: float, amplitude: float, tension: float, q_cut: float) -> float:
@@ -1059,6 +1060,15 @@ class IsolatedLineSolver:
     def restart(self) -> None:
         """Start the next continuation from the static solutions."""
         self._states = [s.state for s in self.static]
+        self.at = 0.0
+
+    def snapshot(self) -> tuple[list, float]:
+        """The current continuation states and their speed, to come back to after a failed solve."""
+        return list(self._states), self.at
+
+    def resume(self, snap: tuple[list, float]) -> None:
+        """Continue from a snapshot."""
+        self._states, self.at = list(snap[0]), snap[1]
 
     def _extrapolate(self, levels) -> dict:
         """R → ∞ fit over the ladder's drops, then the resolution correction from the refined solve."""
@@ -1119,6 +1129,7 @@ class IsolatedLineSolver:
                     e["delta_theta"] = LineEstimate(0.0, e["delta_theta"].error)
                     e["delta_theta_s"] = LineEstimate(0.0, e["delta_theta_s"].error)
         self.last = (v, levels)
+        self.at = v
         return lines["front"], lines["rear"], levels
 
     def profile(self, max_period_points: int = 2048):
@@ -1195,6 +1206,52 @@ def solve_chain(solver: IsolatedLineSolver, speeds, failure: NonlinearResult | N
         yield solve_point(solver, v, failure)
 
 
+CONTINUATION_STEPS = 4   # intermediate speeds of a retry by continuation
+
+
+def _attempt(solver: IsolatedLineSolver, v: float):
+    try:
+        return solver.solve(v)
+    except Exception as exc:  # one bad point must not stop a sweep
+        return NonlinearResult(v, False, Status.ERROR, f"{type(exc).__name__}: {exc}")
+
+
+def continuation_speeds(start: float, v: float, steps: int = CONTINUATION_STEPS) -> list[float]:
+    """Intermediate speeds from ``start`` (a converged speed) towards v: geometric when both have one
+    sign, else v/2^steps … v/2."""
+    if start != 0.0 and (start > 0) == (v > 0):
+        return [start * (v / start) ** (j / (steps + 1)) for j in range(1, steps + 1)]
+    return [v / 2.0 ** (steps - j) for j in range(steps)]
+
+
+def solve_with_retries(solver: IsolatedLineSolver, v: float):
+    """A solve at v from the last converged state; if it fails, again from the static state, then by
+    continuation in v from the last converged speed, before giving up. Returns (outcome, the number
+    of retries used); after a failure the solver continues from the last converged state."""
+    snap = solver.snapshot()
+    got = _attempt(solver, v)
+    if not isinstance(got, NonlinearResult):
+        return got, 0
+    first = got
+    if snap[1] != 0.0:
+        solver.restart()
+        got = _attempt(solver, v)
+        if not isinstance(got, NonlinearResult):
+            return got, 1
+    solver.resume(snap)
+    for step in continuation_speeds(snap[1], v):
+        if isinstance(_attempt(solver, step), NonlinearResult):
+            break
+    else:
+        got = _attempt(solver, v)
+        if not isinstance(got, NonlinearResult):
+            return got, 2
+    solver.resume(snap)
+    first.message = (f"{first.message}; also failed from the static state and by continuation from "
+                     f"v = {snap[1]:g} v* in {CONTINUATION_STEPS} steps")
+    return first, 2
+
+
 def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult | None = None):
     """The PointResult of one speed, started from the solver's current states (the last speed's)."""
     from .results import LineResult, PointResult
@@ -1204,10 +1261,7 @@ def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult |
     if failure is not None:
         point.failed(failure.status, failure.message)
     else:
-        try:
-            got = solver.solve(float(v))
-        except Exception as exc:  # one bad point must not stop a sweep
-            got = NonlinearResult(v, False, Status.ERROR, f"{type(exc).__name__}: {exc}")
+        got, retries = solve_with_retries(solver, float(v))
         if isinstance(got, NonlinearResult):
             point.failed(got.status, f"{got.message} (v = {v:g} v*)")
         else:
@@ -1224,6 +1278,7 @@ def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult |
                 "far_phi": fields["far_phi"], "far_eps": fields["far_eps"],
                 "tip_height_front": fields["h_f"], "tip_height_rear": fields["h_r"],
                 "tail_front": front["tail"].value, "tail_rear": rear["tail"].value,
+                "retries": float(retries),
             }
             for name, est in (("front", front), ("rear", rear)):
                 line = LineResult(

@@ -69,6 +69,7 @@ DIAGNOSTICS = {
     "tip_height_rear": ("gamma/G", "rear tip height over the mean surface, largest drop (grows like log R)"),
     "tail_front": ("rad", "rotation above the grid's Nyquist wavenumber added by the tail correction, front"),
     "tail_rear": ("rad", "rotation above the grid's Nyquist wavenumber added by the tail correction, rear"),
+    "retries": ("1", "0: solved from the last speed; 1: from the static state; 2: by continuation in v"),
 }
 
 

@@ -3,6 +3,7 @@ condition, and the seed paper's statements (MODEL.md section 8)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -162,3 +163,46 @@ def test_a_surface_compressed_to_zero_length_is_no_solution():
     u[N + 10] = -1.5   # one node of ε_c pushed through zero length
     res = s._result(0.0, u, s.residual(u), 0.0, 1, 1, 0.0, Status.CONVERGED, "converged")
     assert res.status == Status.NO_SOLUTION and "1 + eps" in res.message
+
+
+def _capped(max_newton: int):
+    """The working asymmetric scene on a small ladder with Newton capped at max_newton iterations."""
+    import dataclasses
+
+    sv, sl = SurfaceEnergy(5.5, 5.5, 10.0), SurfaceEnergy(5.0, 4.5, 10.0)
+    s = IsolatedLineSolver(0.5, sv, sl, Ladder(110.0, 0.5, levels=2, refine=0))
+    assert s.prepare() is None
+    s.restart()
+    for sol in s.solvers:
+        sol.problem = dataclasses.replace(sol.problem, max_newton=max_newton)
+    return s
+
+
+def test_a_point_newton_cannot_reach_is_retried_by_continuation():
+    from softridge_cli.nonlinear import solve_point
+
+    direct = [solve_point(_capped(40), v) for v in (1.0, 100.0)]
+    capped = _capped(3)   # 3 iterations: too few from v = 0 or from 1 to 100, enough in small steps
+    retried = [solve_point(capped, v) for v in (1.0, 100.0)]
+    for d, r in zip(direct, retried):
+        assert d.success and d.diagnostics["retries"] == 0
+        assert r.success and r.diagnostics["retries"] == 2
+        assert r.front.delta_theta == pytest.approx(d.front.delta_theta, rel=1e-9)
+        assert r.rear.theta_s == pytest.approx(d.rear.theta_s, rel=1e-9)
+
+
+def test_a_point_that_fails_every_retry_says_so_and_the_chain_goes_on():
+    from softridge_cli.nonlinear import solve_point
+
+    s = _capped(40)
+    ok = solve_point(s, 1.0)
+    for sol in s.solvers:
+        sol.problem = dataclasses.replace(sol.problem, max_newton=1)
+    bad = solve_point(s, 100.0)
+    assert bad.status == Status.NOT_CONVERGED and math.isnan(bad.front.delta_theta)
+    assert "also failed from the static state and by continuation from v = 1 v* in 4 steps" in bad.message
+    assert s.at == 1.0   # back at the last converged state
+    for sol in s.solvers:
+        sol.problem = dataclasses.replace(sol.problem, max_newton=40)
+    again = solve_point(s, 10.0)
+    assert again.success and again.diagnostics["retries"] == 0 and ok.success
