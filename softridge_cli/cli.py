@@ -310,7 +310,8 @@ def _describe(s: Scene) -> str:
         "  Young angle " + (f"{math.degrees(young):.6g} deg" if young is not None else
                             "none (|gamma_SV0 - gamma_SL0| > gamma)"),
         f"  Shuttleworth {'yes' if s.has_shuttleworth else 'no'}",
-        f"  solver      {s.method}" + (f", rtol = {s.rtol:.1e}" if s.method == "linear" else f", fft = {s.fft}"),
+        f"  solver      {s.method}" + (f", rtol = {s.rtol:.1e}" if s.method == "linear" else
+                                       f", fft = {s.fft}, tolerance = {s.tolerance:.1e}"),
     ]
     if s.method == "nonlinear":
         from .nonlinear import auto_ladder

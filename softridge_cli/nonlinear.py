@@ -793,11 +793,11 @@ def auto_ladder(n: float, upsilon_sv: float, upsilon_sl: float, v_max: float, ma
     R0 = 20.0 * ridge
     base = ridge / 100.0
     spacing = base
-    if v_max > 0.0:
-        qc = (2.0 * v_max**n / U) ** (1.0 / (1.0 - n))   # dynamic crossover wavenumber
-        need = 0.2 / qc
-        if need < base:
-            spacing = base / 2.0 ** math.ceil(math.log2(base / need))
+    if v_max > 0.0:   # the dynamic crossover wavenumber q_c = (2vⁿ/Υ)^{1/(1−n)}, in logs (n → 1)
+        log2_qc = (1.0 + n * math.log2(v_max) - math.log2(U)) / (1.0 - n)
+        log2_ratio = math.log2(base / 0.2) + log2_qc   # log₂(base / needed spacing 0.2/q_c)
+        if log2_ratio > 0.0:
+            spacing = base / 2.0 ** min(math.ceil(log2_ratio), 60)
     ladder = Ladder(R0, spacing)
     largest = R0 * 2 ** (ladder.levels - 1)
     floor = ladder.period_ratio * largest / max_points
@@ -870,6 +870,9 @@ class LevelSolve:
     rear: dict
 
 
+LEAD_SHARE_MAX = 3.0   # cap of the tail model's share on the side a line moves into (n → 1)
+
+
 class IsolatedLineSolver:
     """Isolated contact lines from a ladder of drops: each solve tail-corrected with the linear
     theory of its tip beyond the grid's Nyquist wavenumber, then R → ∞ by a fit in powers of 1/R,
@@ -928,12 +931,16 @@ class IsolatedLineSolver:
         """Shares (left, right) of the tip's two cusps in the rotation tail. The viscous part of the
         jump's stress, −2vⁿ(−iq)ⁿ/|q| = A (iq)^{n−1} + B (−iq)^{n−1}, is A = 1/sin(nπ) times |x|^{−n} on
         the side the line moves into and B = cot(nπ) times |x|^{−n} behind it: shares 1/(1 + cos nπ)
-        and cos nπ/(1 + cos nπ)."""
+        and cos nπ/(1 + cos nπ). As n → 1 both parts diverge with opposite signs and the split
+        amplifies the small difference of the two sides' amplitudes: the lead share is capped at
+        LEAD_SHARE_MAX (reached at n ≈ 0.73; measured against the linear theory at n = 0.9 … 0.99
+        the capped model is within its error estimate, the uncapped one off by 20×)."""
         n = self.n
         if model == "mean" or n < 0.15:
-            return 0.5, 0.5   # (the weights diverge as n → 0, where the tail vanishes)
+            return 0.5, 0.5   # (the tail vanishes as n → 0)
         c = math.cos(math.pi * n)
-        lead, trail = 1.0 / (1.0 + c), c / (1.0 + c)
+        lead = min(1.0 / (1.0 + c), LEAD_SHARE_MAX)
+        trail = 1.0 - lead
         return (trail, lead) if v >= 0 else (lead, trail)
 
     def _tip_amplitudes(self, v, model, phis, epss, ups, jump_phi, jump_eps):
@@ -1207,6 +1214,25 @@ def solve_chain(solver: IsolatedLineSolver, speeds, failure: NonlinearResult | N
 
 
 CONTINUATION_STEPS = 4   # intermediate speeds of a retry by continuation
+ABSOLUTE_TOLERANCE = 1e-7   # rad: below this an error estimate meets any relative tolerance
+MAX_REFINED_POINTS = 2**19  # largest drop's grid when a point refines to meet its tolerance
+
+
+def error_excess(point, tolerance: float) -> float:
+    """How far a converged point's error estimates exceed the tolerance: the largest ratio of
+    error to max(tolerance × |value|, 1e-7 rad) over Δθ and θ_S of both lines (≤ 1: met)."""
+    worst = 0.0
+    for line in (point.front, point.rear):
+        for value, err in ((line.delta_theta, line.delta_theta_error), (line.theta_s, line.theta_s_error)):
+            worst = max(worst, err / max(tolerance * abs(value), ABSOLUTE_TOLERANCE))
+    return worst
+
+
+def finer(ladder: Ladder) -> Ladder | None:
+    """The ladder with half the spacing, or None beyond MAX_REFINED_POINTS on the largest drop."""
+    nxt = Ladder(ladder.half_width, ladder.spacing / 2.0, ladder.levels, ladder.period_ratio, ladder.refine)
+    largest = ladder.half_width * 2 ** (ladder.levels - 1)
+    return nxt if nxt.points(largest, nxt.spacing) <= MAX_REFINED_POINTS else None
 
 
 def _attempt(solver: IsolatedLineSolver, v: float):
@@ -1295,9 +1321,16 @@ def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult |
                 )
                 setattr(point, name, line)
                 if not 0.0 < line.theta < math.pi:
-                    point.failed(Status.NO_SOLUTION,
-                                 f"no travelling wave: the {name} liquid angle is "
-                                 f"{math.degrees(line.theta):.4g} deg, outside (0, 180)")
+                    outside = max(-line.theta, line.theta - math.pi)
+                    err = est["theta"].error
+                    angle = f"{math.degrees(line.theta):.4g} ± {math.degrees(err):.2g} deg"
+                    if outside > 3.0 * err:
+                        point.failed(Status.NO_SOLUTION,
+                                     f"no travelling wave: the {name} liquid angle is {angle}, outside (0, 180)")
+                    else:   # an extrapolation gone astray is not evidence against a solution
+                        point.failed(Status.NOT_CONVERGED,
+                                     f"the {name} liquid angle {angle} is outside (0, 180) by less than three "
+                                     "error estimates: not resolved")
                     break
     point.wall_time = time.perf_counter() - t0
     return point

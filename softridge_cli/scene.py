@@ -135,6 +135,13 @@ def _rtol(x) -> float:
     return x
 
 
+def _tolerance(x) -> float:
+    x = _number(x)
+    if not 1e-8 <= x <= 1.0:
+        raise ValueError
+    return x
+
+
 def _theta(x) -> float:
     x = _number(x)
     if not 0.0 < x < 180.0:
@@ -186,6 +193,8 @@ SCHEMA: dict[str, Any] = {
         "fft": Spec(_choice("pyfftw", "numpy"), '"pyfftw" or "numpy" (FFT backend of the nonlinear solver)',
                     default="pyfftw"),
         "rtol": Spec(_rtol, "a number in [1e-14, 0.1) (relative tolerance)", default=1e-10),
+        "tolerance": Spec(_tolerance, "a number in [1e-8, 1] (relative error allowed on delta_theta and theta_s "
+                          "by the nonlinear solver)", default=1e-2),
         "chain": Spec(_int_at_least(1), "an integer >= 1 (speeds per continuation chain of the nonlinear solver)",
                       default=8),
     },
@@ -232,6 +241,7 @@ class Scene:
     settings: dict = field(default_factory=dict, compare=False)  # the merged table, as given
     fft: str = "pyfftw"          # FFT backend of the nonlinear solver
     chain: int = 8               # speeds per continuation chain (the nonlinear solver's unit of work)
+    tolerance: float = 1e-2      # relative error the nonlinear solver must reach on Δθ and θ_S
 
     @property
     def v_star(self) -> float:
@@ -487,7 +497,7 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
         method=method, rtol=t["solver"]["rtol"], theta_eq=theta_eq, upsilon=upsilon,
         profile_window=t["output"]["profile_window"], profile_points=t["output"]["profile_points"],
         description=t["description"] or "", source=source, settings=merged, fft=t["solver"]["fft"],
-        chain=t["solver"]["chain"],
+        chain=t["solver"]["chain"], tolerance=t["solver"]["tolerance"],
     )
 
 

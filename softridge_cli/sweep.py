@@ -203,9 +203,11 @@ def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
     if task.kind == "points":   # one continuation chain from the static state
         if failure is None:
             solver.restart()
+        ladder = task.ladder
         for v in task.speeds:
             yield ("start", v)
-            yield ("point", solve_point(solver, v, failure))
+            point, ladder, solver = _to_tolerance(scene, v, ladder, solver, failure, cache)
+            yield ("point", point)
         return
     v = task.speeds[0]
     yield ("start", v)
@@ -215,6 +217,57 @@ def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
     got = solver.solve(v)
     if isinstance(got, tuple):
         yield ("profile", solver.profile())
+
+
+def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
+    """Solve v, refining the grid (half the spacing each time) until the error estimates meet
+    ``scene.tolerance``; stop when a refinement no longer shrinks them (the tail model, not the
+    grid, then limits) or the grid would exceed MAX_REFINED_POINTS. Returns the point and the
+    ladder and solver the chain goes on with."""
+    from .nonlinear import MAX_REFINED_POINTS, error_excess, finer, solve_point
+
+    point = solve_point(solver, v, failure)
+    if not point.success:
+        return point, ladder, solver
+    excess = error_excess(point, scene.tolerance)
+    spent = point.wall_time
+    why = ""
+    while excess > 1.0:
+        nxt = finer(ladder)
+        if nxt is None:
+            why = f"the finest grid allowed ({MAX_REFINED_POINTS} points on the largest drop)"
+            break
+        fine_solver, fine_failure = (cache or SolverCache(1)).get(scene, nxt)
+        if fine_failure is not None:
+            why = f"a finer grid has no static solution ({fine_failure.message})"
+            break
+        fine_solver.restart()
+        fine = solve_point(fine_solver, v)
+        spent += fine.wall_time
+        if not fine.success:
+            why = f"the solve on a finer grid failed ({fine.message})"
+            break
+        fine_excess = error_excess(fine, scene.tolerance)
+        improved = fine_excess < excess / 1.5
+        point, ladder, solver, excess = fine, nxt, fine_solver, fine_excess
+        if not improved:
+            why = "refining the grid no longer shrinks the estimate (the tail model limits it)"
+            break
+    point.wall_time = spent
+    point.diagnostics.update(_resolution(ladder))
+    if excess > 1.0:
+        worst = max((point.front, point.rear), key=lambda ln: ln.delta_theta_error)
+        point.failed(Status.NOT_CONVERGED,
+                     f"error estimate {worst.delta_theta_error:.2g} rad on delta_theta, {excess:.3g} times "
+                     f"solver.tolerance = {scene.tolerance:g} (relative), at spacing {ladder.spacing:.3g} "
+                     f"gamma/G: {why}; raise solver.tolerance to accept it (v = {v:g} v*)")
+    return point, ladder, solver
+
+
+def _resolution(ladder) -> dict:
+    largest = ladder.half_width * 2 ** (ladder.levels - 1)
+    return {"spacing": ladder.spacing, "half_width": ladder.half_width,
+            "grid_points": float(ladder.points(largest, ladder.spacing))}
 
 
 def _linear_profile(scene: Scene, theory: LinearTheory, v: float) -> Profile:
