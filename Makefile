@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.installed
 SCENE  ?= configs/seed-asymmetric-working-nonlinear.toml
 RUN    := runs/$(basename $(notdir $(SCENE))).h5
 
-.PHONY: all sweep seed test smoke bench venv clean
+.PHONY: all sweep seed test smoke bench stress venv clean
 
 all: test
 
@@ -40,6 +40,14 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_linear.py
 	$(BIN)/python benchmarks/bench_nonlinear.py
 	$(BIN)/python benchmarks/bench_parallel.py
+
+# every stiff and extreme scene of configs/stress/ in full, then their table (tens of minutes)
+STRESS := $(basename $(notdir $(wildcard configs/stress/*.toml)))
+stress: $(STAMP)
+	mkdir -p runs/stress
+	for s in $(filter-out n-1.0,$(STRESS)); do $(BIN)/softridge sweep configs/stress/$$s.toml -o runs/stress/$$s.h5 --overwrite -q || true; done
+	$(BIN)/softridge sweep configs/stress/n-1.0.toml -o runs/stress/n-1.0.h5 || true
+	$(BIN)/python benchmarks/stress_table.py $(foreach s,$(filter-out n-1.0,$(STRESS)),runs/stress/$(s).h5)
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache

@@ -1,4 +1,4 @@
-"""The ``softridge`` command line: sweep, plot, info. Thin: parsing, terminal, exit codes.
+"""The ``softridge`` command line: sweep, converge, plot, info. Thin: parsing, terminal, exit codes.
 
 Exit status: 0 when every point converged, 1 when some points carry no result
 (their status and message say why), 2 for bad input (nothing is written),
@@ -253,19 +253,77 @@ def _summary(run) -> str:
     return "\n".join(rows)
 
 
+def _speeds(value: str | None) -> list[float] | None:
+    if value is None:
+        return None
+    try:
+        speeds = [float(x) for x in value.split(",") if x.strip()]
+    except ValueError:
+        speeds = []
+    if not speeds or not all(math.isfinite(x) for x in speeds):
+        raise BadInput(f"--speeds: {value!r}; allowed: a comma-separated list of numbers in v*, e.g. 1,100")
+    return speeds
+
+
+@main.command()
+@click.argument("scene_file", metavar="SCENE.toml")
+@click.option("--speeds", metavar="V1,V2,...", help="Speeds in v* [default: the scene's].")
+@click.option("--levels", type=click.IntRange(min=2, max=6), default=4, show_default=True,
+              help="Resolution levels: spacing = automatic spacing x 2^(2-k), k < LEVELS.")
+@click.option("-o", "--output", metavar="OUT.h5", help="Study file [default: runs/<SCENE>-converge.h5].")
+@click.option("--set", "overrides", multiple=True, metavar="KEY.PATH=VALUE", help="Override a scene key.")
+def converge(scene_file: str, speeds: str | None, levels: int, output: str | None, overrides) -> None:
+    """Error against run time: solve speeds at a ladder of resolutions by each method (plain truncation,
+    tail-corrected, isolated line) and measure the actual errors against the finest level."""
+    from .converge import converge_scene, table
+    from .runfile import write_converge
+
+    scenes = _load(scene_file, overrides)
+    for sc in scenes:
+        if sc.method != "nonlinear":
+            raise BadInput(f"{scene_file}: solver.method: {sc.method!r} in scene {sc.name}; allowed: "
+                           '"nonlinear" (the linear theory is a quadrature with its own error control)')
+    wanted = _speeds(speeds)
+    out = Path(output) if output else Path("runs") / (Path(scene_file).stem + "-converge.h5")
+    if out.is_dir():
+        raise BadInput(f"--output: {out} is a directory; allowed: a file path")
+    studies = []
+    try:
+        for sc in scenes:
+            vs = wanted if wanted is not None else [float(v) for v in sc.velocities]
+            studies.append(converge_scene(sc, vs, levels))
+            click.echo(table(studies[-1]))
+    except KeyboardInterrupt:
+        click.echo("softridge: interrupted; nothing was written", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+    text = Path(scene_file).read_text(encoding="utf-8")
+    try:
+        write_converge(out, studies, command_line=shlex.join(["softridge", *sys.argv[1:]]),
+                       scene_file=str(scene_file), scene_text=text)
+    except OSError as exc:
+        raise BadInput(f"--output: cannot write {out}: {exc.strerror or exc}") from None
+    click.echo(f"wrote {out}")
+    if any(st.failures for st in studies):
+        sys.exit(EXIT_POINTS_FAILED)
+
+
 @main.command()
 @click.argument("run_files", metavar="RUN.h5...", nargs=-1, required=True)
 @click.option("-o", "--output", "outdir", metavar="DIR",
               help="Folder for the PNG figures [default: beside the first RUN.h5].")
 def plot(run_files: tuple[str, ...], outdir: str | None) -> None:
     """Draw the figures of one or more run files as PNG (several: one overview of all their scenes)."""
-    from .plots import plot_run
-    from .runfile import RunFileError, read_run
+    from .plots import plot_converge, plot_run
+    from .runfile import CONVERGE_FORMAT, RunFileError, file_format, read_converge, read_run
 
     scenes = []
     root: dict = {}
+    studies: dict = {}
     try:
         for run_file in run_files:
+            if file_format(run_file) == CONVERGE_FORMAT:
+                studies.update(read_converge(run_file)[1])
+                continue
             root, found = read_run(run_file)
             scenes += found
     except RunFileError as exc:
@@ -277,8 +335,13 @@ def plot(run_files: tuple[str, ...], outdir: str | None) -> None:
     target = Path(outdir) if outdir else first.with_suffix("")
     if target.exists() and not target.is_dir():
         raise BadInput(f"--output: {target} is a file; allowed: a folder")
-    for path in plot_run(root, scenes, target):
-        click.echo(str(path))
+    if studies:
+        target.mkdir(parents=True, exist_ok=True)
+        for name, study in studies.items():
+            click.echo(str(plot_converge(name, study, target / f"{name}-work-precision.png")))
+    if scenes:
+        for path in plot_run(root, scenes, target):
+            click.echo(str(path))
 
 
 @main.command()

@@ -219,3 +219,44 @@ def plot_run(root: dict, scenes: list[SceneData], outdir: str | Path) -> list[Pa
     if len(scenes) > 1:
         paths.append(plot_overview(plt, scenes, outdir / "all-delta_theta.png"))
     return paths
+
+
+_METHOD_STYLE = {"truncated": ("#7f7f7f", "s"), "tail": ("#e08214", "^"), "isolated": ("#2166ac", "o")}
+
+
+def plot_converge(name: str, study: dict, path: Path) -> Path:
+    """Work–precision diagram of a convergence study (actual error against run time, log–log, one
+    curve per method and speed) and the observed order against the expected 1 − n."""
+    plt = _pyplot()
+    cols, attrs = study["columns"], study["attrs"]
+    front = cols["line"] == "front"
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4))
+    speeds = sorted(set(cols["velocity"][front]))
+    dashes = ["-", "--", ":", "-."]
+    for i, v in enumerate(speeds):
+        for method, (color, marker) in _METHOD_STYLE.items():
+            m = front & (cols["velocity"] == v) & (cols["method"] == method)
+            t, err = cols["run_time"][m], cols["actual_error"][m]
+            ok = np.isfinite(err) & (err > 0)
+            if ok.any():
+                ax.loglog(t[ok], err[ok], dashes[i % 4], color=color, marker=marker, ms=4,
+                          label=f"{method}, v = {v:g} v*")
+            order = cols["order"][m]
+            lv = cols["level"][m]
+            fin = np.isfinite(order)
+            if fin.any():
+                bx.plot(lv[fin], order[fin], dashes[i % 4], color=color, marker=marker, ms=4)
+    from matplotlib.ticker import NullFormatter
+
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    bx.set_ylim(-1.0, 3.0)
+    ax.set_xlabel("run time per point (s)")
+    ax.set_ylabel(r"actual error of $\Delta\theta$ (rad)")
+    ax.set_title(f"{name}: work–precision", fontsize=10)
+    ax.legend(fontsize=7)
+    bx.axhline(attrs["expected_order"], color="0.3", lw=1, ls="--", label=f"1 − n = {attrs['expected_order']:g}")
+    bx.set_xlabel("level k (spacing × 2^(2−k))")
+    bx.set_ylabel("observed order")
+    bx.set_title("observed convergence order", fontsize=10)
+    bx.legend(fontsize=8)
+    return _save(plt, fig, path)

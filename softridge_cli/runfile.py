@@ -362,3 +362,95 @@ def _attr(value):
     if isinstance(value, np.generic):
         return value.item()
     return value
+
+
+# ---------------------------------------------------------------------------
+# convergence studies
+# ---------------------------------------------------------------------------
+
+CONVERGE_FORMAT = "softridge-converge"
+
+# column -> (units, meaning)
+CONVERGE_COLUMNS: dict[str, tuple[str, str]] = {
+    "velocity": ("v*", "contact-line speed v/v*"),
+    "method": ("", "truncated (one drop, no tail), tail (one drop, tail-corrected), isolated (R -> inf)"),
+    "level": ("1", "resolution level k: spacing = automatic spacing x 2^(2-k)"),
+    "line": ("", "front or rear"),
+    "spacing": ("gamma/G", "grid spacing"),
+    "grid_points": ("1", "grid points of the largest drop"),
+    "run_time": ("s", "wall time of the method at this level (static solve included)"),
+    "delta_theta": ("rad", "theta(v) - theta(0)"),
+    "theta_s": ("rad", "solid opening angle"),
+    "error_estimate": ("rad", "the method's error estimate of delta_theta"),
+    "theta_s_error_estimate": ("rad", "the method's error estimate of theta_s"),
+    "actual_error": ("rad", "|delta_theta - finest isolated level| (NaN on that reference)"),
+    "theta_s_actual_error": ("rad", "|theta_s - finest isolated level|"),
+    "order": ("1", "observed order log2(|Q_{k-1} - Q_{k-2}| / |Q_k - Q_{k-1}|)"),
+}
+
+
+def write_converge(path: str | Path, studies, *, command_line: str = "", scene_file: str = "",
+                   scene_text: str = "") -> Path:
+    """Write convergence studies (one group per scene, a table along `row`), atomically."""
+    from .converge import as_columns
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["format"] = CONVERGE_FORMAT
+            f.attrs["format_version"] = 1
+            f.attrs["command_line"] = command_line
+            f.attrs["scene_file"] = scene_file
+            f.attrs["scene_file_text"] = scene_text
+            f.attrs["scenes"] = np.array([s.scene.name for s in studies], dtype=object)
+            for key, value in provenance().items():
+                f.attrs[key] = value
+            for study in studies:
+                g = f.create_group(study.scene.name)
+                for key, value in study.scene.si_attributes().items():
+                    g.attrs[key] = value
+                c = g.create_group("converge")
+                c.attrs["expected_order"] = study.expected_order
+                c.attrs["expected_order_note"] = "plain spectral truncation at the tip: 1 - n (MODEL.md section 7)"
+                c.attrs["reference"] = "the finest converged isolated level of each speed"
+                cols = as_columns(study)
+                row = _scale(c, "row", np.arange(len(study.rows)), "1", "row: speed x method x level x line")
+                for name, (units, meaning) in CONVERGE_COLUMNS.items():
+                    if cols[name].dtype.kind in "UO":
+                        _strings(c, name, list(cols[name]), [row], meaning)
+                    else:
+                        _data(c, name, cols[name], [row], units or None, meaning)
+                c.attrs["failures"] = "; ".join(f"v = {v:g}, level {k}: {m}" for v, k, m in study.failures)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def read_converge(path: str | Path) -> tuple[dict, dict[str, dict]]:
+    """The root attributes and, per scene, the study's columns and attributes."""
+    with h5py.File(path, "r") as f:
+        if f.attrs.get("format") != CONVERGE_FORMAT:
+            raise RunFileError(f"{path}: not a softridge convergence study")
+        root = {k: _attr(v) for k, v in f.attrs.items()}
+        out = {}
+        for name in [_attr(s) for s in f.attrs["scenes"]]:
+            c = f[name]["converge"]
+            cols = {k: (c[k].asstr()[()] if c[k].dtype.kind == "O" else c[k][()]) for k in CONVERGE_COLUMNS}
+            out[name] = {"columns": cols, "attrs": {k: _attr(v) for k, v in c.attrs.items()},
+                         "scene": {k: _attr(v) for k, v in f[name].attrs.items()}}
+    return root, out
+
+
+def file_format(path: str | Path) -> str | None:
+    """The `format` attribute of an HDF5 file (None if unreadable)."""
+    try:
+        with h5py.File(path, "r") as f:
+            return _attr(f.attrs.get("format"))
+    except (OSError, ValueError):
+        return None

@@ -13,7 +13,7 @@ from softridge_cli.results import Status
 from softridge_cli.runfile import read_run
 from softridge_cli.scene import load_scenes
 
-CONFIGS = sorted((Path(__file__).resolve().parents[1] / "configs").glob("**/*.toml"))
+CONFIGS = sorted((Path(__file__).resolve().parents[1] / "configs").glob("*.toml"))  # stress/: test_stress.py
 SMOKE = ["--set", "velocity.units=\"v*\"", "--set", "velocity.values=[-0.001, 0.0, 0.001, 0.01]"]
 PROFILES = ["--set", "velocity.profiles=[0.0, 0.01]", "--set", "output.profile_points=16"]
 NO_CONTACT_LINE = {"asymmetric-printed", "asymmetric-printed-nonlinear"}  # Young angle 0 (MODEL.md section 8)

@@ -1,0 +1,115 @@
+"""Error against run time: the convergence study, its file and figure, and the honesty of the
+isolated-line error estimate (the one every sweep stores) against finer solves."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from softridge_cli.converge import converge_scene
+from softridge_cli.scene import load_scenes
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+# the seed scenes with a solution, at speeds where the grid resolves the ridge and where it does not
+STUDIES = {
+    "linear-check": ("seed-linear-check-nonlinear.toml", [1.0, 100.0]),
+    "asymmetric-working": ("seed-asymmetric-working-nonlinear.toml", [1.0]),
+    "large-deformation": ("seed-large-deformation-nonlinear.toml", [1.0]),
+    "symmetric-shuttleworth": ("seed-symmetric-shuttleworth-nonlinear.toml", [1.0]),
+}
+
+
+@pytest.fixture(scope="module", params=sorted(STUDIES))
+def study(request):
+    config, speeds = STUDIES[request.param]
+    (scene,) = load_scenes(CONFIGS / config)
+    return converge_scene(scene, speeds, levels=4)
+
+
+def _rows(study, method, line="front"):
+    return [r for r in study.rows if r.method == method and r.line == line]
+
+
+def test_every_level_converged(study):
+    assert not study.failures
+    assert len(study.rows) == len({r.velocity for r in study.rows}) * 3 * 4 * 2
+
+
+def test_the_estimate_is_honest_against_finer_solves(study):
+    """Actual error (against the finest level) ≤ 3 × the estimate; and where the actual error is
+    resolvable (above the reference's own estimate), the estimate is within 100 × of it."""
+    for line in ("front", "rear"):
+        rows = _rows(study, "isolated", line)
+        for v in {r.velocity for r in rows}:
+            series = sorted((r for r in rows if r.velocity == v), key=lambda r: r.level)
+            ref = series[-1]
+            assert math.isnan(ref.actual_error)
+            for r in series[:-1]:
+                for actual, est, ref_est in ((r.actual_error, r.error_estimate, ref.error_estimate),
+                                             (r.theta_s_actual_error, r.theta_s_error_estimate,
+                                              ref.theta_s_error_estimate)):
+                    assert actual <= 3.0 * est, (study.scene.name, v, line, r.level, actual, est)
+                    if actual > ref_est:
+                        assert est <= 100.0 * actual, (study.scene.name, v, line, r.level, actual, est)
+
+
+def test_plain_truncation_converges_with_order_one_minus_n(study):
+    """Where the grid resolves the ridge (v = v*), plain truncation's observed order is 1 − n."""
+    rows = [r for r in _rows(study, "truncated") if r.velocity == 1.0]
+    last = max(rows, key=lambda r: r.level)
+    if study.scene.upsilon_sv0 < 2.0:
+        pytest.skip("Upsilon ~ gamma: the tip is not in its asymptotic regime on these grids")
+    assert last.order == pytest.approx(study.expected_order, abs=0.05)
+
+
+def test_the_tail_treatment_buys_accuracy_per_second(study):
+    """At equal cost the tail-corrected drop beats plain truncation, and the isolated line the finest
+    plain truncation."""
+    for v in {r.velocity for r in study.rows}:
+        trunc = {r.level: r for r in _rows(study, "truncated") if r.velocity == v}
+        tail = {r.level: r for r in _rows(study, "tail") if r.velocity == v}
+        iso = {r.level: r for r in _rows(study, "isolated") if r.velocity == v}
+        for k in trunc:
+            assert tail[k].run_time == trunc[k].run_time and iso[k].run_time > trunc[k].run_time
+            assert tail[k].actual_error < trunc[k].actual_error
+        assert iso[0].actual_error < trunc[max(trunc)].actual_error
+
+
+def test_converge_command_writes_the_study_and_plot_draws_it(tmp_path):
+    out = tmp_path / "study.h5"
+    r = subprocess.run([sys.executable, "-m", "softridge_cli.cli", "converge",
+                        str(CONFIGS / "seed-linear-check-nonlinear.toml"), "--speeds", "1", "--levels", "3",
+                        "-o", str(out)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "expected order of plain truncation 1 - n = 0.5" in r.stdout and "isolated" in r.stdout
+    with h5py.File(out) as f:
+        c = f["linear-check-nonlinear/converge"]
+        for key in ("velocity", "method", "level", "run_time", "delta_theta", "theta_s", "error_estimate",
+                    "actual_error", "line", "order"):
+            assert c[key].shape == (3 * 3 * 2,), key
+        assert set(c["method"].asstr()[()]) == {"truncated", "tail", "isolated"}
+        assert c.attrs["expected_order"] == 0.5 and c["run_time"].attrs["units"] == "s"
+        assert np.all(c["run_time"][()] > 0)
+    r = subprocess.run([sys.executable, "-m", "softridge_cli.cli", "plot", str(out), "-o", str(tmp_path / "fig")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    png = tmp_path / "fig" / "linear-check-nonlinear-work-precision.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("args, message", [
+    (["configs/seed-linear-check.toml"], 'solver.method: \'linear\' in scene linear-check; allowed: "nonlinear"'),
+    (["configs/seed-linear-check-nonlinear.toml", "--speeds", "one"], "--speeds: 'one'; allowed: a comma"),
+])
+def test_converge_bad_input_is_one_line(tmp_path, args, message):
+    root = CONFIGS.parent
+    r = subprocess.run([sys.executable, "-m", "softridge_cli.cli", "converge", *args, "-o", str(tmp_path / "x.h5")],
+                       capture_output=True, text=True, timeout=120, cwd=root)
+    assert r.returncode == 2 and len(r.stderr.splitlines()) == 1 and message in r.stderr, r.stderr
+    assert not (tmp_path / "x.h5").exists()
