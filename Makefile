@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.installed
 SCENE  ?= configs/seed-asymmetric-working-nonlinear.toml
 RUN    := runs/$(basename $(notdir $(SCENE))).h5
 
-.PHONY: all sweep seed test smoke bench stress venv clean
+.PHONY: all sweep seed converge test smoke bench stress venv clean
 
 all: test
 
@@ -29,6 +29,12 @@ SEED := linear-check large-deformation symmetric-shuttleworth asymmetric-working
 seed: $(STAMP)
 	for s in $(SEED); do $(BIN)/softridge sweep configs/seed-$$s-nonlinear.toml -o runs/seed/$$s.h5 || true; done
 	$(BIN)/softridge plot $(foreach s,$(SEED),runs/seed/$(s).h5) -o runs/seed/figures
+
+# error against run time of the seed scenes that have a solution, at v* and 100 v* (a few minutes)
+SOLVED := linear-check large-deformation symmetric-shuttleworth asymmetric-working
+converge: $(STAMP)
+	for s in $(SOLVED); do $(BIN)/softridge converge configs/seed-$$s-nonlinear.toml --speeds 1,100 -o runs/converge/$$s.h5 || true; done
+	$(BIN)/softridge plot $(foreach s,$(SOLVED),runs/converge/$(s).h5) -o runs/converge/figures
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

@@ -26,6 +26,7 @@ from .nonlinear import IsolatedLineSolver, Ladder, auto_ladder
 from .scene import Scene
 
 METHODS = ("truncated", "tail", "isolated")
+ROUNDING = 1e-13   # rad: the floor a sweep adds to every estimate (sums of O(1) angles)
 
 
 @dataclass
@@ -87,7 +88,7 @@ def _solve_level(scene: Scene, v: float, ladder: Ladder):
         out[("truncated", line)] = (single, n_pts, raw_theta, math.pi + phi[1] - phi[0], math.nan, math.nan)
         out[("tail", line)] = (single, n_pts, tail["delta_theta"], tail["theta_s"], math.nan, math.nan)
         out[("isolated", line)] = (total, n_pts, est["delta_theta"].value, est["theta_s"].value,
-                                   est["delta_theta"].error, est["theta_s"].error)
+                                   est["delta_theta"].error + ROUNDING, est["theta_s"].error + ROUNDING)
     return out
 
 

@@ -819,7 +819,8 @@ def resolution_correction(values, expected_order: float) -> tuple[float, float]:
 
     With three spacings the order is measured, p = log₂(δ₁/δ₂), and used if the differences shrink
     monotonically (clipped to [0.25, 3]); with two, the expected order is assumed. The error is the
-    step from the finest solve to the extrapolated value, or the last difference if not monotone.
+    larger of the last difference and the step from the finest solve to the extrapolated value (the
+    measured order may not yet be the asymptotic one), or the larger difference if not monotone.
     """
     q = [float(x) for x in values]
     if len(q) < 2:
@@ -833,7 +834,8 @@ def resolution_correction(values, expected_order: float) -> tuple[float, float]:
     if d1 != 0.0 and d2 != 0.0 and np.sign(d1) == np.sign(d2) and abs(d2) < abs(d1):
         p = min(max(math.log2(d1 / d2), 0.25), 3.0)
         step = d2 / (2.0**p - 1.0)
-        return q[-1] + step - q[0], abs(step)
+        # the measured order is only as good as three levels tell: the error is at least the last step
+        return q[-1] + step - q[0], max(abs(step), abs(d2))
     return q[-1] - q[0], max(abs(d1), abs(d2))
 
 
@@ -1278,6 +1280,16 @@ def solve_with_retries(solver: IsolatedLineSolver, v: float):
     return first, 2
 
 
+def _root_gap(line: str, sv: SurfaceEnergy, sl: SurfaceEnergy, result) -> float:
+    """Distance from ε⁺ to the nearest other strain with the same chemical potential as ε⁻ (the
+    cubic μ₊(ε) = μ₋(ε⁻) can have up to three admissible roots); inf if it has no other."""
+    plus, minus = _sides(line, sv, sl)
+    roots = plus.strains_at_potential(float(minus.chemical_potential(result.eps_minus)))
+    others = np.abs(roots - result.eps_plus)
+    others = others[others > 1e-9 * (1.0 + abs(result.eps_plus))]
+    return float(others.min()) if others.size else math.inf
+
+
 def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult | None = None):
     """The PointResult of one speed, started from the solver's current states (the last speed's)."""
     from .results import LineResult, PointResult
@@ -1320,6 +1332,16 @@ def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult |
                     delta_theta_p_error=est["delta_theta_p"].error + 1e-13,
                 )
                 setattr(point, name, line)
+                if solver.shuttleworth:
+                    gap = _root_gap(name, solver.sv, solver.sl, line)
+                    point.diagnostics[f"root_gap_{name}"] = gap
+                    err = est["eps_plus"].error + est["eps_minus"].error
+                    if gap < 10.0 * err:
+                        point.failed(Status.NOT_CONVERGED,
+                                     f"another root of the chemical-potential condition at the {name} line "
+                                     f"lies {gap:.2g} from eps+ = {line.eps_plus:.4g}, within ten error "
+                                     f"estimates ({err:.2g}): the branch is ambiguous")
+                        break
                 if not 0.0 < line.theta < math.pi:
                     outside = max(-line.theta, line.theta - math.pi)
                     err = est["theta"].error

@@ -52,6 +52,16 @@ class SurfaceEnergy:
         return (1.0 + eps) ** 2 * self.energy_derivative(eps)
 
 
+    def strains_at_potential(self, mu: float) -> np.ndarray:
+        """Every strain with 1 + ε > 0 at which μ(ε) = mu: the real roots of the cubic
+        γ² ε³ + (γ¹ + 2γ²) ε² + (2γ¹ + γ²) ε + γ¹ − mu (none without a Shuttleworth effect)."""
+        if not self.has_shuttleworth:
+            return np.empty(0)
+        roots = np.roots([self.g2, self.g1 + 2.0 * self.g2, 2.0 * self.g1 + self.g2, self.g1 - mu])
+        real = roots[np.abs(roots.imag) <= 1e-7 * (1.0 + np.abs(roots.real))].real
+        return np.sort(real[1.0 + real > 1e-6])   # (1 + ε)² makes ε = −1 a double root of μ = 0
+
+
 def young_angle(sv: SurfaceEnergy, sl: SurfaceEnergy) -> float | None:
     """Young's angle from the zero-strain energies, cos θ_Y = γ_SV⁰ − γ_SL⁰ (units of γ).
 

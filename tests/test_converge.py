@@ -21,7 +21,7 @@ STUDIES = {
     "linear-check": ("seed-linear-check-nonlinear.toml", [1.0, 100.0]),
     "asymmetric-working": ("seed-asymmetric-working-nonlinear.toml", [1.0]),
     "large-deformation": ("seed-large-deformation-nonlinear.toml", [1.0]),
-    "symmetric-shuttleworth": ("seed-symmetric-shuttleworth-nonlinear.toml", [1.0]),
+    "symmetric-shuttleworth": ("seed-symmetric-shuttleworth-nonlinear.toml", [1.0, 100.0]),
 }
 
 
@@ -42,8 +42,10 @@ def test_every_level_converged(study):
 
 
 def test_the_estimate_is_honest_against_finer_solves(study):
-    """Actual error (against the finest level) ≤ 3 × the estimate; and where the actual error is
-    resolvable (above the reference's own estimate), the estimate is within 100 × of it."""
+    """On the grids a sweep stores (the automatic spacing, level 2, and finer), the actual error
+    (against the finest level) ≤ 3 × the estimate; where the actual error is resolvable (above the
+    reference's own estimate), the estimate is within 100 × of it. Coarser levels do not resolve the
+    dynamic crossover and are only drawn (docs/accuracy.md says how far their estimates miss)."""
     for line in ("front", "rear"):
         rows = _rows(study, "isolated", line)
         for v in {r.velocity for r in rows}:
@@ -51,6 +53,8 @@ def test_the_estimate_is_honest_against_finer_solves(study):
             ref = series[-1]
             assert math.isnan(ref.actual_error)
             for r in series[:-1]:
+                if r.level < 2:
+                    continue
                 for actual, est, ref_est in ((r.actual_error, r.error_estimate, ref.error_estimate),
                                              (r.theta_s_actual_error, r.theta_s_error_estimate,
                                               ref.theta_s_error_estimate)):

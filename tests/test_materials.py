@@ -93,3 +93,21 @@ def test_layer_limits():
     np.testing.assert_allclose(Layer(h0).compliance(-q), Layer(h0).compliance(q))
     with pytest.raises(ValueError):
         Layer(0.0)
+
+
+def test_the_chemical_potential_roots_are_every_strain_of_that_potential():
+    from softridge_cli.surfaces import SurfaceEnergy
+
+    s = SurfaceEnergy(5.5, 5.5, 10.0)   # μ(ε) = (1+ε)²(5.5 + 10ε): a minimum at ε = −0.7, 1 + ε > 0
+    for mu in (6.0, 5.5, 0.0, -0.1, -0.4):
+        roots = s.strains_at_potential(mu)
+        assert np.all(1.0 + roots > 0.0)
+        np.testing.assert_allclose(s.chemical_potential(roots), mu, atol=1e-12)
+        # a fine scan finds as many sign changes of μ − mu on (−1, 2)
+        eps = np.linspace(-1.0 + 1e-9, 2.0, 300001)
+        changes = np.count_nonzero(np.diff(np.sign(s.chemical_potential(eps) - mu)))
+        assert roots.size == changes, mu
+    # μ ∈ (μ(−0.7), 0) = (−0.135, 0): two admissible strains; above: one; below: none
+    assert s.strains_at_potential(-0.1).size == 2 and s.strains_at_potential(5.5).size == 1
+    assert s.strains_at_potential(-0.2).size == 0
+    assert SurfaceEnergy(1.0).strains_at_potential(0.0).size == 0
