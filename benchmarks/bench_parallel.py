@@ -77,13 +77,14 @@ def main() -> None:
         "pool, 1 worker": lambda: ProcessExecutor(1),
         "pool, 2 workers": lambda: ProcessExecutor(2),
     }
-    try:
+    import importlib.util
+
+    if importlib.util.find_spec("distributed") is not None:
         from softridge_cli.executors import DaskExecutor
 
-        import dask.distributed  # noqa: F401
         variants["dask local, 1 worker"] = lambda: DaskExecutor("local", 1)
         variants["dask local, 2 workers"] = lambda: DaskExecutor("local", 2)
-    except ImportError:
+    else:
         print("dask.distributed is not installed: no Dask rows")
     tasks = plan(sc)
     print(f"32-point sweep: {len(tasks)} tasks (continuation chains of <= {sc[0].chain} speeds), "

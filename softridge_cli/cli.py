@@ -23,7 +23,7 @@ for _key, _value in SINGLE_THREAD.items():
 import click  # noqa: E402
 
 from . import __version__  # noqa: E402
-from .results import PointResult, Status  # noqa: E402
+from .results import PointResult  # noqa: E402
 from .scene import Scene, SceneError, load_scenes  # noqa: E402
 
 EXIT_OK, EXIT_POINTS_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -362,7 +362,7 @@ def _describe(s: Scene) -> str:
         f"  rheology    G = {s.G:.6g} Pa, tau = {s.tau:.6g} s, n = {s.n:.6g}",
         f"  surface SV  gamma0, gamma1, gamma2 = {s.sv.g0:.6g}, {s.sv.g1:.6g}, {s.sv.g2:.6g} gamma",
         f"  surface SL  gamma0, gamma1, gamma2 = {s.sl.g0:.6g}, {s.sl.g1:.6g}, {s.sl.g2:.6g} gamma",
-        f"  substrate   " + ("half-space" if math.isinf(s.thickness)
+        "  substrate   " + ("half-space" if math.isinf(s.thickness)
                              else f"layer h0 = {s.thickness:.6g} m = {s.thickness_hat:.6g} gamma/G"),
         f"  v*          = gamma/(G tau) = {s.v_star:.6g} m/s",
         f"  gamma/G     = {s.ell:.6g} m",

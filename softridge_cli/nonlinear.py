@@ -245,7 +245,7 @@ class NonlinearSolver:
         """Field residual (mean replaced by the gauge) and the four Neumann components."""
         phic, Jf, Jr, thf, thr = self.unpack(u)
         phi, dphi, mphi, at_f, at_r, _ = self.fields(u)
-        cp, sp = np.cos(phi), np.sin(phi)
+        cp = np.cos(phi)
         F = mphi - cp * (self.ups * cp * dphi + self._traction(thf, thr)[0])
         out = np.empty_like(u)
         N = self.problem.points
@@ -372,7 +372,6 @@ class NonlinearSolver:
         if self.velocity != v:
             self.set_velocity(v)
         u = self.initial_state() if guess is None else guess.copy()
-        N = p.points
         r = self.residual(u)
         norm = float(np.abs(r).max())
         total_gmres = 0
@@ -743,7 +742,6 @@ class ShuttleworthSolver(NonlinearSolver):
         phi, eps, *_rest = self.all_fields(u)
         at = _rest[4]
         (fm, fp), (rm, rp), ef, er = self.tips_all(u, at)
-        far = int(np.argmax(np.abs(self.x)))
         res = NonlinearResult(
             velocity=v, success=status == Status.CONVERGED, status=status, message=message, nit=it,
             residual=norm, gmres_iterations=ngm, wall_time=time.perf_counter() - t0,
@@ -1082,7 +1080,6 @@ class IsolatedLineSolver:
     def _extrapolate(self, levels) -> dict:
         """R → ∞ fit over the ladder's drops, then the resolution correction from the refined solve."""
         nR = self.ladder.levels
-        p = 1.0 - self.n
         lines = {}
         for line in ("front", "rear"):
             est = {}

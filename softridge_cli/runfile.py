@@ -13,6 +13,7 @@ interrupted run never leaves a truncated file under the final name.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import tempfile
@@ -247,20 +248,27 @@ def provenance(**run) -> dict[str, Any]:
     return out
 
 
-def write_run(path: str | Path, runs: list[SceneRun], *, command_line: str = "",
-              scene_file: str = "", scene_text: str = "", fingerprint: str = "",
-              run_info: dict | None = None) -> Path:
-    """Write all scene runs to ``path`` atomically (temporary file, flushed to disk, then renamed)."""
-    path = Path(path)
+def _fsync(path: str | Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+@contextlib.contextmanager
+def _atomic_file(path: Path, fmt: str, version: int, scenes: list[str], *, command_line: str,
+                 scene_file: str, scene_text: str, run_info: dict | None = None):
+    """An HDF5 file under a temporary name beside ``path``, with the root attributes every softridge
+    file has; on success flushed to disk and renamed to ``path``, on failure removed."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
         with h5py.File(tmp, "w") as f:
-            f.attrs["format"] = FORMAT
-            f.attrs["format_version"] = FORMAT_VERSION
+            f.attrs["format"] = fmt
+            f.attrs["format_version"] = version
             f.attrs["software"] = "softridge"
-            f.attrs["software_version"] = __version__
             f.attrs["command_line"] = command_line
             f.attrs["scene_file"] = scene_file
             f.attrs["scene_file_text"] = scene_text
@@ -268,27 +276,29 @@ def write_run(path: str | Path, runs: list[SceneRun], *, command_line: str = "",
                 "MODEL.md: f(x) = int f(q) exp(iqx) dq/2pi; drop in |x| < R moving towards +x for v > 0; "
                 "angles in rad; lengths in gamma/G; speeds in v* = gamma/(G tau); tensions in gamma"
             )
-            f.attrs["scenes"] = np.array([r.scene.name for r in runs], dtype=object)
-            f.attrs["sweep_fingerprint"] = fingerprint or sweep_fingerprint([r.scene for r in runs])
+            f.attrs["scenes"] = np.array(scenes, dtype=object)
             for key, value in provenance(**(run_info or {})).items():
                 f.attrs[key] = value
-            for run in runs:
-                _write_scene(f, run)
-        fd = os.open(tmp, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
+            yield f
+        _fsync(tmp)
         os.replace(tmp, path)
-        fd = os.open(path.parent, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
+        _fsync(path.parent)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def write_run(path: str | Path, runs: list[SceneRun], *, command_line: str = "",
+              scene_file: str = "", scene_text: str = "", fingerprint: str = "",
+              run_info: dict | None = None) -> Path:
+    """Write all scene runs to ``path`` atomically (temporary file, flushed to disk, then renamed)."""
+    path = Path(path)
+    with _atomic_file(path, FORMAT, FORMAT_VERSION, [r.scene.name for r in runs], command_line=command_line,
+                      scene_file=scene_file, scene_text=scene_text, run_info=run_info) as f:
+        f.attrs["sweep_fingerprint"] = fingerprint or sweep_fingerprint([r.scene for r in runs])
+        for run in runs:
+            _write_scene(f, run)
     return path
 
 
@@ -395,40 +405,24 @@ def write_converge(path: str | Path, studies, *, command_line: str = "", scene_f
     from .converge import as_columns
 
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        with h5py.File(tmp, "w") as f:
-            f.attrs["format"] = CONVERGE_FORMAT
-            f.attrs["format_version"] = 1
-            f.attrs["command_line"] = command_line
-            f.attrs["scene_file"] = scene_file
-            f.attrs["scene_file_text"] = scene_text
-            f.attrs["scenes"] = np.array([s.scene.name for s in studies], dtype=object)
-            for key, value in provenance().items():
-                f.attrs[key] = value
-            for study in studies:
-                g = f.create_group(study.scene.name)
-                for key, value in study.scene.si_attributes().items():
-                    g.attrs[key] = value
-                c = g.create_group("converge")
-                c.attrs["expected_order"] = study.expected_order
-                c.attrs["expected_order_note"] = "plain spectral truncation at the tip: 1 - n (MODEL.md section 7)"
-                c.attrs["reference"] = "the finest converged isolated level of each speed"
-                cols = as_columns(study)
-                row = _scale(c, "row", np.arange(len(study.rows)), "1", "row: speed x method x level x line")
-                for name, (units, meaning) in CONVERGE_COLUMNS.items():
-                    if cols[name].dtype.kind in "UO":
-                        _strings(c, name, list(cols[name]), [row], meaning)
-                    else:
-                        _data(c, name, cols[name], [row], units or None, meaning)
-                c.attrs["failures"] = "; ".join(f"v = {v:g}, level {k}: {m}" for v, k, m in study.failures)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with _atomic_file(path, CONVERGE_FORMAT, 1, [s.scene.name for s in studies], command_line=command_line,
+                      scene_file=scene_file, scene_text=scene_text) as f:
+        for study in studies:
+            g = f.create_group(study.scene.name)
+            for key, value in study.scene.si_attributes().items():
+                g.attrs[key] = value
+            c = g.create_group("converge")
+            c.attrs["expected_order"] = study.expected_order
+            c.attrs["expected_order_note"] = "plain spectral truncation at the tip: 1 - n (MODEL.md section 7)"
+            c.attrs["reference"] = "the finest converged isolated level of each speed"
+            cols = as_columns(study)
+            row = _scale(c, "row", np.arange(len(study.rows)), "1", "row: speed x method x level x line")
+            for name, (units, meaning) in CONVERGE_COLUMNS.items():
+                if cols[name].dtype.kind in "UO":
+                    _strings(c, name, list(cols[name]), [row], meaning)
+                else:
+                    _data(c, name, cols[name], [row], units or None, meaning)
+            c.attrs["failures"] = "; ".join(f"v = {v:g}, level {k}: {m}" for v, k, m in study.failures)
     return path
 
 

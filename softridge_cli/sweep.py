@@ -196,8 +196,6 @@ def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
             yield ("start", task.speeds[0])
             yield ("profile", _linear_profile(scene, theory, task.speeds[0]))
         return
-    from .nonlinear import solve_point
-
     solver, failure = (cache or SolverCache(1)).get(scene, task.ladder)
     yield ("static", solver.static_theta if failure is None else None)
     if task.kind == "points":   # one continuation chain from the static state
