@@ -188,13 +188,19 @@ def _alive(pid: int) -> bool:
     return state != "Z"
 
 
+def _as_in_a_terminal() -> None:
+    """Ctrl-C reaches a foreground program; a test run from a background job inherits SIGINT ignored."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc")
 def test_sigterm_and_ctrl_c_stop_cleanly_and_say_how_to_resume(clean_run, tmp_path):
     scene, clean = clean_run
     for sig, code in ((signal.SIGTERM, 143), (signal.SIGINT, 130)):
         out = tmp_path / f"stopped-{code}.h5"
         proc = subprocess.Popen([sys.executable, "-m", "softridge_cli.cli", "sweep", str(scene), "-o", str(out),
-                                 "-q", "-w", "2"], cwd=tmp_path, stderr=subprocess.PIPE, text=True)
+                                 "-q", "-w", "2"], cwd=tmp_path, stderr=subprocess.PIPE, text=True,
+                                preexec_fn=_as_in_a_terminal)
         journal = Path(str(out) + ".journal")
         t0 = time.monotonic()
         while not (journal.exists() and _journal_records(journal)) and time.monotonic() - t0 < 120:
