@@ -64,12 +64,14 @@ def test_the_estimate_is_honest_against_finer_solves(study):
 
 
 def test_plain_truncation_converges_with_order_one_minus_n(study):
-    """Where the grid resolves the ridge (v = v*), plain truncation's observed order is 1 − n."""
+    """Where the grid resolves the ridge (v = v*), plain truncation's observed order is 1 − n; at
+    Υ ~ γ these grids are pre-asymptotic and the order stays below it (0.4 measured)."""
     rows = [r for r in _rows(study, "truncated") if r.velocity == 1.0]
     last = max(rows, key=lambda r: r.level)
     if study.scene.upsilon_sv0 < 2.0:
-        pytest.skip("Upsilon ~ gamma: the tip is not in its asymptotic regime on these grids")
-    assert last.order == pytest.approx(study.expected_order, abs=0.05)
+        assert 0.2 < last.order < study.expected_order - 0.05
+    else:
+        assert last.order == pytest.approx(study.expected_order, abs=0.05)
 
 
 def test_the_tail_treatment_buys_accuracy_per_second(study):
