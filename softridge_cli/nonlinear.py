@@ -201,15 +201,20 @@ class NonlinearSolver:
         N = self.problem.points
         return u[:N], u[N], u[N + 1], u[N + 2], u[N + 3]
 
+    def _jumped(self, cont, Jf, Jr):
+        """A field with jumps J_f, J_r at the lines, from its continuous part on the grid: the field,
+        its derivative, m ⋆ field and the continuous part's spectrum. Linear in its arguments, so it
+        serves states and their perturbations alike."""
+        c = self.fft.forward(cont).copy()
+        f = cont + Jf * self.S_f + Jr * self.S_r
+        df = self.fft.backward(self.iq * c).copy() - (Jf + Jr) / self.L
+        mf = self.fft.backward(self.m * c).copy() + Jf * self.sig_f + Jr * self.sig_r
+        return f, df, mf, c
+
     def fields(self, u):
         """φ, φ', m ⋆ φ on the grid and φ_c's values at the lines, for state u."""
         phic, Jf, Jr, thf, thr = self.unpack(u)
-        c = self.fft.forward(phic).copy()
-        dphic = self.fft.backward(self.iq * c).copy()
-        mphic = self.fft.backward(self.m * c).copy()
-        phi = phic + Jf * self.S_f + Jr * self.S_r
-        dphi = dphic - (Jf + Jr) / self.L
-        mphi = mphic + Jf * self.sig_f + Jr * self.sig_r
+        phi, dphi, mphi, c = self._jumped(phic, Jf, Jr)
         at_f = self._interp(c, self._interp_f)
         at_r = self._interp(c, self._interp_r)
         return phi, dphi, mphi, at_f, at_r, c
@@ -263,12 +268,7 @@ class NonlinearSolver:
             cache = self.linearisation(u)
         phi, dphi, cp, sp, press = cache[:5]
         thf, thr = cache[9:]
-        c = self.fft.forward(dphic).copy()
-        d_dphic = self.fft.backward(self.iq * c).copy()
-        m_dphic = self.fft.backward(self.m * c).copy()
-        dphi_ = dphic + dJf * self.S_f + dJr * self.S_r
-        ddphi_ = d_dphic - (dJf + dJr) / self.L
-        mdphi = m_dphic + dJf * self.sig_f + dJr * self.sig_r
+        dphi_, ddphi_, mdphi, c = self._jumped(dphic, dJf, dJr)
         dpress = self._traction_lin(thf, thr, dthf, dthr)[0]
         ups = self.ups
         dF = (mdphi + dphi_ * (sp * (ups * cp * dphi + press) + ups * cp * sp * dphi)
@@ -547,15 +547,8 @@ class ShuttleworthSolver(NonlinearSolver):
 
     def all_fields(self, u):
         phic, epsc, Jf, Jr, Kf, Kr, thf, thr = self.unpack_all(u)
-        fft = self.fft
-        cphi = fft.forward(phic).copy()
-        ceps = fft.forward(epsc).copy()
-        phi = phic + Jf * self.S_f + Jr * self.S_r
-        eps = epsc + Kf * self.S_f + Kr * self.S_r
-        dphi = fft.backward(self.iq * cphi).copy() - (Jf + Jr) / self.L
-        deps = fft.backward(self.iq * ceps).copy() - (Kf + Kr) / self.L
-        mphi = fft.backward(self.m * cphi).copy() + Jf * self.sig_f + Jr * self.sig_r
-        meps = fft.backward(self.m * ceps).copy() + Kf * self.sig_f + Kr * self.sig_r
+        phi, dphi, mphi, cphi = self._jumped(phic, Jf, Jr)
+        eps, deps, meps, ceps = self._jumped(epsc, Kf, Kr)
         at = (self._interp(cphi, self._interp_f), self._interp(cphi, self._interp_r),
               self._interp(ceps, self._interp_f), self._interp(ceps, self._interp_r))
         return phi, eps, dphi, deps, mphi, meps, at, cphi, ceps
@@ -630,15 +623,8 @@ class ShuttleworthSolver(NonlinearSolver):
         c = cache
         N = self.problem.points
         dphic, depsc, dJf, dJr, dKf, dKr, dthf, dthr = self.unpack_all(du)
-        fft = self.fft
-        cphi = fft.forward(dphic).copy()
-        ceps = fft.forward(depsc).copy()
-        dphi = dphic + dJf * self.S_f + dJr * self.S_r
-        deps = depsc + dKf * self.S_f + dKr * self.S_r
-        ddphi = fft.backward(self.iq * cphi).copy() - (dJf + dJr) / self.L
-        ddeps = fft.backward(self.iq * ceps).copy() - (dKf + dKr) / self.L
-        mdphi = fft.backward(self.m * cphi).copy() + dJf * self.sig_f + dJr * self.sig_r
-        mdeps = fft.backward(self.m * ceps).copy() + dKf * self.sig_f + dKr * self.sig_r
+        dphi, ddphi, mdphi, cphi = self._jumped(dphic, dJf, dJr)
+        deps, ddeps, mdeps, ceps = self._jumped(depsc, dKf, dKr)
         dpy, dpx = self._traction_lin(c["thf"], c["thr"], dthf, dthr)
         ups, ue, uee, cp, sp = c["ups"], c["ups_e"], c["ups_ee"], c["cp"], c["sp"]
         phid, epsd = c["dphi"], c["deps"]
