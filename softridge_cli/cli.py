@@ -45,6 +45,14 @@ def _load(scene_file: str, overrides) -> list[Scene]:
         raise BadInput(str(exc)) from None
 
 
+def _output(output: str | None, scene_file: str, suffix: str) -> Path:
+    """The output file: --output, or runs/<SCENE><suffix>; never a folder."""
+    out = Path(output) if output else Path("runs") / (Path(scene_file).stem + suffix)
+    if out.is_dir():
+        raise BadInput(f"--output: {out} is a directory; allowed: a file path such as {out / ('run' + suffix)}")
+    return out
+
+
 _NO_ARGS = getattr(click.exceptions, "NoArgsIsHelpError", ())
 
 
@@ -102,9 +110,7 @@ def sweep(scene_file: str, output: str | None, overrides: tuple[str, ...], worke
     from .executors import SCHEDULERS, available_cores, check_scheduler
 
     scenes = _load(scene_file, overrides)
-    out = Path(output) if output else Path("runs") / (Path(scene_file).stem + ".h5")
-    if out.is_dir():
-        raise BadInput(f"--output: {out} is a directory; allowed: a file path such as {out / 'run.h5'}")
+    out = _output(output, scene_file, ".h5")
     workers = workers or available_cores()
     why = check_scheduler(scheduler)
     if why:
@@ -284,9 +290,7 @@ def converge(scene_file: str, speeds: str | None, levels: int, output: str | Non
             raise BadInput(f"{scene_file}: solver.method: {sc.method!r} in scene {sc.name}; allowed: "
                            '"nonlinear" (the linear theory is a quadrature with its own error control)')
     wanted = _speeds(speeds)
-    out = Path(output) if output else Path("runs") / (Path(scene_file).stem + "-converge.h5")
-    if out.is_dir():
-        raise BadInput(f"--output: {out} is a directory; allowed: a file path")
+    out = _output(output, scene_file, "-converge.h5")
     studies = []
     try:
         for sc in scenes:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 import queue
+from collections import deque
 import select
 import subprocess
 import sys
@@ -166,8 +167,8 @@ class SerialExecutor:
         from .sweep import SolverCache
 
         self._cache = SolverCache()
-        self._queue: list[Task] = []
-        self._events: list = []
+        self._queue: deque[Task] = deque()
+        self._events: deque = deque()
 
     def submit(self, task: Task) -> None:
         self._queue.append(task)
@@ -175,14 +176,14 @@ class SerialExecutor:
     def next(self):
         """(task, event) of the next event."""
         while not self._events:
-            task = self._queue.pop(0)
+            task = self._queue.popleft()
             try:
                 for event in run_task(task, self._cache):
                     self._events.append((task, event))
                 self._events.append((task, ("done", None)))
             except Exception as exc:
                 self._events.append((task, ("failed", Failure(Status.ERROR, f"{type(exc).__name__}: {exc}"))))
-        return self._events.pop(0)
+        return self._events.popleft()
 
     def close(self) -> None:
         pass
@@ -286,7 +287,7 @@ class DaskExecutor:
         self.workers = workers if address == "local" else len(self._client.scheduler_info().get("workers", {}))
         self._done = as_completed()
         self._futures: dict = {}
-        self._events: list = []
+        self._events: deque = deque()
         self.address = address
 
     def submit(self, task: Task) -> None:
@@ -303,8 +304,8 @@ class DaskExecutor:
                 events = fut.result()
             except Exception as exc:
                 events = [("failed", Failure(Status.ERROR, f"dask: {type(exc).__name__}: {exc}"))]
-            self._events += [(task, e) for e in events]
-        return self._events.pop(0)
+            self._events.extend((task, e) for e in events)
+        return self._events.popleft()
 
     def close(self) -> None:
         self._client.close()
@@ -349,10 +350,7 @@ def covered(task: Task, records: dict[str, list[TaskRecord]]) -> list[Task]:
     recs = records.get(task.key)
     if not recs:
         return [task]
-    if task.kind == "profile":
-        return []
-    done = {p.velocity for r in recs for p in r.points}
-    rest = task.remainder(done)
+    rest = task.remainder({p.velocity for r in recs for p in r.points})
     return [] if rest is None else covered(rest, records)
 
 
@@ -378,33 +376,33 @@ def execute(tasks: list[Task], executor, records: dict[str, list[TaskRecord]],
     record is passed to ``on_record`` (the journal) and added to ``records``."""
     todo = [t for task in tasks for t in covered(task, records)]
     todo.sort(key=lambda t: -t.cost)   # longest first: the last tasks to finish are short
-    live: dict[int, list] = {}
-    for task in todo:
-        live[id(task)] = []
+    live: dict[Task, list] = {}   # the events of each running task (tasks hash by identity)
+
+    def submit(task: Task) -> None:
+        live[task] = []
         executor.submit(task)
-    keep = {id(t): t for t in todo}   # live tasks are keyed by id: keep them alive so no id is reused
+
+    for task in todo:
+        submit(task)
     while live:
         task, (kind, value) = executor.next()
-        events = live[id(task)]
         if kind not in ("done", "failed"):
-            events.append((kind, value))
+            live[task].append((kind, value))
             if kind == "point" and on_point is not None:
                 on_point(task, value)
             continue
-        del live[id(task)]
+        events = live.pop(task)
         if kind == "done":
             record = record_task(task, events)
         else:
             record = _failed_record(task, events, value)
-            if on_point is not None:
-                for p in record.points[len([e for e in events if e[0] == "point"]):]:
-                    on_point(task, p)
+            streamed = sum(k == "point" for k, _ in events)
+            for p in record.points[streamed:] if on_point is not None else ():
+                on_point(task, p)
         records.setdefault(task.key, []).append(record)
         if on_record is not None:
             on_record(task, record)
-        rest = task.remainder({p.velocity for p in record.points}) if task.kind == "points" else None
-        if rest is not None and rest is not task:
-            live[id(rest)] = []
-            keep[id(rest)] = rest
-            executor.submit(rest)
+        rest = task.remainder({p.velocity for p in record.points})
+        if rest is not None:
+            submit(rest)
     return records

@@ -6,6 +6,7 @@ terminal; progress is reported through an optional callback.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 import time
@@ -86,7 +87,7 @@ class Task:
     speeds: tuple[float, ...]      # in the order solved (continuation order for nonlinear chains)
     ladder: object = None          # the nonlinear solver's Ladder (None: linear theory)
 
-    @property
+    @functools.cached_property
     def key(self) -> str:
         """A name that identifies the task's work across runs: scene, kind, grid, speeds."""
         lad = "" if self.ladder is None else f"{self.ladder!r}"
@@ -101,11 +102,12 @@ class Task:
         return (len(self.speeds) + 1) * self.ladder.period_ratio * self.ladder.half_width / self.ladder.spacing
 
     def remainder(self, done) -> "Task | None":
-        """The task of this task's speeds not in ``done``, each solved afresh (from the static
-        state): what is left when a worker died, hung or raised during the task."""
-        rest = tuple(v for v in self.speeds if v not in set(done))
-        if not rest or rest == self.speeds:
-            return None if not rest else self
+        """The task of this chain's speeds not in ``done`` (a record always holds at least one), solved
+        afresh from the static state: what is left when a worker died, hung or raised during it.
+        None when nothing is left; a profile task has no remainder (a failed profile is no profile)."""
+        rest = tuple(v for v in self.speeds if v not in done)
+        if self.kind != "points" or not rest:
+            return None
         return replace(self, speeds=rest)
 
 
@@ -196,7 +198,8 @@ def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
             yield ("start", task.speeds[0])
             yield ("profile", _linear_profile(scene, theory, task.speeds[0]))
         return
-    solver, failure = (cache or SolverCache(1)).get(scene, task.ladder)
+    cache = cache or SolverCache(1)
+    solver, failure = cache.get(scene, task.ladder)
     yield ("static", solver.static_theta if failure is None else None)
     if task.kind == "points":   # one continuation chain from the static state
         if failure is None:
@@ -235,7 +238,7 @@ def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
         if nxt is None:
             why = f"the finest grid allowed ({MAX_REFINED_POINTS} points on the largest drop)"
             break
-        fine_solver, fine_failure = (cache or SolverCache(1)).get(scene, nxt)
+        fine_solver, fine_failure = cache.get(scene, nxt)
         if fine_failure is not None:
             why = f"a finer grid has no static solution ({fine_failure.message})"
             break
