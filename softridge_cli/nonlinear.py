@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.sparse.linalg import LinearOperator, gmres
@@ -741,11 +741,98 @@ class ShuttleworthSolver(NonlinearSolver):
                 res.success, res.status = False, Status.NO_SOLUTION
                 res.message = (f"no solution: the surface is compressed to 1 + eps = {1 + lowest:.3g} <= 0 "
                                "(MODEL.md section 9)")
+            elif (soft := self.softening(eps, ef, er)) is not None:
+                res.success, res.status = False, Status.NO_SOLUTION
+                res.message = f"no solution: {soft}"
             elif not (0.0 < thf < math.pi and 0.0 < thr < math.pi):
                 res.success, res.status = False, Status.NO_SOLUTION
                 res.message = (f"no travelling wave: liquid angles {math.degrees(thf):.4g}, "
                                f"{math.degrees(thr):.4g} deg, outside (0, 180)")
+        elif (soft := self.softening(eps, ef, er)) is not None:
+            res.message = f"{message}; the last iterate has {soft.split(': ', 1)[0]}, the surface may wrinkle"
         return res
+
+    def softening(self, eps, eps_f, eps_r) -> str | None:
+        """Why the strain field is mechanically unstable, or None: a surface stress Υ ≤ 0, or (with a
+        Shuttleworth effect) dΥ/dε ≤ 0, anywhere on the surface or at a line's one-sided limits. The
+        tangential operator m(q) − iq Υ_ε cos²φ then vanishes at |q| ~ 2|μ|/|Υ_ε|: the surface wrinkles
+        at that wavelength, and no smooth ridge exists (docs/model.md)."""
+        sides = ((self.sl, eps[self.inside], "SL"), (self.sv, eps[~self.inside], "SV"),
+                 (self.sl, np.array([eps_f[0], eps_r[1]]), "SL"), (self.sv, np.array([eps_f[1], eps_r[0]]), "SV"))
+        for surface, e, name in sides:
+            if e.size == 0:
+                continue
+            ups = surface.stress(e)
+            if not ups.min() > 0.0:
+                j = int(np.argmin(ups))
+                return (f"Upsilon_{name} = {ups[j]:.3g} gamma <= 0 at eps = {e[j]:.3g}: a surface under "
+                        "compression wrinkles (docs/model.md)")
+            if surface.has_shuttleworth:
+                d = surface.stress_derivative(e)
+                if not d.min() > 0.0:
+                    j = int(np.argmin(d))
+                    return (f"dUpsilon_{name}/deps = {d[j]:.3g} gamma <= 0 at eps = {e[j]:.3g}: a surface "
+                            "stress that falls with stretching wrinkles (docs/model.md)")
+        return None
+
+
+# ---------------------------------------------------------------------------
+# continuation in the parameters, for a static state Newton cannot reach directly
+# ---------------------------------------------------------------------------
+
+HOMOTOPY_MIN_STEP = 1.0 / 64.0   # smallest step of the homotopy parameter before giving up
+HOMOTOPY_NEWTON = 15             # Newton iterations allowed per homotopy step
+TENSION_SHIFT = 3.0              # γ added to both solid tensions at the start of a constant-tension homotopy
+
+
+def _homotopy(problem: NonlinearProblem):
+    """The start and the path of a continuation in the parameters to `problem` (t = 1).
+    With a Shuttleworth effect: γ_α,t(ε) = γ⁰ + t(γ¹ε + ½γ²ε²), from constant tensions γ⁰ (which close a
+    triangle whenever Young's angle exists), mapped into the strain unknowns with the passive strain
+    and no strain jump. With constant tensions: Υ_α + (1 − t)·TENSION_SHIFT, which keeps |Υ_SV − Υ_SL| and
+    so the triangle, from a stiffer, flatter ridge."""
+    sv, sl = problem.sv, problem.sl
+    if sv.has_shuttleworth or sl.has_shuttleworth:
+        def at(t):
+            return (SurfaceEnergy(sv.g0, t * sv.g1, t * sv.g2), SurfaceEnergy(sl.g0, t * sl.g1, t * sl.g2))
+        return at, NonlinearSolver(replace(problem, sv=SurfaceEnergy(sv.g0), sl=SurfaceEnergy(sl.g0)))
+
+    def at(t):
+        return (SurfaceEnergy(sv.g0 + (1.0 - t) * TENSION_SHIFT), SurfaceEnergy(sl.g0 + (1.0 - t) * TENSION_SHIFT))
+    return at, NonlinearSolver(replace(problem, sv=at(0.0)[0], sl=at(0.0)[1]))
+
+
+def static_by_continuation(solver: NonlinearSolver) -> tuple[NonlinearResult, float]:
+    """The static state of `solver` by continuation in the parameters (see _homotopy), with steps in t
+    doubled after a success and halved after a failure; returns the last result and the t reached."""
+    p = solver.problem
+    at, start = _homotopy(p)
+    first = start.solve(0.0)
+    if not first.success:
+        return first, 0.0
+    u = first.state
+    if solver.strain_coupled:   # constant tensions → (φ_c, ε_c, J, K = 0, θ)
+        N = p.points
+        eps, _ = start.strain(u)
+        u = np.concatenate([u[:N], eps, u[N:N + 2], [0.0, 0.0], u[N + 2:]])
+    t, step, res = 0.0, 0.25, first
+    while t < 1.0:
+        trial = min(1.0, t + step)
+        sv, sl = at(trial)
+        stage = solver if trial == 1.0 else type(solver)(replace(p, sv=sv, sl=sl))
+        limit = stage.problem
+        stage.problem = replace(limit, max_newton=min(limit.max_newton, HOMOTOPY_NEWTON))
+        try:
+            got = stage.solve(0.0, u)
+        finally:
+            stage.problem = limit
+        if got.success:
+            t, u, res, step = trial, got.state, got, 2.0 * step
+        else:
+            res, step = got, 0.5 * step
+            if step < HOMOTOPY_MIN_STEP:
+                break
+    return res, t
 
 
 # ---------------------------------------------------------------------------
@@ -1023,6 +1110,7 @@ class IsolatedLineSolver:
     def prepare(self) -> NonlinearResult | None:
         """Static solves of every level; returns the first failure, if any."""
         self.static = []
+        self.continued_levels = 0   # levels whose static state needed continuation in the parameters
         c = self.sv.g0 - self.sl.g0
         if abs(c) >= 1.0:
             kind = "0" if c > 0 else "180 deg"
@@ -1032,8 +1120,17 @@ class IsolatedLineSolver:
                                    + ("receding" if c > 0 else "advancing") + " line would need theta outside (0, pi)")
         for k, solver in enumerate(self.solvers):
             res = solver.solve(0.0)
+            if not res.success and res.status != Status.NO_SOLUTION:   # not (yet) proven to have none
+                cont, reached = static_by_continuation(solver)
+                if cont.success:
+                    res = cont
+                    self.continued_levels += 1
+                else:   # judged on the direct solve's last iterate, once the continuation failed too
+                    self._explain(res)
+                    what = "Shuttleworth coefficients" if self.shuttleworth else "solid tensions"
+                    res.message = (f"{res.message}; continuation in the {what} stopped at t = {reached:.3g} "
+                                   f"of 1 ({cont.message})")
             if not res.success:
-                self._explain(res)
                 return res
             self.static.append(res)
             self._states[k] = res.state

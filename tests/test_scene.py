@@ -328,6 +328,21 @@ def test_nonlinear_method_and_what_it_refuses():
     assert one(scene_text({"SV = [10.0, 0.0, 0.0]": "SV = [12.0, 0.0, 0.0]"}, append=nl)).method == "nonlinear"
 
 
+
+def test_nonlinear_refuses_surfaces_that_wrinkle_flat():
+    """Υ(0) = g0 + g1 ≤ 0, or a Shuttleworth surface with dΥ/dε(0) = 2 g1 + g2 ≤ 0: the flat far field
+    has a zero mode (tests/test_shuttleworth.py), so there is no ridge to solve for."""
+    nl = '[solver]\nmethod = "nonlinear"\n'
+    refused(scene_text({"SL = [10.0, 0.0, 0.0]": "SL = [2.0, -2.0, 5.0]"}, append=nl),
+            "surface.SL", "g0 + g1 = 0 gamma is not positive", "allowed: g0 + g1 > 0")
+    refused(scene_text({"SV = [10.0, 0.0, 0.0]": "SV = [2.0, -0.6, 0.5]"}, append=nl),
+            "surface.SV", "2 g1 + g2 = -0.7 gamma", "allowed: 2 g1 + g2 > 0")
+    refused(scene_text({"SV = [10.0, 0.0, 0.0]": "SV = [2.0, -1.0, 2.0]"}, append=nl), "surface.SV", "2 g1 + g2 = 0 gamma")
+    # constant tensions have no strain stiffness to lose; the linear theory uses the mean tension only
+    assert one(scene_text({"SV = [10.0, 0.0, 0.0]": "SV = [2.0, 0.0, 0.0]"}, append=nl)).method == "nonlinear"
+    assert one(scene_text({"SV = [10.0, 0.0, 0.0]": "SV = [10.0, -3.0, 0.5]"})).method == "linear"
+
+
 def test_unknown_method_refused():
     refused(scene_text(append='[solver]\nmethod = "spectral"\n'), "solver.method", '"spectral"',
             'allowed: "linear" or "nonlinear"')

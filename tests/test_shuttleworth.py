@@ -206,3 +206,76 @@ def test_a_point_that_fails_every_retry_says_so_and_the_chain_goes_on():
         sol.problem = dataclasses.replace(sol.problem, max_newton=40)
     again = solve_point(s, 10.0)
     assert again.success and again.diagnostics["retries"] == 0 and ok.success
+
+
+# ---------------------------------------------------------------------------
+# continuation in the parameters, and surfaces that wrinkle
+# ---------------------------------------------------------------------------
+
+STRONG = (SurfaceEnergy(3.0, 3.0, 5.0), SurfaceEnergy(2.5, -2.0, 5.0))   # Υ(0) = 6, 0.5: no zero-strain triangle
+
+
+def _static(surfaces, ladder, max_newton):
+    s = IsolatedLineSolver(0.5, *surfaces, ladder)
+    for sol in s.solvers:
+        sol.problem = dataclasses.replace(sol.problem, max_newton=max_newton)
+    return s, s.prepare()
+
+
+@pytest.mark.parametrize("surfaces, ladder, cap", [
+    (STRONG, Ladder(60.0, 0.06, levels=2, refine=0), 5),                               # Shuttleworth coefficients
+    ((SurfaceEnergy(1.2), SurfaceEnergy(0.4)), Ladder(12.0, 0.006, levels=2, refine=0), 4),   # solid tensions
+])
+def test_a_static_state_newton_cannot_reach_is_found_by_continuation_in_the_parameters(surfaces, ladder, cap):
+    direct, failure = _static(surfaces, ladder, 40)
+    assert failure is None and direct.continued_levels == 0
+    assert max(r.nit for r in direct.static) > cap   # the cap makes every direct solve fail ...
+    capped, failure = _static(surfaces, ladder, cap)
+    assert failure is None, failure.message
+    assert capped.continued_levels == len([r for r in direct.static if r.nit > cap]) > 0   # ... and continuation finds it
+    for d, c in zip(direct.static, capped.static):
+        assert c.theta_f == pytest.approx(d.theta_f, abs=1e-10)
+        assert c.theta_r == pytest.approx(d.theta_r, abs=1e-10)
+        assert c.phi_f == pytest.approx(d.phi_f, abs=1e-10)
+        assert np.nan_to_num(c.eps_f) == pytest.approx(np.nan_to_num(d.eps_f), abs=1e-10)
+
+
+def test_a_failed_continuation_in_the_parameters_says_where_it_stopped():
+    _, failure = _static(WORKING, Ladder(110.0, 0.5, levels=1, refine=0), 1)
+    assert failure.status == Status.NOT_CONVERGED
+    assert failure.message.startswith("no convergence in 1 Newton iterations")
+    assert "; continuation in the Shuttleworth coefficients stopped at t = 0 of 1 (no convergence" in failure.message
+
+
+def test_a_surface_stress_that_falls_with_stretching_has_a_zero_mode():
+    """Why such surfaces are refused: linearised about the flat state, the tangential balance
+    m(q) ε̂ = iq Υ_ε ε̂ (m = −2i at v = 0) has a solution at q = 2G/|Υ_ε| when Υ_ε < 0. The solver's own
+    Jacobian must annihilate that strain wave in the bulk, and no wave of any q when Υ_ε > 0."""
+    N, L = 512, 64.0
+    k = 20
+    q = 2 * math.pi * k / L
+    rows = {}
+    for sign in (-1.0, 1.0):
+        stiffness = sign * 2.0 / q                                   # Υ_ε(0) = 2 g1 + g2
+        surface = SurfaceEnergy(3.0 - stiffness / 4, stiffness / 4, stiffness / 2)   # Υ(0) = 3
+        s = ShuttleworthSolver(NonlinearProblem(0.5, surface, surface, 8.0, L, N))
+        s.set_velocity(0.0)
+        u = np.zeros(2 * N + 6)                                      # flat, no jumps: φ = ε = 0
+        du = np.zeros_like(u)
+        du[N:2 * N] = np.cos(q * s.x)
+        rows[sign] = np.abs(s.jvp(u, du)[N:2 * N]).max()
+    assert rows[-1.0] < 1e-10
+    assert rows[1.0] > 3.0   # |m| + q Υ_ε = 4 for the wave's amplitude 1
+
+
+def test_a_solution_with_a_softening_surface_is_no_solution():
+    sv, sl = WORKING
+    s = ShuttleworthSolver(NonlinearProblem(0.5, sv, sl, 30.0, 120.0, 1200))
+    r0 = s.solve(0.0)
+    assert r0.success
+    N = s.problem.points
+    u = r0.state.copy()
+    u[N + 10] = -0.8   # one SV node: 1 + ε = 0.2 > 0, Υ = 3.8 > 0, dΥ/dε = 21 − 30·0.8 = −3
+    res = s._result(0.0, u, s.residual(u), 0.0, 1, 1, 0.0, Status.CONVERGED, "converged")
+    assert res.status == Status.NO_SOLUTION
+    assert "dUpsilon_SV/deps = -3" in res.message and "falls with stretching" in res.message
