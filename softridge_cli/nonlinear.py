@@ -1053,6 +1053,13 @@ class IsolatedLineSolver:
                 res.message = (f"no Neumann triangle at the {name} line with the strained tensions "
                                f"Upsilon = {a:.4g}, {b:.4g} gamma ({res.message})")
                 return
+        for name, (em, ep), (minus, plus) in (("front", res.eps_f, (self.sl, self.sv)),
+                                              ("rear", res.eps_r, (self.sv, self.sl))):
+            mu = float(minus.chemical_potential(em))
+            if plus.has_shuttleworth and math.isfinite(mu) and plus.strains_at_potential(mu).size == 0:
+                res.message = (f"{res.message}; at the last iterate the {name} line's chemical-potential "
+                               f"condition has no root (mu = {mu:.4g} gamma from eps- = {em:.4g})")
+                return
 
     def _post(self, k: int, v: float, res: NonlinearResult, model: str) -> LevelSolve:
         """Tail-corrected line quantities of one raw solve; `model` is "weighted" (each cusp by its
@@ -1420,7 +1427,8 @@ def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult |
                         point.failed(Status.NOT_CONVERGED,
                                      f"another root of the chemical-potential condition at the {name} line "
                                      f"lies {gap:.2g} from eps+ = {line.eps_plus:.4g}, within ten error "
-                                     f"estimates ({err:.2g}): the branch is ambiguous")
+                                     f"estimates ({err:.2g}): the branch is ambiguous and none "
+                                     "is chosen (MODEL.md section 9)")
                         break
                 if not 0.0 < line.theta < math.pi:
                     outside = max(-line.theta, line.theta - math.pi)

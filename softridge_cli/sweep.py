@@ -222,8 +222,9 @@ def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
 
 def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
     """Solve v, refining the grid (half the spacing each time) until the error estimates meet
-    ``scene.tolerance``; stop when a refinement no longer shrinks them (the tail model, not the
-    grid, then limits) or the grid would exceed MAX_REFINED_POINTS. Returns the point and the
+    ``scene.tolerance``; stop when a refinement shrinks them by less than half the order 1 − n
+    expects (the tail model, not the grid, then limits), or when, at the rate measured, meeting it
+    would exceed MAX_REFINED_POINTS. Returns the point and the
     ladder and solver the chain goes on with."""
     from .nonlinear import MAX_REFINED_POINTS, error_excess, finer, solve_point
 
@@ -249,10 +250,20 @@ def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
             why = f"the solve on a finer grid failed ({fine.message})"
             break
         fine_excess = error_excess(fine, scene.tolerance)
-        improved = fine_excess < excess / 1.5
+        shrink = excess / fine_excess if fine_excess > 0.0 else math.inf
         point, ladder, solver, excess = fine, nxt, fine_solver, fine_excess
-        if not improved:
-            why = "refining the grid no longer shrinks the estimate (the tail model limits it)"
+        if excess <= 1.0:
+            break
+        expected = 2.0 ** (1.0 - scene.n)   # the tip's truncation order 1 − n, per halving of Δ
+        if shrink < math.sqrt(expected):
+            why = (f"refining the grid shrank the estimate only {shrink:.3g}x, against {expected:.3g}x expected "
+                   "at order 1 - n (the tail model limits it)")
+            break
+        halvings = math.ceil(math.log(excess) / math.log(shrink))
+        largest = ladder.half_width * 2 ** (ladder.levels - 1)
+        if ladder.points(largest, ladder.spacing / 2.0**halvings) > MAX_REFINED_POINTS:
+            why = (f"at {shrink:.3g}x per halving of the spacing it would take {halvings} more halvings, beyond "
+                   f"the finest grid allowed ({MAX_REFINED_POINTS} points on the largest drop)")
             break
     point.wall_time = spent
     point.diagnostics.update(_resolution(ladder))

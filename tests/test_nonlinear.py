@@ -246,3 +246,35 @@ def test_profiles_of_the_largest_drop(tmp_path):
     tree = xr.open_datatree(path, engine="h5netcdf")
     assert tree["nl/profiles"].dataset["phi_rear"].dims == ("profile_velocity", "x_rear")
     tree.close()
+
+
+def test_a_tolerance_picks_the_cheapest_grid_that_meets_it_or_says_what_it_would_take():
+    """solver.tolerance: the base grid's point misses it → solved again at Δ/2, which meets it and is
+    kept with its resolution; far below reach → not_converged, with the halvings the measured rate needs."""
+    from softridge_cli.nonlinear import MAX_REFINED_POINTS, auto_ladder, error_excess
+    from softridge_cli.scene import scenes_from_text
+    from softridge_cli.sweep import run_scene
+
+    from scenes import scene_toml
+
+    def point(tolerance):
+        text = scene_toml("tol", sv="[2.0, 0.0, 0.0]", velocity=("values = [1.0]",),
+                          extra=f'[solver]\nmethod = "nonlinear"\ntolerance = {tolerance}\n')
+        (scene,) = scenes_from_text(text, "tol.toml")
+        return run_scene(scene).points[0]
+
+    base = point(1.0)
+    ladder = auto_ladder(0.5, 2.0, 2.0, 1.0)
+    assert base.success and base.diagnostics["spacing"] == ladder.spacing
+    relative = error_excess(base, 1.0)           # the base grid's estimate, relative
+    kept = point(0.8 * relative)                 # misses by 1.25×; at order 1 − n Δ/2 gains 1.41×
+    assert kept.success, kept.message
+    assert kept.diagnostics["spacing"] == 0.5 * ladder.spacing
+    assert error_excess(kept, 0.8 * relative) <= 1.0
+    for a, b in ((kept.front, base.front), (kept.rear, base.rear)):   # the two grids agree within the estimates
+        assert abs(a.delta_theta - b.delta_theta) <= a.delta_theta_error + b.delta_theta_error
+    shrink = relative / error_excess(kept, 1.0)
+    far = point(1e-3 * relative)
+    assert far.status == Status.NOT_CONVERGED and math.isnan(far.front.delta_theta)
+    halvings = math.ceil(math.log(1e3 / shrink) / math.log(shrink))
+    assert f"it would take {halvings} more halvings, beyond the finest grid allowed ({MAX_REFINED_POINTS}" in far.message

@@ -21,12 +21,15 @@ from softridge_cli.scene import load_scenes
 STRESS = Path(__file__).resolve().parents[1] / "configs" / "stress"
 LINEAR_GAP = 5e-3   # the nonlinear solver's physical departure from the linear theory at Υ = 10γ (≈ 2e-3)
 
+# the estimate of a point that misses the tolerance shrinks too slowly with the grid, or would need too fine a grid
+TOO_SLOW = ("the tail model limits it", "beyond the finest grid allowed")
+
 # scene -> (smoke speeds, {speed: expected status}, messages allowed on failed points)
 CASES = {
     "n-0.05": ([0.0, 0.01, 1.0], {}, ()),
     "n-0.9": ([0.0, 0.01], {}, ()),
-    "n-0.95": ([0.0, 0.01, 1.0], {1.0: Status.NOT_CONVERGED}, ("the tail model limits it",)),
-    "n-0.99": ([0.0, 0.01, 1.0], {1.0: Status.NOT_CONVERGED}, ("the tail model limits it",)),
+    "n-0.95": ([0.0, 0.01, 1.0], {1.0: Status.NOT_CONVERGED}, TOO_SLOW),
+    "n-0.99": ([0.0, 0.01, 1.0], {1.0: Status.NOT_CONVERGED}, TOO_SLOW),
     "speeds-extreme": ([-1e-8, 0.0, 1e-8, 1e6], {}, ()),
     "neumann-needle": ([0.0, 0.01], {0.01: Status.NOT_CONVERGED}, ("times solver.tolerance",)),
     "neumann-tilted": ([0.0, 0.01], {0.01: Status.NOT_CONVERGED}, ("times solver.tolerance",)),
