@@ -279,3 +279,37 @@ def test_a_solution_with_a_softening_surface_is_no_solution():
     res = s._result(0.0, u, s.residual(u), 0.0, 1, 1, 0.0, Status.CONVERGED, "converged")
     assert res.status == Status.NO_SOLUTION
     assert "dUpsilon_SV/deps = -3" in res.message and "falls with stretching" in res.message
+
+
+def test_the_distance_to_another_root_of_the_chemical_potential_condition():
+    """root_gap: from ε⁺ to the other strain of the plus side with the chemical potential of ε⁻,
+    against roots found here by bisection on sign changes of μ₊(ε) − μ₋(ε⁻)."""
+    from scipy.optimize import brentq
+
+    from softridge_cli.nonlinear import _root_gap
+    from softridge_cli.results import LineResult
+
+    sv, sl = WORKING   # front: plus side SV, μ_SV(ε) = (1+ε)²(5.5 + 10ε), minimum −0.135 at ε = −0.7
+    eps_minus = -0.5
+    mu = float(sl.chemical_potential(eps_minus))   # (0.5)²(4.5 − 5) = −0.125: two SV roots
+    f = lambda e: float(sv.chemical_potential(e)) - mu  # noqa: E731
+    grid = np.linspace(-0.999, 1.0, 2001)
+    roots = [brentq(f, a, b) for a, b in zip(grid[:-1], grid[1:]) if f(a) * f(b) < 0]
+    assert len(roots) == 2
+    line = LineResult(eps_minus=eps_minus, eps_plus=roots[1])
+    assert _root_gap("front", sv, sl, line) == pytest.approx(roots[1] - roots[0], abs=1e-10)
+    # a potential below μ_SV's minimum: no root at all, so no other root either
+    line = LineResult(eps_minus=-0.6, eps_plus=0.0)   # μ_SL(−0.6) = 0.16·(4.5 − 6) = −0.24 < −0.135
+    assert _root_gap("front", sv, sl, line) == math.inf
+
+
+def test_a_failed_solve_whose_chemical_potential_has_no_root_says_so():
+    from softridge_cli.nonlinear import NonlinearResult
+
+    sv, sl = WORKING
+    s = IsolatedLineSolver(0.5, sv, sl, Ladder(110.0, 0.5, levels=1, refine=0))
+    res = NonlinearResult(0.0, False, Status.NOT_CONVERGED, "line search failed", eps_f=(-0.6, -0.5),
+                          eps_r=(-0.0244, 0.0256))   # strained tensions 3.5, 4.25 and 10.5, 10.0: triangles close
+    s._explain(res)
+    assert res.status == Status.NOT_CONVERGED
+    assert "the front line's chemical-potential condition has no root (mu = -0.24 gamma from eps- = -0.6)" in res.message
