@@ -20,6 +20,7 @@ def reason(message: str) -> str:
     text = re.sub(r"; also failed from the static state.*", " (retries failed)", text)
     text = re.sub(r"error estimate .*?: (.*?); raise solver.tolerance.*", r"estimate above tolerance: \1", text)
     text = re.sub(r"(?<![\w.])-?\d+\.\d+(e[+-]?\d+)?|(?<![\w.])-?\d+e[+-]?\d+|(?<![\w.(])\d{2,}", "#", text)
+    text = re.sub(r"(take|iteration) \d+ ", r"\1 # ", text)
     return text
 
 
