@@ -966,6 +966,7 @@ class IsolatedLineSolver:
         ]
         self.static: list[NonlinearResult] = []
         self.at = 0.0   # the speed of the continuation states
+        self.continued_levels = 0
         self._states: list[np.ndarray | None] = [None] * len(grids)
 
     def _tail(self, v: float, amplitude: float, tension: float, q_cut: float) -> float:
@@ -1404,6 +1405,7 @@ def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult |
                 "tip_height_front": fields["h_f"], "tip_height_rear": fields["h_r"],
                 "tail_front": front["tail"].value, "tail_rear": rear["tail"].value,
                 "retries": float(retries),
+                "static_continued": float(solver.continued_levels),
             }
             for name, est in (("front", front), ("rear", rear)):
                 line = LineResult(

@@ -70,6 +70,8 @@ DIAGNOSTICS = {
     "tail_front": ("rad", "rotation above the grid's Nyquist wavenumber added by the tail correction, front"),
     "tail_rear": ("rad", "rotation above the grid's Nyquist wavenumber added by the tail correction, rear"),
     "retries": ("1", "0: solved from the last speed; 1: from the static state; 2: by continuation in v"),
+    "static_continued": ("1", "drops of the ladder whose static state needed continuation in the parameters "
+                         "(0: all solved directly)"),
     "spacing": ("gamma/G", "grid spacing used (the finest of the refinements that met solver.tolerance)"),
     "half_width": ("gamma/G", "half-width R0 of the smallest drop of the ladder used"),
     "grid_points": ("1", "grid points of the largest drop of the ladder used"),

@@ -233,6 +233,10 @@ def test_a_static_state_newton_cannot_reach_is_found_by_continuation_in_the_para
     capped, failure = _static(surfaces, ladder, cap)
     assert failure is None, failure.message
     assert capped.continued_levels == len([r for r in direct.static if r.nit > cap]) > 0   # ... and continuation finds it
+    from softridge_cli.nonlinear import solve_point
+
+    capped.restart()
+    assert solve_point(capped, 0.0).diagnostics["static_continued"] == capped.continued_levels
     for d, c in zip(direct.static, capped.static):
         assert c.theta_f == pytest.approx(d.theta_f, abs=1e-10)
         assert c.theta_r == pytest.approx(d.theta_r, abs=1e-10)
