@@ -788,7 +788,7 @@ TENSION_SHIFT = 3.0              # γ added to both solid tensions at the start 
 def _homotopy(problem: NonlinearProblem):
     """The start and the path of a continuation in the parameters to `problem` (t = 1).
     With a Shuttleworth effect: γ_α,t(ε) = γ⁰ + t(γ¹ε + ½γ²ε²), from constant tensions γ⁰ (which close a
-    triangle whenever Young's angle exists), mapped into the strain unknowns with the passive strain
+    triangle whenever Young's angle exists and γ_SV⁰ + γ_SL⁰ ≥ γ), mapped into the strain unknowns with the passive strain
     and no strain jump. With constant tensions: Υ_α + (1 − t)·TENSION_SHIFT, which keeps |Υ_SV − Υ_SL| and
     so the triangle, from a stiffer, flatter ridge."""
     sv, sl = problem.sv, problem.sl
