@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -79,8 +79,7 @@ def _solve_level(scene: Scene, v: float, ladder: Ladder):
     top = solver.ladder.levels - 1
     single = solver.static[top].wall_time + levels[top].result.wall_time
     res, st = levels[top].result, solver.static[top]
-    largest = ladder.half_width * 2 ** top
-    n_pts = ladder.points(largest, ladder.spacing)
+    n_pts = ladder.largest_points
     out = {}
     for line, est, tail in (("front", front, levels[top].front), ("rear", rear, levels[top].rear)):
         phi = res.phi_f if line == "front" else res.phi_r
@@ -100,8 +99,7 @@ def converge_scene(scene: Scene, speeds, levels: int = 4, progress=None) -> Conv
         base = auto_ladder(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, abs(v))
         found: dict = {}
         for k in range(levels):
-            ladder = Ladder(base.half_width, base.spacing * 2.0 ** (2 - k), base.levels, base.period_ratio,
-                            base.refine)
+            ladder = replace(base, spacing=base.spacing * 2.0 ** (2 - k))
             got = _solve_level(scene, v, ladder)
             if isinstance(got, str):
                 study.failures.append((v, k, got))

@@ -743,36 +743,30 @@ class ShuttleworthSolver(NonlinearSolver):
                                "(MODEL.md section 9)")
             elif (soft := self.softening(eps, ef, er)) is not None:
                 res.success, res.status = False, Status.NO_SOLUTION
-                res.message = f"no solution: {soft}"
+                res.message = f"no solution: {soft[0]}: {soft[1]} (docs/model.md)"
             elif not (0.0 < thf < math.pi and 0.0 < thr < math.pi):
                 res.success, res.status = False, Status.NO_SOLUTION
                 res.message = (f"no travelling wave: liquid angles {math.degrees(thf):.4g}, "
                                f"{math.degrees(thr):.4g} deg, outside (0, 180)")
         elif (soft := self.softening(eps, ef, er)) is not None:
-            res.message = f"{message}; the last iterate has {soft.split(': ', 1)[0]}, the surface may wrinkle"
+            res.message = f"{message}; the last iterate has {soft[0]}, the surface may wrinkle"
         return res
 
-    def softening(self, eps, eps_f, eps_r) -> str | None:
-        """Why the strain field is mechanically unstable, or None: a surface stress Υ ≤ 0, or (with a
-        Shuttleworth effect) dΥ/dε ≤ 0, anywhere on the surface or at a line's one-sided limits. The
-        tangential operator m(q) − iq Υ_ε cos²φ then vanishes at |q| ~ 2|μ|/|Υ_ε|: the surface wrinkles
-        at that wavelength, and no smooth ridge exists (docs/model.md)."""
+    def softening(self, eps, eps_f, eps_r) -> tuple[str, str] | None:
+        """(what, why) if the strain field makes a surface wrinkle (SurfaceEnergy.instability) anywhere on
+        the surface or at a line's one-sided limits, else None: no smooth ridge exists there."""
         sides = ((self.sl, eps[self.inside], "SL"), (self.sv, eps[~self.inside], "SV"),
                  (self.sl, np.array([eps_f[0], eps_r[1]]), "SL"), (self.sv, np.array([eps_f[1], eps_r[0]]), "SV"))
         for surface, e, name in sides:
-            if e.size == 0:
+            found = surface.instability(e)
+            if found is None:
                 continue
-            ups = surface.stress(e)
-            if not ups.min() > 0.0:
-                j = int(np.argmin(ups))
-                return (f"Upsilon_{name} = {ups[j]:.3g} gamma <= 0 at eps = {e[j]:.3g}: a surface under "
-                        "compression wrinkles (docs/model.md)")
-            if surface.has_shuttleworth:
-                d = surface.stress_derivative(e)
-                if not d.min() > 0.0:
-                    j = int(np.argmin(d))
-                    return (f"dUpsilon_{name}/deps = {d[j]:.3g} gamma <= 0 at eps = {e[j]:.3g}: a surface "
-                            "stress that falls with stretching wrinkles (docs/model.md)")
+            kind, j = found
+            if kind == "stress":
+                return (f"Upsilon_{name} = {float(surface.stress(e[j])):.3g} gamma <= 0 at eps = {e[j]:.3g}",
+                        "a surface under compression wrinkles")
+            return (f"dUpsilon_{name}/deps = {float(surface.stress_derivative(e[j])):.3g} gamma <= 0 at "
+                    f"eps = {e[j]:.3g}", "a surface stress that falls with stretching wrinkles")
         return None
 
 
@@ -818,14 +812,9 @@ def static_by_continuation(solver: NonlinearSolver) -> tuple[NonlinearResult, fl
     t, step, res = 0.0, 0.25, first
     while t < 1.0:
         trial = min(1.0, t + step)
-        sv, sl = at(trial)
-        stage = solver if trial == 1.0 else type(solver)(replace(p, sv=sv, sl=sl))
-        limit = stage.problem
-        stage.problem = replace(limit, max_newton=min(limit.max_newton, HOMOTOPY_NEWTON))
-        try:
-            got = stage.solve(0.0, u)
-        finally:
-            stage.problem = limit
+        sv, sl = at(trial)   # at t = 1 the problem's own surfaces
+        stage = type(solver)(replace(p, sv=sv, sl=sl, max_newton=min(p.max_newton, HOMOTOPY_NEWTON)))
+        got = stage.solve(0.0, u)
         if got.success:
             t, u, res, step = trial, got.state, got, 2.0 * step
         else:
@@ -854,6 +843,16 @@ class Ladder:
         n = int(round(self.period_ratio * half_width / spacing))
         return n + (n % 2)
 
+    @property
+    def largest_half_width(self) -> float:
+        """Half-width of the ladder's largest drop, R₀·2^(levels−1)."""
+        return self.half_width * 2 ** (self.levels - 1)
+
+    @property
+    def largest_points(self) -> int:
+        """Grid points of the largest drop, the ladder's biggest grid."""
+        return self.points(self.largest_half_width, self.spacing)
+
 
 def auto_ladder(n: float, upsilon_sv: float, upsilon_sl: float, v_max: float, max_points: int = 2**17) -> Ladder:
     """A ladder that resolves the static ridge and, within ``max_points`` on the largest drop, the
@@ -870,8 +869,7 @@ def auto_ladder(n: float, upsilon_sv: float, upsilon_sl: float, v_max: float, ma
         if log2_ratio > 0.0:
             spacing = base / 2.0 ** min(math.ceil(log2_ratio), 60)
     ladder = Ladder(R0, spacing)
-    largest = R0 * 2 ** (ladder.levels - 1)
-    floor = ladder.period_ratio * largest / max_points
+    floor = ladder.period_ratio * ladder.largest_half_width / max_points
     if spacing < floor:
         spacing = base / 2.0 ** math.floor(math.log2(base / floor)) if floor < base else base
     return Ladder(R0, spacing)
@@ -1046,16 +1044,16 @@ class IsolatedLineSolver:
         triangle is a point without solution (MODEL.md section 9): say so."""
         if not (self.shuttleworth and res.status == Status.NOT_CONVERGED):
             return
-        for name, (em, ep), (minus, plus) in (("front", res.eps_f, (self.sl, self.sv)),
-                                              ("rear", res.eps_r, (self.sv, self.sl))):
+        lines = [(name, eps, *_sides(name, self.sv, self.sl)) for name, eps in (("front", res.eps_f),
+                                                                                ("rear", res.eps_r))]
+        for name, (em, ep), plus, minus in lines:
             a, b = float(minus.stress(em)), float(plus.stress(ep))
             if math.isfinite(a + b) and not neumann_triangle_closes(a, b, 1.0):
                 res.status = Status.NO_SOLUTION
                 res.message = (f"no Neumann triangle at the {name} line with the strained tensions "
                                f"Upsilon = {a:.4g}, {b:.4g} gamma ({res.message})")
                 return
-        for name, (em, ep), (minus, plus) in (("front", res.eps_f, (self.sl, self.sv)),
-                                              ("rear", res.eps_r, (self.sv, self.sl))):
+        for name, (em, _), plus, minus in lines:
             mu = float(minus.chemical_potential(em))
             if plus.has_shuttleworth and math.isfinite(mu) and plus.strains_at_potential(mu).size == 0:
                 res.message = (f"{res.message}; at the last iterate the {name} line's chemical-potential "
@@ -1318,11 +1316,11 @@ def error_excess(point, tolerance: float) -> float:
     return worst
 
 
-def finer(ladder: Ladder) -> Ladder | None:
-    """The ladder with half the spacing, or None beyond MAX_REFINED_POINTS on the largest drop."""
-    nxt = Ladder(ladder.half_width, ladder.spacing / 2.0, ladder.levels, ladder.period_ratio, ladder.refine)
-    largest = ladder.half_width * 2 ** (ladder.levels - 1)
-    return nxt if nxt.points(largest, nxt.spacing) <= MAX_REFINED_POINTS else None
+def finer(ladder: Ladder, halvings: int = 1) -> Ladder | None:
+    """The ladder with the spacing halved `halvings` times, or None beyond MAX_REFINED_POINTS on the
+    largest drop."""
+    nxt = replace(ladder, spacing=ladder.spacing / 2.0**halvings)
+    return nxt if nxt.largest_points <= MAX_REFINED_POINTS else None
 
 
 def _attempt(solver: IsolatedLineSolver, v: float):

@@ -468,16 +468,15 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
             raise _fail(where, "substrate.thickness", 'finite layers are not available in the nonlinear solver '
                         'yet; allowed with solver.method = "nonlinear": "inf"')
         for key, surface in (("surface.SV", sv), ("surface.SL", sl)):
-            ups, stiff = float(surface.stress(0.0)), float(surface.stress_derivative(0.0))
-            if not ups > 0.0:
-                raise _fail(where, key, f"the zero-strain surface stress g0 + g1 = {ups:.4g} gamma is not positive: "
-                            "the flat surface has no tension to balance the line and wrinkles under compression; the nonlinear "
-                            "solver has no solution; "
-                            "allowed: g0 + g1 > 0")
-            if surface.has_shuttleworth and not stiff > 0.0:
-                raise _fail(where, key, f"the surface stress falls with stretching (dUpsilon/deps = 2 g1 + g2 = "
-                            f"{stiff:.4g} gamma at zero strain): the flat surface wrinkles, and the nonlinear "
-                            "solver has no solution; allowed: 2 g1 + g2 > 0")
+            found = surface.instability(0.0)   # the far field is flat and unstrained
+            if found is not None and found[0] == "stress":
+                raise _fail(where, key, f"the zero-strain surface stress g0 + g1 = {float(surface.stress(0.0)):.4g} "
+                            "gamma is not positive: the flat surface has no tension to balance the line and "
+                            "wrinkles under compression; the nonlinear solver has no solution; allowed: g0 + g1 > 0")
+            if found is not None:
+                raise _fail(where, key, "the surface stress falls with stretching (dUpsilon/deps = 2 g1 + g2 = "
+                            f"{float(surface.stress_derivative(0.0)):.4g} gamma at zero strain): the flat surface "
+                            "wrinkles, and the nonlinear solver has no solution; allowed: 2 g1 + g2 > 0")
     v_star = gamma / (rheo["G"] * rheo["tau"])
     vel = t["velocity"]
     vunit = 1.0 / v_star if vel["units"] == "m/s" else 1.0

@@ -62,6 +62,24 @@ class SurfaceEnergy:
         return np.sort(real[1.0 + real > 1e-6])   # (1 + ε)² makes ε = −1 a double root of μ = 0
 
 
+    def instability(self, eps) -> tuple[str, int] | None:
+        """Why the surface wrinkles at one of the strains eps, or None: ("stress", i) where Υ(ε_i) ≤ 0 (no
+        tension, or compression), else ("stiffness", i) where a Shuttleworth surface has dΥ/dε(ε_i) ≤ 0
+        (a stress that falls with stretching). Either gives the linearised force balance a zero mode,
+        at |q| ≈ 2|μ|/|Υ| or 2|μ|/|Υ_ε| (docs/model.md, decision 13)."""
+        eps = np.atleast_1d(np.asarray(eps, dtype=float))
+        if eps.size == 0:
+            return None
+        ups = self.stress(eps)
+        if not ups.min() > 0.0:
+            return "stress", int(np.argmin(ups))
+        if self.has_shuttleworth:
+            stiffness = self.stress_derivative(eps)
+            if not stiffness.min() > 0.0:
+                return "stiffness", int(np.argmin(stiffness))
+        return None
+
+
 def young_angle(sv: SurfaceEnergy, sl: SurfaceEnergy) -> float | None:
     """Young's angle from the zero-strain energies, cos θ_Y = γ_SV⁰ − γ_SL⁰ (units of γ).
 

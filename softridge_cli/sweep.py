@@ -260,8 +260,7 @@ def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
                    "at order 1 - n (the tail model limits it)")
             break
         halvings = math.ceil(math.log(excess) / math.log(shrink))
-        largest = ladder.half_width * 2 ** (ladder.levels - 1)
-        if ladder.points(largest, ladder.spacing / 2.0**halvings) > MAX_REFINED_POINTS:
+        if finer(ladder, halvings) is None:
             why = (f"at {shrink:.3g}x per halving of the spacing it would take {halvings} more halvings, beyond "
                    f"the finest grid allowed ({MAX_REFINED_POINTS} points on the largest drop)")
             break
@@ -277,9 +276,7 @@ def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
 
 
 def _resolution(ladder) -> dict:
-    largest = ladder.half_width * 2 ** (ladder.levels - 1)
-    return {"spacing": ladder.spacing, "half_width": ladder.half_width,
-            "grid_points": float(ladder.points(largest, ladder.spacing))}
+    return {"spacing": ladder.spacing, "half_width": ladder.half_width, "grid_points": float(ladder.largest_points)}
 
 
 def _linear_profile(scene: Scene, theory: LinearTheory, v: float) -> Profile:
