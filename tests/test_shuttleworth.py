@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from softridge_cli.nonlinear import (IsolatedLineSolver, Ladder, NonlinearProblem, ShuttleworthSolver,
-                                     auto_ladder, solve_points)
+                                     auto_ladder, solve_point, solve_points)
 from softridge_cli.results import Status
 from softridge_cli.surfaces import SurfaceEnergy
 
@@ -179,8 +179,6 @@ def _capped(max_newton: int):
 
 
 def test_a_point_newton_cannot_reach_is_retried_by_continuation():
-    from softridge_cli.nonlinear import solve_point
-
     direct = [solve_point(_capped(40), v) for v in (1.0, 100.0)]
     capped = _capped(3)   # 3 iterations: too few from v = 0 or from 1 to 100, enough in small steps
     retried = [solve_point(capped, v) for v in (1.0, 100.0)]
@@ -192,8 +190,6 @@ def test_a_point_newton_cannot_reach_is_retried_by_continuation():
 
 
 def test_a_point_that_fails_every_retry_says_so_and_the_chain_goes_on():
-    from softridge_cli.nonlinear import solve_point
-
     s = _capped(40)
     ok = solve_point(s, 1.0)
     for sol in s.solvers:
@@ -229,12 +225,10 @@ def _static(surfaces, ladder, max_newton):
 def test_a_static_state_newton_cannot_reach_is_found_by_continuation_in_the_parameters(surfaces, ladder, cap):
     direct, failure = _static(surfaces, ladder, 40)
     assert failure is None and direct.continued_levels == 0
-    assert max(r.nit for r in direct.static) > cap   # the cap makes every direct solve fail ...
+    assert min(r.nit for r in direct.static) > cap   # the cap makes every direct solve fail ...
     capped, failure = _static(surfaces, ladder, cap)
     assert failure is None, failure.message
-    assert capped.continued_levels == len([r for r in direct.static if r.nit > cap]) > 0   # ... and continuation finds it
-    from softridge_cli.nonlinear import solve_point
-
+    assert capped.continued_levels == len(direct.static)   # ... and continuation finds every state
     capped.restart()
     assert solve_point(capped, 0.0).diagnostics["static_continued"] == capped.continued_levels
     for d, c in zip(direct.static, capped.static):
