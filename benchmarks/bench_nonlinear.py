@@ -8,10 +8,15 @@ from __future__ import annotations
 
 import statistics
 import time
+from pathlib import Path
 
 from softridge_cli import fftplans
 from softridge_cli.nonlinear import IsolatedLineSolver, auto_ladder
+from softridge_cli.scene import load_scenes
 from softridge_cli.surfaces import SurfaceEnergy
+from softridge_cli.sweep import run_scene
+
+WORKING = Path(__file__).resolve().parent.parent / "configs" / "seed-asymmetric-working-nonlinear.toml"
 
 SCENES = {
     "linear-check (U = 10)": (SurfaceEnergy(10.0), SurfaceEnergy(10.0)),
@@ -79,6 +84,28 @@ def main() -> None:
                 res[backend] = t
                 print(f"{name:>26} {v:>6g} {backend:>7} {t:>8.3f} {tf / t:>9.0%} {nit:>6d} {gm:>6d} {rel:>13.1e}  {sizes}")
             print(f"{'':>26} {'':>6} numpy/pyfftw time ratio {res['numpy'] / res['pyfftw']:.2f}")
+    at_tolerance(1e-4)
+
+
+def at_tolerance(tolerance: float) -> None:
+    """The working asymmetric scene's sweep (17 speeds, 0 and ±1e-4 … ±1e3 v*) at `tolerance`, in
+    this process on one core: time per point (its refinements included, the static solves of each
+    ladder not), and the sweep's wall time over its points (everything included)."""
+    scene = load_scenes(WORKING, [f"solver.tolerance={tolerance}", "velocity.profiles=[]"])[0]
+    t0 = time.perf_counter()
+    run = run_scene(scene)
+    wall = time.perf_counter() - t0
+    moving = [p for p in run.points if p.velocity != 0.0]
+    ok = [p for p in moving if p.success]
+    times = [p.wall_time for p in moving]
+    print(f"\nasymmetric-working sweep at solver.tolerance = {tolerance:g}: {len(ok)} of {len(moving)} moving points "
+          f"converged; per point median {statistics.median(times):.2f} s (range {min(times):.2f} ... "
+          f"{max(times):.2f}); sweep {wall:.1f} s = {wall / len(run.points):.2f} s per point, static solves included")
+    for p in moving:
+        rel = max(p.front.delta_theta_error / abs(p.front.delta_theta), p.rear.delta_theta_error / abs(p.rear.delta_theta)) \
+            if p.success else float("nan")
+        print(f"  v = {p.velocity:>8g} v*  {p.wall_time:6.2f} s  spacing {p.diagnostics.get('spacing', float('nan')):.4g}"
+              f"  est. rel. err {rel:.1e}  {p.status.name.lower()}")
 
 
 if __name__ == "__main__":

@@ -27,7 +27,7 @@ def main() -> None:
         print(f"  {'R/ridge':>8} {'dtheta':>13} {'relative to isolated':>21}")
         for r in (2, 5, 10, 20, 40, 160):
             lad = Ladder(r * ridge, base.spacing, levels=1, refine=0)
-            p = solve_points(IsolatedLineSolver(0.5, sv, sl, lad), [0.0, v])[1]
+            p = solve_points(IsolatedLineSolver(0.5, sv, sl, lad, drop_traction=True), [0.0, v])[1]
             d = p.front.delta_theta
             print(f"  {r:>8} {d:>13.6e} {(d - ref) / ref:>+21.2e}")
 

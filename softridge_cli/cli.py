@@ -386,8 +386,8 @@ def _describe(s: Scene) -> str:
         v_max = float(abs(s.velocities).max()) if s.velocities.size else 0.0
         lad = auto_ladder(s.n, s.upsilon_sv0, s.upsilon_sl0, v_max)
         sizes = [lad.points(lad.half_width * 2**k, lad.spacing) for k in range(lad.levels)]
-        lines.append(f"  ladder      drops R = {lad.half_width:.4g} x 2^k (k < {lad.levels}) gamma/G, spacing "
-                     f"{lad.spacing:.4g} gamma/G, grids {sizes} + refinements at R0")
+        lines.append(f"  ladder      line pairs R = {lad.half_width:.4g} x 2^k (k < {lad.levels}) gamma/G, spacing "
+                     f"{lad.spacing:.4g} gamma/G, grids {sizes} + refinements at R0 and one at 2R0")
     if s.method == "linear":
         lines.append(f"  linear      theta_eq = {math.degrees(s.theta_eq):.6g} deg, Upsilon = {s.upsilon:.6g} gamma"
                      f", static theta_S = {math.degrees(math.pi - math.sin(s.theta_eq) / s.upsilon):.6g} deg")

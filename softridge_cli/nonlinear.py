@@ -51,6 +51,7 @@ class NonlinearProblem:
     fft: str = "pyfftw"
     tol: float = 1e-12         # Newton tolerance, relative to the size of the balanced terms
     max_newton: int = 40
+    drop_traction: bool = True  # the liquid's pressure and shear inside the drop; False: lines alone
 
     def __post_init__(self) -> None:
         if not 0.0 < self.n < 1.0:
@@ -153,6 +154,7 @@ class NonlinearSolver:
         # the same functionals in real space: φ_c(x0) = r · φ_c (for the preconditioner's Schur rows)
         self._rvec_f, self._rvec_r = (self._real_functional(w) for w in (self._interp_f, self._interp_r))
         self._alt = np.where(np.arange(N) % 2 == 0, 1.0, -1.0)   # the Nyquist mode
+        self._no_traction = np.zeros(N)
         self.velocity = None
 
     # -- building blocks ---------------------------------------------------
@@ -228,7 +230,10 @@ class NonlinearSolver:
 
     def _traction(self, thf, thr):
         """The liquid's traction density (P_y', P_x'): zero outside the drop, uniform inside (Laplace
-        pressure and the shear that balances a moving drop)."""
+        pressure and the shear that balances a moving drop). Without the drop's traction it is zero:
+        the two lines' net pull is then taken up by the discarded mean (a uniform counter-stress)."""
+        if not self.problem.drop_traction:
+            return self._no_traction, self._no_traction
         ins = self.inside
         py = np.where(ins, -(math.sin(thf) + math.sin(thr)) / (2.0 * self.R), 0.0)
         px = np.where(ins, (math.cos(thf) - math.cos(thr)) / (2.0 * self.R), 0.0)
@@ -236,10 +241,20 @@ class NonlinearSolver:
 
     def _traction_lin(self, thf, thr, dthf, dthr):
         """Linearisation of :meth:`_traction` in the liquid angles."""
+        if not self.problem.drop_traction:
+            return self._no_traction, self._no_traction
         ins = self.inside
         dpy = np.where(ins, -(math.cos(thf) * dthf + math.cos(thr) * dthr) / (2.0 * self.R), 0.0)
         dpx = np.where(ins, (-math.sin(thf) * dthf + math.sin(thr) * dthr) / (2.0 * self.R), 0.0)
         return dpy, dpx
+
+    def _beyond_pull(self, mean_y, thf, thr, mean_x=0.0):
+        """The discarded mean tractions less what the lines' net pull puts there when no drop traction
+        balances it, (γ(sin θ_f + sin θ_r), γ(cos θ_r − cos θ_f)) spread over the period: O(φ²/L) alike."""
+        if self.problem.drop_traction:
+            return mean_y, mean_x
+        return (mean_y + (math.sin(thf) + math.sin(thr)) / self.L,
+                mean_x + (math.cos(thr) - math.cos(thf)) / self.L)
 
     def _gauge(self, F, phic):
         """Replace the unresolvable modes of the balance (mean, Nyquist) by φ_c's own: gauge and pinning."""
@@ -254,7 +269,7 @@ class NonlinearSolver:
         F = mphi - cp * (self.ups * cp * dphi + self._traction(thf, thr)[0])
         out = np.empty_like(u)
         N = self.problem.points
-        self.mean_traction = float(F.mean())
+        self.mean_traction = self._beyond_pull(float(F.mean()), thf, thr)[0]
         out[:N] = self._gauge(F, phic)
         (fm, fp), (rm, rp) = self.tips(u, at_f, at_r)
         out[N:N + 2] = line_balance("front", self.sv, self.sl, fm, fp, 0.0, 0.0, thf)[:2]
@@ -454,7 +469,8 @@ class NonlinearSolver:
         spec = self.fft.forward(rhs).copy()
         with np.errstate(divide="ignore", invalid="ignore"):
             spec = np.where(np.abs(self.m) > 0, spec / self.m, 0.0)
-        return self.fft.backward(spec).copy(), float(rhs.mean())
+        # (the balance's residual is −rhs: the lines' pull enters with the opposite sign)
+        return self.fft.backward(spec).copy(), -self._beyond_pull(0.0, thf, thr, -float(rhs.mean()))[1]
 
     def _hat(self, cont, Jf, Jr):
         """Continuous Fourier coefficients ∫ f e^{−iqx} dx of f = cont + Jf S_f + Jr S_r (q ≥ 0)."""
@@ -595,12 +611,12 @@ class ShuttleworthSolver(NonlinearSolver):
         return Fy, Fx, fields
 
     def residual(self, u):
-        phic, epsc = self.unpack_all(u)[:2]
+        phic, epsc, *_, thf, thr = self.unpack_all(u)
         Fy, Fx, fields = self._balances(u)
         at = fields[6]
         N = self.problem.points
         out = np.empty_like(u)
-        self.mean_traction = float(Fy.mean())
+        self.mean_traction = self._beyond_pull(float(Fy.mean()), thf, thr)[0]
         out[:N] = self._gauge(Fy, phic)
         out[N:2 * N] = self._gauge(Fx, epsc)
         out[2 * N:] = self._lines(u, at)
@@ -709,7 +725,8 @@ class ShuttleworthSolver(NonlinearSolver):
     def strain(self, u) -> tuple[np.ndarray, float]:
         """The solved strain on the grid and the discarded mean tangential traction."""
         _, Fx, fields = self._balances(u)
-        return fields[1], float(Fx.mean())
+        thf, thr = self.unpack_all(u)[6:]
+        return fields[1], self._beyond_pull(0.0, thf, thr, float(Fx.mean()))[1]
 
     def eps_hat(self, u):
         """Continuous Fourier coefficients of ε over one period (exact jump coefficients)."""
@@ -835,8 +852,9 @@ class Ladder:
     half_width: float          # R₀ of the smallest drop
     spacing: float             # grid spacing Δ on every level
     levels: int = 4            # drops R₀, 2R₀, 4R₀, 8R₀
-    period_ratio: float = 4.0  # L / R
-    refine: int = 2            # solves at R₀ with Δ/2, Δ/4, … for the resolution error and its order
+    period_ratio: float = 4.0  # L / R (4: the other line's images lie symmetric about each line)
+    refine: int = 2            # solves at R₀ with Δ/2, Δ/4, … for the resolution correction
+    cross: bool = True         # a solve at 2R₀ with Δ/2: how the resolution correction varies with R
 
     def points(self, half_width: float, spacing: float) -> int:
         """Even grid size for a drop of half-width R at spacing Δ."""
@@ -883,35 +901,56 @@ class LineEstimate:
     error: float
 
 
-def resolution_correction(values, expected_order: float) -> tuple[float, float]:
-    """Correction Q* − Q(Δ) and its error from Q(Δ), Q(Δ/2)[, Q(Δ/4)].
+def resolution_orders(n: float) -> tuple[float, float]:
+    """Powers of Δ in the tail-corrected resolution error: the tip cusp's 1 − n (what the tail model
+    leaves of it) and the next of 2(1 − n) (its square, the nonlinearity) and 1 (the smooth part),
+    the smaller one at least a quarter above the first."""
+    p1 = 1.0 - n
+    p2 = min(x for x in (2.0 * p1, 1.0, 2.0) if x >= 1.25 * p1)
+    return p1, p2
 
-    With three spacings the order is measured, p = log₂(δ₁/δ₂), and used if the differences shrink
-    monotonically (clipped to [0.25, 3]); with two, the expected order is assumed. The error is the
-    larger of the last difference and the step from the finest solve to the extrapolated value (the
-    measured order may not yet be the asymptotic one), or the larger difference if not monotone.
+
+def resolution_correction(values, orders) -> tuple[float, float]:
+    """Correction Q* − Q(Δ) and its error from Q(Δ), Q(Δ/2)[, Q(Δ/4)] with the known powers (p₁, p₂).
+
+    With three spacings Q = Q* + aΔ^{p₁} + bΔ^{p₂} is solved exactly, and the error is the change
+    against the one-power fit of the two finest, |b|-sized. That holds only where the expansion does:
+    the differences shrinking monotonically with the second power smaller than the first on the
+    finest grid. Otherwise (and with two spacings) the first power alone gives the correction, and
+    its error is the larger of the step and the last difference.
     """
     q = [float(x) for x in values]
     if len(q) < 2:
         return 0.0, 0.0
+    p1, p2 = orders
+    r1, r2 = 2.0 ** -p1, 2.0 ** -p2
     d = np.diff(q)
+    one = d[-1] / (2.0**p1 - 1.0)          # the first power alone, from the finest two
     if len(q) == 2:
-        p = expected_order
-        step = d[-1] / (2.0**p - 1.0)
-        return q[-1] + step - q[0], abs(step)
+        return q[-1] + one - q[0], abs(one)
     d1, d2 = d[-2], d[-1]
-    if d1 != 0.0 and d2 != 0.0 and np.sign(d1) == np.sign(d2) and abs(d2) < abs(d1):
-        p = min(max(math.log2(d1 / d2), 0.25), 3.0)
-        step = d2 / (2.0**p - 1.0)
-        # the measured order is only as good as three levels tell: the error is at least the last step
-        return q[-1] + step - q[0], max(abs(step), abs(d2))
+    monotone = d1 != 0.0 and d2 != 0.0 and np.sign(d1) == np.sign(d2) and abs(d2) < abs(d1)
+    # differences of aΔ^p₁ + bΔ^p₂ on Δ, Δ/2, Δ/4 (Δ = 1): d_j = a r₁^j (r₁ − 1) + b r₂^j (r₂ − 1)
+    A = np.array([[r1 - 1.0, r2 - 1.0], [r1 * (r1 - 1.0), r2 * (r2 - 1.0)]])
+    a, b = np.linalg.solve(A, [d1, d2])
+    first, second = a * r1**2, b * r2**2   # the two terms on the finest grid
+    if monotone and abs(second) < abs(first):
+        return -first - second + q[-1] - q[0], abs(first + second + one)
+    if monotone:
+        return q[-1] + one - q[0], max(abs(one), abs(d2))
     return q[-1] - q[0], max(abs(d1), abs(d2))
 
 
 def far_field_exponents(n: float) -> tuple[float, ...]:
-    """Powers of 1/R in the finite-drop error: the other line's and the pressure's elastic field (1/R)
-    and the viscoelastic corrections R^{−(1+n)}, R^{−(1+2n)} (a second power 2 for small n)."""
-    return (1.0, 1.0 + n, 1.0 + 2.0 * n) if n >= 0.25 else (1.0, 1.0 + n, 2.0)
+    """Powers of 1/R in the error of a drop without the drop's own traction, at L = 4R: the odd
+    (elastic) parts of the other line's field and of the images cancel at each line, which leaves the
+    viscoelastic wake's R^{−(1+n)}, R^{−(1+2n)}, … and the lines' dipoles' R^{−2}; powers closer than
+    a quarter to the one before are folded into it."""
+    out = [1.0 + n]
+    for p in sorted((1.0 + 2.0 * n, 2.0, 1.0 + 3.0 * n, 2.0 + n, 3.0)):
+        if len(out) < 3 and p >= out[-1] + 0.25:
+            out.append(p)
+    return tuple(out)
 
 
 def extrapolate_in_r(radii, values, n: float) -> LineEstimate:
@@ -945,21 +984,33 @@ LEAD_SHARE_MAX = 3.0   # cap of the tail model's share on the side a line moves 
 
 
 class IsolatedLineSolver:
-    """Isolated contact lines from a ladder of drops: each solve tail-corrected with the linear
-    theory of its tip beyond the grid's Nyquist wavenumber, then R → ∞ by a fit in powers of 1/R,
-    and the remaining resolution error, with its measured order, from solves at Δ/2 and Δ/4."""
+    """Isolated contact lines from a ladder of line pairs without the drop's traction: each solve
+    tail-corrected with the linear theory of its tip beyond the grid's Nyquist wavenumber, then
+    R → ∞ by a fit in the far field's powers of 1/R, plus the resolution correction from solves at
+    Δ/2 and Δ/4 with the known powers of Δ, carried to R → ∞ by one solve at 2R₀ and Δ/2.
 
-    def __init__(self, n: float, sv: SurfaceEnergy, sl: SurfaceEnergy, ladder: Ladder, fft: str = "pyfftw"):
+    ``drop_traction=True`` keeps the liquid's pressure and shear inside the drop: the solves are then
+    finite drops, whose O(log R / R) pressure field the R → ∞ fit does not model."""
+
+    def __init__(self, n: float, sv: SurfaceEnergy, sl: SurfaceEnergy, ladder: Ladder, fft: str = "pyfftw",
+                 drop_traction: bool = False):
         self.n, self.sv, self.sl, self.ladder = n, sv, sl, ladder
         self.u_sv, self.u_sl = float(sv.stress(0.0)), float(sl.stress(0.0))
-        grids = [(ladder.half_width * 2**k, ladder.spacing) for k in range(ladder.levels)]
+        nR = ladder.levels
+        grids = [(ladder.half_width * 2**k, ladder.spacing) for k in range(nR)]
+        self.cross_level = None   # (2R₀, Δ/2), before the refinements so that the last grid is the finest
+        if ladder.cross and ladder.refine and nR >= 2:
+            self.cross_level = len(grids)
+            grids.append((2.0 * ladder.half_width, 0.5 * ladder.spacing))
+        self.refined_levels = list(range(len(grids), len(grids) + int(ladder.refine)))   # (R₀, Δ/2^j)
         for j in range(1, int(ladder.refine) + 1):
             grids.append((ladder.half_width, ladder.spacing / 2**j))
         self.grids = grids
         self.shuttleworth = sv.has_shuttleworth or sl.has_shuttleworth
         cls = ShuttleworthSolver if self.shuttleworth else NonlinearSolver
         self.solvers = [
-            cls(NonlinearProblem(n, sv, sl, R, ladder.period_ratio * R, ladder.points(R, dx), fft))
+            cls(NonlinearProblem(n, sv, sl, R, ladder.period_ratio * R, ladder.points(R, dx), fft,
+                                 drop_traction=drop_traction))
             for R, dx in grids
         ]
         self.static: list[NonlinearResult] = []
@@ -1167,17 +1218,28 @@ class IsolatedLineSolver:
         self._states, self.at = list(snap[0]), snap[1]
 
     def _extrapolate(self, levels) -> dict:
-        """R → ∞ fit over the ladder's drops, then the resolution correction from the refined solve."""
+        """R → ∞ fit over the ladder's drops at Δ, plus the resolution correction C measured at R₀ and
+        carried to R → ∞: C(2R₀) = C(R₀) D(2R₀)/D(R₀) from the first differences D = Q(Δ/2) − Q(Δ),
+        then one step in the leading far-field power, whose size is its error."""
         nR = self.ladder.levels
+        orders = resolution_orders(self.n)
+        p_far = far_field_exponents(self.n)[0]
         lines = {}
         for line in ("front", "rear"):
             est = {}
             for key in levels[0].front:
                 series = [getattr(levels[k], line)[key] for k in range(nR)]
                 ext = extrapolate_in_r([g[0] for g in self.grids[:nR]], series, self.n)
-                if self.ladder.refine:
-                    fine = [series[0]] + [getattr(levels[k], line)[key] for k in range(nR, len(levels))]
-                    corr, err = resolution_correction(fine, 1.0 - self.n)
+                if self.refined_levels:
+                    fine = [series[0]] + [getattr(levels[k], line)[key] for k in self.refined_levels]
+                    corr, err = resolution_correction(fine, orders)
+                    if self.cross_level is not None:
+                        d0 = fine[1] - fine[0]
+                        d1 = getattr(levels[self.cross_level], line)[key] - series[1]
+                        c1 = corr * d1 / d0 if d0 != 0.0 else corr
+                        step = (c1 - corr) / (2.0**p_far - 1.0)
+                        if math.isfinite(c1 + step):
+                            corr, err = c1 + step, err + abs(step)
                     ext = LineEstimate(ext.value + corr, ext.error + err)
                 est[key] = ext
             lines[line] = est

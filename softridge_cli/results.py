@@ -61,7 +61,7 @@ DIAGNOSTICS = {
     "newton_iterations": ("1", "Newton iterations, summed over the ladder's drops"),
     "gmres_iterations": ("1", "GMRES iterations, summed over the ladder's drops"),
     "residual": ("G", "largest final max-norm residual of the ladder's solves"),
-    "mean_traction": ("G", "discarded q = 0 part of the normal balance on the largest drop (O(phi^2/L))"),
+    "mean_traction": ("G", "discarded q = 0 part of the normal balance on the largest drop, less the lines' net pull (O(phi^2/L))"),
     "mean_tangential_traction": ("G", "discarded q = 0 part of the tangential balance on the largest drop"),
     "far_phi": ("rad", "phi farthest from the drop on the largest drop (domain-size check)"),
     "far_eps": ("1", "eps farthest from the drop on the largest drop (domain-size check)"),

@@ -11,7 +11,7 @@ import pytest
 from softridge_cli.fftplans import RealFFT, plan
 from softridge_cli.linear import LinearProblem, LinearTheory
 from softridge_cli.nonlinear import (IsolatedLineSolver, Ladder, NonlinearProblem, NonlinearSolver,
-                                     auto_ladder, extrapolate_in_r, solve_points)
+                                     auto_ladder, extrapolate_in_r, far_field_exponents, resolution_correction, resolution_orders, solve_points)
 from softridge_cli.results import Status
 from softridge_cli.surfaces import SurfaceEnergy
 
@@ -135,12 +135,46 @@ def test_plain_truncation_converges_with_order_one_minus_n_and_the_tail_correcti
 
 # -- isolated lines ------------------------------------------------------------------
 
+def test_far_field_powers_are_the_even_wake_and_the_dipole():
+    assert far_field_exponents(0.5) == (1.5, 2.0, 2.5)
+    assert far_field_exponents(0.05) == (1.05, 2.0, 3.0)     # 1.1, 1.15 folded into 1.05
+    assert far_field_exponents(0.9) == (1.9, 2.8, 3.7)
+
+
 def test_far_field_extrapolation_recovers_a_synthetic_limit():
     n = 0.5
     R = 100.0 * 2.0 ** np.arange(4)
-    Q = 0.3 + 0.7 / R - 2.0 * R ** -(1 + n) + 5.0 * R ** -(1 + 2 * n)
+    Q = 0.3 + 0.7 * R ** -(1 + n) - 2.0 * R ** -2.0 + 5.0 * R ** -(1 + 3 * n)
     est = extrapolate_in_r(R, Q, n)
     assert est.value == pytest.approx(0.3, abs=1e-13)
+    # one power beyond the fit: the error estimate bounds what it leaves
+    Q4 = Q + 40.0 * R ** -3.0
+    est4 = extrapolate_in_r(R, Q4, n)
+    assert 0.0 < abs(est4.value - 0.3) <= est4.error
+
+
+def test_resolution_correction_with_the_known_powers():
+    n = 0.5
+    p = resolution_orders(n)
+    assert p == (0.5, 1.0)
+    h = np.array([1.0, 0.5, 0.25]) * 0.02
+    q0 = 0.3 + 2e-2 * h**0.5 + 0.05 * h
+    corr, err = resolution_correction(q0, p)
+    assert q0[0] + corr == pytest.approx(0.3, abs=1e-14) and err > 0.0
+    # a third power: the estimate (the change against the one-power fit) bounds it
+    q1 = q0 + 0.2 * h**1.5
+    corr, err = resolution_correction(q1, p)
+    assert 0.0 < abs(q1[0] + corr - 0.3) <= err < abs(q1[-1] - 0.3)
+    # the second power dominating the first: outside the expansion, the first power alone
+    q2 = 0.3 + 1e-4 * h**0.5 + 1.0 * h
+    corr, err = resolution_correction(q2, p)
+    one = (q2[2] - q2[1]) / (2**0.5 - 1)
+    assert q2[0] + corr == pytest.approx(q2[2] + one, rel=1e-14) and err == max(abs(one), abs(q2[2] - q2[1]))
+    # not monotone: no extrapolation, the larger difference is the error
+    q3 = np.array([0.3, 0.3 + 1e-6, 0.3 - 1e-6])
+    corr, err = resolution_correction(q3, p)
+    assert corr == pytest.approx(-1e-6, rel=1e-9) and err == pytest.approx(2e-6, rel=1e-9)
+    assert resolution_orders(0.05) == (0.95, 1.9) and resolution_orders(0.9) == pytest.approx((0.1, 0.2))
 
 
 def _isolated(U, v, ladder=None):
@@ -251,7 +285,9 @@ def test_profiles_of_the_largest_drop(tmp_path):
 def test_a_tolerance_picks_the_cheapest_grid_that_meets_it_or_says_what_it_would_take():
     """solver.tolerance: the base grid's point misses it → solved again at Δ/2, which meets it and is
     kept with its resolution; far below reach → not_converged, with the halvings the measured rate needs."""
-    from softridge_cli.nonlinear import MAX_REFINED_POINTS, auto_ladder, error_excess
+    from dataclasses import replace
+
+    from softridge_cli.nonlinear import MAX_REFINED_POINTS, auto_ladder, error_excess, finer
     from softridge_cli.scene import scenes_from_text
     from softridge_cli.sweep import run_scene
 
@@ -273,8 +309,16 @@ def test_a_tolerance_picks_the_cheapest_grid_that_meets_it_or_says_what_it_would
     assert error_excess(kept, 0.8 * relative) <= 1.0
     for a, b in ((kept.front, base.front), (kept.rear, base.rear)):   # the two grids agree within the estimates
         assert abs(a.delta_theta - b.delta_theta) <= a.delta_theta_error + b.delta_theta_error
-    shrink = relative / error_excess(kept, 1.0)
     far = point(1e-3 * relative)
     assert far.status == Status.NOT_CONVERGED and math.isnan(far.front.delta_theta)
-    halvings = math.ceil(math.log(1e3 / shrink) / math.log(shrink))
-    assert f"it would take {halvings} more halvings, beyond the finest grid allowed ({MAX_REFINED_POINTS}" in far.message
+    # the halvings follow from the excess and the rate of the last refinement, both in the message
+    import re
+    excess, spacing, rate, halvings = re.search(r"([0-9.e+-]+) times solver.tolerance .* at spacing ([0-9.e+-]+) "
+                                                r"gamma/G: at ([0-9.e+-]+)x per halving of the spacing it would take "
+                                                r"(\d+) more halvings, beyond the finest grid allowed \(" +
+                                                str(MAX_REFINED_POINTS), far.message).groups()
+    assert float(rate) > 2.0 ** ((1 - 0.5) / 2)
+    need = math.log(float(excess)) / math.log(float(rate))   # (both printed to 3 digits)
+    assert math.ceil(need * 0.99) <= int(halvings) <= math.ceil(need * 1.01)
+    last = replace(ladder, spacing=float(spacing))
+    assert finer(last, int(halvings)) is None and float(spacing) < 0.5 * ladder.spacing * 1.001

@@ -32,7 +32,7 @@ CASES = {
     "n-0.99": ([0.0, 0.01, 1.0], {1.0: Status.NOT_CONVERGED}, TOO_SLOW),
     "speeds-extreme": ([-1e-8, 0.0, 1e-8, 1e6], {}, ()),
     "neumann-needle": ([0.0, 0.01], {0.01: Status.NOT_CONVERGED}, ("times solver.tolerance",)),
-    "neumann-tilted": ([0.0, 0.01], {0.01: Status.NOT_CONVERGED}, ("times solver.tolerance",)),
+    "neumann-tilted": ([0.0, 0.01], {}, ()),
     "neumann-outside": ([0.0, 1.0], {0.0: Status.NO_SOLUTION, 1.0: Status.NO_SOLUTION}, ("no Neumann triangle",)),
     "tension-0.6": ([0.0], {}, ()),
     "tension-1e4": ([0.0, 0.01, 1.0], {}, ()),
