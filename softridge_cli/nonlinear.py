@@ -248,13 +248,13 @@ class NonlinearSolver:
         dpx = np.where(ins, (-math.sin(thf) * dthf + math.sin(thr) * dthr) / (2.0 * self.R), 0.0)
         return dpy, dpx
 
-    def _beyond_pull(self, mean_y, thf, thr, mean_x=0.0):
-        """The discarded mean tractions less what the lines' net pull puts there when no drop traction
-        balances it, (γ(sin θ_f + sin θ_r), γ(cos θ_r − cos θ_f)) spread over the period: O(φ²/L) alike."""
+    def _pull_mean(self, thf, thr) -> tuple[float, float]:
+        """The means (normal, tangential) that the lines' net pull leaves in the balances' residuals
+        when no drop traction balances it: −γ(sin θ_f + sin θ_r)/L, −γ(cos θ_r − cos θ_f)/L. The
+        reported discarded means are taken less these, so that they stay O(φ²/L) either way."""
         if self.problem.drop_traction:
-            return mean_y, mean_x
-        return (mean_y + (math.sin(thf) + math.sin(thr)) / self.L,
-                mean_x + (math.cos(thr) - math.cos(thf)) / self.L)
+            return 0.0, 0.0
+        return -(math.sin(thf) + math.sin(thr)) / self.L, -(math.cos(thr) - math.cos(thf)) / self.L
 
     def _gauge(self, F, phic):
         """Replace the unresolvable modes of the balance (mean, Nyquist) by φ_c's own: gauge and pinning."""
@@ -269,7 +269,7 @@ class NonlinearSolver:
         F = mphi - cp * (self.ups * cp * dphi + self._traction(thf, thr)[0])
         out = np.empty_like(u)
         N = self.problem.points
-        self.mean_traction = self._beyond_pull(float(F.mean()), thf, thr)[0]
+        self.mean_traction = float(F.mean()) - self._pull_mean(thf, thr)[0]
         out[:N] = self._gauge(F, phic)
         (fm, fp), (rm, rp) = self.tips(u, at_f, at_r)
         out[N:N + 2] = line_balance("front", self.sv, self.sl, fm, fp, 0.0, 0.0, thf)[:2]
@@ -469,8 +469,8 @@ class NonlinearSolver:
         spec = self.fft.forward(rhs).copy()
         with np.errstate(divide="ignore", invalid="ignore"):
             spec = np.where(np.abs(self.m) > 0, spec / self.m, 0.0)
-        # (the balance's residual is −rhs: the lines' pull enters with the opposite sign)
-        return self.fft.backward(spec).copy(), -self._beyond_pull(0.0, thf, thr, -float(rhs.mean()))[1]
+        # (the tangential balance's residual is −rhs)
+        return self.fft.backward(spec).copy(), float(rhs.mean()) + self._pull_mean(thf, thr)[1]
 
     def _hat(self, cont, Jf, Jr):
         """Continuous Fourier coefficients ∫ f e^{−iqx} dx of f = cont + Jf S_f + Jr S_r (q ≥ 0)."""
@@ -616,7 +616,7 @@ class ShuttleworthSolver(NonlinearSolver):
         at = fields[6]
         N = self.problem.points
         out = np.empty_like(u)
-        self.mean_traction = self._beyond_pull(float(Fy.mean()), thf, thr)[0]
+        self.mean_traction = float(Fy.mean()) - self._pull_mean(thf, thr)[0]
         out[:N] = self._gauge(Fy, phic)
         out[N:2 * N] = self._gauge(Fx, epsc)
         out[2 * N:] = self._lines(u, at)
@@ -726,7 +726,7 @@ class ShuttleworthSolver(NonlinearSolver):
         """The solved strain on the grid and the discarded mean tangential traction."""
         _, Fx, fields = self._balances(u)
         thf, thr = self.unpack_all(u)[6:]
-        return fields[1], self._beyond_pull(0.0, thf, thr, float(Fx.mean()))[1]
+        return fields[1], float(Fx.mean()) - self._pull_mean(thf, thr)[1]
 
     def eps_hat(self, u):
         """Continuous Fourier coefficients of ε over one period (exact jump coefficients)."""
@@ -939,6 +939,18 @@ def resolution_correction(values, orders) -> tuple[float, float]:
     if monotone:
         return q[-1] + one - q[0], max(abs(one), abs(d2))
     return q[-1] - q[0], max(abs(d1), abs(d2))
+
+
+def correction_at_large_r(corr: float, err: float, d_small: float, d_large: float,
+                          power: float) -> tuple[float, float]:
+    """The resolution correction C(R₀) carried to R → ∞: C(2R₀) = C(R₀)·D(2R₀)/D(R₀) from the first
+    differences D = Q(Δ/2) − Q(Δ) on both drops, then one step in the far field's leading power,
+    whose size is added to the error."""
+    c_large = corr * d_large / d_small if d_small != 0.0 else corr
+    step = (c_large - corr) / (2.0**power - 1.0)
+    if not math.isfinite(c_large + step):
+        return corr, err
+    return c_large + step, err + abs(step)
 
 
 def far_field_exponents(n: float) -> tuple[float, ...]:
@@ -1218,9 +1230,8 @@ class IsolatedLineSolver:
         self._states, self.at = list(snap[0]), snap[1]
 
     def _extrapolate(self, levels) -> dict:
-        """R → ∞ fit over the ladder's drops at Δ, plus the resolution correction C measured at R₀ and
-        carried to R → ∞: C(2R₀) = C(R₀) D(2R₀)/D(R₀) from the first differences D = Q(Δ/2) − Q(Δ),
-        then one step in the leading far-field power, whose size is its error."""
+        """R → ∞ fit over the ladder's drops at Δ, plus the resolution correction measured at R₀ and
+        carried to R → ∞ with the solve at 2R₀ (:func:`correction_at_large_r`)."""
         nR = self.ladder.levels
         orders = resolution_orders(self.n)
         p_far = far_field_exponents(self.n)[0]
@@ -1234,12 +1245,8 @@ class IsolatedLineSolver:
                     fine = [series[0]] + [getattr(levels[k], line)[key] for k in self.refined_levels]
                     corr, err = resolution_correction(fine, orders)
                     if self.cross_level is not None:
-                        d0 = fine[1] - fine[0]
-                        d1 = getattr(levels[self.cross_level], line)[key] - series[1]
-                        c1 = corr * d1 / d0 if d0 != 0.0 else corr
-                        step = (c1 - corr) / (2.0**p_far - 1.0)
-                        if math.isfinite(c1 + step):
-                            corr, err = c1 + step, err + abs(step)
+                        d_large = getattr(levels[self.cross_level], line)[key] - series[1]
+                        corr, err = correction_at_large_r(corr, err, fine[1] - fine[0], d_large, p_far)
                     ext = LineEstimate(ext.value + corr, ext.error + err)
                 est[key] = ext
             lines[line] = est
