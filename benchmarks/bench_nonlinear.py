@@ -1,20 +1,25 @@
 """Benchmark of the nonlinear isolated-line solver: time per speed point on the default ladder,
 Newton and GMRES iterations, the FFT share of the time, and pyfftw against numpy's FFT.
 
-Medians of repeated runs in one process; ratios are within this run. Run with `make bench`.
+Medians of repeated runs in one single-threaded process; ratios are within this run. Run with `make bench`.
 """
 
 from __future__ import annotations
 
+import os
 import statistics
 import time
 from pathlib import Path
 
-from softridge_cli import fftplans
-from softridge_cli.nonlinear import IsolatedLineSolver, auto_ladder
-from softridge_cli.scene import load_scenes
-from softridge_cli.surfaces import SurfaceEnergy
-from softridge_cli.sweep import run_scene
+from softridge_cli.worker import SINGLE_THREAD
+
+os.environ.update(SINGLE_THREAD)   # one core, as the CLI and its workers run (BLAS threads otherwise)
+
+from softridge_cli import fftplans  # noqa: E402
+from softridge_cli.nonlinear import IsolatedLineSolver, auto_ladder  # noqa: E402
+from softridge_cli.scene import load_scenes  # noqa: E402
+from softridge_cli.surfaces import SurfaceEnergy  # noqa: E402
+from softridge_cli.sweep import run_scene  # noqa: E402
 
 WORKING = Path(__file__).resolve().parent.parent / "configs" / "seed-asymmetric-working-nonlinear.toml"
 

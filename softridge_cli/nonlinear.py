@@ -910,14 +910,15 @@ def resolution_orders(n: float) -> tuple[float, float]:
     return p1, p2
 
 
-def resolution_correction(values, orders) -> tuple[float, float]:
+def resolution_correction(values, orders, exact: bool = False) -> tuple[float, float]:
     """Correction Q* − Q(Δ) and its error from Q(Δ), Q(Δ/2)[, Q(Δ/4)] with the known powers (p₁, p₂).
 
     With three spacings Q = Q* + aΔ^{p₁} + bΔ^{p₂} is solved exactly, and the error is the change
     against the one-power fit of the two finest, |b|-sized. That holds only where the expansion does:
     the differences shrinking monotonically with the second power smaller than the first on the
     finest grid. Otherwise (and with two spacings) the first power alone gives the correction, and
-    its error is the larger of the step and the last difference.
+    its error is the larger of the step and the last difference. ``exact`` takes the two-power
+    solution whatever the checks say: the common ground on which two tail models are compared.
     """
     q = [float(x) for x in values]
     if len(q) < 2:
@@ -934,7 +935,7 @@ def resolution_correction(values, orders) -> tuple[float, float]:
     A = np.array([[r1 - 1.0, r2 - 1.0], [r1 * (r1 - 1.0), r2 * (r2 - 1.0)]])
     a, b = np.linalg.solve(A, [d1, d2])
     first, second = a * r1**2, b * r2**2   # the two terms on the finest grid
-    if monotone and abs(second) < abs(first):
+    if exact or (monotone and abs(second) < abs(first)):
         return -first - second + q[-1] - q[0], abs(first + second + one)
     if monotone:
         return q[-1] + one - q[0], max(abs(one), abs(d2))
@@ -1203,6 +1204,8 @@ class IsolatedLineSolver:
                 return res
             self.static.append(res)
             self._states[k] = res.state
+        self._static_posts = {model: [self._post(k, 0.0, st, model) for k, st in enumerate(self.static)]
+                              for model in ("weighted", "mean")}
         self.static_limits = {}
         if self.shuttleworth:   # the isolated-line static angles, the references of Δθ and Δθ_S
             self.solve(0.0)
@@ -1229,21 +1232,22 @@ class IsolatedLineSolver:
         """Continue from a snapshot."""
         self._states, self.at = list(snap[0]), snap[1]
 
-    def _extrapolate(self, levels) -> dict:
+    def _extrapolate(self, levels, exact: bool = False) -> dict:
         """R → ∞ fit over the ladder's drops at Δ, plus the resolution correction measured at R₀ and
-        carried to R → ∞ with the solve at 2R₀ (:func:`correction_at_large_r`)."""
+        carried to R → ∞ with the solve at 2R₀ (:func:`correction_at_large_r`); ``exact``: the
+        two-power resolution fit without its fallbacks (:func:`resolution_correction`)."""
         nR = self.ladder.levels
         orders = resolution_orders(self.n)
         p_far = far_field_exponents(self.n)[0]
         lines = {}
         for line in ("front", "rear"):
             est = {}
-            for key in levels[0].front:
+            for key in getattr(levels[0], line):
                 series = [getattr(levels[k], line)[key] for k in range(nR)]
                 ext = extrapolate_in_r([g[0] for g in self.grids[:nR]], series, self.n)
                 if self.refined_levels:
                     fine = [series[0]] + [getattr(levels[k], line)[key] for k in self.refined_levels]
-                    corr, err = resolution_correction(fine, orders)
+                    corr, err = resolution_correction(fine, orders, exact)
                     if self.cross_level is not None:
                         d_large = getattr(levels[self.cross_level], line)[key] - series[1]
                         corr, err = correction_at_large_r(corr, err, fine[1] - fine[0], d_large, p_far)
@@ -1251,6 +1255,20 @@ class IsolatedLineSolver:
                 est[key] = ext
             lines[line] = est
         return lines
+
+    def _limits(self, levels, model: str = "weighted", exact: bool = False) -> dict:
+        """Isolated-line limits of the level solves, as the static limit plus the limit of the
+        dynamic part (each level less its own static solve), each extrapolated on its own: the two
+        parts' resolution errors can have opposite signs, and their sum then follows the expansion
+        in Δ only on much finer grids (the measured case: θ, ε± at 0.1 v* in docs/accuracy.md)."""
+        static = self._static_posts[model]
+        dynamic = [LevelSolve(lv.result, {k: x - st.front[k] for k, x in lv.front.items()},
+                              {k: x - st.rear[k] for k, x in lv.rear.items()})
+                   for lv, st in zip(levels, static)]
+        base = self._extrapolate(static, exact)
+        moving = self._extrapolate(dynamic, exact)
+        return {line: {key: LineEstimate(base[line][key].value + est.value, base[line][key].error + est.error)
+                       for key, est in moving[line].items()} for line in moving}
 
     def solve(self, v: float):
         """(front, rear) dicts of LineEstimate per quantity, the level solves, or a failed NonlinearResult."""
@@ -1260,12 +1278,15 @@ class IsolatedLineSolver:
             if isinstance(out, NonlinearResult):
                 return out
             levels.append(out)
-        lines = self._extrapolate(levels)
-        # the spread between the two tail models bounds what the tail correction cannot know
-        alt = self._extrapolate([self._post(k, v, lv.result, "mean") for k, lv in enumerate(levels)])
+        lines = self._limits(levels)
+        # what the tail correction cannot know: the spread between the limits of the two tail models,
+        # both by the same (two-power) resolution fit, so that a fallback of one is not counted as
+        # model dependence; the fallback's own error is in the estimate already
+        ref = self._limits(levels, exact=True)
+        alt = self._limits([self._post(k, v, lv.result, "mean") for k, lv in enumerate(levels)], "mean", exact=True)
         for line in ("front", "rear"):
             for key, est in lines[line].items():
-                spread = abs(est.value - alt[line][key].value)
+                spread = abs(ref[line][key].value - alt[line][key].value)
                 if math.isfinite(spread):
                     lines[line][key] = LineEstimate(est.value, est.error + spread)
         if self.shuttleworth:

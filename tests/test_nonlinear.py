@@ -174,6 +174,15 @@ def test_resolution_correction_with_the_known_powers():
     q3 = np.array([0.3, 0.3 + 1e-6, 0.3 - 1e-6])
     corr, err = resolution_correction(q3, p)
     assert corr == pytest.approx(-1e-6, rel=1e-9) and err == pytest.approx(2e-6, rel=1e-9)
+    # two powers of opposite signs make a sequence that is not monotone: the fit with its checks falls
+    # back, the exact two-power solution (on which tail models are compared) recovers the limit
+    s = h / h[0]
+    q4 = 0.3 + 1e-4 * s**0.5 - 0.7e-4 * s
+    assert np.sign(np.diff(q4)).tolist() == [1.0, -1.0]
+    corr, err = resolution_correction(q4, p, exact=True)
+    assert q4[0] + corr == pytest.approx(0.3, abs=1e-15) and err > 0.0
+    corr, err = resolution_correction(q4, p)
+    assert corr == q4[-1] - q4[0]
     assert resolution_orders(0.05) == (0.95, 1.9) and resolution_orders(0.9) == pytest.approx((0.1, 0.2))
 
 

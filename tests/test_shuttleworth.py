@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from softridge_cli.nonlinear import (IsolatedLineSolver, Ladder, NonlinearProblem, ShuttleworthSolver,
-                                     auto_ladder, solve_point, solve_points)
+                                     auto_ladder, correction_at_large_r, extrapolate_in_r, far_field_exponents,
+                                     resolution_correction, resolution_orders, solve_point, solve_points)
 from softridge_cli.results import Status
 from softridge_cli.surfaces import SurfaceEnergy
 
@@ -126,9 +127,35 @@ def test_printed_asymmetric_scene_has_no_travelling_wave():
     assert all(math.isnan(p.front.theta) for p in points)
 
 
-def test_error_estimate_is_honest_against_a_finer_solve():
+def test_the_line_conditions_imposed_on_the_limits_keep_delta_theta():
+    """The stored φ±, ε±, θ come from the line conditions re-imposed on the extrapolated means φ̄, ε̄,
+    so that they satisfy them exactly. The Δθ this gives must agree, within its error estimate, with
+    the limit of the levels' own Δθ = θ(v) − θ(0), which no line condition enters: extrapolated
+    here in R (the ladder's drops) and in Δ (the known powers, carried to R → ∞ by the 2R₀ solve).
+    At 0.1 v* the resolution errors of the static and the dynamic θ, ε̄ have opposite signs; fitted
+    as sums (not apart), they put Δθ off by 1.6e-6 rad against an estimate of 6e-7."""
     sv, sl = WORKING
-    v = 1.0
+    v = 0.1
+    s = IsolatedLineSolver(0.5, sv, sl, auto_ladder(0.5, 11.0, 9.5, v))
+    assert s.prepare() is None
+    s.restart()
+    front, rear, levels = s.solve(v)
+    nR = s.ladder.levels
+    for name, est in (("front", front), ("rear", rear)):
+        q = [getattr(lv, name)["delta_theta"] for lv in levels]
+        direct = extrapolate_in_r([R for R, _ in s.grids[:nR]], q[:nR], 0.5).value
+        fine = [q[0]] + [q[k] for k in s.refined_levels]
+        corr, err = resolution_correction(fine, resolution_orders(0.5))
+        corr, _ = correction_at_large_r(corr, err, fine[1] - fine[0], q[s.cross_level] - q[1],
+                                        far_field_exponents(0.5)[0])
+        stored = est["delta_theta"]
+        assert abs(stored.value - (direct + corr)) <= 0.5 * stored.error, name
+        assert stored.error <= 1e-4 * abs(stored.value), name   # the accuracy target, on the default ladder
+
+
+@pytest.mark.parametrize("v", [0.1, 1.0])
+def test_error_estimate_is_honest_against_a_finer_solve(v):
+    sv, sl = WORKING
     base = auto_ladder(0.5, 11.0, 9.5, v)
     fine = Ladder(2 * base.half_width, 0.5 * base.spacing, levels=4)
     a = solve_points(IsolatedLineSolver(0.5, sv, sl, base), [v])[0]
@@ -139,7 +166,8 @@ def test_error_estimate_is_honest_against_a_finer_solve():
             est, est_fine = getattr(la, f"{key}_error"), getattr(lb, f"{key}_error")
             assert actual <= 3 * est + est_fine, (key, actual, est)
             assert est <= 100 * max(actual, 1e-9)
-    assert a.front.delta_theta_error <= 3e-3 * abs(a.front.delta_theta)  # see docs/accuracy.md
+    for line in (a.front, a.rear):   # the accuracy target is met on the default ladder (docs/accuracy.md)
+        assert line.delta_theta_error <= 1e-4 * abs(line.delta_theta)
 
 
 def test_no_neumann_triangle_at_the_strained_tensions_is_reported():
