@@ -910,8 +910,34 @@ def resolution_orders(n: float) -> tuple[float, float]:
     return p1, p2
 
 
-def resolution_correction(values, orders, exact: bool = False) -> tuple[float, float]:
-    """Correction Q* − Q(Δ) and its error from Q(Δ), Q(Δ/2)[, Q(Δ/4)] with the known powers (p₁, p₂).
+def resolution_third(n: float) -> tuple[float, bool] | None:
+    """The third term of the resolution error, (power, with ln Δ): the next of 2(1 − n), 1, 3(1 − n),
+    2 at least a quarter above p₂; where another of them lies within a quarter of p₂ (they coincide
+    at n = ½: the cusp's square and the smooth part), the pair acts as Δ^{p₂} ln Δ, and that is the
+    term (measured at 100 v*, docs/method.md: with Δ^{3/2} instead the fits drift). None where the
+    powers lie closer than ¼ to each other (n > ¾: 1 − n, 2(1 − n), 3(1 − n) → 0), which no fit
+    on four spacings a factor 2 apart tells apart."""
+    p1, p2 = resolution_orders(n)
+    powers = sorted((2.0 * p1, 1.0, 3.0 * p1, 2.0))
+    others = list(powers)
+    others.remove(min(powers, key=lambda x: abs(x - p2)))   # the one p₂ is
+    if any(abs(x - p2) < 0.25 * p2 for x in others):
+        third = (p2, True)
+    else:
+        third = (min(x for x in powers if x >= 1.25 * p2), False)
+    if p2 - p1 < 0.25 or (not third[1] and third[0] - p2 < 0.25):
+        return None
+    return third
+
+
+def _term(s, power: float, log: bool):
+    return s**power * np.log(s) if log else s**power
+
+
+def resolution_correction(values, orders, exact: bool = False,
+                          third: tuple[float, bool] | None = None) -> tuple[float, float]:
+    """Correction Q* − Q(Δ) and its error from Q(Δ), Q(Δ/2)[, Q(Δ/4)[, Q(Δ/8)]] with the known powers
+    (p₁, p₂) and, on four spacings, the ``third`` term (:func:`resolution_third`).
 
     With three spacings Q = Q* + aΔ^{p₁} + bΔ^{p₂} is solved exactly, and the error is the change
     against the one-power fit of the two finest, |b|-sized. That holds only where the expansion does:
@@ -919,10 +945,25 @@ def resolution_correction(values, orders, exact: bool = False) -> tuple[float, f
     finest grid. Otherwise (and with two spacings) the first power alone gives the correction, and
     its error is the larger of the step and the last difference. ``exact`` takes the two-power
     solution whatever the checks say: the common ground on which two tail models are compared.
+    With four spacings the three terms are solved exactly and the error is the change against the
+    two-power fit of the finest three; where that change exceeds the two-power fit's own error, or
+    the third term outweighs the first on the finest grid, the two-power fit stands.
     """
     q = [float(x) for x in values]
     if len(q) < 2:
         return 0.0, 0.0
+    if len(q) >= 4 and third is not None:
+        two, err2 = resolution_correction(q[-3:], orders, exact)
+        two += q[-3] - q[0]
+        sc = 2.0 ** -np.arange(4.0)   # Δ_j / Δ of the finest four
+        A = np.column_stack([np.ones(4), _term(sc, orders[0], False), _term(sc, orders[1], False),
+                             _term(sc, *third)])
+        c = np.linalg.solve(A, q[-4:])
+        three = float(c[0]) - q[0]
+        first, last = c[1] * _term(sc[-1], orders[0], False), c[3] * _term(sc[-1], *third)
+        if exact or (abs(last) < abs(first) and abs(three - two) <= err2):
+            return three, abs(three - two)
+        return two, err2
     p1, p2 = orders
     r1, r2 = 2.0 ** -p1, 2.0 ** -p2
     d = np.diff(q)
@@ -1237,7 +1278,7 @@ class IsolatedLineSolver:
         carried to R → ∞ with the solve at 2R₀ (:func:`correction_at_large_r`); ``exact``: the
         two-power resolution fit without its fallbacks (:func:`resolution_correction`)."""
         nR = self.ladder.levels
-        orders = resolution_orders(self.n)
+        orders, third = resolution_orders(self.n), resolution_third(self.n)
         p_far = far_field_exponents(self.n)[0]
         lines = {}
         for line in ("front", "rear"):
@@ -1247,7 +1288,7 @@ class IsolatedLineSolver:
                 ext = extrapolate_in_r([g[0] for g in self.grids[:nR]], series, self.n)
                 if self.refined_levels:
                     fine = [series[0]] + [getattr(levels[k], line)[key] for k in self.refined_levels]
-                    corr, err = resolution_correction(fine, orders, exact)
+                    corr, err = resolution_correction(fine, orders, exact, third)
                     if self.cross_level is not None:
                         d_large = getattr(levels[self.cross_level], line)[key] - series[1]
                         corr, err = correction_at_large_r(corr, err, fine[1] - fine[0], d_large, p_far)
@@ -1394,6 +1435,7 @@ def solve_chain(solver: IsolatedLineSolver, speeds, failure: NonlinearResult | N
 CONTINUATION_STEPS = 4   # intermediate speeds of a retry by continuation
 ABSOLUTE_TOLERANCE = 1e-7   # rad: below this an error estimate meets any relative tolerance
 MAX_REFINED_POINTS = 2**19  # largest drop's grid when a point refines to meet its tolerance
+DEEP_REFINE = 3             # spacings below Δ at R₀ once a point misses its tolerance (three-term fit)
 
 
 def error_excess(point, tolerance: float) -> float:

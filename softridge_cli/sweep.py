@@ -221,12 +221,13 @@ def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
 
 
 def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
-    """Solve v, refining the grid (half the spacing each time) until the error estimates meet
-    ``scene.tolerance``; stop when a refinement shrinks them by less than half the order 1 − n
-    expects (the tail model, not the grid, then limits), or when, at the rate measured, meeting it
-    would exceed MAX_REFINED_POINTS. Returns the point and the
-    ladder and solver the chain goes on with."""
-    from .nonlinear import MAX_REFINED_POINTS, error_excess, finer, solve_point
+    """Solve v, refining until the error estimates meet ``scene.tolerance``: first one more spacing
+    at R₀ (Δ/8, and the three-term resolution fit, where n has one), then half the spacing each
+    time; stop when a
+    halving shrinks them by less than half the order 1 − n expects (the tail model, not the grid,
+    then limits), or when, at the rate measured, meeting it would exceed MAX_REFINED_POINTS.
+    Returns the point and the ladder and solver the chain goes on with."""
+    from .nonlinear import DEEP_REFINE, MAX_REFINED_POINTS, error_excess, finer, resolution_third, solve_point
 
     point = solve_point(solver, v, failure)
     if not point.success:
@@ -235,7 +236,8 @@ def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
     spent = point.wall_time
     why = ""
     while excess > 1.0:
-        nxt = finer(ladder)
+        deepen = ladder.refine < DEEP_REFINE and resolution_third(scene.n) is not None
+        nxt = replace(ladder, refine=DEEP_REFINE) if deepen else finer(ladder)
         if nxt is None:
             why = f"the finest grid allowed ({MAX_REFINED_POINTS} points on the largest drop)"
             break
@@ -252,8 +254,8 @@ def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
         fine_excess = error_excess(fine, scene.tolerance)
         shrink = excess / fine_excess if fine_excess > 0.0 else math.inf
         point, ladder, solver, excess = fine, nxt, fine_solver, fine_excess
-        if excess <= 1.0:
-            break
+        if excess <= 1.0 or deepen:   # the rate per halving is measured from the deepened ladder on
+            continue
         expected = 2.0 ** (1.0 - scene.n)   # the tip's truncation order 1 − n, per halving of Δ
         if shrink < math.sqrt(expected):
             why = (f"refining the grid shrank the estimate only {shrink:.3g}x, against {expected:.3g}x expected "
@@ -276,7 +278,8 @@ def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
 
 
 def _resolution(ladder) -> dict:
-    return {"spacing": ladder.spacing, "half_width": ladder.half_width, "grid_points": float(ladder.largest_points)}
+    return {"spacing": ladder.spacing, "half_width": ladder.half_width, "grid_points": float(ladder.largest_points),
+            "refined_spacings": float(ladder.refine)}
 
 
 def _linear_profile(scene: Scene, theory: LinearTheory, v: float) -> Profile:

@@ -11,7 +11,8 @@ import pytest
 from softridge_cli.fftplans import RealFFT, plan
 from softridge_cli.linear import LinearProblem, LinearTheory
 from softridge_cli.nonlinear import (IsolatedLineSolver, Ladder, NonlinearProblem, NonlinearSolver,
-                                     auto_ladder, extrapolate_in_r, far_field_exponents, resolution_correction, resolution_orders, solve_points)
+                                     auto_ladder, extrapolate_in_r, far_field_exponents, resolution_correction, resolution_orders,
+                                     resolution_third, solve_points)
 from softridge_cli.results import Status
 from softridge_cli.surfaces import SurfaceEnergy
 
@@ -186,6 +187,33 @@ def test_resolution_correction_with_the_known_powers():
     assert resolution_orders(0.05) == (0.95, 1.9) and resolution_orders(0.9) == pytest.approx((0.1, 0.2))
 
 
+def test_four_spacings_fit_the_third_term():
+    """n = ½: the cusp's square Δ^{2(1−n)} and the smooth Δ coincide, and the pair acts as Δ ln Δ.
+    Four spacings solve Q* + aΔ^½ + bΔ + cΔ ln Δ exactly; a fourth term is bounded by the estimate
+    (the change against the two-power fit of the finest three); a three-term fit that moves further
+    than the two-power fit's own error is not taken."""
+    assert resolution_third(0.5) == (1.0, True)
+    assert resolution_third(0.3) == (1.4, False) and resolution_third(0.05) == (1.9, True)
+    assert resolution_third(0.7) == pytest.approx((0.9, False))
+    assert resolution_third(0.8) is None and resolution_third(0.95) is None   # powers ≤ 0.2 apart
+    p, third = resolution_orders(0.5), resolution_third(0.5)
+    h = 0.055 * 2.0 ** -np.arange(4.0)
+    s = h / h[0]
+    q = 0.06 - 8e-4 * s**0.5 + 8e-5 * s + 1e-5 * s * np.log(s)   # the sizes measured at 100 v*
+    corr, err = resolution_correction(q, p, third=third)
+    assert q[0] + corr == pytest.approx(0.06, abs=1e-15) and err > 0.0
+    q4 = q + 1e-5 * s**1.5
+    corr, err = resolution_correction(q4, p, third=third)
+    two, two_err = resolution_correction(q4[1:], p)
+    assert 0.0 < abs(q4[0] + corr - 0.06) <= err and abs(q4[0] + corr - 0.06) < abs(q4[1] + two - 0.06)
+    # three terms that disagree with the two-power fit beyond its error: the two-power fit stands
+    q5 = np.array([0.0, 1.0, 0.0, 1.0]) * 1e-6
+    corr, err = resolution_correction(q5, p, third=third)
+    two, two_err = resolution_correction(q5[1:], p)
+    assert (corr, err) == (q5[1] + two - q5[0], two_err)
+    assert resolution_correction(q5, p, exact=True, third=third)[0] != corr
+
+
 def _isolated(U, v, ladder=None):
     lad = ladder or auto_ladder(0.5, U, U, v)
     s = IsolatedLineSolver(0.5, SurfaceEnergy(U), SurfaceEnergy(U), lad)
@@ -292,8 +320,9 @@ def test_profiles_of_the_largest_drop(tmp_path):
 
 
 def test_a_tolerance_picks_the_cheapest_grid_that_meets_it_or_says_what_it_would_take():
-    """solver.tolerance: the base grid's point misses it → solved again at Δ/2, which meets it and is
-    kept with its resolution; far below reach → not_converged, with the halvings the measured rate needs."""
+    """solver.tolerance: the base grid's point misses it → solved again with a fourth spacing Δ/8 at R₀
+    (the three-term resolution fit), which meets it and is kept with its resolution; far below reach →
+    halvings of Δ after that, until not_converged, with the halvings the measured rate needs."""
     from dataclasses import replace
 
     from softridge_cli.nonlinear import MAX_REFINED_POINTS, auto_ladder, error_excess, finer
@@ -312,9 +341,10 @@ def test_a_tolerance_picks_the_cheapest_grid_that_meets_it_or_says_what_it_would
     ladder = auto_ladder(0.5, 2.0, 2.0, 1.0)
     assert base.success and base.diagnostics["spacing"] == ladder.spacing
     relative = error_excess(base, 1.0)           # the base grid's estimate, relative
-    kept = point(0.8 * relative)                 # misses by 1.25×; at order 1 − n Δ/2 gains 1.41×
+    assert base.diagnostics["refined_spacings"] == 2
+    kept = point(0.8 * relative)                 # misses by 1.25×
     assert kept.success, kept.message
-    assert kept.diagnostics["spacing"] == 0.5 * ladder.spacing
+    assert kept.diagnostics["spacing"] == ladder.spacing and kept.diagnostics["refined_spacings"] == 3
     assert error_excess(kept, 0.8 * relative) <= 1.0
     for a, b in ((kept.front, base.front), (kept.rear, base.rear)):   # the two grids agree within the estimates
         assert abs(a.delta_theta - b.delta_theta) <= a.delta_theta_error + b.delta_theta_error
