@@ -1301,7 +1301,7 @@ class IsolatedLineSolver:
         """Isolated-line limits of the level solves, as the static limit plus the limit of the
         dynamic part (each level less its own static solve), each extrapolated on its own: the two
         parts' resolution errors can have opposite signs, and their sum then follows the expansion
-        in Δ only on much finer grids (the measured case: θ, ε± at 0.1 v* in docs/accuracy.md)."""
+        in Δ only on much finer grids (the measured case, θ and ε̄ at 0.1 v*: docs/method.md)."""
         static = self._static_posts[model]
         dynamic = [LevelSolve(lv.result, {k: x - st.front[k] for k, x in lv.front.items()},
                               {k: x - st.rear[k] for k, x in lv.rear.items()})

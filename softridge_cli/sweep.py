@@ -223,10 +223,9 @@ def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
 def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
     """Solve v, refining until the error estimates meet ``scene.tolerance``: first one more spacing
     at R₀ (Δ/8, and the three-term resolution fit, where n has one), then half the spacing each
-    time; stop when a
-    halving shrinks them by less than half the order 1 − n expects (the tail model, not the grid,
-    then limits), or when, at the rate measured, meeting it would exceed MAX_REFINED_POINTS.
-    Returns the point and the ladder and solver the chain goes on with."""
+    time; stop when a halving shrinks them by less than half the order 1 − n expects (the tail
+    model, not the grid, then limits), or when, at the rate measured, meeting it would exceed
+    MAX_REFINED_POINTS. Returns the point and the ladder and solver the chain goes on with."""
     from .nonlinear import DEEP_REFINE, MAX_REFINED_POINTS, error_excess, finer, resolution_third, solve_point
 
     point = solve_point(solver, v, failure)

@@ -170,6 +170,31 @@ def test_error_estimate_is_honest_against_a_finer_solve(v):
         assert line.delta_theta_error <= 1e-4 * abs(line.delta_theta)
 
 
+def test_at_1e4_the_large_speed_point_takes_a_fourth_spacing_and_is_honest():
+    """100 v*, solver.tolerance = 1e-4: the default grid misses it (three-spacing estimate 4.6e-4),
+    the fourth spacing at R₀ (Δ ln Δ fit) meets it on the same drops, and its value agrees with a
+    solve at Δ/2 (four spacings there too) within the estimates."""
+    from softridge_cli.scene import scenes_from_text
+    from softridge_cli.sweep import run_scene
+
+    from scenes import scene_toml
+
+    text = scene_toml("deep", sv="[5.5, 5.5, 10.0]", sl="[5.0, 4.5, 10.0]", velocity=("values = [100.0]",),
+                      extra='[solver]\nmethod = "nonlinear"\ntolerance = 1e-4\n')
+    (scene,) = scenes_from_text(text, "deep.toml")
+    point = run_scene(scene).points[0]
+    base = auto_ladder(0.5, 11.0, 9.5, 100.0)
+    assert point.success, point.message
+    assert point.diagnostics["spacing"] == base.spacing and point.diagnostics["refined_spacings"] == 3
+    sv, sl = WORKING
+    ref = solve_points(IsolatedLineSolver(0.5, sv, sl, dataclasses.replace(base, spacing=base.spacing / 2,
+                                                                           refine=3)), [0.0, 100.0])[1]
+    for a, b in ((point.front, ref.front), (point.rear, ref.rear)):
+        assert a.delta_theta_error <= 1e-4 * abs(a.delta_theta)
+        assert abs(a.delta_theta - b.delta_theta) <= a.delta_theta_error + b.delta_theta_error
+        assert abs(a.theta_s - b.theta_s) <= a.theta_s_error + b.theta_s_error
+
+
 def test_no_neumann_triangle_at_the_strained_tensions_is_reported():
     """Υ(0) = 0.4γ on both sides with a weak Shuttleworth effect: no triangle closes, and the
     reason is given per point instead of a bare convergence failure (MODEL.md section 9)."""
