@@ -1322,9 +1322,14 @@ class IsolatedLineSolver:
         lines = self._limits(levels)
         # what the tail correction cannot know: the spread between the limits of the two tail models,
         # both by the same (two-power) resolution fit, so that a fallback of one is not counted as
-        # model dependence; the fallback's own error is in the estimate already
-        ref = self._limits(levels, exact=True)
-        alt = self._limits([self._post(k, v, lv.result, "mean") for k, lv in enumerate(levels)], "mean", exact=True)
+        # model dependence (the fallback's own error is in the estimate already). Where the powers lie
+        # closer than ¼ (n > ¾) that fit is ill-conditioned and would extrapolate the models' difference
+        # away: there each model keeps its own fallbacks (at n = 0.9, v*, the exact fits agree to 5e-4
+        # relative, on a value 1.1 % off the linear theory)
+        p1, p2 = resolution_orders(self.n)
+        exact = p2 - p1 >= 0.25
+        ref = self._limits(levels, exact=True) if exact else lines
+        alt = self._limits([self._post(k, v, lv.result, "mean") for k, lv in enumerate(levels)], "mean", exact=exact)
         for line in ("front", "rear"):
             for key, est in lines[line].items():
                 spread = abs(ref[line][key].value - alt[line][key].value)
