@@ -239,6 +239,22 @@ def test_linear_limit_as_the_solid_tension_grows():
     assert devs[2] <= devs[1] / 100 + 3 * errs[2]
 
 
+def test_dissipation_angle_agrees_with_delta_theta_in_the_linear_limit():
+    """Δθ_P = P/(γ v sin θ) from the dissipated power against Δθ from the angles: the linear theory
+    makes them equal; with Υ_SV = Υ_SL = U their gap closes faster than 1/U (measured 1.4e-4, 8e-6,
+    2e-7 at U = 10, 100, 1000) and at U = 1000 lies within the two estimates."""
+    v, gaps = 1.0, []
+    for U in (10.0, 100.0, 1000.0):
+        p = solve_points(IsolatedLineSolver(0.5, SurfaceEnergy(U), SurfaceEnergy(U), auto_ladder(0.5, U, U, v)),
+                         [0.0, v])[1]
+        for line in (p.front, p.rear):
+            assert line.delta_theta_p == pytest.approx(line.delta_theta, rel=1e-3)
+        gaps.append(abs(p.front.delta_theta_p / p.front.delta_theta - 1.0))
+    assert gaps[0] > 10.0 * gaps[1] > 100.0 * gaps[2]
+    f = p.front
+    assert abs(f.delta_theta_p - f.delta_theta) <= f.delta_theta_error + f.delta_theta_p_error
+
+
 def test_error_estimate_is_honest_against_a_finer_solve():
     U, v = 10.0, 1.0
     base = auto_ladder(0.5, U, U, v)
