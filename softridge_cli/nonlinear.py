@@ -910,6 +910,16 @@ def resolution_orders(n: float) -> tuple[float, float]:
     return p1, p2
 
 
+POWER_GAP = 0.25   # powers of Δ closer than this: spacings a factor 2 apart do not tell them apart
+
+
+def resolution_separable(n: float) -> bool:
+    """Whether the two powers (p₁, p₂) lie POWER_GAP apart or more (n ≤ ¾), so that the exact
+    two-power fit is well conditioned."""
+    p1, p2 = resolution_orders(n)
+    return p2 - p1 >= POWER_GAP
+
+
 def resolution_third(n: float) -> tuple[float, bool] | None:
     """The third term of the resolution error, (power, with ln Δ): the next of 2(1 − n), 1, 3(1 − n),
     2 at least a quarter above p₂; where another of them lies within a quarter of p₂ (they coincide
@@ -925,13 +935,9 @@ def resolution_third(n: float) -> tuple[float, bool] | None:
         third = (p2, True)
     else:
         third = (min(x for x in powers if x >= 1.25 * p2), False)
-    if p2 - p1 < 0.25 or (not third[1] and third[0] - p2 < 0.25):
+    if not resolution_separable(n) or (not third[1] and third[0] - p2 < POWER_GAP):
         return None
     return third
-
-
-def _term(s, power: float, log: bool):
-    return s**power * np.log(s) if log else s**power
 
 
 def resolution_correction(values, orders, exact: bool = False,
@@ -956,11 +962,10 @@ def resolution_correction(values, orders, exact: bool = False,
         two, err2 = resolution_correction(q[-3:], orders, exact)
         two += q[-3] - q[0]
         sc = 2.0 ** -np.arange(4.0)   # Δ_j / Δ of the finest four
-        A = np.column_stack([np.ones(4), _term(sc, orders[0], False), _term(sc, orders[1], False),
-                             _term(sc, *third)])
-        c = np.linalg.solve(A, q[-4:])
+        t3 = sc ** third[0] * (np.log(sc) if third[1] else 1.0)
+        c = np.linalg.solve(np.column_stack([np.ones(4), sc ** orders[0], sc ** orders[1], t3]), q[-4:])
         three = float(c[0]) - q[0]
-        first, last = c[1] * _term(sc[-1], orders[0], False), c[3] * _term(sc[-1], *third)
+        first, last = c[1] * sc[-1] ** orders[0], c[3] * t3[-1]
         if exact or (abs(last) < abs(first) and abs(three - two) <= err2):
             return three, abs(three - two)
         return two, err2
@@ -1326,8 +1331,7 @@ class IsolatedLineSolver:
         # closer than ¼ (n > ¾) that fit is ill-conditioned and would extrapolate the models' difference
         # away: there each model keeps its own fallbacks (at n = 0.9, v*, the exact fits agree to 5e-4
         # relative, on a value 1.1 % off the linear theory)
-        p1, p2 = resolution_orders(self.n)
-        exact = p2 - p1 >= 0.25
+        exact = resolution_separable(self.n)
         ref = self._limits(levels, exact=True) if exact else lines
         alt = self._limits([self._post(k, v, lv.result, "mean") for k, lv in enumerate(levels)], "mean", exact=exact)
         for line in ("front", "rear"):
@@ -1458,6 +1462,14 @@ def finer(ladder: Ladder, halvings: int = 1) -> Ladder | None:
     largest drop."""
     nxt = replace(ladder, spacing=ladder.spacing / 2.0**halvings)
     return nxt if nxt.largest_points <= MAX_REFINED_POINTS else None
+
+
+def deeper(ladder: Ladder, n: float) -> Ladder | None:
+    """The ladder with DEEP_REFINE spacings at R₀ (the three-term resolution fit), or None where it
+    has them already or the powers of n have no third term to fit (:func:`resolution_third`)."""
+    if ladder.refine >= DEEP_REFINE or resolution_third(n) is None:
+        return None
+    return replace(ladder, refine=DEEP_REFINE)
 
 
 def _attempt(solver: IsolatedLineSolver, v: float):

@@ -226,7 +226,7 @@ def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
     time; stop when a halving shrinks them by less than half the order 1 − n expects (the tail
     model, not the grid, then limits), or when, at the rate measured, meeting it would exceed
     MAX_REFINED_POINTS. Returns the point and the ladder and solver the chain goes on with."""
-    from .nonlinear import DEEP_REFINE, MAX_REFINED_POINTS, error_excess, finer, resolution_third, solve_point
+    from .nonlinear import MAX_REFINED_POINTS, deeper, error_excess, finer, solve_point
 
     point = solve_point(solver, v, failure)
     if not point.success:
@@ -235,8 +235,10 @@ def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
     spent = point.wall_time
     why = ""
     while excess > 1.0:
-        deepen = ladder.refine < DEEP_REFINE and resolution_third(scene.n) is not None
-        nxt = replace(ladder, refine=DEEP_REFINE) if deepen else finer(ladder)
+        nxt = deeper(ladder, scene.n)
+        deepen = nxt is not None
+        if not deepen:
+            nxt = finer(ladder)
         if nxt is None:
             why = f"the finest grid allowed ({MAX_REFINED_POINTS} points on the largest drop)"
             break
