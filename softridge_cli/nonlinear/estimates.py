@@ -1,0 +1,149 @@
+"""Error estimates of the line-pair (FFT) path: the known powers of the spacing Δ and of 1/R in
+its resolution and drop-size errors, the fits that extrapolate them away, and the test of whether a
+sequence of levels is in its asymptotic regime at all."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class LineEstimate:
+    """An extrapolated isolated-line quantity with its error estimate."""
+
+    value: float
+    error: float
+
+
+def resolution_orders(n: float) -> tuple[float, float]:
+    """Powers of Δ in the tail-corrected resolution error: the tip cusp's 1 − n (what the tail model
+    leaves of it) and the next of 2(1 − n) (its square, the nonlinearity) and 1 (the smooth part),
+    the smaller one at least a quarter above the first."""
+    p1 = 1.0 - n
+    p2 = min(x for x in (2.0 * p1, 1.0, 2.0) if x >= 1.25 * p1)
+    return p1, p2
+
+
+POWER_GAP = 0.25   # powers of Δ closer than this: spacings a factor 2 apart do not tell them apart
+
+
+def resolution_separable(n: float) -> bool:
+    """Whether the two powers (p₁, p₂) lie POWER_GAP apart or more (n ≤ ¾), so that the exact
+    two-power fit is well conditioned."""
+    p1, p2 = resolution_orders(n)
+    return p2 - p1 >= POWER_GAP
+
+
+def resolution_third(n: float) -> tuple[float, bool] | None:
+    """The third term of the resolution error, (power, with ln Δ): the next of 2(1 − n), 1, 3(1 − n),
+    2 at least a quarter above p₂; where another of them lies within a quarter of p₂ (they coincide
+    at n = ½: the cusp's square and the smooth part), the pair acts as Δ^{p₂} ln Δ, and that is the
+    term (measured at 100 v*, docs/method.md: with Δ^{3/2} instead the fits drift). None where the
+    powers lie closer than ¼ to each other (n > ¾: 1 − n, 2(1 − n), 3(1 − n) → 0), which no fit
+    on four spacings a factor 2 apart tells apart."""
+    p1, p2 = resolution_orders(n)
+    powers = sorted((2.0 * p1, 1.0, 3.0 * p1, 2.0))
+    others = list(powers)
+    others.remove(min(powers, key=lambda x: abs(x - p2)))   # the one p₂ is
+    if any(abs(x - p2) < 0.25 * p2 for x in others):
+        third = (p2, True)
+    else:
+        third = (min(x for x in powers if x >= 1.25 * p2), False)
+    if not resolution_separable(n) or (not third[1] and third[0] - p2 < POWER_GAP):
+        return None
+    return third
+
+
+def resolution_correction(values, orders, exact: bool = False,
+                          third: tuple[float, bool] | None = None) -> tuple[float, float]:
+    """Correction Q* − Q(Δ) and its error from Q(Δ), Q(Δ/2)[, Q(Δ/4)[, Q(Δ/8)]] with the known powers
+    (p₁, p₂) and, on four spacings, the ``third`` term (:func:`resolution_third`).
+
+    With three spacings Q = Q* + aΔ^{p₁} + bΔ^{p₂} is solved exactly, and the error is the change
+    against the one-power fit of the two finest, |b|-sized. That holds only where the expansion does:
+    the differences shrinking monotonically with the second power smaller than the first on the
+    finest grid. Otherwise (and with two spacings) the first power alone gives the correction, and
+    its error is the larger of the step and the last difference. ``exact`` takes the two-power
+    solution whatever the checks say: the common ground on which two tail models are compared.
+    With four spacings the three terms are solved exactly and the error is the change against the
+    two-power fit of the finest three; where that change exceeds the two-power fit's own error, or
+    the third term outweighs the first on the finest grid, the two-power fit stands.
+    """
+    q = [float(x) for x in values]
+    if len(q) < 2:
+        return 0.0, 0.0
+    if len(q) >= 4 and third is not None:
+        two, err2 = resolution_correction(q[-3:], orders, exact)
+        two += q[-3] - q[0]
+        sc = 2.0 ** -np.arange(4.0)   # Δ_j / Δ of the finest four
+        t3 = sc ** third[0] * (np.log(sc) if third[1] else 1.0)
+        c = np.linalg.solve(np.column_stack([np.ones(4), sc ** orders[0], sc ** orders[1], t3]), q[-4:])
+        three = float(c[0]) - q[0]
+        first, last = c[1] * sc[-1] ** orders[0], c[3] * t3[-1]
+        if exact or (abs(last) < abs(first) and abs(three - two) <= err2):
+            return three, abs(three - two)
+        return two, err2
+    p1, p2 = orders
+    r1, r2 = 2.0 ** -p1, 2.0 ** -p2
+    d = np.diff(q)
+    one = d[-1] / (2.0**p1 - 1.0)          # the first power alone, from the finest two
+    if len(q) == 2:
+        return q[-1] + one - q[0], abs(one)
+    d1, d2 = d[-2], d[-1]
+    monotone = d1 != 0.0 and d2 != 0.0 and np.sign(d1) == np.sign(d2) and abs(d2) < abs(d1)
+    # differences of aΔ^p₁ + bΔ^p₂ on Δ, Δ/2, Δ/4 (Δ = 1): d_j = a r₁^j (r₁ − 1) + b r₂^j (r₂ − 1)
+    A = np.array([[r1 - 1.0, r2 - 1.0], [r1 * (r1 - 1.0), r2 * (r2 - 1.0)]])
+    a, b = np.linalg.solve(A, [d1, d2])
+    first, second = a * r1**2, b * r2**2   # the two terms on the finest grid
+    if exact or (monotone and abs(second) < abs(first)):
+        return -first - second + q[-1] - q[0], abs(first + second + one)
+    if monotone:
+        return q[-1] + one - q[0], max(abs(one), abs(d2))
+    return q[-1] - q[0], max(abs(d1), abs(d2))
+
+
+def correction_at_large_r(corr: float, err: float, d_small: float, d_large: float,
+                          power: float) -> tuple[float, float]:
+    """The resolution correction C(R₀) carried to R → ∞: C(2R₀) = C(R₀)·D(2R₀)/D(R₀) from the first
+    differences D = Q(Δ/2) − Q(Δ) on both drops, then one step in the far field's leading power,
+    whose size is added to the error."""
+    c_large = corr * d_large / d_small if d_small != 0.0 else corr
+    step = (c_large - corr) / (2.0**power - 1.0)
+    if not math.isfinite(c_large + step):
+        return corr, err
+    return c_large + step, err + abs(step)
+
+
+def far_field_exponents(n: float) -> tuple[float, ...]:
+    """Powers of 1/R in the error of a drop without the drop's own traction, at L = 4R: the odd
+    (elastic) parts of the other line's field and of the images cancel at each line, which leaves the
+    viscoelastic wake's R^{−(1+n)}, R^{−(1+2n)}, … and the lines' dipoles' R^{−2}; powers closer than
+    a quarter to the one before are folded into it."""
+    out = [1.0 + n]
+    for p in sorted((1.0 + 2.0 * n, 2.0, 1.0 + 3.0 * n, 2.0 + n, 3.0)):
+        if len(out) < 3 and p >= out[-1] + 0.25:
+            out.append(p)
+    return tuple(out)
+
+
+def extrapolate_in_r(radii, values, n: float) -> LineEstimate:
+    """Q(R) = Q∞ + Σ c_k R^{−p_k}: fit on all levels; the error is the change against the fit with one
+    power fewer on the largest drops."""
+    R = np.asarray(radii, dtype=float)
+    Q = np.asarray(values, dtype=float)
+    exps = far_field_exponents(n)
+
+    def fit(r, q, powers):
+        A = np.column_stack([np.ones_like(r)] + [(r / r[0]) ** -p for p in powers])
+        return float(np.linalg.solve(A, q)[0]) if A.shape[0] == A.shape[1] else float(
+            np.linalg.lstsq(A, q, rcond=None)[0][0])
+
+    m = min(len(R) - 1, len(exps))
+    best = fit(R, Q, exps[:m])
+    lower = fit(R[1:], Q[1:], exps[: m - 1]) if m >= 2 else Q[-1]
+    return LineEstimate(best, abs(best - lower))
+
+

@@ -1,0 +1,450 @@
+"""An isolated contact line solved in real space on a mesh graded towards the line.
+
+The line sits at x = 0 with the liquid at x < 0 (a front line; a rear line at speed v is the
+mirror image of a front line at −v). The unknown is the slope of the surface angle off the line,
+g = φ′ (x ≠ 0), piecewise polynomial on panels whose size grows geometrically with the distance
+from the line, from ``x_min`` to ``x_max`` on each side. φ is its integral from the far end of its
+side, so φ(±∞) = 0 and the jump J = φ⁺ − φ⁻ = −∫g hold by construction. The elastic side,
+
+    σ_y = m ⋆ φ = −2 K ⋆ φ′,   K̃(q) = μ(−qv)/|q|,
+    K(x) = −(1/π) ln|x| + |v|ⁿ Γ(n)/π · w(x) |x|^{−n},
+
+w = 1 on the side the line moves into and cos nπ behind it, is integrated against the panels'
+polynomials exactly (moments of ln|u| and |u|^{−n}) on near panels and by Gauss quadrature on far
+ones; the jump's delta function is the kernel centred on the line. The normal balance
+
+    2 (K ⋆ φ′)(x) + Υ(x) cos²φ φ′ = c   (constant tensions)
+
+holds at every collocation node (Gauss points of each panel); c is the uniform stress the truncated
+far field leaves (→ 0 as x_max → ∞, reported). The exact Neumann balance at the line closes the
+system for θ and c. Nothing is modelled below the mesh: the tip's |x|^{−n} cusp and the ridge at
+every scale from x_min to x_max are resolved with the same relative resolution, which is why this
+discretisation holds at slopes of order one. Newton's method with the exact dense Jacobian.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy.linalg import lu_factor, lu_solve
+from scipy.special import comb, gamma
+
+from ..results import Status
+
+
+@dataclass(frozen=True)
+class GradedMesh:
+    """A mesh graded geometrically away from the line on both sides (lengths in γ/G)."""
+
+    per_decade: int = 2        # panels per decade of distance from the line
+    nodes: int = 4             # Gauss collocation nodes per panel (polynomials of degree nodes − 1)
+    x_min: float = 1e-14       # end of the first panel at the line
+    decades_far: float = 10.0  # the mesh reaches x_max = 10^decades_far · max(1, Υ, |v|)
+    levels: int = 2            # per_decade, 2·per_decade, …: the finest is the result, the change the error
+
+    def x_max(self, upsilon: float, v: float) -> float:
+        """Outer end of the mesh: far beyond the ridge (Υ) and the viscoelastic wake (|v|)."""
+        return 10.0**self.decades_far * max(1.0, upsilon, abs(v))
+
+    def finer(self) -> "GradedMesh":
+        """The mesh with twice the panels per decade."""
+        return replace(self, per_decade=2 * self.per_decade)
+
+
+def _moment_log(j: int, u):
+    """∫₀^u s^j ln|s| ds."""
+    au = np.abs(u)
+    safe = np.where(au > 0.0, au, 1.0)
+    val = u ** (j + 1) * (np.log(safe) / (j + 1) - 1.0 / (j + 1) ** 2)
+    return np.where(au > 0.0, val, 0.0)
+
+
+def _moment_power(j: int, u, n: float, w_pos: float, w_neg: float):
+    """∫₀^u s^j w(s)|s|^{−n} ds, w = w_pos for s > 0 and w_neg for s < 0."""
+    w = np.where(u > 0.0, w_pos, w_neg)
+    return w * np.sign(u) ** (j + 1) * np.abs(u) ** (j + 1 - n) / (j + 1 - n)
+
+
+NEAR = 4.0     # a source panel is near a node closer than NEAR half-widths to its centre: exact moments
+FAR_NODES = 12  # Gauss points of a far panel's integral
+
+
+@dataclass
+class GradedSolve:
+    """One solve of a :class:`GradedLine` at one speed."""
+
+    velocity: float
+    success: bool
+    status: Status
+    message: str
+    theta: float = math.nan
+    phi_minus: float = math.nan
+    phi_plus: float = math.nan
+    far_stress: float = math.nan     # c: the uniform stress the truncated far field leaves
+    far_phi: float = math.nan        # largest |φ| on the outermost panels (domain-size check)
+    tip_share: float = math.nan      # |∫ g| over the two panels at the line (what x_min could miss)
+    nit: int = 0
+    residual: float = math.nan
+    state: np.ndarray | None = field(default=None, repr=False)
+
+
+class GradedLine:
+    """A front line (liquid at x < 0, tension ``upsilon_liquid`` there, ``upsilon_vapour`` at x > 0)
+    on one :class:`GradedMesh` level; kernels are assembled once per sign of v."""
+
+    MAX_NEWTON = 40
+
+    def __init__(self, n: float, upsilon_liquid: float, upsilon_vapour: float, mesh: GradedMesh,
+                 per_decade: int | None = None, v_scale: float = 1.0):
+        if not 0.0 < n < 1.0:
+            raise ValueError(f"n = {n} must lie in (0, 1)")
+        self.n, self.ul, self.uv, self.mesh = n, float(upsilon_liquid), float(upsilon_vapour), mesh
+        pd = per_decade or mesh.per_decade
+        x_max = mesh.x_max(max(self.ul, self.uv), v_scale)
+        k = int(math.ceil(pd * math.log10(x_max / mesh.x_min)))
+        right = np.concatenate([[0.0], np.geomspace(mesh.x_min, x_max, k + 1)])
+        self.edges = np.concatenate([-right[::-1], right[1:]])
+        p = mesh.nodes
+        self.centre = 0.5 * (self.edges[1:] + self.edges[:-1])
+        self.half = 0.5 * (self.edges[1:] - self.edges[:-1])
+        self.panels = self.centre.size
+        t, wt = np.polynomial.legendre.leggauss(p)
+        self.x = (self.centre[:, None] + self.half[:, None] * t[None, :]).ravel()
+        self.size = self.x.size
+        self.left = self.x < 0.0
+        self.upsilon = np.where(self.left, self.ul, self.uv)
+        self._vinv = np.linalg.inv(np.vander(t, p, increasing=True))   # node values → monomials in t
+        jj = np.arange(p)
+        partial = ((t[:, None] ** (jj + 1) - (-1.0) ** (jj + 1)) / (jj + 1)) @ self._vinv   # ∫_{−1}^{t_i} L_k
+        self.weights = np.repeat(self.half, p) * np.tile(wt, self.panels)   # ∫ L_k over its panel
+        self.C = self._integration(partial, wt)
+        self.row_minus = np.where(self.left, self.weights, 0.0)     # φ⁻ = ∫_{x<0} g
+        self.row_plus = np.where(~self.left, -self.weights, 0.0)    # φ⁺ = −∫_{x>0} g
+        self._elastic = -(1.0 / math.pi) * self._assemble(_moment_log, lambda u: np.log(np.abs(u)))
+        self._viscous: dict[bool, np.ndarray] = {}
+        self.v = 0.0
+        self.A = self._elastic
+
+    def _integration(self, partial, wt) -> np.ndarray:
+        """C with φ(x_i) = (C g)_i: the integral of g from the far end of x_i's side."""
+        p, P, W = self.mesh.nodes, self.panels, self.weights
+        C = np.zeros((self.size, self.size))
+        full = np.tile(wt, (p, 1))
+        for i in range(P):
+            rows = slice(i * p, (i + 1) * p)
+            if self.centre[i] < 0.0:
+                C[rows, : i * p] = W[None, : i * p]
+                C[rows, rows] = self.half[i] * partial
+            else:
+                C[rows, (i + 1) * p:] = -W[None, (i + 1) * p:]
+                C[rows, rows] = -self.half[i] * (full - partial)
+        return C
+
+    def _assemble(self, moment, kernel) -> np.ndarray:
+        """A[i, k] = ∫ K(x_i − s) L_k(s) ds − K(x_i) ∫ L_k(s) ds: the response at node i to the basis
+        function k together with the jump it implies at the line (∫ g + J = 0)."""
+        p, P, M = self.mesh.nodes, self.panels, self.size
+        x = self.x[:, None]
+        d = x - self.centre[None, :]
+        eta = np.broadcast_to(self.half[None, :], d.shape)
+        tq, wq = np.polynomial.legendre.leggauss(FAR_NODES)
+        basis_q = np.vander(tq, p, increasing=True) @ self._vinv
+        out = np.zeros((M, P, p))
+        for q in range(FAR_NODES):
+            kv = wq[q] * eta * kernel(d - eta * tq[q])
+            out += kv[:, :, None] * basis_q[q][None, None, :]
+        ii, jj = np.nonzero(np.abs(d) < NEAR * eta)
+        dn, en = d[ii, jj], self.half[jj]
+        mono = np.zeros((ii.size, p))   # ∫_{−1}^{1} K(d − η t) tᵏ η dt from the moments of K
+        moments = [moment(j, dn + en) - moment(j, dn - en) for j in range(p)]
+        for k in range(p):
+            acc = np.zeros(ii.size)
+            for j in range(k + 1):
+                acc += comb(k, j) * dn ** (k - j) * (-1.0) ** j * moments[j]
+            mono[:, k] = acc / en**k
+        out[ii, jj, :] = mono @ self._vinv
+        A = out.reshape(M, M)
+        A -= kernel(self.x)[:, None] * self.weights[None, :]
+        return A
+
+    def set_velocity(self, v: float) -> None:
+        """The kernel of speed v: elastic plus |v|ⁿ times the viscous part of the sign of v."""
+        self.v = float(v)
+        if v == 0.0:
+            self.A = self._elastic
+            return
+        n, key = self.n, v > 0.0
+        if key not in self._viscous:
+            c = math.cos(math.pi * n)
+            wp, wn = (1.0, c) if key else (c, 1.0)
+            self._viscous[key] = (gamma(n) / math.pi) * self._assemble(
+                lambda j, u: _moment_power(j, u, n, wp, wn),
+                lambda u: np.where(u > 0.0, wp, wn) * np.abs(u) ** (-n))
+        self.A = self._elastic + abs(v) ** n * self._viscous[key]
+
+    def unpack(self, z):
+        """(g, θ, c) of a state vector."""
+        return z[: self.size], z[self.size], z[self.size + 1]
+
+    def residual(self, z) -> np.ndarray:
+        """Normal balance at every node, then the Neumann balance (x, y) at the line."""
+        g, theta, c = self.unpack(z)
+        phi = self.C @ g
+        pm, pp = self.row_minus @ g, self.row_plus @ g
+        out = np.empty(self.size + 2)
+        out[: self.size] = 2.0 * (self.A @ g) + self.upsilon * np.cos(phi) ** 2 * g - c
+        out[self.size] = self.uv * math.cos(pp) - self.ul * math.cos(pm) - math.cos(theta)
+        out[self.size + 1] = self.uv * math.sin(pp) - self.ul * math.sin(pm) + math.sin(theta)
+        return out
+
+    def jacobian(self, z) -> np.ndarray:
+        """The exact Jacobian of :meth:`residual`."""
+        g, theta, _ = self.unpack(z)
+        M = self.size
+        phi = self.C @ g
+        pm, pp = self.row_minus @ g, self.row_plus @ g
+        jac = np.empty((M + 2, M + 2))
+        jac[:M, :M] = 2.0 * self.A - (self.upsilon * np.sin(2.0 * phi) * g)[:, None] * self.C
+        jac[np.arange(M), np.arange(M)] += self.upsilon * np.cos(phi) ** 2
+        jac[:M, M] = 0.0
+        jac[:M, M + 1] = -1.0
+        jac[M, :M] = -self.uv * math.sin(pp) * self.row_plus + self.ul * math.sin(pm) * self.row_minus
+        jac[M, M], jac[M, M + 1] = math.sin(theta), 0.0
+        jac[M + 1, :M] = self.uv * math.cos(pp) * self.row_plus - self.ul * math.cos(pm) * self.row_minus
+        jac[M + 1, M], jac[M + 1, M + 1] = math.cos(theta), 0.0
+        return jac
+
+    def _scale(self, z) -> np.ndarray:
+        """Per-row divisors that turn the residual into an angle: a node's balance error times its
+        weight over its tension is the change of φ it could cause."""
+        return np.concatenate([self.upsilon / self.weights, [max(self.ul, self.uv, 1.0)] * 2])
+
+    def initial_state(self) -> np.ndarray:
+        """Flat surface, θ = 90°."""
+        z = np.zeros(self.size + 2)
+        z[self.size] = 0.5 * math.pi
+        return z
+
+    def solve(self, v: float, guess: np.ndarray | None = None, atol: float = 1e-11) -> GradedSolve:
+        """Newton's method with a backtracking line search from ``guess`` (default: flat), until a
+        full step changes φ and θ by less than ``atol`` rad (quadratic convergence: the error left is
+        far smaller)."""
+        self.set_velocity(v)
+        z = self.initial_state() if guess is None else np.array(guess, dtype=float)
+        F = self.residual(z)
+        norm = float(np.max(np.abs(F) / self._scale(z)))
+        it, change = 0, math.inf
+        while it < self.MAX_NEWTON:
+            it += 1
+            try:
+                step = lu_solve(lu_factor(self.jacobian(z)), -F)
+            except (ValueError, np.linalg.LinAlgError) as exc:
+                return GradedSolve(v, False, Status.NOT_CONVERGED, f"singular Jacobian ({exc})", nit=it)
+            # the change of φ and θ a full step makes: Newton's error once it converges quadratically
+            change = float(max(np.max(np.abs(self.C @ step[: self.size])), abs(step[self.size])))
+            if change < atol:
+                z = z + step
+                break
+            lam = 1.0
+            while True:
+                trial = z + lam * step
+                Ft = self.residual(trial)
+                nt = float(np.max(np.abs(Ft) / self._scale(trial)))
+                if np.isfinite(nt) and nt < (1.0 - 0.25 * lam) * norm:
+                    break
+                lam *= 0.5
+                if lam < 1e-6:
+                    return GradedSolve(v, False, Status.NOT_CONVERGED,
+                                       f"line search failed at residual {norm:.3g} after {it} Newton iterations",
+                                       nit=it, residual=change)
+            z, F, norm = trial, Ft, nt
+        else:
+            return GradedSolve(v, False, Status.NOT_CONVERGED,
+                               f"Newton stopped after {it} iterations with steps of {change:.3g} rad", nit=it,
+                               residual=change)
+        g, theta, c = self.unpack(z)
+        p = self.mesh.nodes
+        phi = self.C @ g
+        mid = self.panels // 2   # panels [mid − 1, mid] touch the line
+        tip = abs(float(self.weights[(mid - 1) * p: (mid + 1) * p] @ g[(mid - 1) * p: (mid + 1) * p]))
+        far = float(max(np.abs(phi[:p]).max(), np.abs(phi[-p:]).max()))
+        out = GradedSolve(v, True, Status.CONVERGED, "converged", float(theta), float(self.row_minus @ g),
+                          float(self.row_plus @ g), float(c), far, tip, it, change, z)
+        if not 0.0 < theta < math.pi:
+            out.success, out.status = False, Status.NO_SOLUTION
+            out.message = f"no travelling wave: the liquid angle is {math.degrees(theta):.4g} deg, outside (0, 180)"
+        return out
+
+    def phi_at(self, z, x) -> np.ndarray:
+        """φ at arbitrary points x ≠ 0 (exact integral of the panels' polynomials)."""
+        g, _, _ = self.unpack(z)
+        p = self.mesh.nodes
+        x = np.asarray(x, dtype=float)
+        coef = (g.reshape(self.panels, p) @ self._vinv.T)   # monomial coefficients in t per panel
+        i = np.clip(np.searchsorted(self.edges, x) - 1, 0, self.panels - 1)
+        t = (x - self.centre[i]) / self.half[i]
+        jj = np.arange(p)
+        part = ((t[:, None] ** (jj + 1) - (-1.0) ** (jj + 1)) / (jj + 1) * coef[i]).sum(axis=1) * self.half[i]
+        full = 2.0 * coef[:, 0] * self.half + sum(
+            coef[:, k] * self.half * (1.0 - (-1.0) ** (k + 1)) / (k + 1) for k in range(1, p))
+        cum = np.concatenate([[0.0], np.cumsum(full)])
+        left = x < 0.0
+        # left: ∫ from −∞ to x; right: −∫ from x to ∞
+        return np.where(left, cum[i] + part, -(cum[-1] - cum[i] - part))
+
+
+def _line_values(sol: GradedSolve, line: str) -> dict:
+    """Line outputs of a front-line solve; ``line = "rear"`` reads it as the mirror image of the rear
+    line (x → −x, v → −v: φ∓ → −φ±, the same θ, θ_S and rotation)."""
+    pm, pp = (sol.phi_minus, sol.phi_plus) if line == "front" else (-sol.phi_plus, -sol.phi_minus)
+    rotation = -0.5 * (pm + pp) if line == "front" else 0.5 * (pm + pp)
+    return dict(theta=sol.theta, phi_minus=pm, phi_plus=pp, theta_s=math.pi - (pm - pp), rotation=rotation)
+
+
+class GradedSolver:
+    """Isolated front and rear lines with constant tensions on ``mesh.levels`` graded meshes (panels
+    per decade doubled each level). The finest level is the result; the error estimate is its change
+    from the next coarser level (an over-estimate once the order is reached: the error falls by 2⁵–2⁸
+    per doubling, docs/method.md) plus what the mesh ends could miss, the tip panels' share of ∫φ′
+    and the slope left at x_max. Rear lines are solved as mirrored front lines at −v."""
+
+    def __init__(self, n: float, upsilon_sv: float, upsilon_sl: float, mesh: GradedMesh, v_max: float = 0.0):
+        self.n, self.mesh = n, mesh
+        self.u_sv, self.u_sl = float(upsilon_sv), float(upsilon_sl)
+        self.lines = [GradedLine(n, upsilon_sl, upsilon_sv, mesh, mesh.per_decade * 2**k, v_max)
+                      for k in range(mesh.levels)]
+        self.static: list[GradedSolve] = []
+        self._states: dict = {}
+        self.at = 0.0
+
+    @property
+    def unknowns(self) -> int:
+        """Unknowns of the finest level."""
+        return self.lines[-1].size + 2
+
+    def prepare(self) -> GradedSolve | None:
+        """Static solves of every level; returns the first failure, if any."""
+        self.static = []
+        for line in self.lines:
+            got = line.solve(0.0)
+            if not got.success:
+                got.message = f"static state: {got.message}"
+                return got
+            self.static.append(got)
+        self.restart()
+        return None
+
+    @property
+    def static_theta(self) -> tuple[float, float] | None:
+        """(θ_f, θ_r) of the static solve on the finest mesh; None until prepare() succeeded."""
+        if len(self.static) < len(self.lines):
+            return None
+        return (self.static[-1].theta, self.static[-1].theta)
+
+    def restart(self) -> None:
+        """Start the next continuation from the static solutions."""
+        self._states = {(k, s): st.state for k, st in enumerate(self.static) for s in (1.0, -1.0)}
+        self.at = 0.0
+
+    def snapshot(self):
+        """The continuation states and their speed."""
+        return dict(self._states), self.at
+
+    def resume(self, snap) -> None:
+        """Continue from a snapshot."""
+        self._states, self.at = dict(snap[0]), snap[1]
+
+    def _solve_level(self, k: int, v: float) -> GradedSolve:
+        sign = 1.0 if v >= 0.0 else -1.0
+        got = self.lines[k].solve(v, self._states.get((k, sign)))
+        if not got.success and got.status != Status.NO_SOLUTION and self._states.get((k, sign)) is not None \
+                and self._states[(k, sign)] is not self.static[k].state:
+            got = self.lines[k].solve(v, self.static[k].state)   # again from the static state
+        if got.success:
+            self._states[(k, sign)] = got.state
+        return got
+
+    def solve(self, v: float):
+        """(front, rear, solves) at speed v: per line a dict of name → (value, error); or the failed
+        GradedSolve."""
+        solves = {}
+        for line, sv in (("front", v), ("rear", -v)):
+            per_level = []
+            for k in range(len(self.lines)):
+                got = self._solve_level(k, sv) if sv != 0.0 else self.static[k]
+                if not got.success:
+                    got.message = f"{line} line: {got.message}"
+                    return got
+                per_level.append(got)
+            solves[line] = per_level
+        out = []
+        for line in ("front", "rear"):
+            levels = solves[line]
+            vals = [_line_values(s, line) for s in levels]
+            stat = [_line_values(s, line) for s in self.static]
+            for d, st in zip(vals, stat):
+                d["delta_theta"] = d["theta"] - st["theta"]
+                d["delta_theta_s"] = d["theta_s"] - st["theta_s"]
+                d["delta_rotation"] = d["rotation"] - st["rotation"]
+            fine, coarse = vals[-1], vals[-2] if len(vals) > 1 else None
+            ends = levels[-1].tip_share + levels[-1].far_phi + self.static[-1].tip_share + self.static[-1].far_phi
+            est = {}
+            for key, value in fine.items():
+                mesh_err = abs(value - coarse[key]) if coarse is not None else math.inf
+                est[key] = (value, mesh_err + ends)
+            out.append(est)
+        self.at = v
+        self.last = (v, solves)
+        return out[0], out[1], solves
+
+    def profile(self, half_width: float | None = None, points: int = 801):
+        """φ(x) and h(x) − h(0⁺) about each line of the last solve, on the finest mesh, their errors
+        the change from the next coarser mesh; ε is NaN (the passive strain of constant tensions is not
+        solved on this mesh)."""
+        from ..results import Profile
+
+        v, solves = self.last
+        W = half_width or 6.0 * max(0.5 * max(self.u_sv, self.u_sl), 0.5)
+        m = points + (points % 2)
+        s = np.linspace(-1.0, 1.0, m)
+        x = W * np.sinh(4.0 * s) / math.sinh(4.0)
+        out = {}
+        for line in ("front", "rear"):
+            fields_ = []
+            for k in (-1, -2) if len(self.lines) > 1 else (-1,):
+                sol = solves[line][k]
+                xs = x if line == "front" else -x
+                phi = self.lines[k].phi_at(sol.state, xs)
+                if line == "rear":
+                    phi = -phi
+                fields_.append((phi, _height(x, phi)))
+            (phi, h), (phi_c, h_c) = fields_[0], fields_[-1]
+            out[line] = dict(x=x, phi=phi, h=h, eps=np.full_like(x, np.nan), phi_error=np.abs(phi - phi_c),
+                             h_error=np.abs(h - h_c), eps_error=np.full_like(x, np.nan))
+        f = out["front"]
+        fs = solves["front"][-1]
+        prof = Profile(float(v), f["x"], f["phi"], f["h"], f["eps"], f["phi_error"], f["h_error"],
+                       phi_minus=fs.phi_minus, phi_plus=fs.phi_plus)
+        prof.extra = {"rear": out["rear"], "front_eps_error": f["eps_error"],
+                      "attrs": {"discretisation": "graded", "per_decade": self.lines[-1].edges.size}}
+        return prof
+
+
+def _height(x, phi) -> np.ndarray:
+    """h(x) = ∫ tan φ dx from the line (h(0±) = 0 on each side: the tip height has no isolated-line
+    limit, MODEL.md section 3), by the trapezoidal rule on the profile's own points."""
+    t = np.tan(phi)
+    h = np.zeros_like(x)
+    right = x > 0.0
+    for side in (right, ~right):
+        xs, ts = x[side], t[side]
+        order = np.argsort(np.abs(xs))
+        xo, to = xs[order], ts[order]
+        cum = np.concatenate([[0.0], np.cumsum(0.5 * (to[1:] + to[:-1]) * np.diff(xo))])
+        cum += to[0] * xo[0]
+        hs = np.empty_like(cum)
+        hs[order] = cum
+        h[side] = hs
+    return h
