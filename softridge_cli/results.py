@@ -74,9 +74,12 @@ DIAGNOSTICS = {
                          "(0: all solved directly)"),
     "spacing": ("gamma/G", "grid spacing used (the finest of the refinements that met solver.tolerance)"),
     "half_width": ("gamma/G", "half-width R0 of the smallest drop of the ladder used"),
-    "grid_points": ("1", "grid points of the largest drop of the ladder used"),
+    "grid_points": ("1", "grid points of the largest drop of the ladder used (graded: unknowns of the finest mesh)"),
     "refined_spacings": ("1", "spacings below the ladder's at R0 in the resolution fit (2; 3 after a miss: "
                          "the three-term fit)"),
+    "discretisation": ("1", "the nonlinear solver's discretisation: 0 periodic FFT grid (line pairs), 1 graded real-space "
+                       "mesh (an isolated line)"),
+    "per_decade": ("1", "panels per decade of distance from the line on the finest graded mesh (graded only)"),
     "root_gap_front": ("1", "distance from eps+ to the next root of the chemical-potential condition, front "
                        "(inf: none; Shuttleworth scenes)"),
     "root_gap_rear": ("1", "distance from eps+ to the next root of the chemical-potential condition, rear"),

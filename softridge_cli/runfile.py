@@ -178,8 +178,14 @@ def _write_profiles(g: h5py.Group, run: SceneRun) -> None:
               "change of eps from the next smaller drop")
         for key, value in extra["attrs"].items():
             pg.attrs[key] = value
-        pg.attrs["note"] = ("nonlinear profiles are those of the largest drop of the ladder, without the "
-                            "tail correction; phi_error includes the rotation the grid cannot carry")
+        if extra["attrs"].get("discretisation") == "graded":
+            pg.attrs["note"] = ("nonlinear profiles of the isolated line on the finest graded mesh; phi_error and "
+                                "h_error are the change from the next coarser mesh")
+            eps.attrs["undefined"] = ("the graded mesh does not solve the passive strain of constant tensions "
+                                      "(discretisation = \"periodic\" does)")
+        else:
+            pg.attrs["note"] = ("nonlinear profiles are those of the largest drop of the ladder, without the "
+                                "tail correction; phi_error includes the rotation the grid cannot carry")
         xr_ = _scale(pg, "x_rear", extra["rear"]["x"], "gamma/G", "position from the rear line; liquid at x > 0")
         for key, units, meaning in (("phi", "rad", "surface angle at the rear line"),
                                     ("eps", "1", "surface strain at the rear line"),
@@ -188,6 +194,8 @@ def _write_profiles(g: h5py.Group, run: SceneRun) -> None:
                                     ("h_error", "gamma/G", "error estimate of h_rear")):
             _data(pg, f"{key}_rear", np.vstack([p.extra["rear"][key] for p in run.profiles]), [pv, xr_], units,
                   meaning)
+        if "period" not in extra:
+            return
         xp = _scale(pg, "x_period", extra["period"]["x"], "gamma/G", "drop-frame position over one period, thinned")
         for key, units, meaning in (("phi", "rad", "surface angle"), ("eps", "1", "surface strain"),
                                     ("h", "gamma/G", "height, zero mean over the period")):

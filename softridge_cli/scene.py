@@ -197,6 +197,8 @@ SCHEMA: dict[str, Any] = {
                           "by the nonlinear solver)", default=1e-2),
         "chain": Spec(_int_at_least(1), "an integer >= 1 (speeds per continuation chain of the nonlinear solver)",
                       default=8),
+        "discretisation": Spec(_choice("auto", "graded", "periodic"),
+                               '"auto", "graded" or "periodic" (the nonlinear solver\'s discretisation)', default="auto"),
     },
     "linear": {
         "theta_eq": Spec(_theta, "a number in (0, 180) (static liquid angle, degrees)"),
@@ -215,6 +217,9 @@ _ALTERNATIVES = {"velocity.values": "velocity.range", "velocity.range": "velocit
 # ---------------------------------------------------------------------------
 # the resolved scene
 # ---------------------------------------------------------------------------
+
+GRADED_BELOW = 4.0   # γ: constant solid tensions below this go to the graded mesh with "auto" (docs/method.md)
+
 
 @dataclass(frozen=True)
 class Scene:
@@ -242,6 +247,7 @@ class Scene:
     fft: str = "pyfftw"          # FFT backend of the nonlinear solver
     chain: int = 8               # speeds per continuation chain (the nonlinear solver's unit of work)
     tolerance: float = 1e-2      # relative error the nonlinear solver must reach on Δθ and θ_S
+    discretisation: str = "auto"  # the nonlinear solver's: "graded", "periodic", or chosen by the scene
 
     @property
     def v_star(self) -> float:
@@ -272,6 +278,17 @@ class Scene:
     def young_angle(self) -> float | None:
         """Young's angle from the zero-strain energies (None: no partial wetting)."""
         return young_angle(self.sv, self.sl)
+
+    @property
+    def nonlinear_discretisation(self) -> str:
+        """The nonlinear solver's discretisation: as set, or with "auto" the graded real-space mesh
+        for constant tensions at large slopes (min Υ < GRADED_BELOW γ, where the periodic grid's tail
+        model of the tip is not to be trusted) and the periodic FFT grid otherwise (small slopes, and
+        every Shuttleworth scene: the graded mesh has no strain unknowns)."""
+        if self.discretisation != "auto":
+            return self.discretisation
+        constant = not (self.sv.has_shuttleworth or self.sl.has_shuttleworth)
+        return "graded" if constant and min(self.upsilon_sv0, self.upsilon_sl0) < GRADED_BELOW else "periodic"
 
     @property
     def neumann_closes(self) -> bool:
@@ -320,6 +337,8 @@ class Scene:
             "upsilon_SL0": self.upsilon_sl0 * g, "upsilon_SL0_units": "N/m",
             "neumann_triangle_closes": int(self.neumann_closes),
         }
+        if self.method == "nonlinear":
+            attrs["discretisation"] = self.nonlinear_discretisation
         if self.method == "linear":
             attrs.update({
                 "theta_eq": self.theta_eq, "theta_eq_units": "rad",
@@ -477,6 +496,9 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
                 raise _fail(where, key, "the surface stress falls with stretching (dUpsilon/deps = 2 g1 + g2 = "
                             f"{float(surface.stress_derivative(0.0)):.4g} gamma at zero strain): the flat surface "
                             "wrinkles, and the nonlinear solver has no solution; allowed: 2 g1 + g2 > 0")
+    if t["solver"]["discretisation"] == "graded" and (sv.has_shuttleworth or sl.has_shuttleworth):
+        raise _fail(where, "solver.discretisation", '"graded" solves constant tensions only (no strain unknowns); '
+                    'this scene has a Shuttleworth effect; allowed: "auto" or "periodic"')
     v_star = gamma / (rheo["G"] * rheo["tau"])
     vel = t["velocity"]
     vunit = 1.0 / v_star if vel["units"] == "m/s" else 1.0
@@ -508,6 +530,7 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
         profile_window=t["output"]["profile_window"], profile_points=t["output"]["profile_points"],
         description=t["description"] or "", source=source, settings=merged, fft=t["solver"]["fft"],
         chain=t["solver"]["chain"], tolerance=t["solver"]["tolerance"],
+        discretisation=t["solver"]["discretisation"],
     )
 
 

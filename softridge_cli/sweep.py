@@ -99,6 +99,8 @@ class Task:
         """A rough relative cost, to start the longest tasks first."""
         if self.ladder is None:
             return 1e-3 * len(self.speeds)
+        if not hasattr(self.ladder, "period_ratio"):   # a graded mesh: dense solves, ~ unknowns³
+            return (len(self.speeds) + 1) * 4.0 * self.ladder.unknowns(1.0) ** 3 / 1e4
         return (len(self.speeds) + 1) * self.ladder.period_ratio * self.ladder.half_width / self.ladder.spacing
 
     def remainder(self, done) -> "Task | None":
@@ -122,6 +124,12 @@ class TaskRecord:
 
 
 def _ladder_of(scene: Scene, v: float):
+    """The numerical domain of speed v: a graded mesh (one per scene, reaching past the largest
+    speed's wake) or the periodic grid's ladder for that speed."""
+    if scene.nonlinear_discretisation == "graded":
+        from .nonlinear.graded import GradedMesh
+
+        return GradedMesh(v_max=float(np.max(np.abs(scene.velocities))))
     from .nonlinear import auto_ladder
 
     return auto_ladder(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, abs(v))
@@ -143,7 +151,7 @@ def plan_scene(scene: Scene, index: int = 0) -> list[Task]:
     groups: dict = {}
     for v in scene.velocities:
         groups.setdefault(_ladder_of(scene, float(v)), []).append(float(v))
-    for ladder in sorted(groups, key=lambda lad: -lad.spacing):
+    for ladder in sorted(groups, key=lambda lad: -getattr(lad, "spacing", 0.0)):
         for branch in continuation_branches(groups[ladder]):
             for i in range(0, len(branch), scene.chain):
                 tasks.append(Task(scene, index, "points", tuple(branch[i:i + scene.chain]), ladder))
@@ -174,12 +182,16 @@ class SolverCache:
     def get(self, scene: Scene, ladder):
         """The solver of (scene, ladder) and the outcome of its static solves."""
         from .nonlinear import IsolatedLineSolver
+        from .nonlinear.graded import GradedMesh, GradedSolver
 
         key = (scene.fingerprint(), ladder)
         if key not in self._kept:
             while len(self._kept) >= self.size:
                 self._kept.pop(next(iter(self._kept)))
-            solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft)
+            if isinstance(ladder, GradedMesh):
+                solver = GradedSolver(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, ladder)
+            else:
+                solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft)
             self._kept[key] = (solver, solver.prepare())
         self._kept[key] = self._kept.pop(key)   # most recently used last
         return self._kept[key]
@@ -217,7 +229,8 @@ def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
     solver.restart()
     got = solver.solve(v)
     if isinstance(got, tuple):
-        yield ("profile", solver.profile())
+        graded = not hasattr(task.ladder, "period_ratio")
+        yield ("profile", solver.profile(scene.profile_window, scene.profile_points) if graded else solver.profile())
 
 
 def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
@@ -228,10 +241,15 @@ def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
     MAX_REFINED_POINTS. Returns the point and the ladder and solver the chain goes on with."""
     from .nonlinear import MAX_REFINED_POINTS, deeper, error_excess, finer, solve_point
 
-    point = solve_point(solver, v, failure)
+    def excess_of(pt):   # a point outside its asymptotic regime has no estimate to meet the tolerance with
+        return math.inf if getattr(pt, "regime_issue", None) else error_excess(pt, scene.tolerance)
+
+    if not hasattr(ladder, "period_ratio"):
+        return _graded_to_tolerance(scene, v, ladder, solver, failure, cache)
+    point = solve_point(solver, v, failure, regime_check=False)
     if not point.success:
         return point, ladder, solver
-    excess = error_excess(point, scene.tolerance)
+    excess = excess_of(point)
     spent = point.wall_time
     why = ""
     while excess > 1.0:
@@ -247,12 +265,17 @@ def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
             why = f"a finer grid has no static solution ({fine_failure.message})"
             break
         fine_solver.restart()
-        fine = solve_point(fine_solver, v)
+        fine = solve_point(fine_solver, v, regime_check=False)
         spent += fine.wall_time
         if not fine.success:
             why = f"the solve on a finer grid failed ({fine.message})"
             break
-        fine_excess = error_excess(fine, scene.tolerance)
+        fine_excess = excess_of(fine)
+        if getattr(fine, "regime_issue", None):   # refining further cannot be judged by a rate
+            point, ladder, solver, excess = fine, nxt, fine_solver, fine_excess
+            if not deepen:
+                break
+            continue
         shrink = excess / fine_excess if fine_excess > 0.0 else math.inf
         point, ladder, solver, excess = fine, nxt, fine_solver, fine_excess
         if excess <= 1.0 or deepen:   # the rate per halving is measured from the deepened ladder on
@@ -269,13 +292,52 @@ def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
             break
     point.wall_time = spent
     point.diagnostics.update(_resolution(ladder))
-    if excess > 1.0:
+    if getattr(point, "regime_issue", None):
+        point.failed(Status.NOT_CONVERGED, f"{point.regime_issue}, at spacing {ladder.spacing:.3g} gamma/G after "
+                     f"refining (v = {v:g} v*)")
+    elif excess > 1.0:
         worst = max((point.front, point.rear), key=lambda ln: ln.delta_theta_error)
         point.failed(Status.NOT_CONVERGED,
                      f"error estimate {worst.delta_theta_error:.2g} rad on delta_theta, {excess:.3g} times "
                      f"solver.tolerance = {scene.tolerance:g} (relative), at spacing {ladder.spacing:.3g} "
                      f"gamma/G: {why}; raise solver.tolerance to accept it (v = {v:g} v*)")
     return point, ladder, solver
+
+
+GRADED_MAX_PER_DECADE = 16   # panels per decade on the finest graded mesh a point may refine to
+
+
+def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache):
+    """Solve v on a graded mesh, doubling the panels per decade until the error estimates meet
+    ``scene.tolerance`` (at most GRADED_MAX_PER_DECADE on the finest level)."""
+    from .nonlinear import error_excess
+    from .nonlinear.graded import graded_point
+
+    point = graded_point(solver, v, failure)
+    spent = point.wall_time
+    while point.success and error_excess(point, scene.tolerance) > 1.0:
+        nxt = mesh.finer()
+        if nxt.per_decade * 2 ** (nxt.levels - 1) > GRADED_MAX_PER_DECADE:
+            break
+        fine_solver, fine_failure = cache.get(scene, nxt)
+        if fine_failure is not None:
+            break
+        fine_solver.restart()
+        fine = graded_point(fine_solver, v)
+        spent += fine.wall_time
+        if not fine.success:
+            break
+        point, mesh, solver = fine, nxt, fine_solver
+    point.wall_time = spent
+    if point.success and error_excess(point, scene.tolerance) > 1.0:
+        worst = max((point.front, point.rear), key=lambda ln: ln.delta_theta_error)
+        excess = error_excess(point, scene.tolerance)
+        point.failed(Status.NOT_CONVERGED,
+                     f"error estimate {worst.delta_theta_error:.2g} rad on delta_theta, {excess:.3g} times "
+                     f"solver.tolerance = {scene.tolerance:g} (relative), on the graded mesh with "
+                     f"{mesh.per_decade * 2 ** (mesh.levels - 1)} panels per decade (the finest allowed: "
+                     f"{GRADED_MAX_PER_DECADE}); raise solver.tolerance to accept it (v = {v:g} v*)")
+    return point, mesh, solver
 
 
 def _resolution(ladder) -> dict:
@@ -323,7 +385,7 @@ def assemble(scene: Scene, tasks: list[Task], records: dict[str, list[TaskRecord
                 static[task.ladder] = rec.static_theta
     points = [found[float(v)] for v in scene.velocities]
     if scene.method == "nonlinear":
-        ladders = sorted({t.ladder for t in tasks}, key=lambda lad: -lad.spacing)
+        ladders = sorted({t.ladder for t in tasks}, key=lambda lad: -getattr(lad, "spacing", 0.0))
         ref = _ladder_of(scene, 0.0)
         ref = ref if ref in ladders else (ladders[0] if ladders else None)
         if ref in static:   # the reference law: the linear theory's small-speed asymptote at Υ(0), θ(0)

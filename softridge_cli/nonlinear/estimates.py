@@ -147,3 +147,23 @@ def extrapolate_in_r(radii, values, n: float) -> LineEstimate:
     return LineEstimate(best, abs(best - lower))
 
 
+
+
+REGIME_FLOOR = 1e-7   # rad: differences below this say nothing about the regime (rounding, any tolerance met)
+
+
+def regime_issue(values, floor: float = REGIME_FLOOR) -> str | None:
+    """None when Q(Δ), Q(Δ/2), … shrink towards a limit as an expansion in powers of Δ does (the
+    last two differences of one sign, the last the smaller); else why the sequence is not in its
+    asymptotic regime, where neither its fit nor its last difference bounds the error."""
+    q = np.asarray(values, dtype=float)
+    if q.size < 3:
+        return None
+    d1, d2 = np.diff(q)[-2:]
+    if max(abs(d1), abs(d2)) <= floor:
+        return None
+    if np.sign(d1) != np.sign(d2):
+        return f"its differences change sign ({d1:.2g}, {d2:.2g})"
+    if abs(d2) >= abs(d1):
+        return f"its differences grow ({d1:.2g}, {d2:.2g})"
+    return None

@@ -25,6 +25,7 @@ discretisation holds at slopes of order one. Newton's method with the exact dens
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -32,6 +33,7 @@ from scipy.linalg import lu_factor, lu_solve
 from scipy.special import comb, gamma
 
 from ..results import Status
+from ..surfaces import neumann_triangle_closes
 
 
 @dataclass(frozen=True)
@@ -43,10 +45,16 @@ class GradedMesh:
     x_min: float = 1e-14       # end of the first panel at the line
     decades_far: float = 10.0  # the mesh reaches x_max = 10^decades_far · max(1, Υ, |v|)
     levels: int = 2            # per_decade, 2·per_decade, …: the finest is the result, the change the error
+    v_max: float = 0.0         # the largest speed solved on it (the wake's extent, |v| γ/G)
 
-    def x_max(self, upsilon: float, v: float) -> float:
+    def x_max(self, upsilon: float, v: float = 0.0) -> float:
         """Outer end of the mesh: far beyond the ridge (Υ) and the viscoelastic wake (|v|)."""
-        return 10.0**self.decades_far * max(1.0, upsilon, abs(v))
+        return 10.0**self.decades_far * max(1.0, upsilon, abs(v), self.v_max)
+
+    def unknowns(self, upsilon: float) -> int:
+        """Unknowns of the finest level (both sides of the line)."""
+        pd = self.per_decade * 2 ** (self.levels - 1)
+        return 2 * self.nodes * (1 + math.ceil(pd * math.log10(self.x_max(upsilon) / self.x_min))) + 2
 
     def finer(self) -> "GradedMesh":
         """The mesh with twice the panels per decade."""
@@ -97,12 +105,12 @@ class GradedLine:
     MAX_NEWTON = 40
 
     def __init__(self, n: float, upsilon_liquid: float, upsilon_vapour: float, mesh: GradedMesh,
-                 per_decade: int | None = None, v_scale: float = 1.0):
+                 per_decade: int | None = None):
         if not 0.0 < n < 1.0:
             raise ValueError(f"n = {n} must lie in (0, 1)")
         self.n, self.ul, self.uv, self.mesh = n, float(upsilon_liquid), float(upsilon_vapour), mesh
         pd = per_decade or mesh.per_decade
-        x_max = mesh.x_max(max(self.ul, self.uv), v_scale)
+        x_max = mesh.x_max(max(self.ul, self.uv))
         k = int(math.ceil(pd * math.log10(x_max / mesh.x_min)))
         right = np.concatenate([[0.0], np.geomspace(mesh.x_min, x_max, k + 1)])
         self.edges = np.concatenate([-right[::-1], right[1:]])
@@ -216,10 +224,9 @@ class GradedLine:
         jac[M + 1, M], jac[M + 1, M + 1] = math.cos(theta), 0.0
         return jac
 
-    def _scale(self, z) -> np.ndarray:
-        """Per-row divisors that turn the residual into an angle: a node's balance error times its
-        weight over its tension is the change of φ it could cause."""
-        return np.concatenate([self.upsilon / self.weights, [max(self.ul, self.uv, 1.0)] * 2])
+    def _change(self, step) -> float:
+        """The largest change of φ (at the nodes) and θ that a step makes, in rad."""
+        return float(max(np.max(np.abs(self.C @ step[: self.size])), abs(step[self.size])))
 
     def initial_state(self) -> np.ndarray:
         """Flat surface, θ = 90°."""
@@ -234,32 +241,33 @@ class GradedLine:
         self.set_velocity(v)
         z = self.initial_state() if guess is None else np.array(guess, dtype=float)
         F = self.residual(z)
-        norm = float(np.max(np.abs(F) / self._scale(z)))
         it, change = 0, math.inf
         while it < self.MAX_NEWTON:
             it += 1
             try:
-                step = lu_solve(lu_factor(self.jacobian(z)), -F)
+                lu = lu_factor(self.jacobian(z))
             except (ValueError, np.linalg.LinAlgError) as exc:
                 return GradedSolve(v, False, Status.NOT_CONVERGED, f"singular Jacobian ({exc})", nit=it)
+            step = lu_solve(lu, -F)
             # the change of φ and θ a full step makes: Newton's error once it converges quadratically
-            change = float(max(np.max(np.abs(self.C @ step[: self.size])), abs(step[self.size])))
+            change = self._change(step)
             if change < atol:
                 z = z + step
                 break
+            # natural monotonicity (Deuflhard): the next step, with this Jacobian, must be shorter
             lam = 1.0
             while True:
                 trial = z + lam * step
                 Ft = self.residual(trial)
-                nt = float(np.max(np.abs(Ft) / self._scale(trial)))
-                if np.isfinite(nt) and nt < (1.0 - 0.25 * lam) * norm:
+                nxt = self._change(lu_solve(lu, -Ft))
+                if np.isfinite(nxt) and nxt <= (1.0 - 0.25 * lam) * change:
                     break
                 lam *= 0.5
                 if lam < 1e-6:
                     return GradedSolve(v, False, Status.NOT_CONVERGED,
-                                       f"line search failed at residual {norm:.3g} after {it} Newton iterations",
-                                       nit=it, residual=change)
-            z, F, norm = trial, Ft, nt
+                                       f"no Newton step shortens the next one (steps of {change:.3g} rad) after "
+                                       f"{it} iterations", nit=it, residual=change)
+            z, F = trial, Ft
         else:
             return GradedSolve(v, False, Status.NOT_CONVERGED,
                                f"Newton stopped after {it} iterations with steps of {change:.3g} rad", nit=it,
@@ -310,10 +318,10 @@ class GradedSolver:
     per doubling, docs/method.md) plus what the mesh ends could miss, the tip panels' share of ∫φ′
     and the slope left at x_max. Rear lines are solved as mirrored front lines at −v."""
 
-    def __init__(self, n: float, upsilon_sv: float, upsilon_sl: float, mesh: GradedMesh, v_max: float = 0.0):
+    def __init__(self, n: float, upsilon_sv: float, upsilon_sl: float, mesh: GradedMesh):
         self.n, self.mesh = n, mesh
         self.u_sv, self.u_sl = float(upsilon_sv), float(upsilon_sl)
-        self.lines = [GradedLine(n, upsilon_sl, upsilon_sv, mesh, mesh.per_decade * 2**k, v_max)
+        self.lines = [GradedLine(n, upsilon_sl, upsilon_sv, mesh, mesh.per_decade * 2**k)
                       for k in range(mesh.levels)]
         self.static: list[GradedSolve] = []
         self._states: dict = {}
@@ -327,6 +335,15 @@ class GradedSolver:
     def prepare(self) -> GradedSolve | None:
         """Static solves of every level; returns the first failure, if any."""
         self.static = []
+        if not neumann_triangle_closes(self.u_sv, self.u_sl, 1.0):
+            return GradedSolve(0.0, False, Status.NO_SOLUTION,
+                               f"no Neumann triangle: the solid tensions Upsilon_SV = {self.u_sv:.4g}, Upsilon_SL = "
+                               f"{self.u_sl:.4g} gamma and gamma cannot balance at the line (MODEL.md section 9)")
+        c = self.u_sv - self.u_sl
+        if abs(c) >= 1.0:
+            kind = "0" if c > 0 else "180 deg"
+            return GradedSolve(0.0, False, Status.NO_SOLUTION,
+                               f"no travelling wave: Young's angle is {kind} (Upsilon_SV - Upsilon_SL = {c:.6g} gamma)")
         for line in self.lines:
             got = line.solve(0.0)
             if not got.success:
@@ -448,3 +465,70 @@ def _height(x, phi) -> np.ndarray:
         hs[order] = cum
         h[side] = hs
     return h
+
+
+CONTINUATION_STEPS = 4   # intermediate speeds of a retry by continuation
+
+
+def _solve_with_retries(solver: GradedSolver, v: float):
+    """A solve at v from the last converged states (then from the static ones), else by continuation
+    in v from the last converged speed; returns (outcome, retries)."""
+    got = solver.solve(v)
+    if isinstance(got, tuple) or got.status == Status.NO_SOLUTION:
+        return got, 0
+    start = solver.at if solver.at != 0.0 and (solver.at > 0) == (v > 0) else v / 2.0**CONTINUATION_STEPS
+    snap = solver.snapshot()
+    for j in range(1, CONTINUATION_STEPS + 1):
+        step = start * (v / start) ** (j / (CONTINUATION_STEPS + 1))
+        if not isinstance(solver.solve(step), tuple):
+            break
+    else:
+        again = solver.solve(v)
+        if isinstance(again, tuple):
+            return again, 2
+    solver.resume(snap)
+    got.message = f"{got.message}; also failed by continuation in v from {start:g} v* in {CONTINUATION_STEPS} steps"
+    return got, 2
+
+
+def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = None):
+    """The PointResult of one speed on a graded mesh, from the solver's current states."""
+    from ..results import LineResult, PointResult
+
+    t0 = time.perf_counter()
+    point = PointResult(velocity=float(v))
+    if failure is not None:
+        point.failed(failure.status, failure.message)
+        return point
+    got, retries = _solve_with_retries(solver, float(v))
+    if not isinstance(got, tuple):
+        point.failed(got.status, f"{got.message} (v = {v:g} v*)")
+        point.wall_time = time.perf_counter() - t0
+        return point
+    front, rear, solves = got
+    finest = [solves[name][-1] for name in ("front", "rear")]
+    point.nfev = sum(s.nit for name in ("front", "rear") for s in solves[name])
+    point.diagnostics = {
+        "newton_iterations": float(point.nfev),
+        "residual": max(s.residual for s in finest),
+        "mean_traction": max(abs(s.far_stress) for s in finest),
+        "far_phi": max(s.far_phi for s in finest),
+        "retries": float(retries),
+        "discretisation": 1.0,
+        "per_decade": float(solver.mesh.per_decade * 2 ** (solver.mesh.levels - 1)),
+        "grid_points": float(solver.unknowns),
+    }
+    tensions = {"front": (solver.u_sl, solver.u_sv), "rear": (solver.u_sv, solver.u_sl)}
+    for name, est in (("front", front), ("rear", rear)):
+        line = LineResult(
+            theta=est["theta"][0], delta_theta=est["delta_theta"][0],
+            delta_theta_error=est["delta_theta"][1] + 1e-13,
+            theta_s=est["theta_s"][0], delta_theta_s=est["delta_theta_s"][0],
+            theta_s_error=est["theta_s"][1] + 1e-13,
+            rotation=est["rotation"][0], delta_rotation=est["delta_rotation"][0],
+            phi_minus=est["phi_minus"][0], phi_plus=est["phi_plus"][0],
+            upsilon_minus=tensions[name][0], upsilon_plus=tensions[name][1],
+        )
+        setattr(point, name, line)
+    point.wall_time = time.perf_counter() - t0
+    return point

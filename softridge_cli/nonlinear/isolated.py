@@ -11,7 +11,7 @@ import numpy as np
 
 from ..results import Status
 from ..surfaces import SurfaceEnergy, neumann_triangle_closes
-from .estimates import (LineEstimate, correction_at_large_r, extrapolate_in_r, far_field_exponents,
+from .estimates import (REGIME_FLOOR, LineEstimate, correction_at_large_r, regime_issue, extrapolate_in_r, far_field_exponents,
                         resolution_correction, resolution_orders, resolution_separable, resolution_third)
 from .periodic import (NonlinearProblem, NonlinearResult, NonlinearSolver, ShuttleworthSolver, _sides,
                        line_balance, static_by_continuation)
@@ -563,12 +563,18 @@ def _root_gap(line: str, sv: SurfaceEnergy, sl: SurfaceEnergy, result) -> float:
     return float(others.min()) if others.size else math.inf
 
 
-def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult | None = None):
-    """The PointResult of one speed, started from the solver's current states (the last speed's)."""
+def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult | None = None,
+                regime_check: bool = True):
+    """The PointResult of one speed, started from the solver's current states (the last speed's).
+    A point outside its asymptotic regime (:func:`regime_problem`) is not_converged; with
+    ``regime_check=False`` it keeps its numbers and the reason in ``point.regime_issue``, for a caller
+    that refines first."""
     from ..results import LineResult, PointResult
 
     t0 = time.perf_counter()
     point = PointResult(velocity=float(v))
+    point.regime_issue = None
+    levels = front = rear = None
     if failure is not None:
         point.failed(failure.status, failure.message)
     else:
@@ -629,5 +635,36 @@ def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult |
                                      f"the {name} liquid angle {angle} is outside (0, 180) by less than three "
                                      "error estimates: not resolved")
                     break
+    if point.success:
+        point.regime_issue = regime_problem(solver, levels, front, rear)
+        if point.regime_issue and regime_check:
+            point.failed(Status.NOT_CONVERGED, f"{point.regime_issue} (v = {v:g} v*)")
     point.wall_time = time.perf_counter() - t0
     return point
+
+
+def regime_problem(solver: IsolatedLineSolver, levels, front, rear) -> str | None:
+    """Why the point's estimates cannot be trusted, or None: the tail-corrected Δθ or θ_S over the
+    spacings at R₀ not in their asymptotic regime (:func:`regime_issue`; the static and dynamic parts
+    apart, as they are extrapolated), or the tail correction not vanishing as Δ → 0 (its extrapolated
+    limit larger than the error estimate of Δθ: the tail model then adds rotation the grid is not
+    missing). At order-one slopes both happen: the tail model of the tip is the linear theory's."""
+    if not solver.refined_levels:
+        return None
+    ks = [0] + list(solver.refined_levels)
+    static = solver._static_posts["weighted"]
+    for name, est in (("front", front), ("rear", rear)):
+        for key, part in (("delta_theta", None), ("delta_theta_s", None), ("theta_s", "static")):
+            src = static if part else levels
+            seq = [getattr(src[k], name)[key] for k in ks]
+            why = regime_issue(seq)
+            if why:
+                what = f"the {name} line's {key}" + (" at v = 0" if part else "")
+                return (f"not in the asymptotic regime: {what} over the spacings Δ, Δ/2, … at R0 is not converging "
+                        f"as the tail-corrected expansion in Δ must: {why}")
+        tail, err = est["tail"].value, est["delta_theta"].error
+        if abs(tail) > max(err, REGIME_FLOOR):
+            return (f"not in the asymptotic regime: the {name} line's tail correction extrapolated to Δ → 0 is "
+                    f"{tail:.3g} rad, more than the error estimate {err:.2g} of delta_theta (it must vanish): the tail "
+                    "model of the tip does not hold (large slopes; discretisation = \"graded\" resolves the tip)")
+    return None
