@@ -410,7 +410,8 @@ class GradedSolver:
             est = {}
             for key, value in fine.items():
                 mesh_err = abs(value - coarse[key]) if coarse is not None else math.inf
-                est[key] = (value, mesh_err + ends)
+                exact = v == 0.0 and key.startswith("delta_")   # zero by definition at rest
+                est[key] = (value, 0.0 if exact else mesh_err + ends)
             out.append(est)
         self.at = v
         self.last = (v, solves)

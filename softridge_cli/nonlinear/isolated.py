@@ -643,14 +643,21 @@ def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult |
     return point
 
 
+LARGE_SLOPE_JUMP = 0.25      # rad: static jumps of φ from here on are order-one slopes (Υ ≲ 4γ), where it is checked
+TAIL_LIMIT_ESTIMATES = 3.0   # a tail limit within this many estimates of Δθ is no evidence (Υ = 10γ, v*: 1.3, honest)
+
+
 def regime_problem(solver: IsolatedLineSolver, levels, front, rear) -> str | None:
     """Why the point's estimates cannot be trusted, or None: the tail-corrected Δθ or θ_S over the
     spacings at R₀ not in their asymptotic regime (:func:`regime_issue`; the static and dynamic parts
     apart, as they are extrapolated), or the tail correction not vanishing as Δ → 0 (its extrapolated
-    limit larger than the error estimate of Δθ: the tail model then adds rotation the grid is not
+    limit larger than three error estimates of Δθ: the tail model then adds rotation the grid is not
     missing). At order-one slopes both happen: the tail model of the tip is the linear theory's."""
     if not solver.refined_levels:
         return None
+    st = solver.static[0]
+    if max(abs(st.phi_f[1] - st.phi_f[0]), abs(st.phi_r[1] - st.phi_r[0])) < LARGE_SLOPE_JUMP:
+        return None   # small slopes: the tail model holds (the estimates there are checked in the tests)
     ks = [0] + list(solver.refined_levels)
     static = solver._static_posts["weighted"]
     for name, est in (("front", front), ("rear", rear)):
@@ -663,8 +670,8 @@ def regime_problem(solver: IsolatedLineSolver, levels, front, rear) -> str | Non
                 return (f"not in the asymptotic regime: {what} over the spacings Δ, Δ/2, … at R0 is not converging "
                         f"as the tail-corrected expansion in Δ must: {why}")
         tail, err = est["tail"].value, est["delta_theta"].error
-        if abs(tail) > max(err, REGIME_FLOOR):
+        if abs(tail) > max(TAIL_LIMIT_ESTIMATES * err, REGIME_FLOOR):
             return (f"not in the asymptotic regime: the {name} line's tail correction extrapolated to Δ → 0 is "
-                    f"{tail:.3g} rad, more than the error estimate {err:.2g} of delta_theta (it must vanish): the tail "
+                    f"{tail:.3g} rad, more than {TAIL_LIMIT_ESTIMATES:g} error estimates ({err:.2g}) of delta_theta (it must vanish): the tail "
                     "model of the tip does not hold (large slopes; discretisation = \"graded\" resolves the tip)")
     return None

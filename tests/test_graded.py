@@ -1,0 +1,128 @@
+"""The graded real-space mesh (nonlinear/graded.py): against the linear theory's quadrature, the
+periodic FFT path where both are accurate, its own convergence order, the exact Neumann balance, the
+mirror symmetry of the two lines, and the sweep's choice of discretisation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from softridge_cli.linear import LinearProblem, LinearTheory
+from softridge_cli.nonlinear import IsolatedLineSolver, auto_ladder, solve_point
+from softridge_cli.nonlinear.graded import GradedLine, GradedMesh, GradedSolver, graded_point
+from softridge_cli.surfaces import SurfaceEnergy
+
+
+def solved(U_sv, U_sl=None, n=0.5, v_max=100.0, **mesh):
+    s = GradedSolver(n, U_sv, U_sv if U_sl is None else U_sl, GradedMesh(v_max=v_max, **mesh))
+    assert s.prepare() is None
+    return s
+
+
+@pytest.mark.parametrize("v", [0.01, 1.0, 100.0])
+def test_linear_limit_deviation_falls_like_a_power_of_one_over_upsilon(v):
+    # the nonlinear line tends to the linear theory (an independent quadrature) as Υ grows, the gap a power of 1/Υ
+    gaps = []
+    for U in (10.0, 100.0, 1000.0):
+        p = graded_point(solved(U), v)
+        ref = LinearTheory(LinearProblem(0.5, U, 0.5 * math.pi, rtol=1e-12)).delta_theta(v).value
+        gaps.append(abs(p.front.delta_theta - ref) / ref)
+        if U == 1000.0:
+            assert abs(p.front.delta_theta - ref) < 3.0 * p.front.delta_theta_error + 1e-3 / U * ref
+    # the first correction is quadratic in the slope ~ 1/Υ (cos²φ = 1 − φ² + …): the gap falls like Υ^−2
+    # (at U = 1000 the gap nears the numerical error, which the assertion above bounds)
+    assert 1.7 < math.log10(gaps[0] / gaps[1]) < 2.3
+    assert gaps[2] < gaps[1]
+
+
+def test_agrees_with_the_periodic_path_where_both_are_accurate():
+    # Υ = 10γ, v*: small slopes, where the FFT ladder's tail model holds
+    g = graded_point(solved(10.0, v_max=1.0), 1.0)
+    s = IsolatedLineSolver(0.5, SurfaceEnergy(10.0), SurfaceEnergy(10.0), auto_ladder(0.5, 10.0, 10.0, 1.0), "numpy")
+    assert s.prepare() is None
+    s.restart()
+    f = solve_point(s, 1.0)
+    assert f.success
+    gap = abs(g.front.delta_theta - f.front.delta_theta)
+    assert gap < f.front.delta_theta_error + g.front.delta_theta_error
+    assert gap / g.front.delta_theta < 1e-3
+
+
+def test_converges_at_high_order_and_the_estimate_bounds_the_error():
+    # Υ = γ (slopes of order one), 10 v*: per_decade 2, 4, 8; the finest is the reference
+    vals = []
+    for pd in (2, 4, 8):
+        line = GradedLine(0.5, 1.0, 1.0, GradedMesh(per_decade=pd, v_max=10.0))
+        st = line.solve(0.0)
+        dy = line.solve(10.0, st.state)
+        assert dy.success
+        vals.append(dy.theta - st.theta)
+    d = np.abs(np.diff(vals))
+    assert d[1] / d[0] < 2.0**-4   # at least fourth order per doubling (measured: 2^-5.2)
+    p = graded_point(solved(1.0, v_max=10.0), 10.0)           # levels 2, 4
+    assert abs(p.front.delta_theta - vals[-1]) <= p.front.delta_theta_error
+
+
+def test_neumann_balance_and_mirror_symmetry():
+    s = solved(1.3, 0.9, v_max=10.0)   # Young's angle 66°, asymmetric ridge
+    p = graded_point(s, 3.0)
+    assert p.success
+    for name, line, sgn in (("front", p.front, -1.0), ("rear", p.rear, 1.0)):
+        a, b = (1.3, 0.9) if name == "front" else (0.9, 1.3)   # (right, left) tensions
+        bal = (a * math.cos(line.phi_plus) - b * math.cos(line.phi_minus) + sgn * math.cos(line.theta),
+               a * math.sin(line.phi_plus) - b * math.sin(line.phi_minus) + math.sin(line.theta))
+        assert max(map(abs, bal)) < 1e-10
+    assert p.front.delta_theta > 0 > p.rear.delta_theta          # causality: advancing gains angle
+    q = graded_point(s, -3.0)                                      # v → −v swaps the lines
+    assert q.rear.theta == pytest.approx(p.front.theta, abs=1e-12)
+    assert q.front.theta == pytest.approx(p.rear.theta, abs=1e-12)
+
+
+def test_mesh_ends_are_far_enough():
+    # moving x_min and x_max by decades changes Δθ by far less than the estimate
+    base = graded_point(solved(1.0, v_max=100.0), 100.0)
+    moved = graded_point(solved(1.0, v_max=100.0, x_min=1e-18, decades_far=12.0), 100.0)
+    assert abs(base.front.delta_theta - moved.front.delta_theta) < 0.1 * base.front.delta_theta_error
+
+
+def test_rigid_triangle_rotates_with_the_ridge():
+    # constant tensions: Δθ = Δφ_rot exactly, θ_S fixed at its static value
+    p = graded_point(solved(1.0, v_max=10.0), 10.0)
+    assert p.front.delta_theta == pytest.approx(p.front.delta_rotation, abs=1e-12)
+    assert p.front.theta_s == pytest.approx(2.0 * math.pi / 3.0, abs=1e-12)
+
+
+def test_no_triangle_is_no_solution():
+    s = GradedSolver(0.5, 0.4, 0.4, GradedMesh())
+    got = s.prepare()
+    assert got is not None and "Neumann" in got.message
+
+
+def test_periodic_path_at_order_one_slopes_is_not_converged():
+    # Υ = γ, 10 v*: the tail-corrected sequence over Δ, Δ/2, Δ/4 has growing differences (the tail
+    # model adds about twice the rotation the grid misses); such a point must not be converged
+    s = IsolatedLineSolver(0.5, SurfaceEnergy(1.0), SurfaceEnergy(1.0), auto_ladder(0.5, 1.0, 1.0, 10.0), "numpy")
+    assert s.prepare() is None
+    s.restart()
+    p = solve_point(s, 10.0)
+    assert not p.success and "asymptotic regime" in p.message
+    g = graded_point(solved(1.0, v_max=10.0), 10.0)
+    assert g.success and g.front.delta_theta_error < 1e-4   # the graded mesh resolves it
+
+
+def test_sweep_picks_the_graded_mesh_for_large_slopes(tmp_path):
+    from softridge_cli.scene import load_scenes
+    from softridge_cli.sweep import run_scene
+    from tests.scenes import scene_toml
+
+    f = tmp_path / "s.toml"
+    f.write_text(scene_toml("big", sv="[1.0, 0.0, 0.0]", velocity=("values = [0.0, 10.0]",),
+                            extra='[solver]\nmethod = "nonlinear"\ntolerance = 1e-4\n'))
+    scene = load_scenes(f)[0]
+    assert scene.nonlinear_discretisation == "graded"
+    run = run_scene(scene)
+    p = run.points[1]
+    assert p.success and p.diagnostics["discretisation"] == 1.0
+    assert p.front.delta_theta_error <= 1e-4 * p.front.delta_theta
