@@ -308,7 +308,7 @@ def test_profiles_of_the_largest_drop(tmp_path):
     from scenes import scene_toml
 
     text = scene_toml("nl", sv="[2.0, 0.0, 0.0]", velocity=("values = [0.0, 1.0]", "profiles = [0.0, 1.0]"),
-                      extra='[solver]\nmethod = "nonlinear"\n')
+                      extra='[solver]\nmethod = "nonlinear"\ndiscretisation = "periodic"\n')
     (scene,) = scenes_from_text(text, "nl.toml")
     run = run_scene(scene)
     assert all(p.success for p in run.points)
@@ -349,7 +349,7 @@ def test_a_tolerance_picks_the_cheapest_grid_that_meets_it_or_says_what_it_would
 
     def point(tolerance):
         text = scene_toml("tol", sv="[2.0, 0.0, 0.0]", velocity=("values = [1.0]",),
-                          extra=f'[solver]\nmethod = "nonlinear"\ntolerance = {tolerance}\n')
+                          extra=f'[solver]\nmethod = "nonlinear"\ndiscretisation = "periodic"\ntolerance = {tolerance}\n')
         (scene,) = scenes_from_text(text, "tol.toml")
         return run_scene(scene).points[0]
 
