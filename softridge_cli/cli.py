@@ -378,9 +378,17 @@ def _describe(s: Scene) -> str:
                             "none (|gamma_SV0 - gamma_SL0| > gamma)"),
         f"  Shuttleworth {'yes' if s.has_shuttleworth else 'no'}",
         f"  solver      {s.method}" + (f", rtol = {s.rtol:.1e}" if s.method == "linear" else
-                                       f", fft = {s.fft}, tolerance = {s.tolerance:.1e}"),
+                                       f", {s.nonlinear_discretisation}, fft = {s.fft}, tolerance = {s.tolerance:.1e}"),
     ]
-    if s.method == "nonlinear":
+    if s.method == "nonlinear" and s.nonlinear_discretisation == "graded":
+        from .nonlinear.graded import GradedMesh
+
+        mesh = GradedMesh(v_max=float(abs(s.velocities).max()) if s.velocities.size else 0.0)
+        upsilon = max(s.upsilon_sv0, s.upsilon_sl0)
+        lines.append(f"  mesh        graded, isolated lines: {mesh.x_min:.0e} ... {mesh.x_max(upsilon):.0e} gamma/G from "
+                     f"the line, {mesh.per_decade} and {mesh.finest_per_decade} panels per decade, "
+                     f"{mesh.unknowns(upsilon)} unknowns")
+    elif s.method == "nonlinear":
         from .nonlinear import auto_ladder
 
         v_max = float(abs(s.velocities).max()) if s.velocities.size else 0.0

@@ -91,6 +91,17 @@ def young_angle(sv: SurfaceEnergy, sl: SurfaceEnergy) -> float | None:
     return math.acos(c)
 
 
+def no_young_angle(c: float) -> str | None:
+    """Why a line with cos θ_Y = c = γ_SV⁰ − γ_SL⁰ (units of γ) has no travelling wave when |c| ≥ 1, or
+    None: its static angle is 0 or π, and one of the two moving lines would need θ outside (0, π)."""
+    if abs(c) < 1.0:
+        return None
+    kind = "0" if c > 0 else "180 deg"
+    return (f"no travelling wave: Young's angle is {kind} (gamma_SV0 - gamma_SL0 = {c:.6g} gamma): "
+            "the static line has theta -> " + ("0" if c > 0 else "pi") + ", and a "
+            + ("receding" if c > 0 else "advancing") + " line would need theta outside (0, pi)")
+
+
 def neumann_triangle_closes(a: float, b: float, c: float = 1.0) -> bool:
     """Whether three tensions (all > 0) can balance as a closed vector triangle."""
     if min(a, b, c) <= 0.0:

@@ -99,7 +99,7 @@ class Task:
         """A rough relative cost, to start the longest tasks first."""
         if self.ladder is None:
             return 1e-3 * len(self.speeds)
-        if not hasattr(self.ladder, "period_ratio"):   # a graded mesh: dense solves, ~ unknowns³
+        if _graded(self.ladder):   # dense solves, ~ unknowns³
             return (len(self.speeds) + 1) * 4.0 * self.ladder.unknowns(1.0) ** 3 / 1e4
         return (len(self.speeds) + 1) * self.ladder.period_ratio * self.ladder.half_width / self.ladder.spacing
 
@@ -121,6 +121,18 @@ class TaskRecord:
     points: list[PointResult] = field(default_factory=list)
     profiles: list[Profile] = field(default_factory=list)
     static_theta: tuple[float, float] | None = None   # (front, rear) at v = 0 on the task's ladder
+
+
+def _graded(domain) -> bool:
+    """Whether a task's numerical domain is a graded mesh (else a periodic grid's ladder)."""
+    from .nonlinear.graded import GradedMesh
+
+    return isinstance(domain, GradedMesh)
+
+
+def _coarse_first(domain) -> float:
+    """Sort key of domains: ladders by decreasing spacing (a scene's graded mesh is its only one)."""
+    return 0.0 if _graded(domain) else -domain.spacing
 
 
 def _ladder_of(scene: Scene, v: float):
@@ -151,7 +163,7 @@ def plan_scene(scene: Scene, index: int = 0) -> list[Task]:
     groups: dict = {}
     for v in scene.velocities:
         groups.setdefault(_ladder_of(scene, float(v)), []).append(float(v))
-    for ladder in sorted(groups, key=lambda lad: -getattr(lad, "spacing", 0.0)):
+    for ladder in sorted(groups, key=_coarse_first):
         for branch in continuation_branches(groups[ladder]):
             for i in range(0, len(branch), scene.chain):
                 tasks.append(Task(scene, index, "points", tuple(branch[i:i + scene.chain]), ladder))
@@ -182,13 +194,13 @@ class SolverCache:
     def get(self, scene: Scene, ladder):
         """The solver of (scene, ladder) and the outcome of its static solves."""
         from .nonlinear import IsolatedLineSolver
-        from .nonlinear.graded import GradedMesh, GradedSolver
+        from .nonlinear.graded import GradedSolver
 
         key = (scene.fingerprint(), ladder)
         if key not in self._kept:
             while len(self._kept) >= self.size:
                 self._kept.pop(next(iter(self._kept)))
-            if isinstance(ladder, GradedMesh):
+            if _graded(ladder):
                 solver = GradedSolver(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, ladder)
             else:
                 solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft)
@@ -229,8 +241,11 @@ def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
     solver.restart()
     got = solver.solve(v)
     if isinstance(got, tuple):
-        graded = not hasattr(task.ladder, "period_ratio")
-        yield ("profile", solver.profile(scene.profile_window, scene.profile_points) if graded else solver.profile())
+        if _graded(task.ladder):   # on the linear theory's window and points
+            width = scene.profile_window or 6.0 * max(0.5 * max(scene.upsilon_sv0, scene.upsilon_sl0), 0.5)
+            yield ("profile", solver.profile(profile_grid(width, scene.profile_points)))
+        else:
+            yield ("profile", solver.profile())
 
 
 def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
@@ -239,17 +254,19 @@ def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
     time; stop when a halving shrinks them by less than half the order 1 − n expects (the tail
     model, not the grid, then limits), or when, at the rate measured, meeting it would exceed
     MAX_REFINED_POINTS. Returns the point and the ladder and solver the chain goes on with."""
-    from .nonlinear import MAX_REFINED_POINTS, deeper, error_excess, finer, solve_point
+    from .nonlinear import MAX_REFINED_POINTS, deeper, error_excess, finer, regime_problem, solve_point
 
-    def excess_of(pt):   # a point outside its asymptotic regime has no estimate to meet the tolerance with
-        return math.inf if getattr(pt, "regime_issue", None) else error_excess(pt, scene.tolerance)
-
-    if not hasattr(ladder, "period_ratio"):
+    if _graded(ladder):
         return _graded_to_tolerance(scene, v, ladder, solver, failure, cache)
+
+    def excess_of(pt, s):   # a point outside its asymptotic regime has no estimate to meet the tolerance with
+        why = regime_problem(s, pt)
+        return (math.inf if why else error_excess(pt, scene.tolerance)), why
+
     point = solve_point(solver, v, failure, regime_check=False)
     if not point.success:
         return point, ladder, solver
-    excess = excess_of(point)
+    excess, issue = excess_of(point, solver)
     spent = point.wall_time
     why = ""
     while excess > 1.0:
@@ -270,8 +287,8 @@ def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
         if not fine.success:
             why = f"the solve on a finer grid failed ({fine.message})"
             break
-        fine_excess = excess_of(fine)
-        if getattr(fine, "regime_issue", None):   # refining further cannot be judged by a rate
+        fine_excess, issue = excess_of(fine, fine_solver)
+        if issue:   # refining further cannot be judged by a rate
             point, ladder, solver, excess = fine, nxt, fine_solver, fine_excess
             if not deepen:
                 break
@@ -292,8 +309,8 @@ def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
             break
     point.wall_time = spent
     point.diagnostics.update(_resolution(ladder))
-    if getattr(point, "regime_issue", None):
-        point.failed(Status.NOT_CONVERGED, f"{point.regime_issue}, at spacing {ladder.spacing:.3g} gamma/G after "
+    if issue:
+        point.failed(Status.NOT_CONVERGED, f"{issue}, at spacing {ladder.spacing:.3g} gamma/G after "
                      f"refining (v = {v:g} v*)")
     elif excess > 1.0:
         worst = max((point.front, point.rear), key=lambda ln: ln.delta_theta_error)
@@ -315,9 +332,10 @@ def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache):
 
     point = graded_point(solver, v, failure)
     spent = point.wall_time
-    while point.success and error_excess(point, scene.tolerance) > 1.0:
+    excess = error_excess(point, scene.tolerance) if point.success else 0.0
+    while excess > 1.0:
         nxt = mesh.finer()
-        if nxt.per_decade * 2 ** (nxt.levels - 1) > GRADED_MAX_PER_DECADE:
+        if nxt.finest_per_decade > GRADED_MAX_PER_DECADE:
             break
         fine_solver, fine_failure = cache.get(scene, nxt)
         if fine_failure is not None:
@@ -328,14 +346,14 @@ def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache):
         if not fine.success:
             break
         point, mesh, solver = fine, nxt, fine_solver
-    point.wall_time = spent
-    if point.success and error_excess(point, scene.tolerance) > 1.0:
-        worst = max((point.front, point.rear), key=lambda ln: ln.delta_theta_error)
         excess = error_excess(point, scene.tolerance)
+    point.wall_time = spent
+    if excess > 1.0:
+        worst = max((point.front, point.rear), key=lambda ln: ln.delta_theta_error)
         point.failed(Status.NOT_CONVERGED,
                      f"error estimate {worst.delta_theta_error:.2g} rad on delta_theta, {excess:.3g} times "
                      f"solver.tolerance = {scene.tolerance:g} (relative), on the graded mesh with "
-                     f"{mesh.per_decade * 2 ** (mesh.levels - 1)} panels per decade (the finest allowed: "
+                     f"{mesh.finest_per_decade} panels per decade (the finest allowed: "
                      f"{GRADED_MAX_PER_DECADE}); raise solver.tolerance to accept it (v = {v:g} v*)")
     return point, mesh, solver
 
@@ -385,7 +403,7 @@ def assemble(scene: Scene, tasks: list[Task], records: dict[str, list[TaskRecord
                 static[task.ladder] = rec.static_theta
     points = [found[float(v)] for v in scene.velocities]
     if scene.method == "nonlinear":
-        ladders = sorted({t.ladder for t in tasks}, key=lambda lad: -getattr(lad, "spacing", 0.0))
+        ladders = sorted({t.ladder for t in tasks}, key=_coarse_first)
         ref = _ladder_of(scene, 0.0)
         ref = ref if ref in ladders else (ladders[0] if ladders else None)
         if ref in static:   # the reference law: the linear theory's small-speed asymptote at Υ(0), θ(0)

@@ -3,15 +3,16 @@
 - ``periodic``: the line pair on a periodic FFT grid with explicit jumps (constant tensions and the
   Shuttleworth effect), Newton–Krylov, continuation in the parameters;
 - ``estimates``: the powers of Δ and 1/R in that grid's errors and the fits that remove them;
-- ``isolated``: isolated-line limits from ladders of line pairs (tail correction, R → ∞, Δ → 0),
-  chains of speeds, retries;
+- ``isolated``: isolated-line limits from ladders of line pairs (tail correction, R → ∞, Δ → 0);
+- ``continuation``: the order of a sweep's speeds and the retries of a failed speed, for both;
 - ``graded``: an isolated line solved directly in real space on a mesh graded geometrically towards
-  the line, with product integration of the travelling-wave kernel: no tail model, no drop ladder;
-- ``critical``: the speed where a line's travelling wave stops existing.
+  the line, with product integration of the travelling-wave kernel: no tail model, no drop ladder.
 """
 
+from .continuation import *  # noqa: F401,F403
+from .continuation import _attempt  # noqa: F401
 from .estimates import *  # noqa: F401,F403
 from .isolated import *  # noqa: F401,F403
-from .isolated import _attempt, _root_gap  # noqa: F401
+from .isolated import _root_gap  # noqa: F401
 from .periodic import *  # noqa: F401,F403
 from .periodic import _homotopy, _sides  # noqa: F401

@@ -147,8 +147,6 @@ def extrapolate_in_r(radii, values, n: float) -> LineEstimate:
     return LineEstimate(best, abs(best - lower))
 
 
-
-
 REGIME_FLOOR = 1e-7   # rad: differences below this say nothing about the regime (rounding, any tolerance met)
 
 

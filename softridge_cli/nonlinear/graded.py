@@ -33,7 +33,8 @@ from scipy.linalg import lu_factor, lu_solve
 from scipy.special import comb, gamma
 
 from ..results import Status
-from ..surfaces import neumann_triangle_closes
+from ..surfaces import neumann_triangle_closes, no_young_angle
+from .continuation import solve_with_retries
 
 
 @dataclass(frozen=True)
@@ -43,17 +44,26 @@ class GradedMesh:
     per_decade: int = 2        # panels per decade of distance from the line
     nodes: int = 4             # Gauss collocation nodes per panel (polynomials of degree nodes − 1)
     x_min: float = 1e-14       # end of the first panel at the line
-    decades_far: float = 10.0  # the mesh reaches x_max = 10^decades_far · max(1, Υ, |v|)
+    decades_far: float = 10.0  # the mesh reaches x_max = 10^decades_far · max(1, Υ, v_max)
     levels: int = 2            # per_decade, 2·per_decade, …: the finest is the result, the change the error
     v_max: float = 0.0         # the largest speed solved on it (the wake's extent, |v| γ/G)
 
-    def x_max(self, upsilon: float, v: float = 0.0) -> float:
-        """Outer end of the mesh: far beyond the ridge (Υ) and the viscoelastic wake (|v|)."""
-        return 10.0**self.decades_far * max(1.0, upsilon, abs(v), self.v_max)
+    def __post_init__(self) -> None:
+        if self.levels < 2:
+            raise ValueError(f"levels = {self.levels}: the error estimate needs two levels or more")
+
+    def x_max(self, upsilon: float) -> float:
+        """Outer end of the mesh: far beyond the ridge (Υ) and the viscoelastic wake (v_max)."""
+        return 10.0**self.decades_far * max(1.0, upsilon, self.v_max)
+
+    @property
+    def finest_per_decade(self) -> int:
+        """Panels per decade of the finest level, the one whose values are stored."""
+        return self.per_decade * 2 ** (self.levels - 1)
 
     def unknowns(self, upsilon: float) -> int:
         """Unknowns of the finest level (both sides of the line)."""
-        pd = self.per_decade * 2 ** (self.levels - 1)
+        pd = self.finest_per_decade
         return 2 * self.nodes * (1 + math.ceil(pd * math.log10(self.x_max(upsilon) / self.x_min))) + 2
 
     def finer(self) -> "GradedMesh":
@@ -339,11 +349,9 @@ class GradedSolver:
             return GradedSolve(0.0, False, Status.NO_SOLUTION,
                                f"no Neumann triangle: the solid tensions Upsilon_SV = {self.u_sv:.4g}, Upsilon_SL = "
                                f"{self.u_sl:.4g} gamma and gamma cannot balance at the line (MODEL.md section 9)")
-        c = self.u_sv - self.u_sl
-        if abs(c) >= 1.0:
-            kind = "0" if c > 0 else "180 deg"
-            return GradedSolve(0.0, False, Status.NO_SOLUTION,
-                               f"no travelling wave: Young's angle is {kind} (Upsilon_SV - Upsilon_SL = {c:.6g} gamma)")
+        why = no_young_angle(self.u_sv - self.u_sl)   # constant tensions: Υ = γ⁰
+        if why is not None:
+            return GradedSolve(0.0, False, Status.NO_SOLUTION, why)
         for line in self.lines:
             got = line.solve(0.0)
             if not got.success:
@@ -374,13 +382,11 @@ class GradedSolver:
         self._states, self.at = dict(snap[0]), snap[1]
 
     def _solve_level(self, k: int, v: float) -> GradedSolve:
-        sign = 1.0 if v >= 0.0 else -1.0
-        got = self.lines[k].solve(v, self._states.get((k, sign)))
-        if not got.success and got.status != Status.NO_SOLUTION and self._states.get((k, sign)) is not None \
-                and self._states[(k, sign)] is not self.static[k].state:
-            got = self.lines[k].solve(v, self.static[k].state)   # again from the static state
+        """Level k's front line at v ≠ 0, from the last state of v's sign."""
+        key = (k, 1.0 if v > 0.0 else -1.0)
+        got = self.lines[k].solve(v, self._states[key])
         if got.success:
-            self._states[(k, sign)] = got.state
+            self._states[key] = got.state
         return got
 
     def solve(self, v: float):
@@ -405,40 +411,32 @@ class GradedSolver:
                 d["delta_theta"] = d["theta"] - st["theta"]
                 d["delta_theta_s"] = d["theta_s"] - st["theta_s"]
                 d["delta_rotation"] = d["rotation"] - st["rotation"]
-            fine, coarse = vals[-1], vals[-2] if len(vals) > 1 else None
+            fine, coarse = vals[-1], vals[-2]
             ends = levels[-1].tip_share + levels[-1].far_phi + self.static[-1].tip_share + self.static[-1].far_phi
             est = {}
             for key, value in fine.items():
-                mesh_err = abs(value - coarse[key]) if coarse is not None else math.inf
                 exact = v == 0.0 and key.startswith("delta_")   # zero by definition at rest
-                est[key] = (value, 0.0 if exact else mesh_err + ends)
+                est[key] = (value, 0.0 if exact else abs(value - coarse[key]) + ends)
             out.append(est)
         self.at = v
         self.last = (v, solves)
         return out[0], out[1], solves
 
-    def profile(self, half_width: float | None = None, points: int = 801):
-        """φ(x) and h(x) − h(0⁺) about each line of the last solve, on the finest mesh, their errors
-        the change from the next coarser mesh; ε is NaN (the passive strain of constant tensions is not
-        solved on this mesh)."""
+    def profile(self, x):
+        """φ(x) and h(x) (h(0±) = 0) about each line of the last solve at the points x ≠ 0 (measured
+        from the line, liquid at x < 0), on the finest mesh, their errors the change from the next
+        coarser mesh; ε is NaN (the passive strain of constant tensions is not solved on this mesh)."""
         from ..results import Profile
 
         v, solves = self.last
-        W = half_width or 6.0 * max(0.5 * max(self.u_sv, self.u_sl), 0.5)
-        m = points + (points % 2)
-        s = np.linspace(-1.0, 1.0, m)
-        x = W * np.sinh(4.0 * s) / math.sinh(4.0)
+        x = np.asarray(x, dtype=float)
         out = {}
-        for line in ("front", "rear"):
+        for line, sign in (("front", 1.0), ("rear", -1.0)):   # the rear line is the mirrored front line
             fields_ = []
-            for k in (-1, -2) if len(self.lines) > 1 else (-1,):
-                sol = solves[line][k]
-                xs = x if line == "front" else -x
-                phi = self.lines[k].phi_at(sol.state, xs)
-                if line == "rear":
-                    phi = -phi
+            for k in (-1, -2):
+                phi = sign * self.lines[k].phi_at(solves[line][k].state, sign * x)
                 fields_.append((phi, _height(x, phi)))
-            (phi, h), (phi_c, h_c) = fields_[0], fields_[-1]
+            (phi, h), (phi_c, h_c) = fields_
             out[line] = dict(x=x, phi=phi, h=h, eps=np.full_like(x, np.nan), phi_error=np.abs(phi - phi_c),
                              h_error=np.abs(h - h_c), eps_error=np.full_like(x, np.nan))
         f = out["front"]
@@ -446,7 +444,8 @@ class GradedSolver:
         prof = Profile(float(v), f["x"], f["phi"], f["h"], f["eps"], f["phi_error"], f["h_error"],
                        phi_minus=fs.phi_minus, phi_plus=fs.phi_plus)
         prof.extra = {"rear": out["rear"], "front_eps_error": f["eps_error"],
-                      "attrs": {"discretisation": "graded", "per_decade": self.lines[-1].edges.size}}
+                      "attrs": {"discretisation": "graded",
+                                "per_decade": self.mesh.finest_per_decade}}
         return prof
 
 
@@ -468,30 +467,6 @@ def _height(x, phi) -> np.ndarray:
     return h
 
 
-CONTINUATION_STEPS = 4   # intermediate speeds of a retry by continuation
-
-
-def _solve_with_retries(solver: GradedSolver, v: float):
-    """A solve at v from the last converged states (then from the static ones), else by continuation
-    in v from the last converged speed; returns (outcome, retries)."""
-    got = solver.solve(v)
-    if isinstance(got, tuple) or got.status == Status.NO_SOLUTION:
-        return got, 0
-    start = solver.at if solver.at != 0.0 and (solver.at > 0) == (v > 0) else v / 2.0**CONTINUATION_STEPS
-    snap = solver.snapshot()
-    for j in range(1, CONTINUATION_STEPS + 1):
-        step = start * (v / start) ** (j / (CONTINUATION_STEPS + 1))
-        if not isinstance(solver.solve(step), tuple):
-            break
-    else:
-        again = solver.solve(v)
-        if isinstance(again, tuple):
-            return again, 2
-    solver.resume(snap)
-    got.message = f"{got.message}; also failed by continuation in v from {start:g} v* in {CONTINUATION_STEPS} steps"
-    return got, 2
-
-
 def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = None):
     """The PointResult of one speed on a graded mesh, from the solver's current states."""
     from ..results import LineResult, PointResult
@@ -501,7 +476,7 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
     if failure is not None:
         point.failed(failure.status, failure.message)
         return point
-    got, retries = _solve_with_retries(solver, float(v))
+    got, retries = solve_with_retries(solver, float(v))
     if not isinstance(got, tuple):
         point.failed(got.status, f"{got.message} (v = {v:g} v*)")
         point.wall_time = time.perf_counter() - t0
@@ -516,7 +491,7 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
         "far_phi": max(s.far_phi for s in finest),
         "retries": float(retries),
         "discretisation": 1.0,
-        "per_decade": float(solver.mesh.per_decade * 2 ** (solver.mesh.levels - 1)),
+        "per_decade": float(solver.mesh.finest_per_decade),
         "grid_points": float(solver.unknowns),
     }
     tensions = {"front": (solver.u_sl, solver.u_sv), "rear": (solver.u_sv, solver.u_sl)}

@@ -10,9 +10,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..results import Status
-from ..surfaces import SurfaceEnergy, neumann_triangle_closes
-from .estimates import (REGIME_FLOOR, LineEstimate, correction_at_large_r, regime_issue, extrapolate_in_r, far_field_exponents,
-                        resolution_correction, resolution_orders, resolution_separable, resolution_third)
+from ..surfaces import SurfaceEnergy, neumann_triangle_closes, no_young_angle
+from .estimates import (REGIME_FLOOR, LineEstimate, correction_at_large_r, extrapolate_in_r, far_field_exponents,
+                        regime_issue, resolution_correction, resolution_orders, resolution_separable,
+                        resolution_third)
+from .continuation import continuation_branches, solve_with_retries
 from .periodic import (NonlinearProblem, NonlinearResult, NonlinearSolver, ShuttleworthSolver, _sides,
                        line_balance, static_by_continuation)
 
@@ -265,13 +267,9 @@ class IsolatedLineSolver:
         """Static solves of every level; returns the first failure, if any."""
         self.static = []
         self.continued_levels = 0   # levels whose static state needed continuation in the parameters
-        c = self.sv.g0 - self.sl.g0
-        if abs(c) >= 1.0:
-            kind = "0" if c > 0 else "180 deg"
-            return NonlinearResult(0.0, False, Status.NO_SOLUTION,
-                                   f"no travelling wave: Young's angle is {kind} (gamma_SV0 - gamma_SL0 = {c:.6g} gamma): "
-                                   "the static line has theta -> " + ("0" if c > 0 else "pi") + ", and a "
-                                   + ("receding" if c > 0 else "advancing") + " line would need theta outside (0, pi)")
+        why = no_young_angle(self.sv.g0 - self.sl.g0)
+        if why is not None:
+            return NonlinearResult(0.0, False, Status.NO_SOLUTION, why)
         for k, solver in enumerate(self.solvers):
             res = solver.solve(0.0)
             if not res.success and res.status != Status.NO_SOLUTION:   # not (yet) proven to have none
@@ -463,13 +461,6 @@ def solve_points(solver: IsolatedLineSolver, velocities, progress=None):
     return [out[float(v)] for v in velocities]
 
 
-def continuation_branches(velocities) -> list[list[float]]:
-    """The speeds in continuation order: v >= 0 by growing v, then v < 0 by growing |v|."""
-    pos = sorted((float(v) for v in velocities if v >= 0), key=abs)
-    neg = sorted((float(v) for v in velocities if v < 0), key=abs)
-    return [b for b in (pos, neg) if b]
-
-
 def solve_chain(solver: IsolatedLineSolver, speeds, failure: NonlinearResult | None = None):
     """PointResults of one continuation chain: from the static state (``solver.prepare()`` done,
     ``failure`` its outcome) through ``speeds`` in the order given, each solve started from the last."""
@@ -479,7 +470,6 @@ def solve_chain(solver: IsolatedLineSolver, speeds, failure: NonlinearResult | N
         yield solve_point(solver, v, failure)
 
 
-CONTINUATION_STEPS = 4   # intermediate speeds of a retry by continuation
 ABSOLUTE_TOLERANCE = 1e-7   # rad: below this an error estimate meets any relative tolerance
 MAX_REFINED_POINTS = 2**19  # largest drop's grid when a point refines to meet its tolerance
 DEEP_REFINE = 3             # spacings below Δ at R₀ once a point misses its tolerance (three-term fit)
@@ -510,49 +500,6 @@ def deeper(ladder: Ladder, n: float) -> Ladder | None:
     return replace(ladder, refine=DEEP_REFINE)
 
 
-def _attempt(solver: IsolatedLineSolver, v: float):
-    try:
-        return solver.solve(v)
-    except Exception as exc:  # one bad point must not stop a sweep
-        return NonlinearResult(v, False, Status.ERROR, f"{type(exc).__name__}: {exc}")
-
-
-def continuation_speeds(start: float, v: float, steps: int = CONTINUATION_STEPS) -> list[float]:
-    """Intermediate speeds from ``start`` (a converged speed) towards v: geometric when both have one
-    sign, else v/2^steps … v/2."""
-    if start != 0.0 and (start > 0) == (v > 0):
-        return [start * (v / start) ** (j / (steps + 1)) for j in range(1, steps + 1)]
-    return [v / 2.0 ** (steps - j) for j in range(steps)]
-
-
-def solve_with_retries(solver: IsolatedLineSolver, v: float):
-    """A solve at v from the last converged state; if it fails, again from the static state, then by
-    continuation in v from the last converged speed, before giving up. Returns (outcome, the number
-    of retries used); after a failure the solver continues from the last converged state."""
-    snap = solver.snapshot()
-    got = _attempt(solver, v)
-    if not isinstance(got, NonlinearResult):
-        return got, 0
-    first = got
-    if snap[1] != 0.0:
-        solver.restart()
-        got = _attempt(solver, v)
-        if not isinstance(got, NonlinearResult):
-            return got, 1
-    solver.resume(snap)
-    for step in continuation_speeds(snap[1], v):
-        if isinstance(_attempt(solver, step), NonlinearResult):
-            break
-    else:
-        got = _attempt(solver, v)
-        if not isinstance(got, NonlinearResult):
-            return got, 2
-    solver.resume(snap)
-    first.message = (f"{first.message}; also failed from the static state and by continuation from "
-                     f"v = {snap[1]:g} v* in {CONTINUATION_STEPS} steps")
-    return first, 2
-
-
 def _root_gap(line: str, sv: SurfaceEnergy, sl: SurfaceEnergy, result) -> float:
     """Distance from ε⁺ to the nearest other strain with the same chemical potential as ε⁻ (the
     cubic μ₊(ε) = μ₋(ε⁻) can have up to three admissible roots); inf if it has no other."""
@@ -567,14 +514,11 @@ def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult |
                 regime_check: bool = True):
     """The PointResult of one speed, started from the solver's current states (the last speed's).
     A point outside its asymptotic regime (:func:`regime_problem`) is not_converged; with
-    ``regime_check=False`` it keeps its numbers and the reason in ``point.regime_issue``, for a caller
-    that refines first."""
+    ``regime_check=False`` it keeps its numbers, for a caller that refines first and asks then."""
     from ..results import LineResult, PointResult
 
     t0 = time.perf_counter()
     point = PointResult(velocity=float(v))
-    point.regime_issue = None
-    levels = front = rear = None
     if failure is not None:
         point.failed(failure.status, failure.message)
     else:
@@ -635,10 +579,9 @@ def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult |
                                      f"the {name} liquid angle {angle} is outside (0, 180) by less than three "
                                      "error estimates: not resolved")
                     break
-    if point.success:
-        point.regime_issue = regime_problem(solver, levels, front, rear)
-        if point.regime_issue and regime_check:
-            point.failed(Status.NOT_CONVERGED, f"{point.regime_issue} (v = {v:g} v*)")
+    why = regime_problem(solver, point) if regime_check else None
+    if why:
+        point.failed(Status.NOT_CONVERGED, f"{why} (v = {v:g} v*)")
     point.wall_time = time.perf_counter() - t0
     return point
 
@@ -647,20 +590,21 @@ LARGE_SLOPE_JUMP = 0.25      # rad: static jumps of φ from here on are order-on
 TAIL_LIMIT_ESTIMATES = 3.0   # a tail limit within this many estimates of Δθ is no evidence (Υ = 10γ, v*: 1.3, honest)
 
 
-def regime_problem(solver: IsolatedLineSolver, levels, front, rear) -> str | None:
-    """Why the point's estimates cannot be trusted, or None: the tail-corrected Δθ or θ_S over the
+def regime_problem(solver: IsolatedLineSolver, point) -> str | None:
+    """Why the estimates of ``point``, the solver's last solve, cannot be trusted, or None (also for a
+    point without results): the tail-corrected Δθ or θ_S over the
     spacings at R₀ not in their asymptotic regime (:func:`regime_issue`; the static and dynamic parts
     apart, as they are extrapolated), or the tail correction not vanishing as Δ → 0 (its extrapolated
     limit larger than three error estimates of Δθ: the tail model then adds rotation the grid is not
     missing). At order-one slopes both happen: the tail model of the tip is the linear theory's."""
-    if not solver.refined_levels:
+    if not (point.success and solver.refined_levels):
         return None
     st = solver.static[0]
     if max(abs(st.phi_f[1] - st.phi_f[0]), abs(st.phi_r[1] - st.phi_r[0])) < LARGE_SLOPE_JUMP:
         return None   # small slopes: the tail model holds (the estimates there are checked in the tests)
     ks = [0] + list(solver.refined_levels)
-    static = solver._static_posts["weighted"]
-    for name, est in (("front", front), ("rear", rear)):
+    static, levels = solver._static_posts["weighted"], solver.last[1]
+    for name, line in (("front", point.front), ("rear", point.rear)):
         for key, part in (("delta_theta", None), ("delta_theta_s", None), ("theta_s", "static")):
             src = static if part else levels
             seq = [getattr(src[k], name)[key] for k in ks]
@@ -669,9 +613,10 @@ def regime_problem(solver: IsolatedLineSolver, levels, front, rear) -> str | Non
                 what = f"the {name} line's {key}" + (" at v = 0" if part else "")
                 return (f"not in the asymptotic regime: {what} over the spacings Δ, Δ/2, … at R0 is not converging "
                         f"as the tail-corrected expansion in Δ must: {why}")
-        tail, err = est["tail"].value, est["delta_theta"].error
+        tail, err = point.diagnostics[f"tail_{name}"], line.delta_theta_error
         if abs(tail) > max(TAIL_LIMIT_ESTIMATES * err, REGIME_FLOOR):
             return (f"not in the asymptotic regime: the {name} line's tail correction extrapolated to Δ → 0 is "
-                    f"{tail:.3g} rad, more than {TAIL_LIMIT_ESTIMATES:g} error estimates ({err:.2g}) of delta_theta (it must vanish): the tail "
-                    "model of the tip does not hold (large slopes; discretisation = \"graded\" resolves the tip)")
+                    f"{tail:.3g} rad, more than {TAIL_LIMIT_ESTIMATES:g} error estimates ({err:.2g}) of delta_theta (it must "
+                    "vanish): the tail model of the tip does not hold (large slopes; discretisation = \"graded\" "
+                    "resolves the tip)")
     return None

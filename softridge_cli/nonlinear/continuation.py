@@ -1,0 +1,63 @@
+"""Continuation in the speed: the order in which a sweep's speeds are solved, and the retries of a
+speed that fails from the last converged state (from the static state, then by continuation in v).
+Shared by every nonlinear discretisation."""
+
+from __future__ import annotations
+
+from ..results import Status
+from .periodic import NonlinearResult
+
+CONTINUATION_STEPS = 4   # intermediate speeds of a retry by continuation
+
+
+def continuation_branches(velocities) -> list[list[float]]:
+    """The speeds in continuation order: v >= 0 by growing v, then v < 0 by growing |v|."""
+    pos = sorted((float(v) for v in velocities if v >= 0), key=abs)
+    neg = sorted((float(v) for v in velocities if v < 0), key=abs)
+    return [b for b in (pos, neg) if b]
+
+
+def _attempt(solver, v: float):
+    """solver.solve(v); an exception becomes a failed result with its text."""
+    try:
+        return solver.solve(v)
+    except Exception as exc:  # one bad point must not stop a sweep
+        return NonlinearResult(v, False, Status.ERROR, f"{type(exc).__name__}: {exc}")
+
+
+def continuation_speeds(start: float, v: float, steps: int = CONTINUATION_STEPS) -> list[float]:
+    """Intermediate speeds from ``start`` (a converged speed) towards v: geometric when both have one
+    sign, else v/2^steps … v/2."""
+    if start != 0.0 and (start > 0) == (v > 0):
+        return [start * (v / start) ** (j / (steps + 1)) for j in range(1, steps + 1)]
+    return [v / 2.0 ** (steps - j) for j in range(steps)]
+
+
+def solve_with_retries(solver, v: float):
+    """A solve at v from the last converged state; if it fails, again from the static state, then by
+    continuation in v from the last converged speed, before giving up. Returns (outcome, the number
+    of retries used); after a failure the solver continues from the last converged state. Works with
+    any solver whose solve(v) returns a tuple on success and a failed result otherwise, with
+    snapshot(), resume(), restart() (the periodic ladder and the graded mesh alike)."""
+    snap = solver.snapshot()
+    got = _attempt(solver, v)
+    if isinstance(got, tuple):
+        return got, 0
+    first = got
+    if snap[1] != 0.0:
+        solver.restart()
+        got = _attempt(solver, v)
+        if isinstance(got, tuple):
+            return got, 1
+    solver.resume(snap)
+    for step in continuation_speeds(snap[1], v):
+        if not isinstance(_attempt(solver, step), tuple):
+            break
+    else:
+        got = _attempt(solver, v)
+        if isinstance(got, tuple):
+            return got, 2
+    solver.resume(snap)
+    first.message = (f"{first.message}; also failed from the static state and by continuation from "
+                     f"v = {snap[1]:g} v* in {CONTINUATION_STEPS} steps")
+    return first, 2
