@@ -81,6 +81,16 @@ def plot_delta_theta(plt, s: SceneData, path: Path) -> Path:
             ax.loglog(v[pos], law, ":", color=_LAW, lw=1.4, label=r"small-speed law $\propto v^n$")
             top = np.nanmax(np.abs(adv[pos])) if np.isfinite(adv[pos]).any() else 1.0
             ax.set_ylim(top=3 * top)
+    # the critical speeds (front for v > 0 and rear for v < 0 advance, the others recede), one line each
+    drawn: dict = {}
+    for line, i, kind in (("front", 0, "advancing"), ("rear", 1, "advancing"), ("front", 1, "receding"),
+                          ("rear", 0, "receding")):
+        vc = abs(s.critical.get(line, np.full(2, np.nan))[i])
+        if np.isfinite(vc):
+            drawn.setdefault(f"{vc:.4g}", set()).add(kind)
+    for vc, kinds in drawn.items():
+        ax.axvline(float(vc), color="0.35", ls="-.", lw=1.0,
+                   label=f"critical speed {vc} ({' and '.join(sorted(kinds))})")
     ax.set_xlabel(r"contact-line speed $|v|/v^*$")
     ax.set_ylabel(r"$|\Delta\theta|$ (rad)")
     ax.set_title(_title(s), fontsize=9)

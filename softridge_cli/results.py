@@ -80,6 +80,12 @@ DIAGNOSTICS = {
     "discretisation": ("1", "the nonlinear solver's discretisation: 0 periodic FFT grid (line pairs), 1 graded real-space "
                        "mesh (an isolated line)"),
     "per_decade": ("1", "panels per decade of distance from the line on the finest graded mesh (graded only)"),
+    "critical_speed_front": ("v*", "on a point beyond it: the drop speed (signed) at which the front line's travelling "
+                             "wave ends (graded mesh)"),
+    "critical_speed_front_error": ("v*", "error estimate of critical_speed_front"),
+    "critical_speed_rear": ("v*", "on a point beyond it: the drop speed (signed) at which the rear line's travelling "
+                            "wave ends (graded mesh)"),
+    "critical_speed_rear_error": ("v*", "error estimate of critical_speed_rear"),
     "root_gap_front": ("1", "distance from eps+ to the next root of the chemical-potential condition, front "
                        "(inf: none; Shuttleworth scenes)"),
     "root_gap_rear": ("1", "distance from eps+ to the next root of the chemical-potential condition, rear"),

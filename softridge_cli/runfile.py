@@ -139,6 +139,8 @@ def _write_scene(root: h5py.File, run: SceneRun) -> None:
                 ds.attrs["undefined"] = EPS_UNDEFINED_CONSTANT
             if name == "theta_s_error" and scene.method == "linear":
                 ds.attrs["note"] = "closed form in the linear theory: exact up to rounding"
+        if scene.method == "nonlinear":
+            _critical_speed(lg, run.critical_speed(line))
     if any(p.diagnostics for p in run.points):
         dg = g.create_group("diagnostics")
         dg["velocity"] = v
@@ -147,6 +149,15 @@ def _write_scene(root: h5py.File, run: SceneRun) -> None:
             _data(dg, name, np.asarray(values, dtype=float), [v], units, meaning)
     if run.profiles:
         _write_profiles(g, run)
+
+
+def _critical_speed(lg: h5py.Group, found) -> None:
+    """``critical_speed`` of one line over the sign of the drop's speed, with its error and why."""
+    d = _scale(lg, "direction", [1.0, -1.0], "1", "sign of the drop's speed")
+    _data(lg, "critical_speed", [c[0] for c in found], [d], "v*",
+          "drop speed beyond which the line has no travelling wave (NaN: none found, see critical_speed_reason)")
+    _data(lg, "critical_speed_error", [c[1] for c in found], [d], "v*", "absolute error estimate of critical_speed")
+    _strings(lg, "critical_speed_reason", [c[2] for c in found], [d], "what happens there, or why there is no value")
 
 
 def _write_profiles(g: h5py.Group, run: SceneRun) -> None:
@@ -328,6 +339,7 @@ class SceneData:
     rear: dict[str, np.ndarray]
     profiles: dict[str, np.ndarray] | None = None
     profile_attrs: dict = field(default_factory=dict)
+    critical: dict[str, np.ndarray] = field(default_factory=dict)   # line → v_c for v > 0, v < 0 (v*)
 
     @property
     def converged(self) -> np.ndarray:
@@ -366,6 +378,8 @@ def read_run(path: str | Path) -> tuple[dict, list[SceneData]]:
                 delta_theta_asymptote=g["delta_theta_asymptote"][()],
                 front={k: g["front"][k][()] for k in LINE_QUANTITIES},
                 rear={k: g["rear"][k][()] for k in LINE_QUANTITIES},
+                critical={line: g[line]["critical_speed"][()] for line in ("front", "rear")
+                          if "critical_speed" in g[line]},
                 profiles=prof,
                 profile_attrs=pattrs,
             ))

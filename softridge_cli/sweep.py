@@ -37,6 +37,29 @@ class SceneRun:
         """True when every speed point converged."""
         return all(p.success for p in self.points)
 
+    def critical_speed(self, line: str) -> list[tuple[float, float, str]]:
+        """(v_c, error, why) of ``line`` for v > 0 and for v < 0: the drop speed beyond which the line
+        has no travelling wave, from the points beyond it; NaN with the reason where none was found."""
+        out = []
+        for sign in (1.0, -1.0):
+            side = sorted((p for p in self.points if p.velocity * sign > 0.0), key=lambda p: abs(p.velocity))
+            beyond = [p for p in side if math.isfinite(p.diagnostics.get(f"critical_speed_{line}", math.nan))]
+            if beyond:
+                p = beyond[0]
+                out.append((p.diagnostics[f"critical_speed_{line}"], p.diagnostics[f"critical_speed_{line}_error"],
+                            p.message))
+                continue
+            ok = [abs(p.velocity) for p in side if p.success]
+            if self.scene.nonlinear_discretisation != "graded":
+                why = "not computed on the periodic grid (the graded mesh computes it, docs/method.md)"
+            elif not side:
+                why = "no speed of this sign asked"
+            else:
+                why = (f"none up to the largest converged speed of this sign ({max(ok):g} v*)" if ok
+                       else "none found: no speed of this sign converged")
+            out.append((math.nan, math.nan, why))
+        return out
+
 
 def substrate_of(scene: Scene) -> HalfSpace | Layer:
     """The substrate model of a scene (natural units)."""

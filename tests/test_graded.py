@@ -126,3 +126,39 @@ def test_sweep_picks_the_graded_mesh_for_large_slopes(tmp_path):
     p = run.points[1]
     assert p.success and p.diagnostics["discretisation"] == 1.0
     assert p.front.delta_theta_error <= 1e-4 * p.front.delta_theta
+
+
+def test_critical_speed_against_the_crossing_of_the_tip_angle():
+    # Υ = 0.6γ: rotating with v, one side of the ridge reaches vertical at the line. The solver brackets
+    # where solves stop succeeding; here the crossing |φ±| = 90° is found instead by the secant method
+    # on the tip angle itself (it is smooth through the crossing), from states below it
+    from softridge_cli.nonlinear.graded import critical_speed
+
+    s = solved(0.6, v_max=1.0)
+    p = graded_point(s, 1.0)
+    assert p.status.name == "NO_SOLUTION" and "beyond the critical speed" in p.message
+    vc, err = p.diagnostics["critical_speed_front"], p.diagnostics["critical_speed_front_error"]
+    line = s.lines[-1]
+    z = s.static[-1].state
+    for v in np.geomspace(0.01, 0.1, 9):   # continuation to below the crossing
+        got = line.solve(v, z)
+        assert got.success
+        z = got.state
+
+    def excess(v):
+        got = line.solve(v, z)
+        return max(abs(got.phi_minus), abs(got.phi_plus)) - 0.5 * math.pi
+
+    a, b = 0.1, 0.12
+    fa, fb = excess(a), excess(b)
+    for _ in range(30):
+        c = b - fb * (b - a) / (fb - fa)
+        a, fa, b, fb = b, fb, c, excess(c)
+        if abs(b - a) < 1e-9:
+            break
+    assert abs(fb) < 1e-9
+    assert abs(vc - b) <= err and err < 1e-3 * vc
+    # the line just below v_c is a travelling wave, and the rear line stops at the mirror speed
+    assert line.solve(0.999 * vc, z).success
+    rear = critical_speed(s, "rear", 1.0)
+    assert abs(rear.value - vc) <= rear.error + err

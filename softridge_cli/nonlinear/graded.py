@@ -106,6 +106,7 @@ class GradedSolve:
     nit: int = 0
     residual: float = math.nan
     state: np.ndarray | None = field(default=None, repr=False)
+    line: str = ""                   # of a GradedSolver's failure: the line that failed
 
 
 class GradedLine:
@@ -290,9 +291,15 @@ class GradedLine:
         far = float(max(np.abs(phi[:p]).max(), np.abs(phi[-p:]).max()))
         out = GradedSolve(v, True, Status.CONVERGED, "converged", float(theta), float(self.row_minus @ g),
                           float(self.row_plus @ g), float(c), far, tip, it, change, z)
+        tip = max(abs(out.phi_minus), abs(out.phi_plus))
         if not 0.0 < theta < math.pi:
             out.success, out.status = False, Status.NO_SOLUTION
             out.message = f"no travelling wave: the liquid angle is {math.degrees(theta):.4g} deg, outside (0, 180)"
+        elif tip >= 0.5 * math.pi:
+            out.success, out.status = False, Status.NO_SOLUTION
+            out.message = (f"no travelling wave: the solid surface at the line would turn past vertical (|phi| = "
+                           f"{math.degrees(tip):.4g} deg), where the normal balance loses its capillary term "
+                           "(docs/model.md)")
         return out
 
     def phi_at(self, z, x) -> np.ndarray:
@@ -336,6 +343,7 @@ class GradedSolver:
         self.static: list[GradedSolve] = []
         self._states: dict = {}
         self.at = 0.0
+        self.critical: dict = {}   # (line, sign of v) → CriticalSpeed found in this chain
 
     @property
     def unknowns(self) -> int:
@@ -369,9 +377,11 @@ class GradedSolver:
         return (self.static[-1].theta, self.static[-1].theta)
 
     def restart(self) -> None:
-        """Start the next continuation from the static solutions."""
+        """Start the next continuation from the static solutions (and forget the critical speeds
+        found on the way, so that a chain's numbers depend on the chain alone)."""
         self._states = {(k, s): st.state for k, st in enumerate(self.static) for s in (1.0, -1.0)}
         self.at = 0.0
+        self.critical: dict = {}
 
     def snapshot(self):
         """The continuation states and their speed."""
@@ -398,7 +408,7 @@ class GradedSolver:
             for k in range(len(self.lines)):
                 got = self._solve_level(k, sv) if sv != 0.0 else self.static[k]
                 if not got.success:
-                    got.message = f"{line} line: {got.message}"
+                    got.message, got.line = f"{line} line: {got.message}", line
                     return got
                 per_level.append(got)
             solves[line] = per_level
@@ -467,8 +477,83 @@ def _height(x, phi) -> np.ndarray:
     return h
 
 
+@dataclass
+class CriticalSpeed:
+    """The drop speed v_c (signed, v*) beyond which one line has no travelling wave, with its error
+    (the bracket's width plus the change from the coarser mesh) and what happens there."""
+
+    line: str
+    value: float
+    error: float
+    reason: str
+
+
+CRITICAL_RTOL = 1e-4    # relative width of the bisection bracket of a critical speed
+CRITICAL_HALVINGS = 40  # a failure from rest is bracketed down to v/2^40 before giving up
+CRITICAL_MARCH = 2.0**0.25   # ratio of the continuation steps towards a critical speed
+
+
+def _bracket(mesh_line: GradedLine, s_line: float, lo: float, z, v_bad: float):
+    """(lo, hi, failure at hi) with the line's wave existing at lo and not at hi = lo(1 + CRITICAL_RTOL),
+    the failure a solve started from lo's state; or None. Continuation in steps of CRITICAL_MARCH
+    from lo up to the first failure, bisection in log v there, and a failure at the top that a
+    solve from the bracket's bottom does not confirm (Newton losing its way on a long step) sends
+    the march on from there."""
+    for _ in range(100):
+        hi = min(lo * CRITICAL_MARCH, v_bad)
+        got = mesh_line.solve(s_line * hi, z)
+        if got.success:
+            if hi >= v_bad:
+                return None   # (v_bad was solved after all)
+            lo, z = hi, got.state
+            continue
+        while hi > lo * (1.0 + CRITICAL_RTOL):
+            mid = math.sqrt(lo * hi)
+            trial = mesh_line.solve(s_line * mid, z)
+            if trial.success:
+                lo, z = mid, trial.state
+            else:
+                hi = mid
+        top = mesh_line.solve(s_line * hi, z)
+        if top.success:
+            lo, z = hi, top.state
+            continue
+        return lo, hi, top
+    return None
+
+
+def critical_speed(solver: GradedSolver, line: str, v_bad: float) -> CriticalSpeed | None:
+    """Where ``line`` stops having a travelling wave between the solver's last converged speed
+    (solver.at, or rest) and ``v_bad``, where it has none, on each mesh level (:func:`_bracket`).
+    None where the failure at the top of the bracket is not a proven absence of solutions (Newton
+    failing from a state a relative 1e-4 below it)."""
+    sign = 1.0 if v_bad > 0.0 else -1.0
+    s_line = sign if line == "front" else -sign   # the speed of the front-line solve (rear: mirrored)
+    start = abs(solver.at) if solver.at * sign > 0.0 else 0.0
+    found = []
+    for k, mesh_line in enumerate(solver.lines):
+        lo, z = start, (solver._states[(k, s_line)] if start > 0.0 else solver.static[k].state)
+        if lo == 0.0:   # from rest: the largest v/2^j that converges from the static state
+            for j in range(1, CRITICAL_HALVINGS + 1):
+                got = mesh_line.solve(s_line * abs(v_bad) * 2.0**-j, z)
+                if got.success:
+                    lo, z = abs(v_bad) * 2.0**-j, got.state
+                    break
+            else:
+                return None
+        got = _bracket(mesh_line, s_line, lo, z, abs(v_bad))
+        if got is None or got[2].status != Status.NO_SOLUTION:
+            return None
+        found.append(got)
+    (lo, hi, top), (clo, chi, _) = found[-1], found[-2]
+    value = math.sqrt(lo * hi)
+    return CriticalSpeed(line, sign * value, (hi - lo) + abs(value - math.sqrt(clo * chi)), top.message)
+
+
 def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = None):
-    """The PointResult of one speed on a graded mesh, from the solver's current states."""
+    """The PointResult of one speed on a graded mesh, from the solver's current states. A speed
+    beyond a line's critical speed (found by :func:`critical_speed` once per chain and sign) is
+    no_solution and says so."""
     from ..results import LineResult, PointResult
 
     t0 = time.perf_counter()
@@ -476,7 +561,29 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
     if failure is not None:
         point.failed(failure.status, failure.message)
         return point
-    got, retries = solve_with_retries(solver, float(v))
+    sign = 1.0 if v > 0.0 else -1.0
+
+    def beyond():
+        return sorted((c for c in solver.critical.values() if c.value * sign > 0.0 and abs(v) >= abs(c.value)),
+                      key=lambda c: abs(c.value))
+
+    known = beyond()
+    got, retries = (None, 0) if known else solve_with_retries(solver, float(v))
+    if not known and not isinstance(got, tuple) and got.line:   # where does each line stop?
+        for name in ("front", "rear"):
+            found = critical_speed(solver, name, float(v))
+            if found is not None:
+                solver.critical[(name, sign)] = found
+        known = beyond()
+    if known:
+        c = known[0]
+        point.failed(Status.NO_SOLUTION, f"beyond the critical speed v_c = {c.value:.6g} ± {c.error:.2g} v* of the "
+                     f"{c.line} line: {c.reason} (v = {v:g} v*)")
+        point.diagnostics = {"discretisation": 1.0}
+        for c in known:
+            point.diagnostics.update({f"critical_speed_{c.line}": c.value, f"critical_speed_{c.line}_error": c.error})
+        point.wall_time = time.perf_counter() - t0
+        return point
     if not isinstance(got, tuple):
         point.failed(got.status, f"{got.message} (v = {v:g} v*)")
         point.wall_time = time.perf_counter() - t0
