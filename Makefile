@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.installed
 SCENE  ?= configs/seed-asymmetric-working-nonlinear.toml
 RUN    := runs/$(basename $(notdir $(SCENE))).h5
 
-.PHONY: all sweep seed converge test smoke bench stress venv clean
+.PHONY: all sweep seed converge test smoke bench stress brute venv clean
 
 all: test
 
@@ -54,6 +54,11 @@ stress: $(STAMP)
 	for s in $(filter-out n-1.0,$(STRESS)); do $(BIN)/softridge sweep configs/stress/$$s.toml -o runs/stress/$$s.h5 --overwrite -q || true; done
 	$(BIN)/softridge sweep configs/stress/n-1.0.toml -o runs/stress/n-1.0.h5 || true
 	$(BIN)/python benchmarks/stress_table.py $(foreach s,$(filter-out n-1.0,$(STRESS)),runs/stress/$(s).h5)
+
+# the isolated line at Upsilon = gamma by brute force (raw periodic solves, no tail or far-field model)
+# beside the graded mesh's value and estimate (a few minutes a speed)
+brute: $(STAMP)
+	$(BIN)/python benchmarks/brute_force.py 1,10
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache

@@ -1,5 +1,7 @@
 """Benchmark of the nonlinear isolated-line solver: time per speed point on the default ladder,
-Newton and GMRES iterations, the FFT share of the time, and pyfftw against numpy's FFT.
+Newton and GMRES iterations, the FFT share of the time, and pyfftw against numpy's FFT (periodic
+path); then the 1e-4 sweeps of the working asymmetric scene (periodic) and of the large-deformation
+scene (graded mesh).
 
 Medians of repeated runs in one single-threaded process; ratios are within this run. Run with `make bench`.
 """
@@ -21,7 +23,9 @@ from softridge_cli.scene import load_scenes  # noqa: E402
 from softridge_cli.surfaces import SurfaceEnergy  # noqa: E402
 from softridge_cli.sweep import run_scene  # noqa: E402
 
-WORKING = Path(__file__).resolve().parent.parent / "configs" / "seed-asymmetric-working-nonlinear.toml"
+CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+WORKING = CONFIGS / "seed-asymmetric-working-nonlinear.toml"
+LARGE = CONFIGS / "seed-large-deformation-nonlinear.toml"   # Υ = γ: the graded mesh
 
 SCENES = {
     "linear-check (U = 10)": (SurfaceEnergy(10.0), SurfaceEnergy(10.0)),
@@ -89,27 +93,31 @@ def main() -> None:
                 res[backend] = t
                 print(f"{name:>26} {v:>6g} {backend:>7} {t:>8.3f} {tf / t:>9.0%} {nit:>6d} {gm:>6d} {rel:>13.1e}  {sizes}")
             print(f"{'':>26} {'':>6} numpy/pyfftw time ratio {res['numpy'] / res['pyfftw']:.2f}")
-    at_tolerance(1e-4)
+    at_tolerance(WORKING, 1e-4)
+    at_tolerance(LARGE, 1e-4)
 
 
-def at_tolerance(tolerance: float) -> None:
-    """The working asymmetric scene's sweep (17 speeds, 0 and ±1e-4 … ±1e3 v*) at `tolerance`, in
-    this process on one core: time per point (its refinements included, the static solves of each
-    ladder not), and the sweep's wall time over its points (everything included)."""
-    scene = load_scenes(WORKING, [f"solver.tolerance={tolerance}", "velocity.profiles=[]"])[0]
+def at_tolerance(path: Path, tolerance: float) -> None:
+    """A seed scene's sweep (17 speeds, 0 and ±1e-4 … ±1e3 v*) at `tolerance`, in this process on one
+    core: time per point (its refinements included, the static solves of each ladder not), and the
+    sweep's wall time over its points (everything included)."""
+    scene = load_scenes(path, [f"solver.tolerance={tolerance}", "velocity.profiles=[]"])[0]
     t0 = time.perf_counter()
     run = run_scene(scene)
     wall = time.perf_counter() - t0
     moving = [p for p in run.points if p.velocity != 0.0]
     ok = [p for p in moving if p.success]
     times = [p.wall_time for p in moving]
-    print(f"\nasymmetric-working sweep at solver.tolerance = {tolerance:g}: {len(ok)} of {len(moving)} moving points "
+    print(f"\n{scene.name} sweep ({scene.nonlinear_discretisation}) at solver.tolerance = {tolerance:g}: "
+          f"{len(ok)} of {len(moving)} moving points "
           f"converged; per point median {statistics.median(times):.2f} s (range {min(times):.2f} ... "
           f"{max(times):.2f}); sweep {wall:.1f} s = {wall / len(run.points):.2f} s per point, static solves included")
     for p in moving:
         rel = max(p.front.delta_theta_error / abs(p.front.delta_theta), p.rear.delta_theta_error / abs(p.rear.delta_theta)) \
             if p.success else float("nan")
-        print(f"  v = {p.velocity:>8g} v*  {p.wall_time:6.2f} s  spacing {p.diagnostics.get('spacing', float('nan')):.4g}"
+        grid = (f"panels/decade {p.diagnostics['per_decade']:.0f}" if "per_decade" in p.diagnostics
+                else f"spacing {p.diagnostics.get('spacing', float('nan')):.4g}")
+        print(f"  v = {p.velocity:>8g} v*  {p.wall_time:6.2f} s  {grid}"
               f"  est. rel. err {rel:.1e}  {p.status.name.lower()}")
 
 

@@ -385,9 +385,9 @@ def _describe(s: Scene) -> str:
 
         mesh = GradedMesh(v_max=float(abs(s.velocities).max()) if s.velocities.size else 0.0)
         upsilon = max(s.upsilon_sv0, s.upsilon_sl0)
-        lines.append(f"  mesh        graded, isolated lines: {mesh.x_min:.0e} ... {mesh.x_max(upsilon):.0e} gamma/G from "
+        lines.append(f"  mesh        graded, isolated lines: {mesh.x_min(s.n):.0e} ... {mesh.x_max(upsilon):.0e} gamma/G from "
                      f"the line, {mesh.per_decade} and {mesh.finest_per_decade} panels per decade, "
-                     f"{mesh.unknowns(upsilon)} unknowns")
+                     f"{mesh.unknowns(s.n, upsilon)} unknowns")
     elif s.method == "nonlinear":
         from .nonlinear import auto_ladder
 

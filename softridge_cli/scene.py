@@ -219,6 +219,8 @@ _ALTERNATIVES = {"velocity.values": "velocity.range", "velocity.range": "velocit
 # ---------------------------------------------------------------------------
 
 GRADED_BELOW = 4.0   # γ: constant solid tensions below this go to the graded mesh with "auto" (docs/method.md)
+GRADED_ABOVE_N = 0.75   # and, at any tension, n above this (the tail model's share is capped there)
+GRADED_N_MAX = 0.95     # up to this n: the mesh must reach x_min = 10^(−8/(1−n)), 1e-160 at 0.95
 
 
 @dataclass(frozen=True)
@@ -281,14 +283,16 @@ class Scene:
 
     @property
     def nonlinear_discretisation(self) -> str:
-        """The nonlinear solver's discretisation: as set, or with "auto" the graded real-space mesh
-        for constant tensions at large slopes (min Υ < GRADED_BELOW γ, where the periodic grid's tail
-        model of the tip is not to be trusted) and the periodic FFT grid otherwise (small slopes, and
-        every Shuttleworth scene: the graded mesh has no strain unknowns)."""
+        """The nonlinear solver's discretisation: as set, or with "auto" the graded real-space mesh for
+        constant tensions where the periodic grid's tail model of the tip is not to be trusted (large
+        slopes, min Υ < GRADED_BELOW γ, or n > GRADED_ABOVE_N, where its share is capped) and
+        n ≤ GRADED_N_MAX; the periodic FFT grid otherwise (small slopes at moderate n, n → 1, and every
+        Shuttleworth scene: the graded mesh has no strain unknowns)."""
         if self.discretisation != "auto":
             return self.discretisation
         constant = not (self.sv.has_shuttleworth or self.sl.has_shuttleworth)
-        return "graded" if constant and min(self.upsilon_sv0, self.upsilon_sl0) < GRADED_BELOW else "periodic"
+        weak_tail = min(self.upsilon_sv0, self.upsilon_sl0) < GRADED_BELOW or self.n > GRADED_ABOVE_N
+        return "graded" if constant and weak_tail and self.n <= GRADED_N_MAX else "periodic"
 
     @property
     def neumann_closes(self) -> bool:
@@ -496,6 +500,10 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
                 raise _fail(where, key, "the surface stress falls with stretching (dUpsilon/deps = 2 g1 + g2 = "
                             f"{float(surface.stress_derivative(0.0)):.4g} gamma at zero strain): the flat surface "
                             "wrinkles, and the nonlinear solver has no solution; allowed: 2 g1 + g2 > 0")
+    if t["solver"]["discretisation"] == "graded" and rheo["n"] > GRADED_N_MAX:
+        raise _fail(where, "solver.discretisation", f'"graded" needs n <= {GRADED_N_MAX} (its first panel ends at '
+                    f'10^(-8/(1-n)) gamma/G, below the smallest double at n = {rheo["n"]:g}); allowed: "auto" or '
+                    '"periodic"')
     if t["solver"]["discretisation"] == "graded" and (sv.has_shuttleworth or sl.has_shuttleworth):
         raise _fail(where, "solver.discretisation", '"graded" solves constant tensions only (no strain unknowns); '
                     'this scene has a Shuttleworth effect; allowed: "auto" or "periodic"')

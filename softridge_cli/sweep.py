@@ -123,7 +123,7 @@ class Task:
         if self.ladder is None:
             return 1e-3 * len(self.speeds)
         if _graded(self.ladder):   # dense solves, ~ unknowns³
-            return (len(self.speeds) + 1) * 4.0 * self.ladder.unknowns(1.0) ** 3 / 1e4
+            return (len(self.speeds) + 1) * 4.0 * self.ladder.unknowns(self.scene.n, 1.0) ** 3 / 1e4
         return (len(self.speeds) + 1) * self.ladder.period_ratio * self.ladder.half_width / self.ladder.spacing
 
     def remainder(self, done) -> "Task | None":

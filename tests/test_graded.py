@@ -80,10 +80,38 @@ def test_neumann_balance_and_mirror_symmetry():
     assert q.front.theta == pytest.approx(p.rear.theta, abs=1e-12)
 
 
+@pytest.mark.parametrize("v", [10.0, 100.0])
+def test_estimate_at_order_one_slopes_bounds_a_differently_built_mesh(v):
+    # Υ = γ: the stored value (2 and 4 panels per decade, cubic panels) against sextic panels on a mesh
+    # of 6 per decade whose ends lie 4 decades further out: no level of the same ladder
+    p = graded_point(solved(1.0, v_max=v), v)
+    line = GradedLine(0.5, 1.0, 1.0, GradedMesh(per_decade=6, nodes=6, tip_digits=12.0, decades_far=14.0, v_max=v))
+    st = line.solve(0.0)
+    z = st.state
+    for w in np.geomspace(0.1, v, 7):
+        got = line.solve(w, z)
+        assert got.success
+        z = got.state
+    ref = got.theta - st.theta
+    assert abs(p.front.delta_theta - ref) <= p.front.delta_theta_error
+    assert p.front.delta_theta_error < 5e-5 * ref
+
+
+def test_near_n_of_one_the_tip_panel_reaches_deep_enough():
+    # n = 0.9, Υ = 10γ, v*: the cusp |x|^(−0.9) holds a part x_min^0.1 below the first panel; with x_min
+    # from tip_digits the result moves by less than the estimate when x_min shrinks by 10^40, and sits
+    # at the linear theory's value plus the small-slope gap (0.1–0.2 %, as at n = 0.5)
+    p = graded_point(solved(10.0, n=0.9, v_max=1.0), 1.0)
+    deeper = graded_point(solved(10.0, n=0.9, v_max=1.0, tip_digits=12.0), 1.0)
+    assert abs(p.front.delta_theta - deeper.front.delta_theta) < 0.1 * p.front.delta_theta_error
+    ref = LinearTheory(LinearProblem(0.9, 10.0, 0.5 * math.pi, rtol=1e-12)).delta_theta(1.0).value
+    assert 0.0 < p.front.delta_theta / ref - 1.0 < 3e-3
+
+
 def test_mesh_ends_are_far_enough():
     # moving x_min and x_max by decades changes Δθ by far less than the estimate
     base = graded_point(solved(1.0, v_max=100.0), 100.0)
-    moved = graded_point(solved(1.0, v_max=100.0, x_min=1e-18, decades_far=12.0), 100.0)
+    moved = graded_point(solved(1.0, v_max=100.0, tip_digits=12.0, decades_far=12.0), 100.0)
     assert abs(base.front.delta_theta - moved.front.delta_theta) < 0.1 * base.front.delta_theta_error
 
 
@@ -130,8 +158,8 @@ def test_sweep_picks_the_graded_mesh_for_large_slopes(tmp_path):
 
 def test_critical_speed_against_the_crossing_of_the_tip_angle():
     # Υ = 0.6γ: rotating with v, one side of the ridge reaches vertical at the line. The solver brackets
-    # where solves stop succeeding; here the crossing |φ±| = 90° is found instead by the secant method
-    # on the tip angle itself (it is smooth through the crossing), from states below it
+    # where solves stop succeeding; here the crossing |φ±| = 90° is found instead from the tip angle
+    # itself on a grid of speeds below it (it is smooth there), by a quadratic fit and its root
     from softridge_cli.nonlinear.graded import critical_speed
 
     s = solved(0.6, v_max=1.0)
@@ -140,23 +168,18 @@ def test_critical_speed_against_the_crossing_of_the_tip_angle():
     vc, err = p.diagnostics["critical_speed_front"], p.diagnostics["critical_speed_front_error"]
     line = s.lines[-1]
     z = s.static[-1].state
-    for v in np.geomspace(0.01, 0.1, 9):   # continuation to below the crossing
+    for v in np.geomspace(0.01, 0.13, 9):   # continuation to below the crossing
         got = line.solve(v, z)
         assert got.success
         z = got.state
 
-    def excess(v):
+    excess = []   # |φ±| − 90° on 0.130, 0.131, … 0.134 v*: a quadratic through them, and its root
+    for v in np.arange(0.130, 0.13401, 0.001):
         got = line.solve(v, z)
-        return max(abs(got.phi_minus), abs(got.phi_plus)) - 0.5 * math.pi
-
-    a, b = 0.1, 0.12
-    fa, fb = excess(a), excess(b)
-    for _ in range(30):
-        c = b - fb * (b - a) / (fb - fa)
-        a, fa, b, fb = b, fb, c, excess(c)
-        if abs(b - a) < 1e-9:
-            break
-    assert abs(fb) < 1e-9
+        assert got.success
+        excess.append(max(abs(got.phi_minus), abs(got.phi_plus)) - 0.5 * math.pi)
+    roots = np.roots(np.polyfit(np.arange(0.130, 0.13401, 0.001), excess, 2))
+    b = float(min(roots.real, key=lambda r: abs(r - 0.134)))
     assert abs(vc - b) <= err and err < 1e-3 * vc
     # the line just below v_c is a travelling wave, and the rear line stops at the mirror speed
     assert line.solve(0.999 * vc, z).success

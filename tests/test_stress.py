@@ -27,8 +27,8 @@ TOO_SLOW = ("the tail model limits it", "beyond the finest grid allowed")
 # scene -> (smoke speeds, {speed: expected status}, messages allowed on failed points)
 CASES = {
     "n-0.05": ([0.0, 0.01, 1.0], {}, ()),
-    "n-0.9": ([0.0, 0.01, 1.0], {}, ()),   # v*: the tail models' spread keeps the linear theory within the estimate
-    "n-0.95": ([0.0, 0.01, 1.0], {1.0: Status.NOT_CONVERGED}, TOO_SLOW),
+    "n-0.9": ([0.0, 0.01, 1.0], {}, ()),    # the graded mesh (n > 0.75): the linear theory plus its 0.1 % gap
+    "n-0.95": ([0.0, 0.01, 1.0], {}, ()),   # the graded mesh, its first panel ending at 1e-160 gamma/G
     "n-0.99": ([0.0, 0.01, 1.0], {1.0: Status.NOT_CONVERGED}, TOO_SLOW),
     "speeds-extreme": ([-1e-8, 0.0, 1e-8, 1e6], {}, ()),
     "neumann-needle": ([0.0, 0.01], {0.01: Status.NO_SOLUTION}, ("beyond the critical speed",)),

@@ -43,7 +43,7 @@ class GradedMesh:
 
     per_decade: int = 2        # panels per decade of distance from the line
     nodes: int = 4             # Gauss collocation nodes per panel (polynomials of degree nodes − 1)
-    x_min: float = 1e-14       # end of the first panel at the line
+    tip_digits: float = 8.0    # the first panel ends at x_min, where x_min^(1−n) = 10^−tip_digits (≤ 1e-14)
     decades_far: float = 10.0  # the mesh reaches x_max = 10^decades_far · max(1, Υ, v_max)
     levels: int = 2            # per_decade, 2·per_decade, …: the finest is the result, the change the error
     v_max: float = 0.0         # the largest speed solved on it (the wake's extent, |v| γ/G)
@@ -51,6 +51,11 @@ class GradedMesh:
     def __post_init__(self) -> None:
         if self.levels < 2:
             raise ValueError(f"levels = {self.levels}: the error estimate needs two levels or more")
+
+    def x_min(self, n: float) -> float:
+        """End of the first panel at the line: what lies below it, ∝ x_min^{1−n} of the tip's
+        |x|^{−n} cusp, is a part in 10^tip_digits (n = 0.5: 1e-16; 0.75: 1e-32; 0.9: 1e-80)."""
+        return min(1e-14, 10.0 ** (-self.tip_digits / (1.0 - n)))
 
     def x_max(self, upsilon: float) -> float:
         """Outer end of the mesh: far beyond the ridge (Υ) and the viscoelastic wake (v_max)."""
@@ -61,28 +66,28 @@ class GradedMesh:
         """Panels per decade of the finest level, the one whose values are stored."""
         return self.per_decade * 2 ** (self.levels - 1)
 
-    def unknowns(self, upsilon: float) -> int:
+    def unknowns(self, n: float, upsilon: float) -> int:
         """Unknowns of the finest level (both sides of the line)."""
         pd = self.finest_per_decade
-        return 2 * self.nodes * (1 + math.ceil(pd * math.log10(self.x_max(upsilon) / self.x_min))) + 2
+        return 2 * self.nodes * (1 + math.ceil(pd * math.log10(self.x_max(upsilon) / self.x_min(n)))) + 2
 
     def finer(self) -> "GradedMesh":
         """The mesh with twice the panels per decade."""
         return replace(self, per_decade=2 * self.per_decade)
 
 
-def _moment_log(j: int, u):
-    """∫₀^u s^j ln|s| ds."""
-    au = np.abs(u)
-    safe = np.where(au > 0.0, au, 1.0)
-    val = u ** (j + 1) * (np.log(safe) / (j + 1) - 1.0 / (j + 1) ** 2)
-    return np.where(au > 0.0, val, 0.0)
+def _moment_log(j: int, w, e):
+    """∫₀^u s^j ln|s| ds / e^j at u = e·w (scaled so that tiny panels neither underflow nor lose digits)."""
+    aw = np.abs(w)
+    safe = np.where(aw > 0.0, aw, 1.0)
+    val = e * w ** (j + 1) * ((np.log(e) + np.log(safe)) / (j + 1) - 1.0 / (j + 1) ** 2)
+    return np.where(aw > 0.0, val, 0.0)
 
 
-def _moment_power(j: int, u, n: float, w_pos: float, w_neg: float):
-    """∫₀^u s^j w(s)|s|^{−n} ds, w = w_pos for s > 0 and w_neg for s < 0."""
-    w = np.where(u > 0.0, w_pos, w_neg)
-    return w * np.sign(u) ** (j + 1) * np.abs(u) ** (j + 1 - n) / (j + 1 - n)
+def _moment_power(j: int, w, e, n: float, w_pos: float, w_neg: float):
+    """∫₀^u s^j k(s)|s|^{−n} ds / e^j at u = e·w, k = w_pos for s > 0 and w_neg for s < 0."""
+    k = np.where(w > 0.0, w_pos, w_neg)
+    return k * e ** (1.0 - n) * np.sign(w) ** (j + 1) * np.abs(w) ** (j + 1 - n) / (j + 1 - n)
 
 
 NEAR = 4.0     # a source panel is near a node closer than NEAR half-widths to its centre: exact moments
@@ -102,7 +107,7 @@ class GradedSolve:
     phi_plus: float = math.nan
     far_stress: float = math.nan     # c: the uniform stress the truncated far field leaves
     far_phi: float = math.nan        # largest |φ| on the outermost panels (domain-size check)
-    tip_share: float = math.nan      # |∫ g| over the two panels at the line (what x_min could miss)
+    tip_share: float = math.nan      # what the first panels could miss of the tip's cusp (see solve)
     nit: int = 0
     residual: float = math.nan
     state: np.ndarray | None = field(default=None, repr=False)
@@ -122,8 +127,9 @@ class GradedLine:
         self.n, self.ul, self.uv, self.mesh = n, float(upsilon_liquid), float(upsilon_vapour), mesh
         pd = per_decade or mesh.per_decade
         x_max = mesh.x_max(max(self.ul, self.uv))
-        k = int(math.ceil(pd * math.log10(x_max / mesh.x_min)))
-        right = np.concatenate([[0.0], np.geomspace(mesh.x_min, x_max, k + 1)])
+        x_min = mesh.x_min(n)
+        k = int(math.ceil(pd * math.log10(x_max / x_min)))
+        right = np.concatenate([[0.0], np.geomspace(x_min, x_max, k + 1)])
         self.edges = np.concatenate([-right[::-1], right[1:]])
         p = mesh.nodes
         self.centre = 0.5 * (self.edges[1:] + self.edges[:-1])
@@ -139,6 +145,7 @@ class GradedLine:
         partial = ((t[:, None] ** (jj + 1) - (-1.0) ** (jj + 1)) / (jj + 1)) @ self._vinv   # ∫_{−1}^{t_i} L_k
         self.weights = np.repeat(self.half, p) * np.tile(wt, self.panels)   # ∫ L_k over its panel
         self.C = self._integration(partial, wt)
+        self._unscale = np.concatenate([1.0 / self.weights, [1.0, 1.0]])   # scaled unknowns → (g, θ, c)
         self.row_minus = np.where(self.left, self.weights, 0.0)     # φ⁻ = ∫_{x<0} g
         self.row_plus = np.where(~self.left, -self.weights, 0.0)    # φ⁺ = −∫_{x>0} g
         self._elastic = -(1.0 / math.pi) * self._assemble(_moment_log, lambda u: np.log(np.abs(u)))
@@ -175,14 +182,12 @@ class GradedLine:
             kv = wq[q] * eta * kernel(d - eta * tq[q])
             out += kv[:, :, None] * basis_q[q][None, None, :]
         ii, jj = np.nonzero(np.abs(d) < NEAR * eta)
-        dn, en = d[ii, jj], self.half[jj]
-        mono = np.zeros((ii.size, p))   # ∫_{−1}^{1} K(d − η t) tᵏ η dt from the moments of K
-        moments = [moment(j, dn + en) - moment(j, dn - en) for j in range(p)]
+        en = self.half[jj]
+        r = d[ii, jj] / en   # the node's offset from the panel centre, in half-widths
+        mono = np.zeros((ii.size, p))   # ∫_{−1}^{1} K(d − η t) tᵏ η dt from the moments of K (t = r − u/η)
+        moments = [moment(j, r + 1.0, en) - moment(j, r - 1.0, en) for j in range(p)]
         for k in range(p):
-            acc = np.zeros(ii.size)
-            for j in range(k + 1):
-                acc += comb(k, j) * dn ** (k - j) * (-1.0) ** j * moments[j]
-            mono[:, k] = acc / en**k
+            mono[:, k] = sum(comb(k, j) * r ** (k - j) * (-1.0) ** j * moments[j] for j in range(k + 1))
         out[ii, jj, :] = mono @ self._vinv
         A = out.reshape(M, M)
         A -= kernel(self.x)[:, None] * self.weights[None, :]
@@ -199,7 +204,7 @@ class GradedLine:
             c = math.cos(math.pi * n)
             wp, wn = (1.0, c) if key else (c, 1.0)
             self._viscous[key] = (gamma(n) / math.pi) * self._assemble(
-                lambda j, u: _moment_power(j, u, n, wp, wn),
+                lambda j, w, e: _moment_power(j, w, e, n, wp, wn),
                 lambda u: np.where(u > 0.0, wp, wn) * np.abs(u) ** (-n))
         self.A = self._elastic + abs(v) ** n * self._viscous[key]
 
@@ -235,6 +240,14 @@ class GradedLine:
         jac[M + 1, M], jac[M + 1, M + 1] = math.cos(theta), 0.0
         return jac
 
+    def _newton_step(self, lu, F) -> np.ndarray | None:
+        """−J⁻¹F from the factors of the column-scaled Jacobian; None where it is not finite."""
+        if not np.all(np.isfinite(F)):
+            return None
+        factors, rows = lu
+        step = lu_solve(factors, -F * rows, check_finite=False) * self._unscale
+        return step if np.all(np.isfinite(step)) else None
+
     def _change(self, step) -> float:
         """The largest change of φ (at the nodes) and θ that a step makes, in rad."""
         return float(max(np.max(np.abs(self.C @ step[: self.size])), abs(step[self.size])))
@@ -255,11 +268,16 @@ class GradedLine:
         it, change = 0, math.inf
         while it < self.MAX_NEWTON:
             it += 1
-            try:
-                lu = lu_factor(self.jacobian(z))
+            try:   # in the scaled unknowns (φ′ times its node's weight: what it adds to φ), rows equilibrated
+                jac = self.jacobian(z) * self._unscale[None, :]
+                rows = 1.0 / np.max(np.abs(jac), axis=1)
+                lu = (lu_factor(jac * rows[:, None], check_finite=False), rows)
             except (ValueError, np.linalg.LinAlgError) as exc:
                 return GradedSolve(v, False, Status.NOT_CONVERGED, f"singular Jacobian ({exc})", nit=it)
-            step = lu_solve(lu, -F)
+            step = self._newton_step(lu, F)
+            if step is None:
+                return GradedSolve(v, False, Status.NOT_CONVERGED, f"Newton step not finite after {it} iterations",
+                                   nit=it)
             # the change of φ and θ a full step makes: Newton's error once it converges quadratically
             change = self._change(step)
             if change < atol:
@@ -270,8 +288,9 @@ class GradedLine:
             while True:
                 trial = z + lam * step
                 Ft = self.residual(trial)
-                nxt = self._change(lu_solve(lu, -Ft))
-                if np.isfinite(nxt) and nxt <= (1.0 - 0.25 * lam) * change:
+                probe = self._newton_step(lu, Ft)
+                nxt = math.inf if probe is None else self._change(probe)
+                if nxt <= (1.0 - 0.25 * lam) * change:
                     break
                 lam *= 0.5
                 if lam < 1e-6:
@@ -286,8 +305,7 @@ class GradedLine:
         g, theta, c = self.unpack(z)
         p = self.mesh.nodes
         phi = self.C @ g
-        mid = self.panels // 2   # panels [mid − 1, mid] touch the line
-        tip = abs(float(self.weights[(mid - 1) * p: (mid + 1) * p] @ g[(mid - 1) * p: (mid + 1) * p]))
+        tip = self._tip_share(g)
         far = float(max(np.abs(phi[:p]).max(), np.abs(phi[-p:]).max()))
         out = GradedSolve(v, True, Status.CONVERGED, "converged", float(theta), float(self.row_minus @ g),
                           float(self.row_plus @ g), float(c), far, tip, it, change, z)
@@ -301,6 +319,16 @@ class GradedLine:
                            f"{math.degrees(tip):.4g} deg), where the normal balance loses its capillary term "
                            "(docs/model.md)")
         return out
+
+    def _tip_share(self, g) -> float:
+        """What the panels at the line could miss, both sides: the first panel's integral of φ′ and
+        what a pure cusp c|x|^{−n} fitted to the second panel's integral I₂ puts below x_min,
+        I₂/(r^{1−n} − 1) with r the panels' ratio (n → 1: the cusp's content below x_min grows)."""
+        p, mid = self.mesh.nodes, self.panels // 2   # panels mid − 1 and mid touch the line
+        panel = (g.reshape(self.panels, p) * self.weights.reshape(self.panels, p)).sum(axis=1)
+        r = self.edges[mid + 2] / self.edges[mid + 1]
+        below = (abs(panel[mid - 2]) + abs(panel[mid + 1])) / (r ** (1.0 - self.n) - 1.0)
+        return float(abs(panel[mid - 1]) + abs(panel[mid]) + below)
 
     def phi_at(self, z, x) -> np.ndarray:
         """φ at arbitrary points x ≠ 0 (exact integral of the panels' polynomials)."""
@@ -493,12 +521,23 @@ CRITICAL_HALVINGS = 40  # a failure from rest is bracketed down to v/2^40 before
 CRITICAL_MARCH = 2.0**0.25   # ratio of the continuation steps towards a critical speed
 
 
+def _margin(sol: GradedSolve) -> tuple[float, str]:
+    """How far a line's state is from the end of its travelling waves: the smallest of the tip's
+    distance from vertical and the liquid angle's from 0 and π (rad), and which one it is."""
+    tip = 0.5 * math.pi - max(abs(sol.phi_minus), abs(sol.phi_plus))
+    return min((tip, "the solid surface at the line turns vertical (docs/model.md decision 16)"),
+               (sol.theta, "the liquid angle reaches 0"), (math.pi - sol.theta, "the liquid angle reaches 180 deg"))
+
+
 def _bracket(mesh_line: GradedLine, s_line: float, lo: float, z, v_bad: float):
-    """(lo, hi, failure at hi) with the line's wave existing at lo and not at hi = lo(1 + CRITICAL_RTOL),
-    the failure a solve started from lo's state; or None. Continuation in steps of CRITICAL_MARCH
-    from lo up to the first failure, bisection in log v there, and a failure at the top that a
-    solve from the bracket's bottom does not confirm (Newton losing its way on a long step) sends
-    the march on from there."""
+    """The end of the line's travelling waves between lo (where it has one, state z) and v_bad:
+    (v_c, error, what happens there), or None where the waves do not end there. Continuation in
+    steps of CRITICAL_MARCH up to the first failure, bisection in log v to a relative CRITICAL_RTOL,
+    each trial from the nearest converged state below; a failure at the top that a solve from the
+    bracket's bottom does not confirm (Newton lost on a long step) sends the march on. The end is
+    proven where the top has no solution, or where the margin (:func:`_margin`) of the last two
+    converged speeds runs out, extrapolated, within the bracket: v_c is then that crossing."""
+    below: list = []   # (v, margin, what) of the converged speeds, the last two kept
     for _ in range(100):
         hi = min(lo * CRITICAL_MARCH, v_bad)
         got = mesh_line.solve(s_line * hi, z)
@@ -506,27 +545,37 @@ def _bracket(mesh_line: GradedLine, s_line: float, lo: float, z, v_bad: float):
             if hi >= v_bad:
                 return None   # (v_bad was solved after all)
             lo, z = hi, got.state
+            below = (below + [(hi, *_margin(got))])[-2:]
             continue
         while hi > lo * (1.0 + CRITICAL_RTOL):
             mid = math.sqrt(lo * hi)
             trial = mesh_line.solve(s_line * mid, z)
             if trial.success:
                 lo, z = mid, trial.state
+                below = (below + [(mid, *_margin(trial))])[-2:]
             else:
                 hi = mid
         top = mesh_line.solve(s_line * hi, z)
         if top.success:
             lo, z = hi, top.state
+            below = (below + [(hi, *_margin(top))])[-2:]
             continue
-        return lo, hi, top
+        centre = math.sqrt(lo * hi)
+        if len(below) == 2:
+            (v1, m1, _), (v2, m2, what) = below
+            crossing = v2 - m2 * (v2 - v1) / (m2 - m1) if m2 != m1 else math.inf
+            if lo <= crossing <= hi * (1.0 + 10.0 * CRITICAL_RTOL):
+                return crossing, (hi - lo) + abs(crossing - centre), f"no travelling wave beyond: {what}"
+        if top.status == Status.NO_SOLUTION:
+            return centre, hi - lo, top.message
+        return None
     return None
 
 
 def critical_speed(solver: GradedSolver, line: str, v_bad: float) -> CriticalSpeed | None:
     """Where ``line`` stops having a travelling wave between the solver's last converged speed
-    (solver.at, or rest) and ``v_bad``, where it has none, on each mesh level (:func:`_bracket`).
-    None where the failure at the top of the bracket is not a proven absence of solutions (Newton
-    failing from a state a relative 1e-4 below it)."""
+    (solver.at, or rest) and ``v_bad``, where it has none, on each mesh level (:func:`_bracket`);
+    the error adds the change from the coarser level. None where no level proves an end."""
     sign = 1.0 if v_bad > 0.0 else -1.0
     s_line = sign if line == "front" else -sign   # the speed of the front-line solve (rear: mirrored)
     start = abs(solver.at) if solver.at * sign > 0.0 else 0.0
@@ -542,12 +591,11 @@ def critical_speed(solver: GradedSolver, line: str, v_bad: float) -> CriticalSpe
             else:
                 return None
         got = _bracket(mesh_line, s_line, lo, z, abs(v_bad))
-        if got is None or got[2].status != Status.NO_SOLUTION:
+        if got is None:
             return None
         found.append(got)
-    (lo, hi, top), (clo, chi, _) = found[-1], found[-2]
-    value = math.sqrt(lo * hi)
-    return CriticalSpeed(line, sign * value, (hi - lo) + abs(value - math.sqrt(clo * chi)), top.message)
+    (value, err, why), (coarse, _, _) = found[-1], found[-2]
+    return CriticalSpeed(line, sign * value, err + abs(value - coarse), why)
 
 
 def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = None):
@@ -569,7 +617,7 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
 
     known = beyond()
     got, retries = (None, 0) if known else solve_with_retries(solver, float(v))
-    if not known and not isinstance(got, tuple) and got.line:   # where does each line stop?
+    if not known and not isinstance(got, tuple) and getattr(got, "line", ""):   # where does each line stop?
         for name in ("front", "rear"):
             found = critical_speed(solver, name, float(v))
             if found is not None:
