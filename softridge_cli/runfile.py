@@ -194,6 +194,8 @@ def _write_profiles(g: h5py.Group, run: SceneRun) -> None:
                                 "h_error are the change from the next coarser mesh")
             eps.attrs["undefined"] = ("the graded mesh does not solve the passive strain of constant tensions "
                                       "(discretisation = \"periodic\" does)")
+            pg.attrs["eps_undefined"] = ("the graded mesh does not solve the passive strain\nof constant "
+                                         "tensions (discretisation = \"periodic\" does)")
         else:
             pg.attrs["note"] = ("nonlinear profiles are those of the largest drop of the ladder, without the "
                                 "tail correction; phi_error includes the rotation the grid cannot carry")
