@@ -295,6 +295,15 @@ class Scene:
         return "graded" if constant and weak_tail and self.n <= GRADED_N_MAX else "periodic"
 
     @property
+    def graded_fallback(self) -> bool:
+        """Whether a periodic point that misses its tolerance is solved again on the graded mesh: with
+        "auto", for constant tensions and n ≤ GRADED_N_MAX (the graded mesh can, and the periodic grid
+        was chosen only because the slopes are small)."""
+        constant = not (self.sv.has_shuttleworth or self.sl.has_shuttleworth)
+        return (self.discretisation == "auto" and self.nonlinear_discretisation == "periodic" and constant
+                and self.n <= GRADED_N_MAX)
+
+    @property
     def neumann_closes(self) -> bool:
         """Whether Υ_SV(0), Υ_SL(0) and γ close a Neumann triangle."""
         return neumann_triangle_closes(self.upsilon_sv0, self.upsilon_sl0, 1.0)

@@ -541,6 +541,7 @@ def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult |
                 "tail_front": front["tail"].value, "tail_rear": rear["tail"].value,
                 "retries": float(retries),
                 "static_continued": float(solver.continued_levels),
+                "discretisation": 0.0,
             }
             for name, est in (("front", front), ("rear", rear)):
                 line = LineResult(
