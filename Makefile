@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.installed
 SCENE  ?= configs/seed-asymmetric-working-nonlinear.toml
 RUN    := runs/$(basename $(notdir $(SCENE))).h5
 
-.PHONY: all sweep seed converge test smoke bench stress brute venv clean
+.PHONY: all sweep seed converge test smoke bench stress brute fit venv clean
 
 all: test
 
@@ -54,6 +54,12 @@ stress: $(STAMP)
 	for s in $(filter-out n-1.0,$(STRESS)); do $(BIN)/softridge sweep configs/stress/$$s.toml -o runs/stress/$$s.h5 --overwrite -q || true; done
 	$(BIN)/softridge sweep configs/stress/n-1.0.toml -o runs/stress/n-1.0.h5 || true
 	$(BIN)/python benchmarks/stress_table.py $(foreach s,$(filter-out n-1.0,$(STRESS)),runs/stress/$(s).h5)
+
+# the example fit: synthetic angles of water on PDMS (linear theory, Upsilon_s = 27 mN/m, 0.3 deg noise)
+# fitted back for Upsilon_s and theta_eq, with its figure
+fit: $(STAMP)
+	$(BIN)/softridge fit configs/pdms-water.toml configs/data/pdms-water-synthetic.csv --free linear.upsilon --free linear.theta_eq -o runs/pdms-water-fit.json
+	$(BIN)/softridge plot runs/pdms-water-fit.json
 
 # the isolated line at Upsilon = gamma by brute force (raw periodic solves, no tail or far-field model)
 # beside the graded mesh's value and estimate (a few minutes a speed)

@@ -1,4 +1,4 @@
-"""The ``softridge`` command line: sweep, converge, plot, info. Thin: parsing, terminal, exit codes.
+"""The ``softridge`` command line: sweep, fit, converge, plot, info. Thin: parsing, terminal, exit codes.
 
 Exit status: 0 when every point converged, 1 when some points carry no result
 (their status and message say why), 2 for bad input (nothing is written),
@@ -312,26 +312,103 @@ def converge(scene_file: str, speeds: str | None, levels: int, output: str | Non
 
 
 @main.command()
-@click.argument("run_files", metavar="RUN.h5...", nargs=-1, required=True)
+@click.argument("scene_file", metavar="SCENE.toml")
+@click.argument("data_files", metavar="DATA.csv...", nargs=-1, required=True)
+@click.option("--free", "free", multiple=True, metavar="KEY", required=True,
+              help="A scene key to fit (repeatable): linear.upsilon, linear.theta_eq, rheology.n, rheology.tau, "
+                   "rheology.G, surface.SV[i], surface.SL[i].")
+@click.option("--set", "overrides", multiple=True, metavar="KEY.PATH=VALUE", help="Override a scene key.")
+@click.option("-o", "--output", metavar="FIT.json", help="Fit file to write [default: runs/<SCENE>-fit.json].")
+def fit(scene_file: str, data_files: tuple[str, ...], free: tuple[str, ...], overrides, output: str | None) -> None:
+    """Fit scene parameters to measured contact angles: DATA.csv has columns v (the scene's velocity
+    units; negative = receding), theta (degrees) and optionally theta_error (degrees, 1 sigma)."""
+    from .fitfile import fit_document, write_fit
+    from .fitting import FitError, fit as run_fit
+    from .measurements import DataError, read_measurements
+    from .runfile import provenance
+
+    _load(scene_file, overrides)   # the scene file's own errors first, one line each
+    text = Path(scene_file).read_text(encoding="utf-8")
+    out = _output(output, scene_file, "-fit.json")
+    try:
+        data = read_measurements(data_files)
+        method = _load(scene_file, overrides)[0].method
+
+        def progress(n, x):
+            if method == "nonlinear":
+                click.echo(f"  model evaluation {n}: " + ", ".join(f"{k} = {v:.6g}" for k, v in zip(free, x)),
+                           err=True)
+
+        result = run_fit(text, scene_file, overrides, list(free), data, progress)
+    except (DataError, FitError, SceneError) as exc:
+        raise BadInput(str(exc)) from None
+    click.echo(_fit_table(result))
+    if not result.success:
+        click.echo(f"softridge: the fit did not converge ({result.message}); nothing was written", err=True)
+        sys.exit(EXIT_POINTS_FAILED)
+    doc = fit_document(result, data, provenance(command_line=shlex.join(["softridge", *sys.argv[1:]]),
+                                                      scene_file=str(scene_file), scene_file_text=text))
+    try:
+        write_fit(out, doc)
+    except OSError as exc:
+        raise BadInput(f"--output: cannot write {out}: {exc.strerror or exc}") from None
+    click.echo(f"wrote {out}")
+
+
+def _fit_table(r) -> str:
+    lines = [f"fit of {r.n_points} points, {len(r.parameters)} free parameters: {r.message}"]
+    if r.success:
+        width = max(len(p.key) for p in r.parameters)
+        for p, v, e in zip(r.parameters, r.value, r.error):
+            lines.append(f"  {p.key:<{width}}  {v:.6g} ± {e:.2g} {p.units}")
+        red = r.chi2 / r.dof if r.dof > 0 else math.nan
+        lines.append(f"  chi2 = {r.chi2:.4g}, dof = {r.dof}, chi2/dof = {red:.3g}"
+                     + ("" if r.weighted else " (no theta_error: errors scaled by chi2/dof)"))
+        if len(r.parameters) > 1:
+            lines.append("  correlation: " + "; ".join(
+                f"{r.parameters[i].key}–{r.parameters[j].key} {r.correlation[i, j]:+.3f}"
+                for i in range(len(r.parameters)) for j in range(i)))
+    lines += [f"  warning: {w}" for w in r.warnings]
+    if r.neumann:
+        lines.append(f"  {r.neumann}")
+    return "\n".join(lines)
+
+
+@main.command()
+@click.argument("run_files", metavar="RUN.h5|FIT.json...", nargs=-1, required=True)
 @click.option("-o", "--output", "outdir", metavar="DIR",
               help="Folder for the PNG figures [default: beside the first RUN.h5].")
 def plot(run_files: tuple[str, ...], outdir: str | None) -> None:
-    """Draw the figures of one or more run files as PNG (several: one overview of all their scenes)."""
+    """Draw the figures of run files (several: one overview of all their scenes), convergence studies and
+    fits (FIT.json: data, fitted curve and residuals) as PNG."""
     from .plots import plot_converge, plot_run
     from .runfile import CONVERGE_FORMAT, RunFileError, file_format, read_converge, read_run
 
     scenes = []
     root: dict = {}
     studies: dict = {}
+    from .fitfile import FitFileError, read_fit
+    from .plots import plot_fit
+
+    fits = []
     try:
         for run_file in run_files:
+            if str(run_file).endswith(".json"):
+                fits.append((Path(run_file), read_fit(run_file)))
+                continue
             if file_format(run_file) == CONVERGE_FORMAT:
                 studies.update(read_converge(run_file)[1])
                 continue
             root, found = read_run(run_file)
             scenes += found
-    except RunFileError as exc:
+    except (RunFileError, FitFileError) as exc:
         raise BadInput(str(exc)) from None
+    for path, doc in fits:
+        target = Path(outdir) if outdir else path.parent
+        target.mkdir(parents=True, exist_ok=True)
+        click.echo(str(plot_fit(doc, target / (path.stem + ".png"))))
+    if not scenes and not studies:
+        return
     names = [s.name for s in scenes]
     if len(set(names)) != len(names):
         raise BadInput("RUN.h5: the files hold scenes of the same name; allowed: files with distinct scene names")

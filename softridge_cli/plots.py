@@ -207,6 +207,44 @@ def plot_overview(plt, scenes: list[SceneData], path: Path) -> Path:
     return _save(plt, fig, path)
 
 
+def plot_fit(doc: dict, path: Path) -> Path:
+    """A FIT.json: the data with error bars against |v| (advancing and receding), the fitted θ(v) and
+    the small-speed law, the residuals underneath."""
+    plt = _pyplot()
+    fig, (ax, axr) = plt.subplots(2, 1, figsize=(5.8, 5.6), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    data = doc.get("data", {})
+    v = np.asarray(data.get("v", []), dtype=float)
+    theta = np.asarray(data.get("theta_deg", []), dtype=float)
+    err = data.get("theta_error_deg")
+    res = np.asarray(doc.get("residuals_deg", []), dtype=float)
+    units = data.get("v_units", "v*")
+    for sign, name, colour, marker in ((1.0, "advancing", _ADV, "o"), (-1.0, "receding", _REC, "s")):
+        pick = np.sign(v) == sign
+        if pick.any():
+            e = None if err is None else np.asarray(err, dtype=float)[pick]
+            ax.errorbar(np.abs(v[pick]), theta[pick], yerr=e, fmt=marker, ms=3.5, color=colour, mfc="none",
+                        lw=0.8, label=f"data, {name}")
+            axr.errorbar(np.abs(v[pick]), -res[pick], yerr=e, fmt=marker, ms=3.0, color=colour, mfc="none", lw=0.8)
+        curve = doc.get("curve", {}).get(name)
+        if curve:
+            cv = np.abs(np.asarray(curve["v"], dtype=float))
+            ax.plot(cv, np.degrees(curve["theta"]), "-", color=colour, lw=1.2, label=f"fit, {name}")
+            law = np.asarray([np.nan if x is None else x for x in curve["law"]], dtype=float)
+            if np.isfinite(law).any():
+                ax.plot(cv, np.degrees(law), ":", color=_LAW, lw=1.0)
+    ax.plot([], [], ":", color=_LAW, label=r"small-speed law $\propto v^n$")
+    ax.set_xscale("log")
+    ax.set_ylabel(r"liquid angle $\theta$ (deg)")
+    fitted = ", ".join(f"{k} = {p['value']:.4g} ± {p['error']:.2g} {p['units']}" for k, p in doc["parameters"].items())
+    red = doc["chi2"] / doc["dof"] if doc.get("dof") else float("nan")
+    ax.set_title(f"{doc['scene'].get('name', '')}: {fitted}\n" + rf"$\chi^2$/dof = {red:.3g}", fontsize=8)
+    ax.legend(fontsize=7)
+    axr.axhline(0.0, color="0.6", lw=0.6)
+    axr.set_ylabel("data − fit (deg)")
+    axr.set_xlabel(f"contact-line speed |v| ({units})")
+    return _save(plt, fig, path)
+
+
 def _save(plt, fig, path: Path) -> Path:
     fig.tight_layout()
     fig.savefig(path)

@@ -120,12 +120,27 @@ def _nonempty_number_list(x) -> list[float]:
     return x
 
 
-def _int_at_least(lo):
+def _int_at_least(lo, hi=None):
     def check(x):
-        if not isinstance(x, int) or isinstance(x, bool) or x < lo:
+        if not isinstance(x, int) or isinstance(x, bool) or x < lo or (hi is not None and x > hi):
             raise ValueError
         return x
     return check
+
+
+MAX_SPEEDS = 100_000        # speeds of one scene (velocity.values or velocity.range.num)
+MAX_PROFILES = 100          # velocity.profiles of one scene
+MAX_PROFILE_POINTS = 100_000
+MAX_SCENES = 10_000         # scenes one file makes with [[scene]] tables and [sweep] axes
+
+
+def _bounded_list(check, most: int):
+    def bounded(x):
+        x = check(x)
+        if len(x) > most:
+            raise ValueError
+        return x
+    return bounded
 
 
 def _rtol(x) -> float:
@@ -158,7 +173,7 @@ def _window(x):
 _RANGE = {
     "min": Spec(_number, "a number", required=True),
     "max": Spec(_number, "a number", required=True),
-    "num": Spec(_int_at_least(1), "an integer >= 1", required=True),
+    "num": Spec(_int_at_least(1, MAX_SPEEDS), f"an integer from 1 to {MAX_SPEEDS}", required=True),
     "spacing": Spec(_choice("log", "linear"), '"log" or "linear"', default="log"),
 }
 
@@ -184,9 +199,11 @@ SCHEMA: dict[str, Any] = {
     },
     "velocity": {
         "units": Spec(_choice("v*", "m/s"), '"v*" or "m/s"', default="v*"),
-        "values": Spec(_nonempty_number_list, "a non-empty list of numbers"),
+        "values": Spec(_bounded_list(_nonempty_number_list, MAX_SPEEDS),
+                       f"a non-empty list of at most {MAX_SPEEDS} numbers"),
         "range": _RANGE,
-        "profiles": Spec(_number_list, "a list of numbers (speeds whose profiles are stored)", default=[]),
+        "profiles": Spec(_bounded_list(_number_list, MAX_PROFILES),
+                         f"a list of at most {MAX_PROFILES} numbers (speeds whose profiles are stored)", default=[]),
     },
     "solver": {
         "method": Spec(_choice("linear", "nonlinear"), '"linear" or "nonlinear"', default="linear"),
@@ -206,7 +223,8 @@ SCHEMA: dict[str, Any] = {
     },
     "output": {
         "profile_window": Spec(_window, '"auto" or a positive half-width in units of gamma/G', default="auto"),
-        "profile_points": Spec(_int_at_least(8), "an integer >= 8", default=400),
+        "profile_points": Spec(_int_at_least(8, MAX_PROFILE_POINTS), f"an integer from 8 to {MAX_PROFILE_POINTS}",
+                               default=400),
     },
 }
 
@@ -606,6 +624,11 @@ def scenes_from_text(text: str, where: str = "<scene>", overrides=()) -> list[Sc
             sweep.pop(key, None)
             sweep.pop(_ALTERNATIVES.get(key), None)
         axes = _sweep_axes(sweep, loc)
+        count = math.prod(len(values) for _, values in axes) * len(entries)
+        if count > MAX_SCENES:
+            raise _fail(loc, "sweep", f"{count} scenes ({' x '.join(str(len(v)) for _, v in axes)} sweep values"
+                        f"{f' x {len(entries)} [[scene]] tables' if len(entries) > 1 else ''}); allowed: at most "
+                        f"{MAX_SCENES}")
         combos = list(itertools.product(*(values for _, values in axes))) if axes else [()]
         for combo in combos:
             scene_table = copy.deepcopy(merged)

@@ -636,3 +636,22 @@ def test_property_exponent_outside_unit_interval_refused(n):
         scenes_from_text(_scene_with(0.072, 390.0, 0.54, n), WHERE)
     msg = str(info.value)
     assert "\n" not in msg and WHERE in msg and "rheology.n" in msg and "(0, 1)" in msg
+
+
+@pytest.mark.parametrize("text,key,allowed", [
+    ('range = { min = 1e-3, max = 1e3, num = 100000000 }', "velocity.range.num", "an integer from 1 to 100000"),
+    ("values = [" + ", ".join(["1.0"] * 100001) + "]", "velocity.values", "at most 100000 numbers"),
+    ("values = [1.0]\nprofiles = [" + ", ".join(["1.0"] * 101) + "]", "velocity.profiles", "at most 100"),
+])
+def test_size_limits_are_checked_up_front(text, key, allowed):
+    # a hundred million speeds used to hang without a word: every size is bounded at input
+    with pytest.raises(SceneError) as exc:
+        scenes_from_text(scene_toml("big", velocity=(text,)))
+    assert f"{key}: " in str(exc.value) and allowed in str(exc.value)
+
+
+def test_too_many_swept_scenes_are_refused_before_they_are_made():
+    text = scene_toml("big", extra='[sweep]\n"rheology.n" = [' + ", ".join(["0.5"] * 101) + ']\n'
+                                   '"rheology.G" = [' + ", ".join(["390.0"] * 101) + "]\n")
+    with pytest.raises(SceneError, match=r"sweep: 10201 scenes \(101 x 101 sweep values\); allowed: at most 10000"):
+        scenes_from_text(text)

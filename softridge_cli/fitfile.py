@@ -1,0 +1,90 @@
+"""FIT.json: the parameters of a fit with their errors and correlations, its χ², the resolved scene
+and where the data came from (schema in docs/file-format.md). Written atomically."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+from .fitting import FitResult
+
+FORMAT = "softridge-fit"
+FORMAT_VERSION = 1
+
+
+class FitFileError(ValueError):
+    """A file that is not a softridge fit or cannot be read."""
+
+
+def _plain(x):
+    """JSON-safe values: numpy scalars and arrays as Python numbers and lists, non-finite as None."""
+    import numpy as np
+
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _plain(x.tolist())
+    if isinstance(x, (np.generic,)):
+        return _plain(x.item())
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def fit_document(result: FitResult, data, provenance: dict) -> dict:
+    """The FIT.json content of a converged fit to the Measurements ``data``."""
+    params = {p.key: {"value": float(v), "error": float(e), "units": p.units}
+              for p, v, e in zip(result.parameters, result.value, result.error)}
+    return _plain({
+        "format": FORMAT, "format_version": FORMAT_VERSION,
+        "success": result.success, "status": result.status, "message": result.message, "nfev": result.nfev,
+        "parameters": params,
+        "correlation": result.correlation,
+        "chi2": result.chi2, "dof": result.dof, "n_points": result.n_points,
+        "weighted": result.weighted,
+        "errors_note": ("standard errors from the Jacobian with the data's theta_error" if result.weighted else
+                        "standard errors from the Jacobian, scaled by chi2/dof (the data have no theta_error)"),
+        "residuals_deg": [math.degrees(r) for r in result.residuals],
+        "warnings": result.warnings,
+        "neumann": result.neumann,
+        "curve": result.curve,
+        "scene": result.scene.si_attributes(),
+        "data_files": list(data.files),
+        "data": {"v": data.v, "theta_deg": [math.degrees(t) for t in data.theta],
+                 "theta_error_deg": None if data.theta_error is None else [math.degrees(e) for e in data.theta_error],
+                 "v_units": result.scene.settings.get("velocity", {}).get("units", "v*")},
+        "provenance": provenance,
+    })
+
+
+def write_fit(path: str | Path, doc: dict) -> Path:
+    """Write FIT.json atomically (a temporary file renamed into place)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            json.dump(doc, f, indent=2)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def read_fit(path: str | Path) -> dict:
+    """A FIT.json document; FitFileError if it is none."""
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise FitFileError(f"{path}: not a readable JSON file ({exc})") from None
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise FitFileError(f"{path}: not a softridge fit file (format {FORMAT!r} missing)")
+    return doc

@@ -1,0 +1,318 @@
+"""Least-squares fits of a scene's parameters to measured contact angles θ(v): the reverse of a
+sweep. The model curve is the scene's own solver (the linear theory, or the nonlinear solver); the
+free parameters are scene keys, in the scene file's units; the result carries standard errors and
+correlations from the Jacobian (scaled by the residual variance when the data have no errors), χ²,
+and warnings where the data cannot tell a parameter or a bound holds it. Knows nothing of files or
+the terminal: the scene text and the measurements come in, a :class:`FitResult` goes out."""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from .linear import LinearTheory
+from .measurements import Measurements
+from .scene import Scene, SceneError, scenes_from_text
+
+SCALAR_KEYS = ("linear.upsilon", "linear.theta_eq", "rheology.n", "rheology.tau", "rheology.G")
+SURFACE_KEY = re.compile(r"^surface\.(SV|SL)\[([012])\]$")
+ALLOWED = "linear.upsilon, linear.theta_eq, rheology.n, rheology.tau, rheology.G, surface.SV[0..2], surface.SL[0..2]"
+CORRELATED = 0.99        # |correlation| above this: the data hardly tell the two apart
+UNIDENTIFIABLE = 1e-10   # smallest/largest singular value of the weighted Jacobian below this: not identifiable
+
+
+class FitError(ValueError):
+    """A fit that cannot be set up: a free key the model has not, or data that cannot constrain it."""
+
+
+@dataclass(frozen=True)
+class FreeParameter:
+    """A scene key the fit varies, with its units and the interval the scene allows."""
+
+    key: str
+    units: str
+    lower: float
+    upper: float
+
+
+@dataclass
+class FitResult:
+    """The outcome of a fit, in the spirit of scipy's OptimizeResult."""
+
+    success: bool
+    status: int
+    message: str
+    parameters: list[FreeParameter]
+    value: np.ndarray
+    error: np.ndarray
+    correlation: np.ndarray
+    chi2: float
+    dof: int
+    n_points: int
+    weighted: bool                      # True: χ² from the data's theta_error; False: errors scaled by χ²/dof
+    nfev: int
+    scene: Scene | None = None          # the scene at the fitted values
+    residuals: np.ndarray | None = None  # θ_model − θ_data at the data points, rad
+    warnings: list[str] = field(default_factory=list)
+    neumann: str | None = None          # a line when the fitted tensions close no Neumann triangle
+    curve: dict = field(default_factory=dict)   # the fitted θ(v) and the small-speed law over the data's range
+
+
+def _one_scene(text: str, where: str, overrides) -> Scene:
+    scenes = scenes_from_text(text, where, overrides)
+    if len(scenes) != 1:
+        raise FitError(f"{where}: the file makes {len(scenes)} scenes ([[scene]] or [sweep]); allowed: one scene to fit")
+    return scenes[0]
+
+
+def free_parameters(scene: Scene, keys) -> list[FreeParameter]:
+    """The free parameters for ``keys``, checked against what the scene's model depends on."""
+    if not keys:
+        raise FitError("--free: no parameter given; allowed: one or more of " + ALLOWED)
+    surf = "N/m" if scene.settings.get("surface", {}).get("units") == "N/m" else "gamma"
+    vunits = scene.settings.get("velocity", {}).get("units", "v*")
+    lin = scene.settings.get("linear", {})
+    out = []
+    for key in keys:
+        if key in out:
+            raise FitError(f"--free: {key} given twice")
+        m = SURFACE_KEY.match(key)
+        if key not in SCALAR_KEYS and not m:
+            raise FitError(f"--free: {key} is not a fit parameter; allowed: {ALLOWED}")
+        ignored = None
+        if key.startswith("linear.") and scene.method == "nonlinear":
+            ignored = "the nonlinear solver takes its tensions and angle from [surface]"
+        elif key in ("rheology.tau", "rheology.G") and vunits == "v*":
+            ignored = 'with velocity.units = "v*" the data speeds are in v* = gamma/(G tau) already'
+        elif m and scene.method == "linear":
+            index = int(m.group(2))
+            if index == 2:
+                ignored = "the linear theory uses the zero-strain stress g0 + g1 only"
+            elif "upsilon" in lin and (index == 1 or "theta_eq" in lin):
+                ignored = "linear.upsilon (and linear.theta_eq) are set, so [surface] does not enter"
+        if ignored:
+            raise FitError(f"--free: {key}: the model does not depend on it ({ignored}); allowed: a key it uses")
+        if key == "linear.upsilon":
+            out.append(FreeParameter(key, surf, 0.0, math.inf))
+        elif key == "linear.theta_eq":
+            out.append(FreeParameter(key, "deg", 0.0, 180.0))
+        elif key == "rheology.n":
+            out.append(FreeParameter(key, "1", 0.0, 1.0))
+        elif key == "rheology.tau":
+            out.append(FreeParameter(key, "s", 0.0, math.inf))
+        elif key == "rheology.G":
+            out.append(FreeParameter(key, "Pa", 0.0, math.inf))
+        else:
+            out.append(FreeParameter(key, surf, -math.inf, math.inf))
+    return out
+
+
+def current_value(scene: Scene, key: str) -> float:
+    """The scene's value of a fit key, in the scene file's units."""
+    gamma_units = scene.settings.get("surface", {}).get("units") == "N/m"
+    scale = scene.gamma if gamma_units else 1.0
+    m = SURFACE_KEY.match(key)
+    if m:
+        surface = scene.sv if m.group(1) == "SV" else scene.sl
+        return (surface.g0, surface.g1, surface.g2)[int(m.group(2))] * scale
+    return {"linear.upsilon": scene.upsilon * scale, "linear.theta_eq": math.degrees(scene.theta_eq),
+            "rheology.n": scene.n, "rheology.tau": scene.tau, "rheology.G": scene.G}[key]
+
+
+def overrides_for(scene: Scene, params: list[FreeParameter], x) -> list[str]:
+    """``--set`` overrides that put the values x into the scene."""
+    out = []
+    lists: dict[str, list[float]] = {}
+    for p, value in zip(params, x):
+        m = SURFACE_KEY.match(p.key)
+        if m:
+            name = m.group(1)
+            if name not in lists:
+                lists[name] = [current_value(scene, f"surface.{name}[{i}]") for i in range(3)]
+            lists[name][int(m.group(2))] = float(value)
+        else:
+            out.append(f"{p.key}={float(value)!r}")
+    out += [f"surface.{name}=[{', '.join(repr(c) for c in coeffs)}]" for name, coeffs in lists.items()]
+    return out
+
+
+class Model:
+    """θ_front(v) of a scene text at parameter values x: the scene's own solver, evaluations cached."""
+
+    def __init__(self, text: str, where: str, overrides, params: list[FreeParameter], progress=None):
+        self.text, self.where, self.overrides, self.params = text, where, list(overrides), params
+        self.base = _one_scene(text, where, overrides)
+        self.progress = progress
+        self.nfev = 0
+        self._cache: dict = {}
+
+    def scene(self, x) -> Scene:
+        """The scene at x; SceneError where x leaves what the scene allows."""
+        return _one_scene(self.text, self.where, self.overrides + overrides_for(self.base, self.params, x))
+
+    def speeds(self, scene: Scene, v) -> np.ndarray:
+        """The data's speeds in v* (they are in the scene's velocity units)."""
+        units = scene.settings.get("velocity", {}).get("units", "v*")
+        return np.asarray(v, dtype=float) / (scene.v_star if units == "m/s" else 1.0)
+
+    def theta(self, x, v) -> np.ndarray:
+        """θ of the front line at the data speeds v (negative: receding), rad."""
+        key = (tuple(float(a) for a in x), tuple(float(a) for a in v))
+        if key not in self._cache:
+            scene = self.scene(x)
+            self._cache[key] = self._solve(scene, self.speeds(scene, v))
+            self.nfev += 1
+            if self.progress is not None:
+                self.progress(self.nfev, x)
+        return self._cache[key]
+
+    def _solve(self, scene: Scene, vhat) -> np.ndarray:
+        from .sweep import linear_problem, run_scene
+
+        if scene.method != "nonlinear":
+            theory = LinearTheory(linear_problem(scene))
+            return np.array([scene.theta_eq + theory.delta_theta(float(w)).value for w in vhat])
+        speeds = np.unique(np.concatenate([[0.0], vhat]))
+        run = run_scene(replace(scene, velocities=speeds, profile_velocities=np.array([])))
+        got = {p.velocity: p for p in run.points}
+        out = []
+        for w in vhat:
+            p = got[float(w)]
+            if not p.success:
+                raise FitError(f"the nonlinear solver has no result at v = {w:g} v*: {p.message}")
+            out.append(p.front.theta)
+        return np.array(out)
+
+
+def _check_data(model: Model, data: Measurements, params) -> None:
+    k = len(params)
+    if data.size < k or (data.theta_error is None and data.size <= k):
+        need = k if data.theta_error is not None else k + 1
+        raise FitError(f"{data.files[0]}: {data.size} points for {k} free parameters; allowed: at least {need} "
+                       "points (one more than the parameters without theta_error, to estimate the scatter)")
+    theta0 = model.theta(np.array([current_value(model.base, p.key) for p in params]), np.zeros(1))[0]
+    moving = data.v != 0.0
+    if moving.any() and np.all(np.sign(data.theta[moving] - theta0) == -np.sign(data.v[moving])):
+        raise FitError(f"{data.files[0]}: every angle lies on the wrong side of the static angle "
+                       f"{math.degrees(theta0):.4g} deg for its speed's sign; allowed: v > 0 for advancing lines "
+                       "(theta above the static angle), v < 0 for receding ones")
+
+
+def fit(text: str, where: str, overrides, keys, data: Measurements, progress=None,
+        max_nfev: int | None = None) -> FitResult:
+    """Fit the free ``keys`` of the scene (its text, ``where`` for messages, ``--set`` overrides) to
+    ``data``, from the scene's values; least squares in θ (weighted by theta_error when given), at
+    most ``max_nfev`` evaluations of the residual (default 2000, nonlinear solver 200)."""
+    base = _one_scene(text, where, overrides)
+    params = free_parameters(base, keys)
+    model = Model(text, where, overrides, params, progress)
+    _check_data(model, data, params)
+    x0 = np.array([current_value(base, p.key) for p in params])
+    lower = np.array([p.lower for p in params])
+    upper = np.array([p.upper for p in params])
+    sigma = data.theta_error if data.theta_error is not None else np.ones(data.size)
+    failure: list[str] = []
+
+    def residual(x):
+        try:
+            return (model.theta(x, data.v) - data.theta) / sigma
+        except (SceneError, FitError) as exc:   # outside what the scene allows: a wall the search turns at
+            failure[:] = [str(exc)]
+            return np.full(data.size, 1e6)
+
+    nonlinear = base.method == "nonlinear"
+    res = least_squares(residual, x0, bounds=(lower, upper), method="trf", x_scale="jac",
+                        jac="2-point" if nonlinear else "3-point", diff_step=1e-5 if nonlinear else 1e-7,
+                        xtol=1e-10, ftol=1e-12, gtol=1e-10, max_nfev=max_nfev or (200 if nonlinear else 2000))
+    r = residual(res.x)
+    chi2 = float(r @ r)
+    dof = data.size - len(params)
+    ok = bool(res.success) and chi2 < 1e10
+    message = res.message if ok else (f"the fit did not converge: {failure[0] if failure else res.message}")
+    jac = _jacobian(residual, res.x, lower, upper, 1e-5 if nonlinear else 1e-6)
+    u, s, vt = np.linalg.svd(jac, full_matrices=False)
+    warnings = []
+    if s.size and s[-1] <= UNIDENTIFIABLE * s[0]:
+        weak = [params[i].key for i in np.argsort(-np.abs(vt[-1]))[:2]]
+        warnings.append(f"not identifiable from these data: {' and '.join(weak)} change theta(v) the same way "
+                        f"(singular values {s[-1]:.2g} of {s[0]:.2g}); fix one or add speeds")
+    inv = np.where(s > UNIDENTIFIABLE * s[0], 1.0 / np.maximum(s, 1e-300) ** 2, np.inf) if s.size else s
+    cov = (vt.T * inv) @ vt if np.all(np.isfinite(inv)) else np.full((len(params),) * 2, np.nan)
+    weighted = data.theta_error is not None
+    if not weighted and dof > 0:
+        cov = cov * chi2 / dof
+    err = np.sqrt(np.diag(cov))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(err, err)
+    np.fill_diagonal(corr, 1.0)
+    for i in range(len(params)):
+        for j in range(i):
+            if abs(corr[i, j]) > CORRELATED:
+                warnings.append(f"{params[j].key} and {params[i].key} are correlated (rho = {corr[i, j]:.3f}): "
+                                "the data hardly tell them apart")
+    for p, value, a in zip(params, res.x, res.active_mask):
+        if a != 0:
+            warnings.append(f"{p.key} = {value:.6g} sits on its bound ({p.lower if a < 0 else p.upper:g}); "
+                            "its error is not meaningful")
+    out = FitResult(ok, int(res.status), message, params, res.x, err, corr, chi2, dof, data.size, weighted,
+                    model.nfev, warnings=warnings)
+    if ok:
+        out.scene = model.scene(res.x)
+        out.residuals = model.theta(res.x, data.v) - data.theta
+        out.neumann = neumann_line(out.scene)
+        out.curve = _curve(model, res.x, data)
+    return out
+
+
+def _jacobian(residual, x, lower, upper, rel: float) -> np.ndarray:
+    """Central differences of the weighted residual (one-sided at a bound)."""
+    cols = []
+    for i in range(x.size):
+        h = rel * max(abs(x[i]), 1e-3)
+        up, dn = min(x[i] + h, upper[i]), max(x[i] - h, lower[i])
+        a, b = x.copy(), x.copy()
+        a[i], b[i] = up, dn
+        cols.append((residual(a) - residual(b)) / (up - dn))
+    return np.column_stack(cols)
+
+
+def neumann_line(scene: Scene) -> str | None:
+    """The model paper's observation, where it holds: the fitted solid tensions close no Neumann
+    triangle with the liquid's γ (linear theory: one tension Υ on both sides, so 2Υ < γ)."""
+    g = scene.gamma
+    if scene.method != "nonlinear":
+        if 2.0 * scene.upsilon < 1.0:
+            return (f"no Neumann triangle closes: 2 Upsilon_s = {2 * scene.upsilon * g * 1e3:.4g} mN/m < gamma = "
+                    f"{g * 1e3:.4g} mN/m, so Neumann's law cannot hold at the line with these tensions")
+        return None
+    if not scene.neumann_closes:
+        return (f"no Neumann triangle closes: Upsilon_SV = {scene.upsilon_sv0 * g * 1e3:.4g}, Upsilon_SL = "
+                f"{scene.upsilon_sl0 * g * 1e3:.4g} and gamma = {g * 1e3:.4g} mN/m violate the triangle inequality")
+    return None
+
+
+def _curve(model: Model, x, data: Measurements) -> dict:
+    """The fitted θ(v) and the linear theory's small-speed law over the data's speeds, for figures."""
+    out = {}
+    for sign, name in ((1.0, "advancing"), (-1.0, "receding")):
+        vs = np.abs(data.v[np.sign(data.v) == sign])
+        if vs.size == 0:
+            continue
+        grid = sign * np.geomspace(vs.min() / 1.5, vs.max() * 1.5, 9 if model.base.method == "nonlinear" else 60)
+        try:
+            theta = model.theta(x, grid)
+        except (SceneError, FitError):
+            continue
+        scene = model.scene(x)
+        law = np.full(grid.size, np.nan)
+        if scene.method != "nonlinear":
+            from .sweep import linear_problem
+
+            theory = LinearTheory(linear_problem(scene))
+            law = scene.theta_eq + np.array([theory.delta_theta_asymptote(float(w)) for w in model.speeds(scene, grid)])
+        out[name] = {"v": grid.tolist(), "theta": theta.tolist(), "law": law.tolist()}
+    return out

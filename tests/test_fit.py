@@ -1,0 +1,183 @@
+"""softridge fit: parameters recovered from synthetic data with honest errors (a coverage test over
+noise draws), the Neumann observation of the model paper, FIT.json and its figure, every bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from softridge_cli.fitting import fit
+from softridge_cli.linear import LinearTheory
+from softridge_cli.measurements import Measurements
+from softridge_cli.scene import load_scenes
+from softridge_cli.sweep import linear_problem
+from test_cli import one_error_line, softridge
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+PDMS = CONFIGS / "pdms-water.toml"
+
+
+def synthetic(path: Path, v, sigma_deg: float, rng):
+    """Angles of the scene's linear theory at speeds v (scene units), with Gaussian noise (rad)."""
+    (scene,) = load_scenes(path)
+    theory = LinearTheory(linear_problem(scene))
+    true = np.array([scene.theta_eq + theory.delta_theta(x / scene.v_star).value for x in v])
+    return true + math.radians(sigma_deg) * rng.standard_normal(len(v))
+
+
+def test_coverage_of_the_linear_fit_over_noise_draws():
+    # 200 draws of 12 points (0.3 deg noise) around Upsilon_s = 27 mN/m, theta_eq = 105 deg: each fitted
+    # value within 1 and 2 of its standard errors about as often as a Gaussian says, and the errors
+    # equal to the scatter of the fitted values across draws (to 20 %)
+    text = PDMS.read_text()
+    v = np.concatenate([np.geomspace(1e-8, 3e-5, 6), -np.geomspace(1e-8, 3e-5, 6)])
+    rng = np.random.default_rng(7)
+    sigma = math.radians(0.3)
+    values, errors = [], []
+    for _ in range(200):
+        data = Measurements(v, synthetic(PDMS, v, 0.3, rng), np.full(v.size, sigma), ("synthetic",))
+        r = fit(text, "pdms", [], ["linear.upsilon", "linear.theta_eq"], data)
+        assert r.success
+        values.append(r.value)
+        errors.append(r.error)
+    values, errors = np.array(values), np.array(errors)
+    z = np.abs(values - np.array([0.027, 105.0])) / errors
+    assert np.all((0.58 < (z < 1).mean(axis=0)) & ((z < 1).mean(axis=0) < 0.78)), (z < 1).mean(axis=0)
+    assert np.all((0.90 < (z < 2).mean(axis=0)) & ((z < 2).mean(axis=0) < 0.99)), (z < 2).mean(axis=0)
+    ratio = values.std(axis=0) / errors.mean(axis=0)
+    assert np.all(np.abs(ratio - 1.0) < 0.2), ratio
+
+
+def test_unweighted_errors_are_scaled_by_the_scatter():
+    # no theta_error: the errors come from chi2/dof; data with 3x the noise get about 3x the errors
+    text = PDMS.read_text()
+    v = np.concatenate([np.geomspace(1e-8, 3e-5, 10), -np.geomspace(1e-8, 3e-5, 10)])
+    a = fit(text, "pdms", [], ["linear.upsilon"], Measurements(v, synthetic(PDMS, v, 0.2, np.random.default_rng(3)),
+                                                               None, ("a",)))
+    b = fit(text, "pdms", [], ["linear.upsilon"], Measurements(v, synthetic(PDMS, v, 0.6, np.random.default_rng(3)),
+                                                               None, ("b",)))
+    assert not a.weighted and a.dof == 19
+    assert b.error[0] / a.error[0] == pytest.approx(3.0, rel=0.05)
+
+
+def test_a_shuttleworth_coefficient_is_recovered_by_the_nonlinear_solver():
+    # the working asymmetric scene's gamma_SL^1 (4.5 gamma), freed from 4.0: data made by the nonlinear
+    # solver itself at 4.5 with 0.05 deg of noise; the fit finds 4.5 within 2 of its standard errors
+    text = (CONFIGS / "seed-asymmetric-working-nonlinear.toml").read_text()
+    sets = ["velocity.values=[0.1, 1.0]", "velocity.profiles=[]", "surface.SL=[5.0, 4.0, 10.0]"]
+    truth = ["surface.SL=[5.0, 4.5, 10.0]"]
+    from softridge_cli.fitting import Model, free_parameters
+    from softridge_cli.scene import scenes_from_text
+
+    (scene,) = scenes_from_text(text, "x", sets + truth)
+    params = free_parameters(scene, ["surface.SL[1]"])
+    v = np.array([0.1, 1.0, -0.1, -1.0])
+    true = Model(text, "x", sets + truth, params).theta([4.5], v)
+    sigma = math.radians(0.05)
+    data = Measurements(v, true + sigma * np.random.default_rng(5).standard_normal(v.size), np.full(v.size, sigma),
+                        ("synthetic",))
+    r = fit(text, "x", sets, ["surface.SL[1]"], data)
+    assert r.success, r.message
+    assert abs(r.value[0] - 4.5) < 2.0 * r.error[0] and r.error[0] < 0.2
+
+
+@pytest.mark.parametrize("scene,warns", [("pdms-water.toml", True), ("pvs-water.toml", True),
+                                         ("seed-linear-check.toml", False)])
+def test_the_neumann_observation(tmp_path, scene, warns):
+    # the model paper's fitted Upsilon_s (27 and 15 mN/m with water) close no Neumann triangle; a scene
+    # with Upsilon = 10 gamma does
+    path = CONFIGS / scene
+    (sc,) = load_scenes(path)
+    units = sc.settings["velocity"].get("units", "v*")
+    v = np.array([1e-8, 1e-7, 1e-6, -1e-8, -1e-7, -1e-6]) if units == "m/s" else np.array([0.01, 0.1, 1, -0.01, -1])
+    theta = synthetic(path, v, 0.1, np.random.default_rng(2))
+    data = tmp_path / "d.csv"
+    data.write_text("v,theta\n" + "\n".join(f"{float(a)!r},{math.degrees(b)!r}" for a, b in zip(v, theta)) + "\n")
+    r = softridge("fit", str(path), str(data), "--free", "linear.upsilon", "-o", str(tmp_path / "f.json"), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert ("no Neumann triangle closes" in r.stdout) == warns
+    doc = json.loads((tmp_path / "f.json").read_text())
+    assert (doc["neumann"] is not None) == warns
+
+
+def test_fit_file_and_figure(tmp_path):
+    shutil.copy(CONFIGS / "data" / "pdms-water-synthetic.csv", tmp_path / "d.csv")
+    r = softridge("fit", str(PDMS), "d.csv", "--free", "linear.upsilon", "--free", "linear.theta_eq", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / "runs" / "pdms-water-fit.json"
+    doc = json.loads(out.read_text())
+    assert set(doc["parameters"]) == {"linear.upsilon", "linear.theta_eq"}
+    up = doc["parameters"]["linear.upsilon"]
+    assert up["units"] == "N/m" and abs(up["value"] - 0.027) < 3 * up["error"]
+    assert doc["dof"] == doc["n_points"] - 2 and len(doc["correlation"]) == 2 and doc["correlation"][0][0] == 1.0
+    assert doc["scene"]["name"] == "pdms-water" and doc["data_files"] == ["d.csv"]
+    assert "git_commit" in doc["provenance"]
+    r = softridge("plot", str(out), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "runs" / "pdms-water-fit.png").stat().st_size > 10000
+
+
+def test_correlated_parameters_are_flagged():
+    # a narrow range of small speeds: Upsilon and theta_eq both shift theta about alike
+    text = PDMS.read_text()
+    v = np.geomspace(1e-9, 2e-9, 8)
+    data = Measurements(v, synthetic(PDMS, v, 0.05, np.random.default_rng(4)), np.full(8, math.radians(0.05)), ("n",))
+    r = fit(text, "pdms", [], ["linear.upsilon", "linear.theta_eq"], data)
+    assert any("correlated" in w or "not identifiable" in w for w in r.warnings), r.warnings
+
+
+BAD = {
+    "missing column": ("v,angle\n1e-8,105\n1e-7,106\n1e-6,107\n", ["--free", "linear.upsilon"],
+                       "no column 'theta'"),
+    "not a number": ("v,theta\n1e-8,105\n1e-7,abc\n1e-6,107\n", ["--free", "linear.upsilon"],
+                     "line 3: column theta: 'abc' is not a number"),
+    "nan": ("v,theta\n1e-8,105\n1e-7,nan\n1e-6,107\n", ["--free", "linear.upsilon"], "allowed: a finite number"),
+    "too few points": ("v,theta\n1e-8,105.5\n1e-7,106\n", ["--free", "linear.upsilon", "--free", "linear.theta_eq"],
+                       "2 points for 2 free parameters"),
+    "not a parameter": ("v,theta\n1e-8,105\n1e-7,106\n1e-6,107\n", ["--free", "liquid.gamma"],
+                        "--free: liquid.gamma is not a fit parameter; allowed:"),
+    "ignored parameter": ("v,theta\n0.01,105\n0.1,106\n1,107\n", ["--free", "linear.upsilon"],
+                          "the model does not depend on it"),
+    "wrong sign": ("v,theta\n1e-7,104\n1e-6,103\n1e-5,100\n", ["--free", "linear.upsilon"],
+                   "wrong side of the static angle"),
+    "no data rows": ("v,theta\n", ["--free", "linear.upsilon"], "no data rows"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, case):
+    text, args, expected = BAD[case]
+    (tmp_path / "d.csv").write_text(text)
+    scene = CONFIGS / ("seed-large-deformation-nonlinear.toml" if case == "ignored parameter" else "pdms-water.toml")
+    r = softridge("fit", str(scene), "d.csv", *args, cwd=tmp_path)
+    assert r.returncode == 2, (r.returncode, r.stdout, r.stderr)
+    assert expected in one_error_line(r.stderr)
+    assert not (tmp_path / "runs").exists()
+
+
+def test_a_tau_with_speeds_in_v_star_is_refused(tmp_path):
+    (tmp_path / "d.csv").write_text("v,theta\n0.01,91\n0.1,93\n1,96\n")
+    r = softridge("fit", str(CONFIGS / "seed-linear-check.toml"), "d.csv", "--free", "rheology.tau", cwd=tmp_path)
+    assert r.returncode == 2 and 'velocity.units = "v*"' in one_error_line(r.stderr)
+
+
+def test_a_fit_that_stops_early_is_no_result():
+    data = Measurements(*np.loadtxt(CONFIGS / "data" / "pdms-water-synthetic.csv", delimiter=",", comments="#",
+                                    skiprows=5, unpack=True)[:2], None, ("d",))
+    data = Measurements(data.v, np.radians(data.theta), None, ("d",))
+    r = fit(PDMS.read_text(), "pdms", ["linear.upsilon=0.05"], ["linear.upsilon", "linear.theta_eq"], data, max_nfev=2)
+    assert not r.success and "did not converge" in r.message and r.scene is None
+
+
+def test_a_scene_without_solution_is_refused(tmp_path):
+    # the printed asymmetric scene (Young's angle 0) has no static line to start from
+    (tmp_path / "d.csv").write_text("v,theta\n0.01,10\n0.1,12\n1,15\n")
+    r = softridge("fit", str(CONFIGS / "seed-asymmetric-printed-nonlinear.toml"), "d.csv", "--free", "surface.SL[1]",
+                  cwd=tmp_path)
+    assert r.returncode == 2 and "Young's angle is 0" in one_error_line(r.stderr)
+    assert not (tmp_path / "runs").exists()
