@@ -1,4 +1,4 @@
-"""The ``softridge`` command line: sweep, fit, converge, plot, info. Thin: parsing, terminal, exit codes.
+"""The ``softridge`` command line: sweep, fit, rheology, converge, plot, info. Thin: parsing, terminal, exit codes.
 
 Exit status: 0 when every point converged, 1 when some points carry no result
 (their status and message say why), 2 for bad input (nothing is written),
@@ -348,6 +348,41 @@ def fit(scene_file: str, data_files: tuple[str, ...], free: tuple[str, ...], ove
         sys.exit(EXIT_POINTS_FAILED)
     doc = fit_document(result, data, provenance(command_line=shlex.join(["softridge", *sys.argv[1:]]),
                                                       scene_file=str(scene_file), scene_file_text=text))
+    try:
+        write_fit(out, doc)
+    except OSError as exc:
+        raise BadInput(f"--output: cannot write {out}: {exc.strerror or exc}") from None
+    click.echo(f"wrote {out}")
+
+
+@main.command()
+@click.argument("data_file", metavar="GEL.csv")
+@click.option("-o", "--output", metavar="RHEO.json", help="Fit file to write [default: runs/<GEL>-rheology.json].")
+def rheology(data_file: str, output: str | None) -> None:
+    """Fit the power-law gel mu = G[1 + (i omega tau)^n] to rheometer data: GEL.csv has columns omega
+    (rad/s), G1 = G' and G2 = G'' (Pa). The result's keys rheology.G, rheology.tau, rheology.n go into a scene."""
+    from .fitfile import rheology_document, write_fit
+    from .measurements import DataError, read_rheometry
+    from .rheology import fit_power_law
+    from .runfile import provenance
+
+    out = _output(output, data_file, "-rheology.json")
+    try:
+        omega, g1, g2 = read_rheometry(data_file)
+    except DataError as exc:
+        raise BadInput(str(exc)) from None
+    r = fit_power_law(omega, g1, g2)
+    lines = [f"power-law gel fitted to {r.n_points} frequencies: {r.message}"]
+    for (key, units), v, e in zip((("rheology.G", "Pa"), ("rheology.tau", "s"), ("rheology.n", "")), r.value, r.error):
+        lines.append(f"  {key:<12}  {v:.6g} ± {e:.2g} {units}")
+    lines.append(f"  rms residual of ln G', ln G'': {math.sqrt(r.chi2 / (2 * r.n_points)):.3g} "
+                 f"(chi2 = {r.chi2:.3g}, dof = {r.dof})")
+    click.echo("\n".join(lines))
+    if not r.success:
+        click.echo(f"softridge: the fit did not converge ({r.message}); nothing was written", err=True)
+        sys.exit(EXIT_POINTS_FAILED)
+    doc = rheology_document(r, data_file, omega, g1, g2,
+                            provenance(command_line=shlex.join(["softridge", *sys.argv[1:]])))
     try:
         write_fit(out, doc)
     except OSError as exc:

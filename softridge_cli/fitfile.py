@@ -9,6 +9,8 @@ import os
 import tempfile
 from pathlib import Path
 
+import numpy as np
+
 from .fitting import FitResult
 
 FORMAT = "softridge-fit"
@@ -21,8 +23,6 @@ class FitFileError(ValueError):
 
 def _plain(x):
     """JSON-safe values: numpy scalars and arrays as Python numbers and lists, non-finite as None."""
-    import numpy as np
-
     if isinstance(x, dict):
         return {str(k): _plain(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
@@ -41,7 +41,7 @@ def fit_document(result: FitResult, data, provenance: dict) -> dict:
     params = {p.key: {"value": float(v), "error": float(e), "units": p.units}
               for p, v, e in zip(result.parameters, result.value, result.error)}
     return _plain({
-        "format": FORMAT, "format_version": FORMAT_VERSION,
+        "format": FORMAT, "format_version": FORMAT_VERSION, "kind": "contact-angles",
         "success": result.success, "status": result.status, "message": result.message, "nfev": result.nfev,
         "parameters": params,
         "correlation": result.correlation,
@@ -58,6 +58,30 @@ def fit_document(result: FitResult, data, provenance: dict) -> dict:
         "data": {"v": data.v, "theta_deg": [math.degrees(t) for t in data.theta],
                  "theta_error_deg": None if data.theta_error is None else [math.degrees(e) for e in data.theta_error],
                  "v_units": result.scene.settings.get("velocity", {}).get("units", "v*")},
+        "provenance": provenance,
+    })
+
+
+def rheology_document(fit, data_file, omega, g1, g2, provenance: dict) -> dict:
+    """The RHEO.json content of a power-law gel fitted to rheometer data: FIT.json's schema with
+    the keys rheology.G, rheology.tau, rheology.n, ready to go into a scene."""
+    from .rheology import power_law_moduli
+
+    keys = (("rheology.G", "Pa"), ("rheology.tau", "s"), ("rheology.n", "1"))
+    grid = np.geomspace(min(omega) / 2.0, max(omega) * 2.0, 80)
+    c1, c2 = power_law_moduli(grid, *fit.value)
+    return _plain({
+        "format": FORMAT, "format_version": FORMAT_VERSION, "kind": "rheometry",
+        "success": fit.success, "status": 1 if fit.success else 0, "message": fit.message, "nfev": fit.nfev,
+        "parameters": {k: {"value": float(v), "error": float(e), "units": u}
+                       for (k, u), v, e in zip(keys, fit.value, fit.error)},
+        "correlation": fit.correlation, "chi2": fit.chi2, "dof": fit.dof, "n_points": fit.n_points,
+        "weighted": False,
+        "errors_note": "standard errors from the Jacobian of ln G', ln G'' residuals, scaled by chi2/dof",
+        "residuals_log": fit.residuals, "warnings": [], "neumann": None,
+        "curve": {"omega": grid, "G1": c1, "G2": c2},
+        "data_files": [str(data_file)],
+        "data": {"omega": omega, "G1": g1, "G2": g2},
         "provenance": provenance,
     })
 

@@ -1,7 +1,9 @@
-"""Measured contact angles θ(v) from CSV files: a header line naming the columns ``v`` (contact-line
-speed in the scene's velocity units, negative = receding), ``theta`` (liquid angle, degrees) and
-optionally ``theta_error`` (degrees, one standard deviation); other columns are ignored, ``#``
-starts a comment. Every problem is one line naming the file, the row or the column."""
+"""Measurements from CSV files: a header line naming the columns, then rows; other columns are
+ignored, ``#`` starts a comment. Every problem is one line naming the file, the row or the column.
+
+- Contact angles θ(v): ``v`` (contact-line speed in the scene's velocity units, negative =
+  receding), ``theta`` (liquid angle, degrees), optionally ``theta_error`` (degrees, one σ).
+- Rheometry: ``omega`` (rad/s), ``G1`` = G′ and ``G2`` = G″ (Pa)."""
 
 from __future__ import annotations
 
@@ -48,20 +50,21 @@ def _rows(path: Path):
     return [(n, [c.strip() for c in row]) for (n, _), row in zip(lines, reader)]
 
 
-def read_file(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """(v, θ in rad, θ errors in rad or None) of one data file."""
-    path = Path(path)
+def _columns(path: Path, required, optional, allowed: dict) -> dict[str, np.ndarray]:
+    """The named columns of a CSV file, every cell a finite number that ``allowed[name]`` (a
+    (test, text) pair) accepts."""
     rows = _rows(path)
     (_, header), body = rows[0], rows[1:]
     names = [h.lower() for h in header]
-    for need in ("v", "theta"):
-        if need not in names:
+    listing = ", ".join(required) + (f" and optionally {', '.join(optional)}" if optional else "")
+    for need in required:
+        if need.lower() not in names:
             raise DataError(f"{path}: line {rows[0][0]}: no column '{need}' in the header ({', '.join(header)}); "
-                            "allowed: columns v, theta and optionally theta_error")
-    cols = {name: names.index(name) for name in ("v", "theta", "theta_error") if name in names}
+                            f"allowed: columns {listing}")
+    cols = {name: names.index(name.lower()) for name in (*required, *optional) if name.lower() in names}
     if not body:
         raise DataError(f"{path}: no data rows below the header")
-    values = {name: [] for name in cols}
+    values: dict[str, list] = {name: [] for name in cols}
     for line, row in body:
         for name, j in cols.items():
             cell = row[j] if j < len(row) else ""
@@ -71,13 +74,31 @@ def read_file(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | No
                 raise DataError(f"{path}: line {line}: column {name}: {cell!r} is not a number") from None
             if not math.isfinite(x):
                 raise DataError(f"{path}: line {line}: column {name}: {cell!r}; allowed: a finite number")
-            if name == "theta" and not 0.0 < x < 180.0:
-                raise DataError(f"{path}: line {line}: column theta: {x:g}; allowed: a liquid angle in (0, 180) degrees")
-            if name == "theta_error" and not x > 0.0:
-                raise DataError(f"{path}: line {line}: column theta_error: {x:g}; allowed: a positive number (degrees)")
+            test, text = allowed.get(name, (None, ""))
+            if test is not None and not test(x):
+                raise DataError(f"{path}: line {line}: column {name}: {x:g}; allowed: {text}")
             values[name].append(x)
-    err = np.radians(values["theta_error"]) if "theta_error" in values else None
-    return np.asarray(values["v"]), np.radians(values["theta"]), err
+    return {name: np.asarray(vals) for name, vals in values.items()}
+
+
+def read_file(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """(v, θ in rad, θ errors in rad or None) of one contact-angle file."""
+    cols = _columns(Path(path), ("v", "theta"), ("theta_error",), {
+        "theta": (lambda x: 0.0 < x < 180.0, "a liquid angle in (0, 180) degrees"),
+        "theta_error": (lambda x: x > 0.0, "a positive number (degrees)")})
+    err = np.radians(cols["theta_error"]) if "theta_error" in cols else None
+    return cols["v"], np.radians(cols["theta"]), err
+
+
+def read_rheometry(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(ω in rad/s, G′, G″ in Pa) of a rheometer file; at least four frequencies, all distinct."""
+    positive = (lambda x: x > 0.0, "a positive number")
+    cols = _columns(Path(path), ("omega", "G1", "G2"), (), {"omega": positive, "G1": positive, "G2": positive})
+    omega = cols["omega"]
+    if omega.size < 4 or np.unique(omega).size != omega.size:
+        raise DataError(f"{path}: {omega.size} rows, {np.unique(omega).size} distinct frequencies; allowed: at least "
+                        "4 distinct frequencies for the 3 parameters G, tau, n")
+    return omega, cols["G1"], cols["G2"]
 
 
 def read_measurements(paths) -> Measurements:

@@ -209,8 +209,10 @@ def plot_overview(plt, scenes: list[SceneData], path: Path) -> Path:
 
 def plot_fit(doc: dict, path: Path) -> Path:
     """A FIT.json: the data with error bars against |v| (advancing and receding), the fitted θ(v) and
-    the small-speed law, the residuals underneath."""
+    the small-speed law, the residuals underneath (rheometry: G′, G″ and the power-law gel)."""
     plt = _pyplot()
+    if doc.get("kind") == "rheometry":
+        return _plot_rheometry(plt, doc, path)
     fig, (ax, axr) = plt.subplots(2, 1, figsize=(5.8, 5.6), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
     data = doc.get("data", {})
     v = np.asarray(data.get("v", []), dtype=float)
@@ -242,6 +244,28 @@ def plot_fit(doc: dict, path: Path) -> Path:
     axr.axhline(0.0, color="0.6", lw=0.6)
     axr.set_ylabel("data − fit (deg)")
     axr.set_xlabel(f"contact-line speed |v| ({units})")
+    return _save(plt, fig, path)
+
+
+def _plot_rheometry(plt, doc: dict, path: Path) -> Path:
+    fig, (ax, axr) = plt.subplots(2, 1, figsize=(5.6, 5.2), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    d, c = doc["data"], doc["curve"]
+    omega = np.asarray(d["omega"], dtype=float)
+    res = np.asarray(doc["residuals_log"], dtype=float)
+    for key, name, colour, marker, part in (("G1", "G′", _ADV, "o", 0), ("G2", "G″", _REC, "s", 1)):
+        ax.loglog(omega, d[key], marker, ms=3.5, mfc="none", color=colour, label=f"{name}, data")
+        ax.loglog(c["omega"], c[key], "-", color=colour, lw=1.2, label=f"{name}, power-law gel")
+        axr.semilogx(omega, -res[part * omega.size:(part + 1) * omega.size], marker, ms=3.0, mfc="none", color=colour)
+    p = doc["parameters"]
+    ax.set_title(rf"$\mu = G[1 + (i\omega\tau)^n]$: G = {p['rheology.G']['value']:.4g} ± "
+                 f"{p['rheology.G']['error']:.2g} Pa, τ = {p['rheology.tau']['value']:.4g} ± "
+                 f"{p['rheology.tau']['error']:.2g} s, n = {p['rheology.n']['value']:.3f} ± "
+                 f"{p['rheology.n']['error']:.2g}", fontsize=8)
+    ax.set_ylabel("modulus (Pa)")
+    ax.legend(fontsize=7)
+    axr.axhline(0.0, color="0.6", lw=0.6)
+    axr.set_ylabel("ln(data / fit)")
+    axr.set_xlabel(r"angular frequency $\omega$ (rad/s)")
     return _save(plt, fig, path)
 
 

@@ -181,3 +181,46 @@ def test_a_scene_without_solution_is_refused(tmp_path):
                   cwd=tmp_path)
     assert r.returncode == 2 and "Young's angle is 0" in one_error_line(r.stderr)
     assert not (tmp_path / "runs").exists()
+
+
+def test_power_law_gel_from_rheometry_with_honest_errors():
+    # 200 draws of G', G'' at 16 frequencies with 3 % log-normal noise around the PDMS gel of the model
+    # paper (G = 390 Pa, tau = 0.54 s, n = 0.58): coverage and the errors against the scatter
+    from softridge_cli.rheology import fit_power_law, power_law_moduli
+
+    rng = np.random.default_rng(11)
+    w = np.geomspace(0.01, 100.0, 16)
+    g1, g2 = power_law_moduli(w, 390.0, 0.54, 0.58)
+    truth = np.array([390.0, 0.54, 0.58])
+    values, errors = [], []
+    for _ in range(200):
+        r = fit_power_law(w, g1 * np.exp(0.03 * rng.standard_normal(16)), g2 * np.exp(0.03 * rng.standard_normal(16)))
+        assert r.success
+        values.append(r.value)
+        errors.append(r.error)
+    values, errors = np.array(values), np.array(errors)
+    z = np.abs(values - truth) / errors
+    assert np.all((0.58 < (z < 1).mean(axis=0)) & ((z < 1).mean(axis=0) < 0.78)), (z < 1).mean(axis=0)
+    assert np.all((z < 2).mean(axis=0) > 0.90), (z < 2).mean(axis=0)
+    assert np.all(np.abs(values.std(axis=0) / errors.mean(axis=0) - 1.0) < 0.2)
+
+
+def test_rheology_command(tmp_path):
+    from softridge_cli.rheology import power_law_moduli
+
+    w = np.geomspace(0.1, 100.0, 10)
+    g1, g2 = power_law_moduli(w, 415.0, 0.08, 0.61)
+    (tmp_path / "gel.csv").write_text("omega,G1,G2,temperature\n" + "\n".join(
+        f"{float(a)!r},{float(b) * 1.01!r},{float(c) * 0.99!r},20" for a, b, c in zip(w, g1, g2)) + "\n")
+    r = softridge("rheology", "gel.csv", "-o", "gel.json", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads((tmp_path / "gel.json").read_text())
+    assert doc["kind"] == "rheometry" and set(doc["parameters"]) == {"rheology.G", "rheology.tau", "rheology.n"}
+    assert doc["parameters"]["rheology.n"]["value"] == pytest.approx(0.61, abs=0.01)
+    assert softridge("plot", "gel.json", cwd=tmp_path).returncode == 0
+    (tmp_path / "bad.csv").write_text("omega,G1\n1,400\n2,410\n3,420\n4,430\n")
+    r = softridge("rheology", "bad.csv", cwd=tmp_path)
+    assert r.returncode == 2 and "no column 'G2'" in one_error_line(r.stderr) and not (tmp_path / "runs").exists()
+    (tmp_path / "short.csv").write_text("omega,G1,G2\n1,400,10\n2,410,12\n")
+    r = softridge("rheology", "short.csv", cwd=tmp_path)
+    assert r.returncode == 2 and "at least 4 distinct frequencies" in one_error_line(r.stderr)
