@@ -305,7 +305,7 @@ def test_linear_range_through_zero_is_fine():
 
 def test_range_with_bad_num_and_spacing():
     refused(scene_text({"values = [0.01, 1.0, 100.0]": "range = { min = 1.0, max = 10.0, num = 0 }"}),
-            "velocity.range.num", "an integer >= 1")
+            "velocity.range.num", "an integer from 1 to 100000")
     refused(scene_text({"values = [0.01, 1.0, 100.0]": 'range = { min = 1.0, max = 10.0, num = 3, spacing = "lin" }'}),
             "velocity.range.spacing", '"log" or "linear"')
     refused(scene_text({"values = [0.01, 1.0, 100.0]": "range = { min = 1.0, num = 3 }"}),
