@@ -475,7 +475,8 @@ def _describe(s: Scene) -> str:
     lines = [
         f"scene {s.name}" + (f": {s.description}" if s.description else ""),
         f"  liquid      gamma = {g:.6g} N/m",
-        f"  rheology    G = {s.G:.6g} Pa, tau = {s.tau:.6g} s, n = {s.n:.6g}",
+        f"  rheology    G = {s.G:.6g} Pa, tau = {s.tau:.6g} s, n = {s.n:.6g}"
+        + ("" if s.gel is None else f"\n              from the table {s.gel.describe()}"),
         f"  surface SV  gamma0, gamma1, gamma2 = {s.sv.g0:.6g}, {s.sv.g1:.6g}, {s.sv.g2:.6g} gamma",
         f"  surface SL  gamma0, gamma1, gamma2 = {s.sl.g0:.6g}, {s.sl.g1:.6g}, {s.sl.g2:.6g} gamma",
         "  substrate   " + ("half-space" if math.isinf(s.thickness)

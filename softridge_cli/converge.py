@@ -65,7 +65,7 @@ class ConvergeStudy:
 
 def _solve_level(scene: Scene, v: float, ladder: Ladder):
     """(rows by method for both lines, or a failure message)."""
-    solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft)
+    solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft, gel=scene.gel)
     t0 = time.perf_counter()
     failure = solver.prepare()
     if failure is not None:

@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import least_squares
 
 from .linear import LinearTheory
 from .measurements import Measurements
+from .results import Status
 from .scene import Scene, SceneError, scenes_from_text
 
 SCALAR_KEYS = ("linear.upsilon", "linear.theta_eq", "rheology.n", "rheology.tau", "rheology.G")
@@ -86,6 +87,8 @@ def free_parameters(scene: Scene, keys) -> list[FreeParameter]:
         ignored = None
         if key.startswith("linear.") and scene.method == "nonlinear":
             ignored = "the nonlinear solver takes its tensions and angle from [surface]"
+        elif key.startswith("rheology.") and scene.gel is not None:
+            ignored = "rheology.table sets G, tau and n"
         elif key in ("rheology.tau", "rheology.G") and vunits == "v*":
             ignored = 'with velocity.units = "v*" the data speeds are in v* = gamma/(G tau) already'
         elif m and scene.method == "linear":
@@ -149,6 +152,7 @@ class Model:
         self.progress = progress
         self.nfev = 0
         self._cache: dict = {}
+        self._warm: WarmSpeeds | None = None
 
     def scene(self, x) -> Scene:
         """The scene at x; SceneError where x leaves what the scene allows."""
@@ -171,21 +175,84 @@ class Model:
         return self._cache[key]
 
     def _solve(self, scene: Scene, vhat) -> np.ndarray:
-        from .sweep import linear_problem, run_scene
+        from .sweep import linear_problem
 
         if scene.method != "nonlinear":
             theory = LinearTheory(linear_problem(scene))
             return np.array([scene.theta_eq + theory.delta_theta(float(w)).value for w in vhat])
-        speeds = np.unique(np.concatenate([[0.0], vhat]))
-        run = run_scene(replace(scene, velocities=speeds, profile_velocities=np.array([])))
-        got = {p.velocity: p for p in run.points}
-        out = []
-        for w in vhat:
-            p = got[float(w)]
-            if not p.success:
-                raise FitError(f"the nonlinear solver has no result at v = {w:g} v*: {p.message}")
-            out.append(p.front.theta)
-        return np.array(out)
+        if self._warm is None:
+            self._warm = WarmSpeeds()
+        return self._warm.theta(scene, vhat)
+
+
+class WarmSpeeds:
+    """θ_front at given speeds by the nonlinear solver, each evaluation reusing what the previous ones
+    learnt at the same speed: its grid, chosen once to meet solver.tolerance (so that the model is one
+    smooth function of the parameters and finite differences never straddle a change of grid), and
+    its converged state, the next evaluation's Newton start (a few iterations instead of a
+    continuation from the static state). A warm point that misses the tolerance or fails is solved
+    afresh, refining as a sweep does."""
+
+    def __init__(self):
+        self.memo: dict[float, tuple] = {}   # speed -> (its grid, the solver's states there)
+        self.static: dict = {}                # grid -> its static states
+        self.warm = 0                         # points solved from a previous evaluation's state
+        self.cold = 0                         # points solved from the static state
+
+    def theta(self, scene: Scene, vhat) -> np.ndarray:
+        """θ_front (rad) at the speeds vhat (v*); FitError where the solver has no converged result."""
+        from .nonlinear import continuation_branches, error_excess, solve_point
+        from .sweep import _ladder_of, _on_graded_mesh, _to_tolerance
+
+        cache = _StartedCache(self.static)
+        got: dict[float, float] = {}
+        for branch in continuation_branches(np.unique(np.asarray(vhat, dtype=float))):
+            solver = ladder = failure = None
+            for v in branch:
+                point = None
+                if v in self.memo:
+                    ladder, snap = self.memo[v]
+                    solver, failure = cache.get(scene, ladder)
+                    if failure is None:
+                        solver.resume(snap)
+                        point = solve_point(solver, v)
+                        if point.success and error_excess(point, scene.tolerance) <= 1.0:
+                            self.warm += 1
+                        else:
+                            point = None
+                if point is None:   # first time at v, or the warm point missed: as a sweep's chain would
+                    start = _ladder_of(scene, v)
+                    if solver is None or start != ladder:
+                        ladder = start
+                        solver, failure = cache.get(scene, ladder)
+                        if failure is None:
+                            solver.restart()
+                    point, ladder, solver = _to_tolerance(scene, v, ladder, solver, failure, cache)
+                    self.cold += 1
+                    if point.status == Status.NOT_CONVERGED and scene.graded_fallback:
+                        point = _on_graded_mesh(scene, v, point, cache)   # solved afresh each time
+                        solver = None
+                if not point.success:
+                    raise FitError(f"the nonlinear solver has no result at v = {v:g} v*: {point.message}")
+                if solver is not None:
+                    self.memo[v] = (ladder, solver.snapshot())
+                got[v] = point.front.theta
+        return np.array([got[float(w)] for w in vhat])
+
+
+class _StartedCache:
+    """A SolverCache whose static solves start from those of the previous evaluation on each grid."""
+
+    def __init__(self, static: dict):
+        from .sweep import SolverCache
+
+        self._cache, self._static = SolverCache(size=8), static
+
+    def get(self, scene: Scene, ladder):
+        solver, failure = self._cache.get(scene, ladder, self._static.get(ladder))
+        if failure is None:
+            self._static[ladder] = [st.state for st in solver.static]
+        return solver, failure
 
 
 def _check_data(model: Model, data: Measurements, params) -> None:
@@ -203,10 +270,11 @@ def _check_data(model: Model, data: Measurements, params) -> None:
 
 
 def fit(text: str, where: str, overrides, keys, data: Measurements, progress=None,
-        max_nfev: int | None = None) -> FitResult:
+        max_nfev: int | None = None, curve: bool = True) -> FitResult:
     """Fit the free ``keys`` of the scene (its text, ``where`` for messages, ``--set`` overrides) to
     ``data``, from the scene's values; least squares in θ (weighted by theta_error when given), at
-    most ``max_nfev`` evaluations of the residual (default 2000, nonlinear solver 200)."""
+    most ``max_nfev`` evaluations of the residual (default 2000, nonlinear solver 200). ``curve``:
+    also the fitted θ(v) over the data's range, for figures."""
     base = _one_scene(text, where, overrides)
     params = free_parameters(base, keys)
     model = Model(text, where, overrides, params, progress)
@@ -227,7 +295,8 @@ def fit(text: str, where: str, overrides, keys, data: Measurements, progress=Non
     nonlinear = base.method == "nonlinear"
     res = least_squares(residual, x0, bounds=(lower, upper), method="trf", x_scale="jac",
                         jac="2-point" if nonlinear else "3-point", diff_step=1e-5 if nonlinear else 1e-7,
-                        xtol=1e-10, ftol=1e-12, gtol=1e-10, max_nfev=max_nfev or (200 if nonlinear else 2000))
+                        xtol=1e-8 if nonlinear else 1e-10, ftol=1e-8 if nonlinear else 1e-12, gtol=1e-10,
+                        max_nfev=max_nfev or (200 if nonlinear else 2000))
     r = residual(res.x)
     chi2 = float(r @ r)
     dof = data.size - len(params)
@@ -264,7 +333,7 @@ def fit(text: str, where: str, overrides, keys, data: Measurements, progress=Non
         out.scene = model.scene(res.x)
         out.residuals = model.theta(res.x, data.v) - data.theta
         out.neumann = neumann_line(out.scene)
-        out.curve = _curve(model, res.x, data)
+        out.curve = _curve(model, res.x, data) if curve else {}
     return out
 
 

@@ -48,9 +48,12 @@ class LinearProblem:
     substrate: HalfSpace | Layer = HalfSpace()
     rtol: float = 1e-10         # relative tolerance of the quadratures
     force: float | None = None  # normal pull f in units of γ; default γ sin θ_eq
+    gel: object = None          # a tabulated μ(ω) (rheology.TabulatedGel, high-frequency exponent n); None: power law
 
     def __post_init__(self) -> None:
         PowerLawGel(self.n)  # validates n
+        if self.gel is not None and self.gel.n != self.n:
+            raise ValueError(f"n = {self.n} is not the tabulated gel's high-frequency exponent {self.gel.n}")
         if not self.upsilon > 0.0:
             raise ValueError(f"solid tension upsilon = {self.upsilon} must be positive")
         if not (0.0 < self.rtol < 1.0):
@@ -171,7 +174,8 @@ class LinearTheory:
 
     def __init__(self, problem: LinearProblem):
         self.problem = problem
-        self.gel = PowerLawGel(problem.n)
+        self.tabulated = problem.gel is not None   # else the power-law gel's closed forms
+        self.gel = problem.gel if self.tabulated else PowerLawGel(problem.n)
         self.force = math.sin(problem.theta_eq) if problem.force is None else problem.force  # units of γ
         self._sin = math.sin(0.5 * math.pi * problem.n)
 
@@ -184,6 +188,8 @@ class LinearTheory:
         """D̂ = (kΥq² + μ(−qv))/q = KΥ/2 + w + (−iv)ⁿ w^{1−n} and K, for q = 1/w > 0."""
         n = self.problem.n
         K = self._factor(w)
+        if self.tabulated:   # w μ(−v/w)
+            return 0.5 * K * self.problem.upsilon + w * complex(self.gel.modulus(-v / w)), K
         c = (-1j * v) ** n if v != 0.0 else 0.0
         return 0.5 * K * self.problem.upsilon + w + c * w ** (1.0 - n), K
 
@@ -208,6 +214,8 @@ class LinearTheory:
             av = abs(v)
             s.append(1.0 / av)
             s.append(math.exp(math.log(2.0 * av**n / U) / (1.0 - n)))
+            if self.tabulated:   # where the table's interpolation meets its power laws
+                s += [self.gel.omega[0] * self.gel.tau / av, self.gel.omega[-1] * self.gel.tau / av]
         h0 = self.problem.substrate.thickness
         if math.isfinite(h0):
             s.append(1.0 / h0)
@@ -216,6 +224,14 @@ class LinearTheory:
     # -- angles ----------------------------------------------------------
     def _rotation_ghat(self, av: float):
         """ĝ(w) of the rotation integrand (1/π) q Im h̃ at speed |v| = av, Im D̂ = −sin(nπ/2) vⁿ w^{1−n} factored out."""
+        if self.tabulated:   # −Im D̂ = w G″(v/w), w^{n−1} of the map g = ĝ q^{n−2} taken out
+            n, f = self.problem.n, self.force
+
+            def ghat(w):
+                d, K = self._denominator(w, av)
+                return f / (2.0 * math.pi) * w**n * float(self.gel.loss(av / w)) * K / (d.real * d.real + d.imag * d.imag)
+
+            return ghat
         pref = self.force * self._sin * av**self.problem.n / (2.0 * math.pi)
 
         def ghat(w):
@@ -254,18 +270,26 @@ class LinearTheory:
             # (1/πf) q G'' (1/k) |h̃|² q^{2−n}, with q² h̃ = f K / (2 D̂) and 1/k = 2q/K
             d, K = self._denominator(w, av)
             q2h = f * K / (2.0 * d)
-            return (2.0 * loss_coeff / K) * abs(q2h) ** 2 / (math.pi * f) if K > 0.0 else 0.0
+            loss = float(self.gel.loss(av / w)) * w**n if self.tabulated else loss_coeff
+            return (2.0 * loss / K) * abs(q2h) ** 2 / (math.pi * f) if K > 0.0 else 0.0
 
         quad = integrate_positive_axis(ghat, n, self.scales(av), 0.1 * self.problem.rtol)
         return Quadrature(sgn * quad.value, quad.error, quad.nfev)
 
+    @property
+    def asymptote_exponent(self) -> float:
+        """b of the small-speed law Δθ ≈ C sgn(v)|v|^b: n, or a table's low-frequency exponent."""
+        return self.gel.low_frequency_law()[1] if self.tabulated else self.problem.n
+
     def asymptote_coefficient(self) -> Quadrature:
-        """C in the small-speed law Δθ ≈ C sgn(v) |v|ⁿ (closed form on a half-space)."""
-        n, U, f = self.problem.n, self.problem.upsilon, self.force
+        """C in the small-speed law Δθ ≈ C sgn(v) |v|^b (closed form on a half-space). First order in
+        μ − 1 ≈ s(iω)^b, so a table's law is the power-law gel's at exponent b, times s."""
+        n, U, f = self.asymptote_exponent, self.problem.upsilon, self.force
+        s = self.gel.low_frequency_law()[0] if self.tabulated else 1.0
         if isinstance(self.problem.substrate, HalfSpace):
-            c = 2.0 ** (n - 1.0) * n * f / math.cos(0.5 * math.pi * n) / U ** (n + 1.0)
+            c = s * 2.0 ** (n - 1.0) * n * f / math.cos(0.5 * math.pi * n) / U ** (n + 1.0)
             return Quadrature(c, 4.0 * np.finfo(float).eps * abs(c), 0)
-        pref = f * self._sin / math.pi
+        pref = s * f * math.sin(0.5 * math.pi * n) / math.pi
 
         def ghat(w):  # (s/π) q^{1+n} k/(kΥq²+1)² q^{2−n} = (s/π)(K/2)/(KΥ/2 + w)²
             K = self._factor(w)
@@ -275,7 +299,7 @@ class LinearTheory:
 
     def delta_theta_asymptote(self, v: float) -> float:
         """Small-speed asymptote of the front-line Δθ at speed v."""
-        return math.copysign(self.asymptote_coefficient().value * abs(v) ** self.problem.n, v) if v else 0.0
+        return math.copysign(self.asymptote_coefficient().value * abs(v) ** self.asymptote_exponent, v) if v else 0.0
 
     @property
     def theta_s(self) -> float:

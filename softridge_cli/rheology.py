@@ -100,3 +100,125 @@ def fit_power_law(omega, g1, g2) -> RheologyFit:
     np.fill_diagonal(corr, 1.0)
     return RheologyFit(bool(res.success), res.message, np.array([G, tau, res.x[2]]), err, corr, chi2, dof,
                        omega.size, r, int(res.nfev))
+
+
+TABLE_MIN_DECADES = 1.0        # a table must span at least this many decades of frequency
+PLATEAU_SLOPE = 0.1            # d ln G′/d ln ω over the lowest decade above this: no plateau reached
+
+
+class TableError(ValueError):
+    """Rheometer data that cannot define a gel's μ(ω): the message says what and what is allowed."""
+
+
+def _end_slope(x, y, lowest: bool) -> float:
+    """Least-squares slope of y(x) over the decade (of x = ln ω) at one end of the table."""
+    sel = (x <= x[0] + math.log(10.0)) if lowest else (x >= x[-1] - math.log(10.0))
+    if sel.sum() < 2:
+        sel = np.zeros_like(x, dtype=bool)
+        sel[[0, 1] if lowest else [-2, -1]] = True
+    return float(np.polyfit(x[sel], y[sel], 1)[0])
+
+
+@dataclass(frozen=True, eq=False)
+class TabulatedGel:
+    """μ(ω) of a gel from rheometer data G′(ω), G″(ω) (SI): monotone cubic (PCHIP) interpolation of
+    ln G′ and ln G″ in ln ω; below the data μ = G[1 + s(iω)^b] with b from the lowest decade of G″
+    (causal, so G = G′ − G″ cot(bπ/2) at ω_min is the static modulus, exact for a power-law gel);
+    above them μ = μ(ω_max) + C[(iω)ⁿ − (iω_max)ⁿ] with n from the top decade of G″, so that the
+    high-frequency law is the power-law gel's, whose n sets the solvers' tails and convergence orders. Natural units: moduli in G, frequencies in 1/τ
+    with τ = (C/G)^{1/n}, so that μ/G → (iωτ)ⁿ at high frequency as for the power-law gel.
+    Behaves as :class:`PowerLawGel` (modulus, storage, loss in natural units)."""
+
+    omega: np.ndarray   # rad/s, increasing
+    g1: np.ndarray      # G′, Pa
+    g2: np.ndarray      # G″, Pa
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        from scipy.interpolate import PchipInterpolator
+
+        w, a, b = (np.asarray(x, dtype=float) for x in (self.omega, self.g1, self.g2))
+        order = np.argsort(w)
+        w, a, b = w[order], a[order], b[order]
+        where = self.source or "rheology.table"
+        if w.size < 4 or not np.all(np.diff(w) > 0.0):
+            raise TableError(f"{where}: {w.size} frequencies; allowed: at least 4 distinct, increasing omega")
+        if math.log10(w[-1] / w[0]) < TABLE_MIN_DECADES:
+            raise TableError(f"{where}: omega spans {math.log10(w[-1] / w[0]):.2g} decades; allowed: at least "
+                             f"{TABLE_MIN_DECADES:g} (the end decades set the power laws beyond the data)")
+        if not (np.all(a > 0.0) and np.all(b > 0.0)):
+            raise TableError(f"{where}: G1 and G2 must be positive at every frequency")
+        x = np.log(w)
+        plateau = _end_slope(x, np.log(a), lowest=True)
+        if plateau > PLATEAU_SLOPE:
+            raise TableError(f"{where}: G1 still grows as omega^{plateau:.3g} over the lowest decade: the data do not "
+                             f"reach the gel's static plateau; allowed: a lowest decade with slope below {PLATEAU_SLOPE}")
+        n = _end_slope(x, np.log(b), lowest=False)
+        low = _end_slope(x, np.log(b), lowest=True)
+        if not 0.0 < n < 1.0:
+            raise TableError(f"{where}: G2 grows as omega^{n:.3g} over the top decade; allowed: an exponent in (0, 1) "
+                             "(for n >= 1 the contact-line stress is not integrable)")
+        if not low > 0.0:
+            raise TableError(f"{where}: G2 falls as omega^{low:.3g} over the lowest decade; allowed: a loss modulus "
+                             "that vanishes at zero frequency (exponent > 0)")
+        G = float(a[0] - b[0] / math.tan(0.5 * math.pi * low))
+        if not G > 0.0:
+            raise TableError(f"{where}: G1 - G2 cot(b pi/2) = {G:.4g} Pa at the lowest frequency (b = {low:.3g}): no "
+                             "positive static modulus; allowed: data that reach the gel's low-frequency plateau")
+        C = float(b[-1] / (w[-1] ** n * math.sin(0.5 * math.pi * n)))
+        tau = (C / G) ** (1.0 / n)
+        s = object.__setattr__
+        s(self, "omega", w)
+        s(self, "g1", a)
+        s(self, "g2", b)
+        s(self, "n", n)
+        s(self, "n_low", low)
+        s(self, "G", G)
+        s(self, "tau", tau)
+        # natural units from here on: ω̂ = ωτ, μ̂ = μ/G
+        s(self, "_x", x + math.log(tau))
+        s(self, "_ln1", PchipInterpolator(x + math.log(tau), np.log(a / G)))
+        s(self, "_ln2", PchipInterpolator(x + math.log(tau), np.log(b / G)))
+        s(self, "_top", complex(a[-1], b[-1]) / G - (1j * w[-1] * tau) ** n)
+        lo = w[0] * tau
+        s(self, "_low", float(b[0] / G / (math.sin(0.5 * math.pi * low) * lo**low)))   # μ̂ − 1 ≈ s (iω̂)^b
+
+    def _positive(self, omega: np.ndarray) -> np.ndarray:
+        """μ̂ at ω̂ ≥ 0."""
+        out = np.empty(omega.shape, dtype=complex)
+        lo, hi = math.exp(self._x[0]), math.exp(self._x[-1])
+        a = omega < lo
+        out[a] = 1.0 + self._low * (1j * omega[a]) ** self.n_low
+        c = omega > hi
+        out[c] = self._top + (1j * omega[c]) ** self.n
+        b = ~(a | c)
+        lx = np.log(omega[b])
+        out[b] = np.exp(self._ln1(lx)) + 1j * np.exp(self._ln2(lx))
+        return out
+
+    def modulus(self, omega):
+        """Complex modulus μ(ω)/G at ω̂ = ωτ; μ(−ω) = conj μ(ω)."""
+        omega = np.asarray(omega, dtype=float)
+        flat = np.atleast_1d(omega).ravel()
+        out = self._positive(np.abs(flat))
+        out = np.where(flat < 0.0, np.conj(out), out)
+        return out.reshape(omega.shape) if omega.ndim else complex(out[0])
+
+    def storage(self, omega):
+        """Storage modulus G′/G (even in ω)."""
+        return np.real(self.modulus(omega))
+
+    def loss(self, omega):
+        """Loss modulus G″/G (odd in ω)."""
+        return np.imag(self.modulus(omega))
+
+    def low_frequency_law(self) -> tuple[float, float]:
+        """(s, b) of μ̂ − 1 ≈ s (iω̂)^b as ω̂ → 0, which sets the small-speed law (s = 1, b = n for the
+        power-law gel)."""
+        return self._low, self.n_low
+
+    def describe(self) -> str:
+        """One line of what the table became: the moduli's range and the laws beyond it."""
+        return (f"{self.omega.size} frequencies {self.omega[0]:.3g} ... {self.omega[-1]:.3g} rad/s; G = {self.G:.4g} Pa "
+                f"(plateau), n = {self.n:.4g} (top decade of G''), tau = {self.tau:.4g} s, low-frequency G'' ~ "
+                f"omega^{self.n_low:.3g}")

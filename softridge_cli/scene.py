@@ -183,11 +183,12 @@ SCHEMA: dict[str, Any] = {
     "liquid": {
         "gamma": Spec(_positive, "a positive number (liquid-vapour tension, N/m)", required=True),
     },
-    "rheology": {
-        "G": Spec(_positive, "a positive number (static shear modulus, Pa)", required=True),
-        "tau": Spec(_positive, "a positive number (rheological time, s)", required=True),
-        "n": Spec(_exponent, "a number in (0, 1) (for n >= 1 the contact-line stress is not integrable)",
-                  required=True),
+    "rheology": {   # either G, tau, n (the power-law gel) or table (rheometer data), checked in _resolve
+        "G": Spec(_positive, "a positive number (static shear modulus, Pa)"),
+        "tau": Spec(_positive, "a positive number (rheological time, s)"),
+        "n": Spec(_exponent, "a number in (0, 1) (for n >= 1 the contact-line stress is not integrable)"),
+        "table": Spec(_text, "a path to a CSV file with columns omega (rad/s), G1, G2 (Pa), relative to the "
+                      "scene file's folder or absolute"),
     },
     "surface": {
         "units": Spec(_choice("gamma", "N/m"), '"gamma" or "N/m"', default="gamma"),
@@ -268,6 +269,7 @@ class Scene:
     chain: int = 8               # speeds per continuation chain (the nonlinear solver's unit of work)
     tolerance: float = 1e-2      # relative error the nonlinear solver must reach on Δθ and θ_S
     discretisation: str = "auto"  # the nonlinear solver's: "graded", "periodic", or chosen by the scene
+    gel: Any = None              # rheology.TabulatedGel from rheology.table (G, tau, n are then its own); None: power law
 
     @property
     def v_star(self) -> float:
@@ -305,10 +307,11 @@ class Scene:
         constant tensions where the periodic grid's tail model of the tip is not to be trusted (large
         slopes, min Υ < GRADED_BELOW γ, or n > GRADED_ABOVE_N, where its share is capped) and
         n ≤ GRADED_N_MAX; the periodic FFT grid otherwise (small slopes at moderate n, n → 1, and every
-        Shuttleworth scene: the graded mesh has no strain unknowns)."""
+        Shuttleworth scene: the graded mesh has no strain unknowns; every tabulated gel: its kernel is the
+        power law's closed form)."""
         if self.discretisation != "auto":
             return self.discretisation
-        constant = not (self.sv.has_shuttleworth or self.sl.has_shuttleworth)
+        constant = not (self.sv.has_shuttleworth or self.sl.has_shuttleworth) and self.gel is None
         weak_tail = min(self.upsilon_sv0, self.upsilon_sl0) < GRADED_BELOW or self.n > GRADED_ABOVE_N
         return "graded" if constant and weak_tail and self.n <= GRADED_N_MAX else "periodic"
 
@@ -317,7 +320,7 @@ class Scene:
         """Whether a periodic point that misses its tolerance is solved again on the graded mesh: with
         "auto", for constant tensions and n ≤ GRADED_N_MAX (the graded mesh can, and the periodic grid
         was chosen only because the slopes are small)."""
-        constant = not (self.sv.has_shuttleworth or self.sl.has_shuttleworth)
+        constant = not (self.sv.has_shuttleworth or self.sl.has_shuttleworth) and self.gel is None
         return (self.discretisation == "auto" and self.nonlinear_discretisation == "periodic" and constant
                 and self.n <= GRADED_N_MAX)
 
@@ -368,6 +371,15 @@ class Scene:
             "upsilon_SL0": self.upsilon_sl0 * g, "upsilon_SL0_units": "N/m",
             "neumann_triangle_closes": int(self.neumann_closes),
         }
+        attrs["rheology"] = "power-law" if self.gel is None else "table"
+        if self.gel is not None:   # the data, and what they became: n is the top decade's exponent
+            attrs.update({
+                "rheology_table": self.gel.source, "rheology_description": self.gel.describe(),
+                "rheology_table_omega": self.gel.omega, "rheology_table_omega_units": "rad/s",
+                "rheology_table_G1": self.gel.g1, "rheology_table_G1_units": "Pa",
+                "rheology_table_G2": self.gel.g2, "rheology_table_G2_units": "Pa",
+                "n_low": self.gel.n_low, "n_low_units": "1",
+            })
         if self.method == "nonlinear":
             attrs["discretisation"] = self.nonlinear_discretisation
         if self.method == "linear":
@@ -507,7 +519,7 @@ def _velocities(vel: dict, where: str) -> np.ndarray:
 def _resolve(merged: dict, where: str, source: str) -> Scene:
     t = _validate(merged, SCHEMA, where)
     gamma = t["liquid"]["gamma"]
-    rheo = t["rheology"]
+    rheo, gel = _rheology(t["rheology"], where, source)
     surf = t["surface"]
     scale = 1.0 / gamma if surf["units"] == "N/m" else 1.0
     sv = SurfaceEnergy(*(c * scale for c in surf["SV"]))
@@ -531,6 +543,9 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
         raise _fail(where, "solver.discretisation", f'"graded" needs n <= {GRADED_N_MAX} (its first panel ends at '
                     f'10^(-8/(1-n)) gamma/G, below the smallest double at n = {rheo["n"]:g}); allowed: "auto" or '
                     '"periodic"')
+    if t["solver"]["discretisation"] == "graded" and gel is not None:
+        raise _fail(where, "solver.discretisation", '"graded" needs the power-law gel (its kernel is the closed-form '
+                    'transform of (i omega)^n); this scene has rheology.table; allowed: "auto" or "periodic"')
     if t["solver"]["discretisation"] == "graded" and (sv.has_shuttleworth or sl.has_shuttleworth):
         raise _fail(where, "solver.discretisation", '"graded" solves constant tensions only (no strain unknowns); '
                     'this scene has a Shuttleworth effect; allowed: "auto" or "periodic"')
@@ -565,8 +580,36 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
         profile_window=t["output"]["profile_window"], profile_points=t["output"]["profile_points"],
         description=t["description"] or "", source=source, settings=merged, fft=t["solver"]["fft"],
         chain=t["solver"]["chain"], tolerance=t["solver"]["tolerance"],
-        discretisation=t["solver"]["discretisation"],
+        discretisation=t["solver"]["discretisation"], gel=gel,
     )
+
+
+def _rheology(rheo: dict, where: str, source: str) -> tuple[dict, Any]:
+    """(G, tau, n) and the tabulated gel (None for the power-law gel): exactly one of rheology.table or
+    all of G, tau, n; a table's path is relative to the scene file's folder."""
+    given = [k for k in ("G", "tau", "n") if rheo.get(k) is not None]
+    table = rheo.get("table")
+    if table is None:
+        missing = [k for k in ("G", "tau", "n") if k not in given]
+        if missing:
+            raise _fail(where, f"rheology.{missing[0]}", "missing; required: G (Pa), tau (s) and n, or "
+                        "rheology.table (rheometer data)")
+        return rheo, None
+    if given:
+        raise _fail(where, f"rheology.{given[0]}", "given with rheology.table, which sets G, tau and n itself; "
+                    "allowed: either table or G, tau, n")
+    from .measurements import DataError, read_rheometry
+    from .rheology import TableError, TabulatedGel
+
+    path = Path(table)
+    if not path.is_absolute() and source and not source.startswith("<"):
+        path = Path(source).parent / path
+    try:
+        omega, g1, g2 = read_rheometry(path)
+        gel = TabulatedGel(omega, g1, g2, source=str(path))
+    except (DataError, TableError) as exc:
+        raise _fail(where, "rheology.table", str(exc)) from None
+    return {"G": gel.G, "tau": gel.tau, "n": gel.n}, gel
 
 
 def _label(value) -> str:

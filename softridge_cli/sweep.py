@@ -70,7 +70,7 @@ def linear_problem(scene: Scene) -> LinearProblem:
     """The linear-theory specification of a scene."""
     return LinearProblem(
         n=scene.n, upsilon=scene.upsilon, theta_eq=scene.theta_eq,
-        substrate=substrate_of(scene), rtol=scene.rtol,
+        substrate=substrate_of(scene), rtol=scene.rtol, gel=scene.gel,
     )
 
 
@@ -214,8 +214,9 @@ class SolverCache:
         self.size = size
         self._kept: dict = {}
 
-    def get(self, scene: Scene, ladder):
-        """The solver of (scene, ladder) and the outcome of its static solves."""
+    def get(self, scene: Scene, ladder, start=None):
+        """The solver of (scene, ladder) and the outcome of its static solves (``start``: static states
+        at nearby parameters to start them from, see IsolatedLineSolver.prepare)."""
         from .nonlinear import IsolatedLineSolver
         from .nonlinear.graded import GradedSolver
 
@@ -226,8 +227,8 @@ class SolverCache:
             if _graded(ladder):
                 solver = GradedSolver(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, ladder)
             else:
-                solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft)
-            self._kept[key] = (solver, solver.prepare())
+                solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft, gel=scene.gel)
+            self._kept[key] = (solver, solver.prepare(start))
         self._kept[key] = self._kept.pop(key)   # most recently used last
         return self._kept[key]
 
@@ -450,7 +451,7 @@ def assemble(scene: Scene, tasks: list[Task], records: dict[str, list[TaskRecord
         ref = ref if ref in ladders else (ladders[0] if ladders else None)
         if ref in static:   # the reference law: the linear theory's small-speed asymptote at Υ(0), θ(0)
             upsilon = 0.5 * (scene.upsilon_sv0 + scene.upsilon_sl0)
-            law = LinearTheory(LinearProblem(scene.n, upsilon, 0.5 * sum(static[ref])))
+            law = LinearTheory(LinearProblem(scene.n, upsilon, 0.5 * sum(static[ref]), gel=scene.gel))
             for p in points:
                 p.delta_theta_asymptote = law.delta_theta_asymptote(p.velocity)
     wanted = [float(v) for v in scene.profile_velocities]

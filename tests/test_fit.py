@@ -86,6 +86,57 @@ def test_a_shuttleworth_coefficient_is_recovered_by_the_nonlinear_solver():
     assert abs(r.value[0] - 4.5) < 2.0 * r.error[0] and r.error[0] < 0.2
 
 
+def _working_scene_model(sets):
+    from softridge_cli.fitting import Model, free_parameters
+    from softridge_cli.scene import scenes_from_text
+
+    text = (CONFIGS / "seed-asymmetric-working-nonlinear.toml").read_text()
+    (scene,) = scenes_from_text(text, "x", sets)
+    return text, Model(text, "x", sets, free_parameters(scene, ["surface.SL[1]"]))
+
+
+def test_warm_starts_between_evaluations_do_not_change_the_model():
+    # a model evaluated at 4.0 first, then at 4.5 from those states and grids, against a fresh one at
+    # 4.5: the same angles to far below the solver's tolerance (1e-2 relative on delta_theta)
+    sets = ["velocity.values=[0.1, 1.0]", "velocity.profiles=[]", "surface.SL=[5.0, 4.0, 10.0]"]
+    v = np.array([0.1, 1.0, -1.0])
+    _, warmed = _working_scene_model(sets)
+    warmed.theta([4.0], v)
+    again = warmed.theta([4.5], v)
+    assert warmed._warm.warm == 3 and warmed._warm.cold == 3
+    _, fresh = _working_scene_model(sets)
+    first = fresh.theta([4.5], v)
+    assert np.max(np.abs(again - first)) < 1e-8, again - first
+
+
+@pytest.mark.stress
+def test_coverage_of_the_nonlinear_fit_over_noise_draws():
+    # 50 draws of the working asymmetric scene's angles at +-0.1, +-1 v* (nonlinear solver, gamma_SL^1 =
+    # 4.5 gamma, 0.05 deg of noise), each fitted from 4.0: within 1 and 2 standard errors about as often
+    # as a Gaussian says (68 %, 95 %, bands of 3 binomial deviations at 50 draws), and the errors equal
+    # to the scatter of the fitted values to 20 %. make stress runs it (about 25 minutes on one core)
+    sets = ["velocity.values=[0.1, 1.0]", "velocity.profiles=[]", "surface.SL=[5.0, 4.0, 10.0]"]
+    text, true_model = _working_scene_model(sets)
+    v = np.array([0.1, 1.0, -0.1, -1.0])
+    true = true_model.theta([4.5], v)
+    sigma = math.radians(0.05)
+    rng = np.random.default_rng(11)
+    values, errors = [], []
+    for _ in range(50):
+        data = Measurements(v, true + sigma * rng.standard_normal(v.size), np.full(v.size, sigma), ("synthetic",))
+        r = fit(text, "x", sets, ["surface.SL[1]"], data, curve=False)
+        assert r.success, r.message
+        values.append(r.value[0])
+        errors.append(r.error[0])
+    values, errors = np.array(values), np.array(errors)
+    z = np.abs(values - 4.5) / errors
+    print(f"within 1 sigma {(z < 1).mean():.2f}, 2 sigma {(z < 2).mean():.2f}, "
+          f"scatter/error {values.std() / errors.mean():.3f}")
+    assert 0.48 < (z < 1).mean() < 0.88
+    assert 0.86 < (z < 2).mean() <= 1.0
+    assert abs(values.std() / errors.mean() - 1.0) < 0.2
+
+
 @pytest.mark.parametrize("scene,warns", [("pdms-water.toml", True), ("pvs-water.toml", True),
                                          ("seed-linear-check.toml", False)])
 def test_the_neumann_observation(tmp_path, scene, warns):

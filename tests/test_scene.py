@@ -201,7 +201,7 @@ def test_unknown_top_level_key_suggests():
 
 def test_unknown_nested_key_suggests():
     text = scene_text({"tau = 0.54": "tua = 0.54"})
-    refused(text, "rheology.tua", "unknown key", "did you mean 'tau'?", "allowed: G, n, tau")
+    refused(text, "rheology.tua", "unknown key", "did you mean 'tau'?", "allowed: G, n, table, tau")
 
 
 def test_unknown_nested_key_beside_a_valid_one():
@@ -238,7 +238,7 @@ def test_list_with_a_string_for_sl():
 def test_table_expected_but_number_given():
     text = scene_text({"[rheology]": "", "G = 390.0": "", "tau = 0.54": "", "n = 0.5": ""},
                       prepend="rheology = 3\n")
-    refused(text, "rheology", "must be a table", "G, n, tau")
+    refused(text, "rheology", "must be a table", "G, n, table, tau")
 
 
 @pytest.mark.parametrize("n", ["0", "0.0", "1", "1.0", "1.5", "-0.2"])
@@ -490,7 +490,7 @@ def test_sweeping_a_table_or_name_refused(sweep):
 
 def test_sweep_unknown_key_suggests():
     refused(scene_text(append='[sweep]\n"rheology.tua" = [1.0, 2.0]\n'), "sweep.rheology.tua", "unknown key",
-            "did you mean 'tau'?", "allowed: G, n, tau")
+            "did you mean 'tau'?", "allowed: G, n, table, tau")
     refused(scene_text(append='[sweep]\n"rheolgy.n" = [0.3]\n'), "sweep.rheolgy", "did you mean 'rheology'?")
 
 
@@ -546,7 +546,7 @@ def test_override_unknown_key_suggests():
         scenes_from_text(BASE, WHERE, ["rheology.tua=3"])
     msg = str(info.value)
     assert "\n" not in msg
-    assert "--set" in msg and "rheology.tua" in msg and "did you mean 'tau'?" in msg and "allowed: G, n, tau" in msg
+    assert "--set" in msg and "rheology.tua" in msg and "did you mean 'tau'?" in msg and "allowed: G, n, table, tau" in msg
     with pytest.raises(SceneError, match=r"did you mean 'rheology'\?"):
         scenes_from_text(BASE, WHERE, ["rheolgy.n=0.3"])
 

@@ -378,8 +378,9 @@ class GradedSolver:
         """Unknowns of the finest level."""
         return self.lines[-1].size + 2
 
-    def prepare(self) -> GradedSolve | None:
-        """Static solves of every level; returns the first failure, if any."""
+    def prepare(self, start=None) -> GradedSolve | None:
+        """Static solves of every level; returns the first failure, if any. ``start``: static states of
+        the same mesh at nearby parameters, the Newton starts (a fit's next evaluation)."""
         self.static = []
         if not neumann_triangle_closes(self.u_sv, self.u_sl, 1.0):
             return GradedSolve(0.0, False, Status.NO_SOLUTION,
@@ -388,8 +389,10 @@ class GradedSolver:
         why = no_young_angle(self.u_sv - self.u_sl)   # constant tensions: Υ = γ⁰
         if why is not None:
             return GradedSolve(0.0, False, Status.NO_SOLUTION, why)
-        for line in self.lines:
-            got = line.solve(0.0)
+        for k, line in enumerate(self.lines):
+            got = line.solve(0.0, None if start is None else start[k])
+            if not got.success and start is not None:
+                got = line.solve(0.0)
             if not got.success:
                 got.message = f"static state: {got.message}"
                 return got

@@ -92,8 +92,8 @@ class IsolatedLineSolver:
     finite drops, whose O(log R / R) pressure field the R → ∞ fit does not model."""
 
     def __init__(self, n: float, sv: SurfaceEnergy, sl: SurfaceEnergy, ladder: Ladder, fft: str = "pyfftw",
-                 drop_traction: bool = False):
-        self.n, self.sv, self.sl, self.ladder = n, sv, sl, ladder
+                 drop_traction: bool = False, gel=None):
+        self.n, self.sv, self.sl, self.ladder, self.gel = n, sv, sl, ladder, gel
         self.u_sv, self.u_sl = float(sv.stress(0.0)), float(sl.stress(0.0))
         nR = ladder.levels
         grids = [(ladder.half_width * 2**k, ladder.spacing) for k in range(nR)]
@@ -109,7 +109,7 @@ class IsolatedLineSolver:
         cls = ShuttleworthSolver if self.shuttleworth else NonlinearSolver
         self.solvers = [
             cls(NonlinearProblem(n, sv, sl, R, ladder.period_ratio * R, ladder.points(R, dx), fft,
-                                 drop_traction=drop_traction))
+                                 drop_traction=drop_traction, gel=gel))
             for R, dx in grids
         ]
         self.static: list[NonlinearResult] = []
@@ -122,7 +122,7 @@ class IsolatedLineSolver:
         J/Υ): the linear theory's rotation tail with tension Υ_eff and pull f = −amplitude Υ_eff²."""
         from ..linear import LinearProblem, LinearTheory
 
-        theory = LinearTheory(LinearProblem(self.n, tension, 0.5 * math.pi, force=-amplitude * tension**2,
+        theory = LinearTheory(LinearProblem(self.n, tension, 0.5 * math.pi, force=-amplitude * tension**2, gel=self.gel,
                                             rtol=1e-8))
         return theory.rotation_tail(v, q_cut).value
 
@@ -263,15 +263,18 @@ class IsolatedLineSolver:
                     delta_theta_s=rear["theta_s"] - st.theta_s_r)
         return LevelSolve(res, front, rear)
 
-    def prepare(self) -> NonlinearResult | None:
-        """Static solves of every level; returns the first failure, if any."""
+    def prepare(self, start=None) -> NonlinearResult | None:
+        """Static solves of every level; returns the first failure, if any. ``start``: static states of
+        the same ladder at nearby parameters, the Newton starts (a fit's next evaluation)."""
         self.static = []
         self.continued_levels = 0   # levels whose static state needed continuation in the parameters
         why = no_young_angle(self.sv.g0 - self.sl.g0)
         if why is not None:
             return NonlinearResult(0.0, False, Status.NO_SOLUTION, why)
         for k, solver in enumerate(self.solvers):
-            res = solver.solve(0.0)
+            res = solver.solve(0.0, None if start is None else start[k])
+            if not res.success and start is not None:
+                res = solver.solve(0.0)
             if not res.success and res.status != Status.NO_SOLUTION:   # not (yet) proven to have none
                 cont, reached = static_by_continuation(solver)
                 if cont.success:

@@ -52,6 +52,7 @@ class NonlinearProblem:
     tol: float = 1e-12         # Newton tolerance, relative to the size of the balanced terms
     max_newton: int = 40
     drop_traction: bool = True  # the liquid's pressure and shear inside the drop; False: lines alone
+    gel: object = None          # a tabulated μ(ω) (rheology.TabulatedGel, exponent n at high frequency); None: power law
 
     def __post_init__(self) -> None:
         if not 0.0 < self.n < 1.0:
@@ -184,7 +185,7 @@ class NonlinearSolver:
         """Multiplier m(q) = −2i sgn(q) μ(−qv) on the grid, and the jumps' stress fields m ⋆ S."""
         p = self.problem
         q = self.q
-        mu = 1.0 + (-1j * q * v) ** p.n
+        mu = 1.0 + (-1j * q * v) ** p.n if p.gel is None else p.gel.modulus(-q * v)
         m = -2j * mu
         m[0] = 0.0
         m[-1] = 0.0
@@ -496,7 +497,10 @@ class NonlinearSolver:
         q, L = self.q, self.L
         phi_hat = self._hat(phic, Jf, Jr)
         eps_hat = self.eps_hat(u)
-        loss = math.sin(0.5 * math.pi * self.problem.n) * (q * abs(v)) ** self.problem.n * math.copysign(1.0, v)
+        if self.problem.gel is None:
+            loss = math.sin(0.5 * math.pi * self.problem.n) * (q * abs(v)) ** self.problem.n * math.copysign(1.0, v)
+        else:
+            loss = self.problem.gel.loss(q * v)
         weight = np.full(q.shape, 2.0)  # ±q halves of the spectrum
         weight[0] = weight[-1] = 0.0
         power = 2.0 * v * np.sum(weight * loss * (np.abs(phi_hat) ** 2 + np.abs(eps_hat) ** 2)) / L
