@@ -189,7 +189,7 @@ class LinearTheory:
         n = self.problem.n
         K = self._factor(w)
         if self.tabulated:   # w μ(−v/w)
-            return 0.5 * K * self.problem.upsilon + w * complex(self.gel.modulus(-v / w)), K
+            return 0.5 * K * self.problem.upsilon + w * self.gel.modulus_at(-v / w), K
         c = (-1j * v) ** n if v != 0.0 else 0.0
         return 0.5 * K * self.problem.upsilon + w + c * w ** (1.0 - n), K
 
@@ -229,7 +229,7 @@ class LinearTheory:
 
             def ghat(w):
                 d, K = self._denominator(w, av)
-                return f / (2.0 * math.pi) * w**n * float(self.gel.loss(av / w)) * K / (d.real * d.real + d.imag * d.imag)
+                return f / (2.0 * math.pi) * w**n * self.gel.modulus_at(av / w).imag * K / (d.real * d.real + d.imag * d.imag)
 
             return ghat
         pref = self.force * self._sin * av**self.problem.n / (2.0 * math.pi)
@@ -270,7 +270,7 @@ class LinearTheory:
             # (1/πf) q G'' (1/k) |h̃|² q^{2−n}, with q² h̃ = f K / (2 D̂) and 1/k = 2q/K
             d, K = self._denominator(w, av)
             q2h = f * K / (2.0 * d)
-            loss = float(self.gel.loss(av / w)) * w**n if self.tabulated else loss_coeff
+            loss = self.gel.modulus_at(av / w).imag * w**n if self.tabulated else loss_coeff
             return (2.0 * loss / K) * abs(q2h) ** 2 / (math.pi * f) if K > 0.0 else 0.0
 
         quad = integrate_positive_axis(ghat, n, self.scales(av), 0.1 * self.problem.rtol)

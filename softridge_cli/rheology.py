@@ -7,6 +7,7 @@ modulus G, frequencies in units of 1/τ. The principal branch is used, so that
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -180,6 +181,10 @@ class TabulatedGel:
         s(self, "_ln1", PchipInterpolator(x + math.log(tau), np.log(a / G)))
         s(self, "_ln2", PchipInterpolator(x + math.log(tau), np.log(b / G)))
         s(self, "_top", complex(a[-1], b[-1]) / G - (1j * w[-1] * tau) ** n)
+        s(self, "_knots", [float(k) for k in x + math.log(tau)])   # the cubics as lists, for scalar calls
+        s(self, "_c1", self._ln1.c.T.tolist())
+        s(self, "_c2", self._ln2.c.T.tolist())
+        s(self, "_ends", (math.exp(self._x[0]), math.exp(self._x[-1])))
         lo = w[0] * tau
         s(self, "_low", float(b[0] / G / (math.sin(0.5 * math.pi * low) * lo**low)))   # μ̂ − 1 ≈ s (iω̂)^b
 
@@ -195,6 +200,23 @@ class TabulatedGel:
         lx = np.log(omega[b])
         out[b] = np.exp(self._ln1(lx)) + 1j * np.exp(self._ln2(lx))
         return out
+
+    def modulus_at(self, omega: float) -> complex:
+        """μ(ω)/G at one ω̂ (the quadratures' scalar fast path; the same numbers as :meth:`modulus`)."""
+        a = abs(omega)
+        lo, hi = self._ends
+        if a < lo:
+            m = 1.0 + self._low * (1j * a) ** self.n_low
+        elif a > hi:
+            m = self._top + (1j * a) ** self.n
+        else:
+            lx = math.log(a)
+            i = min(max(bisect.bisect_right(self._knots, lx) - 1, 0), len(self._knots) - 2)
+            d = lx - self._knots[i]
+            c1, c2 = self._c1[i], self._c2[i]
+            m = complex(math.exp(((c1[0] * d + c1[1]) * d + c1[2]) * d + c1[3]),
+                        math.exp(((c2[0] * d + c2[1]) * d + c2[2]) * d + c2[3]))
+        return m.conjugate() if omega < 0.0 else m
 
     def modulus(self, omega):
         """Complex modulus μ(ω)/G at ω̂ = ωτ; μ(−ω) = conj μ(ω)."""
