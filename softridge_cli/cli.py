@@ -503,9 +503,15 @@ def _describe(s: Scene) -> str:
                      f"{mesh.unknowns(s.n, upsilon)} unknowns")
     elif s.method == "nonlinear":
         from .nonlinear import auto_ladder
+        from .sweep import kernel_thickness
 
         v_max = float(abs(s.velocities).max()) if s.velocities.size else 0.0
-        lad = auto_ladder(s.n, s.upsilon_sv0, s.upsilon_sl0, v_max)
+        h = kernel_thickness(s)
+        lad = auto_ladder(s.n, s.upsilon_sv0, s.upsilon_sl0, v_max, thickness=h)
+        if math.isfinite(s.thickness):
+            lines.append("  kernel      " + (f"the layer's 2x2 Green's tensor, h0 = {h:.4g} gamma/G" if math.isfinite(h)
+                                             else "the half-space's: the layer changes the linear delta_theta by less "
+                                                  "than a tenth of the tolerance at every speed"))
         sizes = [lad.points(lad.half_width * 2**k, lad.spacing) for k in range(lad.levels)]
         lines.append(f"  ladder      line pairs R = {lad.half_width:.4g} x 2^k (k < {lad.levels}) gamma/G, spacing "
                      f"{lad.spacing:.4g} gamma/G, grids {sizes} + refinements at R0 and one at 2R0")

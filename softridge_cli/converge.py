@@ -65,7 +65,12 @@ class ConvergeStudy:
 
 def _solve_level(scene: Scene, v: float, ladder: Ladder):
     """(rows by method for both lines, or a failure message)."""
-    solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft, gel=scene.gel)
+    from .substrate import Layer
+    from .sweep import kernel_thickness
+
+    h = kernel_thickness(scene)
+    solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft, gel=scene.gel,
+                                substrate=Layer(h) if math.isfinite(h) else None)
     t0 = time.perf_counter()
     failure = solver.prepare()
     if failure is not None:
@@ -96,7 +101,9 @@ def converge_scene(scene: Scene, speeds, levels: int = 4, progress=None) -> Conv
     study = ConvergeStudy(scene)
     p = 1.0 - scene.n
     for v in (float(x) for x in speeds):
-        base = auto_ladder(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, abs(v))
+        from .sweep import _ladder_of
+
+        base = _ladder_of(replace(scene, discretisation="periodic"), v)
         found: dict = {}
         for k in range(levels):
             ladder = replace(base, spacing=base.spacing * 2.0 ** (2 - k))

@@ -311,7 +311,8 @@ class Scene:
         power law's closed form)."""
         if self.discretisation != "auto":
             return self.discretisation
-        constant = not (self.sv.has_shuttleworth or self.sl.has_shuttleworth) and self.gel is None
+        constant = (not (self.sv.has_shuttleworth or self.sl.has_shuttleworth) and self.gel is None
+                    and math.isinf(self.thickness))
         weak_tail = min(self.upsilon_sv0, self.upsilon_sl0) < GRADED_BELOW or self.n > GRADED_ABOVE_N
         return "graded" if constant and weak_tail and self.n <= GRADED_N_MAX else "periodic"
 
@@ -320,7 +321,8 @@ class Scene:
         """Whether a periodic point that misses its tolerance is solved again on the graded mesh: with
         "auto", for constant tensions and n ≤ GRADED_N_MAX (the graded mesh can, and the periodic grid
         was chosen only because the slopes are small)."""
-        constant = not (self.sv.has_shuttleworth or self.sl.has_shuttleworth) and self.gel is None
+        constant = (not (self.sv.has_shuttleworth or self.sl.has_shuttleworth) and self.gel is None
+                    and math.isinf(self.thickness))
         return (self.discretisation == "auto" and self.nonlinear_discretisation == "periodic" and constant
                 and self.n <= GRADED_N_MAX)
 
@@ -526,9 +528,9 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
     sl = SurfaceEnergy(*(c * scale for c in surf["SL"]))
     method = t["solver"]["method"]
     if method == "nonlinear":
-        if math.isfinite(t["substrate"]["thickness"]):
-            raise _fail(where, "substrate.thickness", 'finite layers are not available in the nonlinear solver '
-                        'yet; allowed with solver.method = "nonlinear": "inf"')
+        if math.isfinite(t["substrate"]["thickness"]) and (sv.has_shuttleworth or sl.has_shuttleworth):
+            raise _fail(where, "substrate.thickness", 'the nonlinear solver takes finite layers with constant '
+                        'tensions only (g1 = g2 = 0) so far; allowed with a Shuttleworth effect: "inf"')
         for key, surface in (("surface.SV", sv), ("surface.SL", sl)):
             found = surface.instability(0.0)   # the far field is flat and unstrained
             if found is not None and found[0] == "stress":
@@ -549,6 +551,21 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
     if t["solver"]["discretisation"] == "graded" and (sv.has_shuttleworth or sl.has_shuttleworth):
         raise _fail(where, "solver.discretisation", '"graded" solves constant tensions only (no strain unknowns); '
                     'this scene has a Shuttleworth effect; allowed: "auto" or "periodic"')
+    if method == "nonlinear" and math.isfinite(t["substrate"]["thickness"]):
+        if t["solver"]["discretisation"] == "graded":
+            raise _fail(where, "solver.discretisation", '"graded" solves the half-space (its kernel is the '
+                        'half-space\'s in real space); this scene has a finite substrate.thickness; allowed: "auto" '
+                        'or "periodic"')
+        from .nonlinear.isolated import thinnest_layer
+
+        h_hat = t["substrate"]["thickness"] * rheo["G"] / gamma
+        upsilon_max = max(float(sv.stress(0.0)), float(sl.stress(0.0)))
+        h_min = thinnest_layer(upsilon_max)
+        if h_hat < h_min:
+            raise _fail(where, "substrate.thickness", f"{t['substrate']['thickness']:g} m = {h_hat:.3g} gamma/G is "
+                        f"thinner than the nonlinear solver resolves at Upsilon = {upsilon_max:.4g} gamma; allowed: "
+                        f"at least {h_min:.3g} gamma/G = {h_min * gamma / rheo['G']:.3g} m (8 grid points a "
+                        "thickness within 2^17 points)")
     v_star = gamma / (rheo["G"] * rheo["tau"])
     vel = t["velocity"]
     vunit = 1.0 / v_star if vel["units"] == "m/s" else 1.0

@@ -1,9 +1,18 @@
-"""Substrate Green's functions: the normal compliance k(q) of an incompressible
-elastic half-space or of a layer of thickness h₀ bonded to a rigid base.
+"""Substrate Green's functions of an incompressible viscoelastic half-space or of a layer of
+thickness h₀ bonded (no slip) to a rigid base, for the travelling wave.
 
-Surface displacement ũ(q) = k(q) σ̃(q) / μ. Natural units: lengths in γ/G.
-Both substrates are described by the dimensionless factor K(q) = 2|q| k(q),
-which is 1 on a half-space and tends to 1 on a layer for |q| h₀ ≫ 1.
+Surface displacement ũ(q) = 𝒦(q) σ̃(q) / (2|q| μ), with the dimensionless 2×2 tensor
+
+    𝒦 = [[K_xx, i sgn(q) K_c], [−i sgn(q) K_c, K_yy]]   (rows ũ_x, ũ_y; columns σ̃_x, σ̃_y),
+
+K_yy = K(q) = 2|q| k(q) the normal factor of MODEL.md section 7. On a half-space 𝒦 = 1; on a
+layer, with Q = |q| h₀ and D = cosh 2Q + 2Q² + 1,
+
+    K_xx = (sinh 2Q + 2Q)/D,  K_yy = (sinh 2Q − 2Q)/D,  K_c = 2Q²/D,
+
+which tend to 1, 1, 0 for Q → ∞ and to the thin-film laws 2Q, 2Q³/3, Q² for Q → 0 (docs/model.md,
+"The layer's Green's tensor"). 𝒦 is Hermitian (reciprocity) and positive definite. Natural units:
+lengths in γ/G.
 """
 
 from __future__ import annotations
@@ -37,6 +46,11 @@ class HalfSpace:
     def factor(self, q: float) -> float:
         """K(q) for one wavenumber (scalar fast path for quadratures)."""
         return 1.0
+
+    def tensor(self, q):
+        """(K_xx, K_yy, K_c) of the surface Green's tensor: (1, 1, 0)."""
+        one = np.ones_like(np.asarray(q, dtype=float))
+        return one, one.copy(), np.zeros_like(one)
 
 
 @dataclass(frozen=True)
@@ -92,6 +106,24 @@ class Layer:
         """k(q) in units of γ/G per unit stress."""
         q = np.abs(np.asarray(q, dtype=float))
         return self.compliance_factor(q) / (2.0 * q)
+
+    def tensor(self, q):
+        """(K_xx, K_yy, K_c) of the layer's surface Green's tensor (module docstring), without
+        overflow: written in e = exp(−2Q) above Q = ½, K_yy by its series below."""
+        x = np.abs(np.asarray(q, dtype=float)) * self.thickness
+        kyy = self.compliance_factor(x / self.thickness)
+        kxx, kc = np.empty_like(x), np.empty_like(x)
+        small = x < _SERIES_BELOW
+        xs = x[small]
+        d = np.cosh(2.0 * xs) + 2.0 * xs * xs + 1.0
+        kxx[small] = (np.sinh(2.0 * xs) + 2.0 * xs) / d
+        kc[small] = 2.0 * xs * xs / d
+        xl = x[~small]
+        e = np.exp(-2.0 * xl)
+        d = 1.0 + e * e + (4.0 * xl * xl + 2.0) * e
+        kxx[~small] = (1.0 - e * e + 4.0 * xl * e) / d
+        kc[~small] = 4.0 * xl * xl * e / d
+        return kxx, kyy, kc
 
 
 Substrate = HalfSpace | Layer

@@ -167,7 +167,32 @@ def _ladder_of(scene: Scene, v: float):
         return GradedMesh(v_max=float(np.max(np.abs(scene.velocities))))
     from .nonlinear import auto_ladder
 
-    return auto_ladder(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, abs(v))
+    return auto_ladder(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, abs(v), thickness=kernel_thickness(scene))
+
+
+THICK_LAYER_SHARE = 0.1   # a layer whose effect on the linear Δθ is below this share of the tolerance is a half-space
+_KERNEL: dict[str, float] = {}
+
+
+def kernel_thickness(scene: Scene) -> float:
+    """The thickness (γ/G) the nonlinear solver's kernel uses: the scene's layer, or inf where the
+    half-space kernel serves, because the linear theory (Υ the mean zero-strain tension, θ Young's
+    or θ_eq) puts the layer's effect on Δθ below THICK_LAYER_SHARE × solver.tolerance (relative) at
+    every speed of the scene. Thick layers then cost what a half-space costs."""
+    h = scene.thickness_hat
+    if math.isinf(h) or scene.method != "nonlinear":
+        return h
+    key = scene.fingerprint()
+    if key not in _KERNEL:
+        upsilon = 0.5 * (scene.upsilon_sv0 + scene.upsilon_sl0)
+        theta = scene.theta_eq if math.isfinite(scene.theta_eq) else 0.5 * math.pi
+        layer = LinearTheory(LinearProblem(scene.n, upsilon, theta, Layer(h), rtol=1e-8, gel=scene.gel))
+        half = LinearTheory(LinearProblem(scene.n, upsilon, theta, rtol=1e-8, gel=scene.gel))
+        speeds = [float(v) for v in np.concatenate([scene.velocities, scene.profile_velocities]) if v != 0.0]
+        thick = all(abs(layer.delta_theta(v).value - half.delta_theta(v).value)
+                    <= THICK_LAYER_SHARE * scene.tolerance * abs(half.delta_theta(v).value) for v in speeds)
+        _KERNEL[key] = math.inf if thick else h
+    return _KERNEL[key]
 
 
 def plan_scene(scene: Scene, index: int = 0) -> list[Task]:
@@ -227,7 +252,9 @@ class SolverCache:
             if _graded(ladder):
                 solver = GradedSolver(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, ladder)
             else:
-                solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft, gel=scene.gel)
+                h = kernel_thickness(scene)
+                solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft, gel=scene.gel,
+                                            substrate=Layer(h) if math.isfinite(h) else None)
             self._kept[key] = (solver, solver.prepare(start))
         self._kept[key] = self._kept.pop(key)   # most recently used last
         return self._kept[key]
@@ -451,7 +478,8 @@ def assemble(scene: Scene, tasks: list[Task], records: dict[str, list[TaskRecord
         ref = ref if ref in ladders else (ladders[0] if ladders else None)
         if ref in static:   # the reference law: the linear theory's small-speed asymptote at Υ(0), θ(0)
             upsilon = 0.5 * (scene.upsilon_sv0 + scene.upsilon_sl0)
-            law = LinearTheory(LinearProblem(scene.n, upsilon, 0.5 * sum(static[ref]), gel=scene.gel))
+            law = LinearTheory(LinearProblem(scene.n, upsilon, 0.5 * sum(static[ref]), substrate_of(scene),
+                                             gel=scene.gel))
             for p in points:
                 p.delta_theta_asymptote = law.delta_theta_asymptote(p.velocity)
     wanted = [float(v) for v in scene.profile_velocities]

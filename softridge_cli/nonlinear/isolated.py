@@ -10,6 +10,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..results import Status
+from ..substrate import HalfSpace
 from ..surfaces import SurfaceEnergy, neumann_triangle_closes, no_young_angle
 from .estimates import (REGIME_FLOOR, LineEstimate, correction_at_large_r, extrapolate_in_r, far_field_exponents,
                         regime_issue, resolution_correction, resolution_orders, resolution_separable,
@@ -50,14 +51,51 @@ class Ladder:
         return self.points(self.largest_half_width, self.spacing)
 
 
-def auto_ladder(n: float, upsilon_sv: float, upsilon_sl: float, v_max: float, max_points: int = 2**17) -> Ladder:
+def layer_ridge(upsilon: float, thickness: float) -> float:
+    """The static ridge's size: max(Υ/2, ½) on a half-space; on a layer of thickness h₀ no more than
+    the length (Υh₀³/3)^¼ over which Υq² balances the film's stiffness 3/(q²h₀³), nor less than h₀
+    (units of γ/G)."""
+    ridge = max(0.5 * upsilon, 0.5)
+    if math.isfinite(thickness):
+        ridge = min(ridge, max((upsilon * thickness**3 / 3.0) ** 0.25, thickness))
+    return ridge
+
+
+LAYER_RESOLUTION = 8   # grid points per layer thickness at least
+
+
+def thinnest_layer(upsilon: float, max_points: int = 2**17) -> float:
+    """The thinnest layer (γ/G) whose static ladder resolves the thickness with LAYER_RESOLUTION
+    points within ``max_points`` on the largest drop, at tension Υ (bisection in log h₀)."""
+    def fits(h):
+        lad = auto_ladder(0.5, upsilon, upsilon, 0.0, max_points=2**62, thickness=h)
+        return lad.largest_points <= max_points
+
+    lo, hi = 1e-12, 1.0
+    if fits(lo):
+        return lo
+    for _ in range(60):
+        mid = math.sqrt(lo * hi)
+        lo, hi = (lo, mid) if fits(mid) else (mid, hi)
+    return hi
+
+
+def auto_ladder(n: float, upsilon_sv: float, upsilon_sl: float, v_max: float, max_points: int = 2**17,
+                thickness: float = math.inf) -> Ladder:
     """A ladder that resolves the static ridge and, within ``max_points`` on the largest drop, the
     dynamic one at speed v_max; what the grid cannot resolve, the tail correction carries. The spacing
-    is the static one halved k times, so that nearby speeds share a ladder (and a continuation)."""
+    is the static one halved k times, so that nearby speeds share a ladder (and a continuation). On a
+    layer the ridge is the film's (:func:`layer_ridge`), the smallest drop reaches 20 of it and at
+    least 4 thicknesses (the layer's far field decays over h₀: R ≫ h₀ is its isolated-line regime),
+    and the spacing resolves h₀ with LAYER_RESOLUTION points."""
     U = max(upsilon_sv, upsilon_sl)
-    ridge = max(0.5 * U, 0.5)
+    ridge = layer_ridge(U, thickness)
     R0 = 20.0 * ridge
     base = ridge / 100.0
+    if math.isfinite(thickness):
+        R0 = max(R0, 4.0 * thickness)
+        while base > thickness / LAYER_RESOLUTION:
+            base *= 0.5
     spacing = base
     if v_max > 0.0:   # the dynamic crossover wavenumber q_c = (2vⁿ/Υ)^{1/(1−n)}, in logs (n → 1)
         log2_qc = (1.0 + n * math.log2(v_max) - math.log2(U)) / (1.0 - n)
@@ -92,8 +130,9 @@ class IsolatedLineSolver:
     finite drops, whose O(log R / R) pressure field the R → ∞ fit does not model."""
 
     def __init__(self, n: float, sv: SurfaceEnergy, sl: SurfaceEnergy, ladder: Ladder, fft: str = "pyfftw",
-                 drop_traction: bool = False, gel=None):
+                 drop_traction: bool = False, gel=None, substrate=None):
         self.n, self.sv, self.sl, self.ladder, self.gel = n, sv, sl, ladder, gel
+        self.substrate = substrate if substrate is not None and math.isfinite(substrate.thickness) else None
         self.u_sv, self.u_sl = float(sv.stress(0.0)), float(sl.stress(0.0))
         nR = ladder.levels
         grids = [(ladder.half_width * 2**k, ladder.spacing) for k in range(nR)]
@@ -109,7 +148,7 @@ class IsolatedLineSolver:
         cls = ShuttleworthSolver if self.shuttleworth else NonlinearSolver
         self.solvers = [
             cls(NonlinearProblem(n, sv, sl, R, ladder.period_ratio * R, ladder.points(R, dx), fft,
-                                 drop_traction=drop_traction, gel=gel))
+                                 drop_traction=drop_traction, gel=gel, substrate=self.substrate))
             for R, dx in grids
         ]
         self.static: list[NonlinearResult] = []
@@ -123,6 +162,7 @@ class IsolatedLineSolver:
         from ..linear import LinearProblem, LinearTheory
 
         theory = LinearTheory(LinearProblem(self.n, tension, 0.5 * math.pi, force=-amplitude * tension**2, gel=self.gel,
+                                            substrate=self.substrate or HalfSpace(),
                                             rtol=1e-8))
         return theory.rotation_tail(v, q_cut).value
 

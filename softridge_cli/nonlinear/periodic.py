@@ -53,6 +53,7 @@ class NonlinearProblem:
     max_newton: int = 40
     drop_traction: bool = True  # the liquid's pressure and shear inside the drop; False: lines alone
     gel: object = None          # a tabulated μ(ω) (rheology.TabulatedGel, exponent n at high frequency); None: power law
+    substrate: object = None    # substrate.Layer (its 2×2 Green's tensor); None: the half-space
 
     def __post_init__(self) -> None:
         if not 0.0 < self.n < 1.0:
@@ -157,6 +158,14 @@ class NonlinearSolver:
         self._alt = np.where(np.arange(N) % 2 == 0, 1.0, -1.0)   # the Nyquist mode
         self._no_traction = np.zeros(N)
         self.velocity = None
+        # a layer: the φ balance's stiffness m/K_yy and the tangential traction's share K_yx/K_yy of
+        # it, the strain's m/K_xx and K_xy/K_xx (substrate.py); None on the half-space
+        sub = p.substrate
+        self.layer = sub if sub is not None and math.isfinite(sub.thickness) else None
+        if self.layer is not None:
+            kxx, kyy, kc = sub.tensor(self.q)
+            kxx[0] = kyy[0] = 1.0   # the mean is gauged, never used
+            self._kxx, self._kyy, self._kc = kxx, kyy, kc
 
     # -- building blocks ---------------------------------------------------
     def _sawtooth(self, y):
@@ -189,6 +198,16 @@ class NonlinearSolver:
         m = -2j * mu
         m[0] = 0.0
         m[-1] = 0.0
+        self.m_substrate = m           # −2i sgn(q) μ(−qv): stress per surface gradient on a half-space
+        if self.layer is not None:
+            self.m_eps = m / self._kxx
+            m = m / self._kyy
+            self.c_phi = -1j * self._kc / self._kyy
+            self.c_eps = 1j * self._kc / self._kxx
+            for c in (self.c_phi, self.c_eps):
+                c[0] = c[-1] = 0.0
+        else:
+            self.m_eps = m
         self.m = m
         self.velocity = v
         # exact Fourier coefficients of S(x − x0), truncated at the grid's Nyquist
@@ -257,6 +276,10 @@ class NonlinearSolver:
             return 0.0, 0.0
         return -(math.sin(thf) + math.sin(thr)) / self.L, -(math.cos(thr) - math.cos(thf)) / self.L
 
+    def _coupled(self, c, field):
+        """c ⋆ field for a layer's coupling multiplier c(q) (it decays as e^{−2qh₀}: smooth)."""
+        return self.fft.backward(c * self.fft.forward(field)).copy()
+
     def _gauge(self, F, phic):
         """Replace the unresolvable modes of the balance (mean, Nyquist) by φ_c's own: gauge and pinning."""
         alt = self._alt
@@ -267,7 +290,10 @@ class NonlinearSolver:
         phic, Jf, Jr, thf, thr = self.unpack(u)
         phi, dphi, mphi, at_f, at_r, _ = self.fields(u)
         cp = np.cos(phi)
-        F = mphi - cp * (self.ups * cp * dphi + self._traction(thf, thr)[0])
+        py, px = self._traction(thf, thr)
+        F = mphi - cp * (self.ups * cp * dphi + py)
+        if self.layer is not None:   # the tangential traction's pull on the normal displacement
+            F -= self._coupled(self.c_phi, cp * (px - self.ups * np.sin(phi) * dphi))
         out = np.empty_like(u)
         N = self.problem.points
         self.mean_traction = float(F.mean()) - self._pull_mean(thf, thr)[0]
@@ -289,6 +315,12 @@ class NonlinearSolver:
         ups = self.ups
         dF = (mdphi + dphi_ * (sp * (ups * cp * dphi + press) + ups * cp * sp * dphi)
               - ups * cp * cp * ddphi_ - cp * dpress)
+        if self.layer is not None:
+            px = self._traction(thf, thr)[1]
+            dpx = self._traction_lin(thf, thr, dthf, dthr)[1]
+            dFx = (-sp * dphi_ * (px - ups * sp * dphi)
+                   + cp * (dpx - ups * (cp * dphi_ * dphi + sp * ddphi_)))
+            dF -= self._coupled(self.c_phi, dFx)
         N = self.problem.points
         out = np.empty_like(du)
         out[:N] = self._gauge(dF, dphic)
@@ -466,10 +498,13 @@ class NonlinearSolver:
         Nyquist parts gauged to zero, and the discarded mean tangential traction."""
         _, _, _, thf, thr = self.unpack(u)
         phi, dphi = self.fields(u)[:2]
-        rhs = np.cos(phi) * (-self.ups * dphi * np.sin(phi) + self._traction(thf, thr)[1])
+        py, px = self._traction(thf, thr)
+        rhs = np.cos(phi) * (-self.ups * dphi * np.sin(phi) + px)
         spec = self.fft.forward(rhs).copy()
+        if self.layer is not None:   # (m/K_xx) ε̃ = σ̃_x + (K_xy/K_xx) σ̃_y
+            spec += self.c_eps * self.fft.forward(np.cos(phi) * (self.ups * np.cos(phi) * dphi + py))
         with np.errstate(divide="ignore", invalid="ignore"):
-            spec = np.where(np.abs(self.m) > 0, spec / self.m, 0.0)
+            spec = np.where(np.abs(self.m_eps) > 0, spec / self.m_eps, 0.0)
         # (the tangential balance's residual is −rhs)
         return self.fft.backward(spec).copy(), float(rhs.mean()) + self._pull_mean(thf, thr)[1]
 
@@ -503,7 +538,15 @@ class NonlinearSolver:
             loss = self.problem.gel.loss(q * v)
         weight = np.full(q.shape, 2.0)  # ±q halves of the spectrum
         weight[0] = weight[-1] = 0.0
-        power = 2.0 * v * np.sum(weight * loss * (np.abs(phi_hat) ** 2 + np.abs(eps_hat) ** 2)) / L
+        if self.layer is None:
+            form = np.abs(phi_hat) ** 2 + np.abs(eps_hat) ** 2
+        else:   # w^H 𝒦⁻¹ w, w = (ε̃, φ̃): the layer's stored-energy form
+            kxx, kyy, kc = self._kxx, self._kyy, self._kc
+            with np.errstate(divide="ignore", invalid="ignore"):
+                form = (kyy * np.abs(eps_hat) ** 2 + kxx * np.abs(phi_hat) ** 2
+                        + 2.0 * kc * np.imag(np.conj(eps_hat) * phi_hat)) / (kxx * kyy - kc * kc)
+            form[0] = 0.0
+        power = 2.0 * v * np.sum(weight * loss * form) / L
         _, _, _, th0f, th0r = self.unpack(static_u)
         return float(power / (v * (math.sin(th0f) + math.sin(th0r))))
 
