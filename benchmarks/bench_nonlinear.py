@@ -8,6 +8,7 @@ Medians of repeated runs in one single-threaded process; ratios are within this 
 
 from __future__ import annotations
 
+import math
 import os
 import statistics
 import time
@@ -20,6 +21,7 @@ os.environ.update(SINGLE_THREAD)   # one core, as the CLI and its workers run (B
 from softridge_cli import fftplans  # noqa: E402
 from softridge_cli.nonlinear import IsolatedLineSolver, auto_ladder  # noqa: E402
 from softridge_cli.scene import load_scenes  # noqa: E402
+from softridge_cli.substrate import Layer  # noqa: E402
 from softridge_cli.surfaces import SurfaceEnergy  # noqa: E402
 from softridge_cli.sweep import run_scene  # noqa: E402
 
@@ -61,10 +63,11 @@ class FFTClock:
         fftplans.RealFFT.forward, fftplans.RealFFT.backward = self._fwd, self._bwd
 
 
-def run(surfaces, v: float, backend: str, repeat: int = 3):
+def run(surfaces, v: float, backend: str, repeat: int = 3, thickness: float = math.inf):
     sv, sl = surfaces
-    ladder = auto_ladder(0.5, float(sv.stress(0.0)), float(sl.stress(0.0)), v)
-    solver = IsolatedLineSolver(0.5, sv, sl, ladder, backend)
+    ladder = auto_ladder(0.5, float(sv.stress(0.0)), float(sl.stress(0.0)), v, thickness=thickness)
+    solver = IsolatedLineSolver(0.5, sv, sl, ladder, backend,
+                                substrate=Layer(thickness) if math.isfinite(thickness) else None)
     solver.prepare()
     times, ffts = [], []
     for _ in range(repeat):
@@ -93,8 +96,20 @@ def main() -> None:
                 res[backend] = t
                 print(f"{name:>26} {v:>6g} {backend:>7} {t:>8.3f} {tf / t:>9.0%} {nit:>6d} {gm:>6d} {rel:>13.1e}  {sizes}")
             print(f"{'':>26} {'':>6} numpy/pyfftw time ratio {res['numpy'] / res['pyfftw']:.2f}")
+    layers()
     at_tolerance(WORKING, 1e-4)
     at_tolerance(LARGE, 1e-4)
+
+
+def layers() -> None:
+    """Time per point on layers beside the half-space (constant tensions, periodic grid, pyfftw)."""
+    print("
+layers (periodic grid, layer kernel): one point from the static state, median of 3")
+    print(f"{'scene':>26} {'h0':>6} {'v/v*':>6} {'s/point':>8} {'FFT share':>9} {'est. rel. err':>13}  grid sizes")
+    for name in ("linear-check (U = 10)", "large-deformation (U = 1)"):
+        for h in (math.inf, 10.0, 1.0, 0.1):
+            t, tf, nit, gm, rel, sizes = run(SCENES[name], 1.0, "pyfftw", thickness=h)
+            print(f"{name:>26} {h:>6g} {1.0:>6g} {t:>8.3f} {tf / t:>9.0%} {rel:>13.1e}  {sizes}")
 
 
 def at_tolerance(path: Path, tolerance: float) -> None:

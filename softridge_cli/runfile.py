@@ -107,6 +107,11 @@ def _write_scene(root: h5py.File, run: SceneRun) -> None:
     g = root.create_group(scene.name)
     for key, value in scene.si_attributes().items():
         g.attrs[key] = value
+    if scene.method == "nonlinear" and math.isfinite(scene.thickness):
+        from .sweep import kernel_thickness
+
+        g.attrs["kernel_thickness"] = kernel_thickness(scene) * scene.ell   # inf: the half-space kernel served
+        g.attrs["kernel_thickness_units"] = "m"
     g.attrs["wall_time"] = run.wall_time
     g.attrs["wall_time_units"] = "s"
     g.attrs["wall_time_note"] = "the sum of the points' wall times (points may run in parallel)"

@@ -528,9 +528,6 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
     sl = SurfaceEnergy(*(c * scale for c in surf["SL"]))
     method = t["solver"]["method"]
     if method == "nonlinear":
-        if math.isfinite(t["substrate"]["thickness"]) and (sv.has_shuttleworth or sl.has_shuttleworth):
-            raise _fail(where, "substrate.thickness", 'the nonlinear solver takes finite layers with constant '
-                        'tensions only (g1 = g2 = 0) so far; allowed with a Shuttleworth effect: "inf"')
         for key, surface in (("surface.SV", sv), ("surface.SL", sl)):
             found = surface.instability(0.0)   # the far field is flat and unstrained
             if found is not None and found[0] == "stress":

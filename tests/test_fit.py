@@ -114,7 +114,8 @@ def test_coverage_of_the_nonlinear_fit_over_noise_draws():
     # 50 draws of the working asymmetric scene's angles at +-0.1, +-1 v* (nonlinear solver, gamma_SL^1 =
     # 4.5 gamma, 0.05 deg of noise), each fitted from 4.0: within 1 and 2 standard errors about as often
     # as a Gaussian says (68 %, 95 %, bands of 3 binomial deviations at 50 draws), and the errors equal
-    # to the scatter of the fitted values to 20 %. make stress runs it (about 25 minutes on one core)
+    # to the scatter of the fitted values to 20 %. make stress runs it (52 min beside other jobs; measured
+    # 72 %, 98 %, 0.93)
     sets = ["velocity.values=[0.1, 1.0]", "velocity.profiles=[]", "surface.SL=[5.0, 4.0, 10.0]"]
     text, true_model = _working_scene_model(sets)
     v = np.array([0.1, 1.0, -0.1, -1.0])

@@ -217,20 +217,27 @@ class NonlinearSolver:
         for name, x0 in (("sig_f", R := self.R), ("sig_r", -R)):
             coeff = base * np.exp(-1j * q * (x0 - self.x[0]))
             setattr(self, name, self.fft.backward(m * coeff).copy())
+            if self.layer is not None:   # the strain's jumps answer to m/K_xx
+                setattr(self, name.replace("sig", "sig_eps"), self.fft.backward(self.m_eps * coeff).copy())
+        if self.layer is None:
+            self.sig_eps_f, self.sig_eps_r = self.sig_f, self.sig_r
 
     # -- residual and Jacobian --------------------------------------------
     def unpack(self, u):
         N = self.problem.points
         return u[:N], u[N], u[N + 1], u[N + 2], u[N + 3]
 
-    def _jumped(self, cont, Jf, Jr):
+    def _jumped(self, cont, Jf, Jr, strain: bool = False):
         """A field with jumps J_f, J_r at the lines, from its continuous part on the grid: the field,
         its derivative, m ⋆ field and the continuous part's spectrum. Linear in its arguments, so it
-        serves states and their perturbations alike."""
+        serves states and their perturbations alike. ``strain``: ε's stiffness (m/K_xx on a layer)."""
         c = self.fft.forward(cont).copy()
         f = cont + Jf * self.S_f + Jr * self.S_r
         df = self.fft.backward(self.iq * c).copy() - (Jf + Jr) / self.L
-        mf = self.fft.backward(self.m * c).copy() + Jf * self.sig_f + Jr * self.sig_r
+        if strain:
+            mf = self.fft.backward(self.m_eps * c).copy() + Jf * self.sig_eps_f + Jr * self.sig_eps_r
+        else:
+            mf = self.fft.backward(self.m * c).copy() + Jf * self.sig_f + Jr * self.sig_r
         return f, df, mf, c
 
     def fields(self, u):
@@ -365,9 +372,10 @@ class NonlinearSolver:
 
         return self._schur(u, cache, a_inv, c_apply, 4)
 
-    def _diagonal_operator(self, tension) -> np.ndarray:
-        """m(q) − iqῩ for the mean of a tension field; the gauged modes (mean, Nyquist) map to 1."""
-        A = self.m - self.iq * float(np.mean(tension))
+    def _diagonal_operator(self, tension, strain: bool = False) -> np.ndarray:
+        """m(q) − iqῩ for the mean of a tension field (``strain``: ε's stiffness); the gauged modes
+        (mean, Nyquist) map to 1."""
+        A = (self.m_eps if strain else self.m) - self.iq * float(np.mean(tension))
         A[0] = 1.0
         A[-1] = 1.0
         return A
@@ -611,7 +619,7 @@ class ShuttleworthSolver(NonlinearSolver):
     def all_fields(self, u):
         phic, epsc, Jf, Jr, Kf, Kr, thf, thr = self.unpack_all(u)
         phi, dphi, mphi, cphi = self._jumped(phic, Jf, Jr)
-        eps, deps, meps, ceps = self._jumped(epsc, Kf, Kr)
+        eps, deps, meps, ceps = self._jumped(epsc, Kf, Kr, strain=True)
         at = (self._interp(cphi, self._interp_f), self._interp(cphi, self._interp_r),
               self._interp(ceps, self._interp_f), self._interp(ceps, self._interp_r))
         return phi, eps, dphi, deps, mphi, meps, at, cphi, ceps
@@ -653,8 +661,12 @@ class ShuttleworthSolver(NonlinearSolver):
         ups, ups_e, _ = self._surf(eps)
         cp, sp = np.cos(phi), np.sin(phi)
         py, px = self._traction(thf, thr)
-        Fy = mphi - cp * (ups * dphi * cp + ups_e * deps * sp + py)
-        Fx = meps - cp * (-ups * dphi * sp + ups_e * deps * cp + px)
+        capy = cp * (ups * dphi * cp + ups_e * deps * sp + py)
+        capx = cp * (-ups * dphi * sp + ups_e * deps * cp + px)
+        Fy, Fx = mphi - capy, meps - capx
+        if self.layer is not None:   # each traction's share in the other gradient (substrate.py)
+            Fy = Fy - self._coupled(self.c_phi, capx)
+            Fx = Fx - self._coupled(self.c_eps, capy)
         return Fy, Fx, fields
 
     def residual(self, u):
@@ -687,7 +699,7 @@ class ShuttleworthSolver(NonlinearSolver):
         N = self.problem.points
         dphic, depsc, dJf, dJr, dKf, dKr, dthf, dthr = self.unpack_all(du)
         dphi, ddphi, mdphi, cphi = self._jumped(dphic, dJf, dJr)
-        deps, ddeps, mdeps, ceps = self._jumped(depsc, dKf, dKr)
+        deps, ddeps, mdeps, ceps = self._jumped(depsc, dKf, dKr, strain=True)
         dpy, dpx = self._traction_lin(c["thf"], c["thr"], dthf, dthr)
         ups, ue, uee, cp, sp = c["ups"], c["ups_e"], c["ups_ee"], c["cp"], c["sp"]
         phid, epsd = c["dphi"], c["deps"]
@@ -697,6 +709,9 @@ class ShuttleworthSolver(NonlinearSolver):
               + uee * deps * epsd * cp + ue * ddeps * cp - ue * epsd * sp * dphi + dpx)
         dFy = mdphi + sp * dphi * c["A"] - cp * dA
         dFx = mdeps + sp * dphi * c["B"] - cp * dB
+        if self.layer is not None:
+            dFy -= self._coupled(self.c_phi, cp * dB - sp * dphi * c["B"])
+            dFx -= self._coupled(self.c_eps, cp * dA - sp * dphi * c["A"])
         out = np.empty_like(du)
         out[:N] = self._gauge(dFy, dphic)
         out[N:2 * N] = self._gauge(dFx, depsc)
@@ -743,7 +758,7 @@ class ShuttleworthSolver(NonlinearSolver):
         """Fourier-diagonal blocks m − iqῩ (φ) and m − iqῩ_ε (ε), exact Schur complement for the 6 scalars."""
         N = self.problem.points
         cp2 = cache["cp"] ** 2
-        ops = [self._diagonal_operator(cache["ups"] * cp2), self._diagonal_operator(cache["ups_e"] * cp2)]
+        ops = [self._diagonal_operator(cache["ups"] * cp2), self._diagonal_operator(cache["ups_e"] * cp2, strain=True)]
         fft = self.fft
 
         def a_inv(r):
