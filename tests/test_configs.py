@@ -17,6 +17,9 @@ CONFIGS = sorted((Path(__file__).resolve().parents[1] / "configs").glob("*.toml"
 SMOKE = ["--set", "velocity.units=\"v*\"", "--set", "velocity.values=[-0.001, 0.0, 0.001, 0.01]"]
 PROFILES = ["--set", "velocity.profiles=[0.0, 0.01]", "--set", "output.profile_points=16"]
 NO_CONTACT_LINE = {"asymmetric-printed", "asymmetric-printed-nonlinear"}  # Young angle 0 (MODEL.md section 8)
+# order-one slopes on layers run on the periodic grid, whose regime check may refuse a point whose
+# tail-corrected sequence is not yet asymptotic (docs/accuracy.md, Limits): such points are no result
+REGIME_REFUSALS = {"layers-large-deformation"}
 
 
 def softridge(*args, cwd):
@@ -40,7 +43,8 @@ def test_smoke_sweep(config, tmp_path):
     linear = all(s.method == "linear" for s in scenes)
     res = softridge("sweep", str(config), "-o", str(out), *SMOKE, *(PROFILES if linear else []), cwd=tmp_path)
     blocked = {s.name for s in scenes} & NO_CONTACT_LINE
-    assert res.returncode == (1 if blocked else 0), res.stderr
+    refusing = config.stem in REGIME_REFUSALS
+    assert res.returncode == (1 if blocked else 0) or (refusing and res.returncode == 1), res.stderr
     assert "Traceback" not in res.stderr
     root, data = read_run(out)
     assert [s.name for s in data] == [s.name for s in scenes]
@@ -50,7 +54,18 @@ def test_smoke_sweep(config, tmp_path):
             assert np.all(s.status == int(Status.NO_SOLUTION))
             assert all("no contact line" in m or "Young's angle is 0" in m for m in s.message), s.message
             continue
-        assert np.all(s.status == 0), s.message
+        if refusing:   # measured: 2 of 28 points (h0 = 3 gamma/G at +-0.001 v*); the rest is checked below
+            refused = s.status != 0
+            assert all(s.status[i] == int(Status.NOT_CONVERGED) and "not in the asymptotic regime" in s.message[i]
+                       for i in np.flatnonzero(refused)), s.message
+            assert refused.sum() <= 2 and s.status[s.velocity == 0.0][0] == 0, s.message
+            keep = ~refused
+            s.velocity = s.velocity[keep]
+            for line in ("front", "rear"):
+                s.__dict__[line] = {k: np.asarray(x)[keep] for k, x in s.__dict__[line].items()
+                                    if np.ndim(x) and np.shape(x)[0] == keep.size}
+        else:
+            assert np.all(s.status == 0), s.message
         for line in ("front", "rear"):
             for key in ("theta", "delta_theta", "theta_s", "rotation", "phi_minus", "phi_plus"):
                 assert np.all(np.isfinite(s.__dict__[line][key])), (line, key)

@@ -222,6 +222,11 @@ class IsolatedLineSolver:
 
     def _level(self, k: int, v: float) -> LevelSolve | NonlinearResult:
         solver = self.solvers[k]
+        if v == 0.0 and k < len(self.static):   # at rest the solve is the static one, so Δθ(0) = 0 exactly
+            if solver.velocity != 0.0:
+                solver.set_velocity(0.0)
+            self._states[k] = self.static[k].state
+            return self._post(k, 0.0, self.static[k], "weighted")
         res = solver.solve(v, self._states[k])
         if not res.success:
             self._explain(res)
