@@ -103,8 +103,7 @@ def main() -> None:
 
 def layers() -> None:
     """Time per point on layers beside the half-space (constant tensions, periodic grid, pyfftw)."""
-    print("
-layers (periodic grid, layer kernel): one point from the static state, median of 3")
+    print("\nlayers (periodic grid, layer kernel): one point from the static state, median of 3")
     print(f"{'scene':>26} {'h0':>6} {'v/v*':>6} {'s/point':>8} {'FFT share':>9} {'est. rel. err':>13}  grid sizes")
     for name in ("linear-check (U = 10)", "large-deformation (U = 1)"):
         for h in (math.inf, 10.0, 1.0, 0.1):

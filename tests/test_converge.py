@@ -22,13 +22,16 @@ STUDIES = {
     "asymmetric-working": ("seed-asymmetric-working-nonlinear.toml", [1.0]),
     "large-deformation": ("seed-large-deformation-nonlinear.toml", [1.0]),
     "symmetric-shuttleworth": ("seed-symmetric-shuttleworth-nonlinear.toml", [1.0, 100.0]),
+    # on layers (gamma/G = 0.1846 mm): the same honesty at h0 = 0.1 and 1 gamma/G
+    "linear-check-layer-0.1": ("seed-linear-check-nonlinear.toml", [1.0], ["substrate.thickness=1.846e-5"]),
+    "large-deformation-layer-1": ("seed-large-deformation-nonlinear.toml", [1.0], ["substrate.thickness=1.846e-4"]),
 }
 
 
 @pytest.fixture(scope="module", params=sorted(STUDIES))
 def study(request):
-    config, speeds = STUDIES[request.param]
-    (scene,) = load_scenes(CONFIGS / config)
+    config, speeds, *overrides = STUDIES[request.param]
+    (scene,) = load_scenes(CONFIGS / config, *overrides)
     return converge_scene(scene, speeds, levels=4)
 
 

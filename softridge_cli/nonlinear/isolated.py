@@ -62,6 +62,7 @@ def layer_ridge(upsilon: float, thickness: float) -> float:
 
 
 LAYER_RESOLUTION = 8   # grid points per layer thickness at least
+LAYER_LEVELS = 3       # drops R₀, 2R₀, 4R₀ on a layer (a fourth moved Δθ by ≤ 5e-8 rad, far below the estimates)
 
 
 def thinnest_layer(upsilon: float, max_points: int = 2**17) -> float:
@@ -87,7 +88,8 @@ def auto_ladder(n: float, upsilon_sv: float, upsilon_sl: float, v_max: float, ma
     is the static one halved k times, so that nearby speeds share a ladder (and a continuation). On a
     layer the ridge is the film's (:func:`layer_ridge`), the smallest drop reaches 20 of it and at
     least 4 thicknesses (the layer's far field decays over h₀: R ≫ h₀ is its isolated-line regime),
-    and the spacing resolves h₀ with LAYER_RESOLUTION points."""
+    the spacing resolves h₀ with LAYER_RESOLUTION points, and LAYER_LEVELS drops suffice, since the
+    drops' values converge exponentially in R/h₀ (docs/method.md)."""
     U = max(upsilon_sv, upsilon_sl)
     ridge = layer_ridge(U, thickness)
     R0 = 20.0 * ridge
@@ -102,11 +104,11 @@ def auto_ladder(n: float, upsilon_sv: float, upsilon_sl: float, v_max: float, ma
         log2_ratio = math.log2(base / 0.2) + log2_qc   # log₂(base / needed spacing 0.2/q_c)
         if log2_ratio > 0.0:
             spacing = base / 2.0 ** min(math.ceil(log2_ratio), 60)
-    ladder = Ladder(R0, spacing)
+    ladder = Ladder(R0, spacing, levels=LAYER_LEVELS if math.isfinite(thickness) else 4)
     floor = ladder.period_ratio * ladder.largest_half_width / max_points
     if spacing < floor:
         spacing = base / 2.0 ** math.floor(math.log2(base / floor)) if floor < base else base
-    return Ladder(R0, spacing)
+    return Ladder(R0, spacing, levels=LAYER_LEVELS if math.isfinite(thickness) else 4)
 
 @dataclass
 class LevelSolve:
