@@ -94,15 +94,15 @@ def test_the_linear_limit_on_layers(uncoupled):
     # matrix U = 10, 100, 1000 by h0 = 0.1, 1, 10)
     for h in (0.1, 1.0):
         gaps = []
-        for U in (100.0, 1000.0):
+        for U in (10.0, 100.0, 1000.0):
             p = isolated(U, h)
             assert p.success, p.message
             lin = linear(U, h)
             ref = lin.delta_theta(V).value
             gaps.append(abs(p.front.delta_theta - ref) / ref)
-            if U == 1000.0:
+            if U == 1000.0:   # there the gap is at the estimates' level, so the rate is read from 10 and 100
                 assert abs(p.front.delta_theta - ref) < p.front.delta_theta_error + 1e-12 * ref, (h, gaps)
-        assert math.log10(gaps[0] / gaps[1]) > 1.6, (h, gaps)   # U^-2, the U = 1000 gap at the estimates' level
+        assert 1.7 < math.log10(gaps[0] / gaps[1]) < 2.3, (h, gaps)
 
 
 def test_the_coupling_is_first_order_in_the_slope():

@@ -323,7 +323,7 @@ def test_nonlinear_method_and_what_it_refuses():
     assert s.method == "nonlinear" and s.fft == "pyfftw"
     assert one(scene_text(append=nl + 'fft = "numpy"\n')).fft == "numpy"
     assert one(scene_text({"SV = [10.0, 0.0, 0.0]": "SV = [5.0, 5.0, 10.0]"}, append=nl)).has_shuttleworth
-    refused(scene_text(append=nl + "[substrate]\nthickness = 1e-3\n"), "substrate.thickness", '"inf"')
+    refused(scene_text(append=nl + "[substrate]\nthickness = 1e-14\n"), "substrate.thickness", "at least")
     # no Young angle is no input error for the nonlinear solver: it solves for the angles
     assert one(scene_text({"SV = [10.0, 0.0, 0.0]": "SV = [12.0, 0.0, 0.0]"}, append=nl)).method == "nonlinear"
 
