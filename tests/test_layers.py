@@ -231,3 +231,22 @@ def test_a_shuttleworth_state_obeys_the_greens_tensor_in_both_balances():
         rhs = boundary_value_compliance(q, h) @ sig[:, k]
         worst, size = max(worst, np.max(np.abs(lhs - rhs))), max(size, np.max(np.abs(lhs)))
     assert worst < 1e-8 * size, (worst, size)
+
+
+def test_a_tip_turned_past_vertical_is_no_solution():
+    # Upsilon = 0.6 gamma on h0 = 0.1: at 3 v* the raw grids put phi+ beyond -90 deg, further out at
+    # every refinement (-90.0, -92.0, -93.5 deg at h0 = 1): no travelling wave, with the reason;
+    # at 0.1 v* the tip stays below vertical and the point is solved
+    from softridge_cli.nonlinear import solve_point
+    from softridge_cli.results import Status
+
+    U, h = 0.6, 0.1
+    for v, status in ((0.1, Status.CONVERGED), (3.0, Status.NO_SOLUTION)):
+        solver = IsolatedLineSolver(0.5, SurfaceEnergy(U), SurfaceEnergy(U), auto_ladder(0.5, U, U, v, thickness=h),
+                                    substrate=Layer(h))
+        assert solver.prepare() is None
+        solver.restart()
+        p = solve_point(solver, v, regime_check=False)
+        assert p.status == status, p.message
+        if status == Status.NO_SOLUTION:
+            assert "turns past vertical at the front line" in p.message and "decision 16" in p.message

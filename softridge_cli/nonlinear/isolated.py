@@ -550,6 +550,21 @@ def deeper(ladder: Ladder, n: float) -> Ladder | None:
     return replace(ladder, refine=DEEP_REFINE)
 
 
+def past_vertical(solver: IsolatedLineSolver, levels) -> str | None:
+    """Why a solve has no travelling wave because a side of the tip turns past vertical (docs/model.md
+    decision 16), or None: on the finest grid at R₀ a one-sided limit |φ±| ≥ 90°, reached with |φ±|
+    growing over the spacings Δ, Δ/2, …, so that the limit Δ → 0 lies beyond it too."""
+    seq = [levels[0]] + [levels[k] for k in solver.refined_levels]
+    for name, attr in (("front", "phi_f"), ("rear", "phi_r")):
+        for side, label in ((0, "minus"), (1, "plus")):
+            x = [abs(getattr(lv.result, attr)[side]) for lv in seq]
+            if x[-1] >= 0.5 * math.pi and all(b >= a for a, b in zip(x, x[1:])):
+                return (f"no travelling wave: the solid turns past vertical at the {name} line (phi_{label} = "
+                        f"{math.degrees(getattr(seq[-1].result, attr)[side]):.4g} deg on the finest grid, growing "
+                        "with refinement; docs/model.md decision 16)")
+    return None
+
+
 def _root_gap(line: str, sv: SurfaceEnergy, sl: SurfaceEnergy, result) -> float:
     """Distance from ε⁺ to the nearest other strain with the same chemical potential as ε⁻ (the
     cubic μ₊(ε) = μ₋(ε⁻) can have up to three admissible roots); inf if it has no other."""
@@ -573,8 +588,11 @@ def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult |
         point.failed(failure.status, failure.message)
     else:
         got, retries = solve_with_retries(solver, float(v))
+        vertical = None if isinstance(got, NonlinearResult) else past_vertical(solver, got[2])
         if isinstance(got, NonlinearResult):
             point.failed(got.status, f"{got.message} (v = {v:g} v*)")
+        elif vertical:
+            point.failed(Status.NO_SOLUTION, f"{vertical} (v = {v:g} v*)")
         else:
             front, rear, levels = got
             point.nfev = sum(l.result.nit for l in levels)
