@@ -64,6 +64,29 @@ def sweep(sc, make_executor):
     return wall, np.array([p.front.delta_theta for p in run.points])
 
 
+def balance(repeat: int) -> None:
+    """The 24-speed sweep of a new user (0 and 23 speeds from 1e-2 to 1e2 v*, working asymmetric
+    scene): 1 against 2 workers for chains of 8 and of 4 speeds, medians of interleaved runs."""
+    import tempfile
+
+    v = [0.0] + [float(x) for x in np.logspace(-2, 2, 23)]
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "bench-24.toml")
+        with open(path, "w") as f:
+            f.write(SCENE.format(values=v).replace("bench-32", "bench-24"))
+        by_chain = {c: load_scenes(path, [f"solver.chain={c}"]) for c in (8, 4)}
+    walls = {(c, w): [] for c in by_chain for w in (1, 2)}
+    for _ in range(repeat):
+        for (c, w) in walls:
+            walls[(c, w)].append(sweep(by_chain[c], lambda: ProcessExecutor(w))[0])
+    print(f"\n24-point sweep (0 and 23 speeds 1e-2 ... 1e2 v*), pool, medians of {repeat} interleaved runs")
+    for c in by_chain:
+        one, two = (statistics.median(walls[(c, w)]) for w in (1, 2))
+        tasks = [t for t in plan(by_chain[c]) if t.kind == "points"]
+        print(f"  chains of <= {c} ({len(tasks)} chains): 1 worker {one:6.2f} s, 2 workers {two:6.2f} s, "
+              f"speed-up {one / two:.2f}x")
+
+
 def main() -> None:
     import tempfile
 
@@ -110,6 +133,7 @@ def main() -> None:
         print(f"per-point overhead of Dask (1 worker, cluster start-up included) against the plain loop: "
               f"{(times['dask local, 1 worker'] - base) / 32 * 1e3:+.0f} ms")
     print("all variants gave identical numbers")
+    balance(args.repeat)
 
 
 if __name__ == "__main__":
