@@ -65,12 +65,10 @@ class ConvergeStudy:
 
 def _solve_level(scene: Scene, v: float, ladder: Ladder):
     """(rows by method for both lines, or a failure message)."""
-    from .substrate import Layer
-    from .sweep import kernel_thickness
+    from .sweep import kernel_substrate
 
-    h = kernel_thickness(scene)
     solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft, gel=scene.gel,
-                                substrate=Layer(h) if math.isfinite(h) else None)
+                                substrate=kernel_substrate(scene))
     t0 = time.perf_counter()
     failure = solver.prepare()
     if failure is not None:

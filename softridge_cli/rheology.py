@@ -126,9 +126,10 @@ class TabulatedGel:
     ln G′ and ln G″ in ln ω; below the data μ = G[1 + s(iω)^b] with b from the lowest decade of G″
     (causal, so G = G′ − G″ cot(bπ/2) at ω_min is the static modulus, exact for a power-law gel);
     above them μ = μ(ω_max) + C[(iω)ⁿ − (iω_max)ⁿ] with n from the top decade of G″, so that the
-    high-frequency law is the power-law gel's, whose n sets the solvers' tails and convergence orders. Natural units: moduli in G, frequencies in 1/τ
-    with τ = (C/G)^{1/n}, so that μ/G → (iωτ)ⁿ at high frequency as for the power-law gel.
-    Behaves as :class:`PowerLawGel` (modulus, storage, loss in natural units)."""
+    high-frequency law is the power-law gel's, whose n sets the solvers' tails and convergence
+    orders. Natural units: moduli in G, frequencies in 1/τ with τ = (C/G)^{1/n}, so that
+    μ/G → (iωτ)ⁿ at high frequency as for the power-law gel. Behaves as :class:`PowerLawGel`
+    (modulus, storage, loss in natural units)."""
 
     omega: np.ndarray   # rad/s, increasing
     g1: np.ndarray      # G′, Pa
@@ -177,21 +178,21 @@ class TabulatedGel:
         s(self, "G", G)
         s(self, "tau", tau)
         # natural units from here on: ω̂ = ωτ, μ̂ = μ/G
-        s(self, "_x", x + math.log(tau))
-        s(self, "_ln1", PchipInterpolator(x + math.log(tau), np.log(a / G)))
-        s(self, "_ln2", PchipInterpolator(x + math.log(tau), np.log(b / G)))
+        knots = x + math.log(tau)
+        s(self, "_ln1", PchipInterpolator(knots, np.log(a / G)))
+        s(self, "_ln2", PchipInterpolator(knots, np.log(b / G)))
         s(self, "_top", complex(a[-1], b[-1]) / G - (1j * w[-1] * tau) ** n)
-        s(self, "_knots", [float(k) for k in x + math.log(tau)])   # the cubics as lists, for scalar calls
+        s(self, "_knots", knots.tolist())   # the cubics as lists, for scalar calls
         s(self, "_c1", self._ln1.c.T.tolist())
         s(self, "_c2", self._ln2.c.T.tolist())
-        s(self, "_ends", (math.exp(self._x[0]), math.exp(self._x[-1])))
+        s(self, "_ends", (math.exp(knots[0]), math.exp(knots[-1])))   # ω̂ where the data end
         lo = w[0] * tau
         s(self, "_low", float(b[0] / G / (math.sin(0.5 * math.pi * low) * lo**low)))   # μ̂ − 1 ≈ s (iω̂)^b
 
     def _positive(self, omega: np.ndarray) -> np.ndarray:
         """μ̂ at ω̂ ≥ 0."""
         out = np.empty(omega.shape, dtype=complex)
-        lo, hi = math.exp(self._x[0]), math.exp(self._x[-1])
+        lo, hi = self._ends
         a = omega < lo
         out[a] = 1.0 + self._low * (1j * omega[a]) ** self.n_low
         c = omega > hi

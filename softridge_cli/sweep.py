@@ -186,13 +186,19 @@ def kernel_thickness(scene: Scene) -> float:
     if key not in _KERNEL:
         upsilon = 0.5 * (scene.upsilon_sv0 + scene.upsilon_sl0)
         theta = scene.theta_eq if math.isfinite(scene.theta_eq) else 0.5 * math.pi
-        layer = LinearTheory(LinearProblem(scene.n, upsilon, theta, Layer(h), rtol=1e-8, gel=scene.gel))
+        layer = LinearTheory(LinearProblem(scene.n, upsilon, theta, substrate_of(scene), rtol=1e-8, gel=scene.gel))
         half = LinearTheory(LinearProblem(scene.n, upsilon, theta, rtol=1e-8, gel=scene.gel))
         speeds = [float(v) for v in np.concatenate([scene.velocities, scene.profile_velocities]) if v != 0.0]
         thick = all(abs(layer.delta_theta(v).value - half.delta_theta(v).value)
                     <= THICK_LAYER_SHARE * scene.tolerance * abs(half.delta_theta(v).value) for v in speeds)
         _KERNEL[key] = math.inf if thick else h
     return _KERNEL[key]
+
+
+def kernel_substrate(scene: Scene) -> HalfSpace | Layer:
+    """The substrate of the nonlinear solver's kernel (:func:`kernel_thickness`)."""
+    h = kernel_thickness(scene)
+    return Layer(h) if math.isfinite(h) else HalfSpace()
 
 
 def plan_scene(scene: Scene, index: int = 0) -> list[Task]:
@@ -252,9 +258,8 @@ class SolverCache:
             if _graded(ladder):
                 solver = GradedSolver(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, ladder)
             else:
-                h = kernel_thickness(scene)
                 solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft, gel=scene.gel,
-                                            substrate=Layer(h) if math.isfinite(h) else None)
+                                            substrate=kernel_substrate(scene))
             self._kept[key] = (solver, solver.prepare(start))
         self._kept[key] = self._kept.pop(key)   # most recently used last
         return self._kept[key]

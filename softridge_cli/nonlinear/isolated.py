@@ -108,7 +108,7 @@ def auto_ladder(n: float, upsilon_sv: float, upsilon_sl: float, v_max: float, ma
     floor = ladder.period_ratio * ladder.largest_half_width / max_points
     if spacing < floor:
         spacing = base / 2.0 ** math.floor(math.log2(base / floor)) if floor < base else base
-    return Ladder(R0, spacing, levels=LAYER_LEVELS if math.isfinite(thickness) else 4)
+    return replace(ladder, spacing=spacing)
 
 @dataclass
 class LevelSolve:
@@ -134,7 +134,7 @@ class IsolatedLineSolver:
     def __init__(self, n: float, sv: SurfaceEnergy, sl: SurfaceEnergy, ladder: Ladder, fft: str = "pyfftw",
                  drop_traction: bool = False, gel=None, substrate=None):
         self.n, self.sv, self.sl, self.ladder, self.gel = n, sv, sl, ladder, gel
-        self.substrate = substrate if substrate is not None and math.isfinite(substrate.thickness) else None
+        self.substrate = substrate or HalfSpace()
         self.u_sv, self.u_sl = float(sv.stress(0.0)), float(sl.stress(0.0))
         nR = ladder.levels
         grids = [(ladder.half_width * 2**k, ladder.spacing) for k in range(nR)]
@@ -164,8 +164,7 @@ class IsolatedLineSolver:
         from ..linear import LinearProblem, LinearTheory
 
         theory = LinearTheory(LinearProblem(self.n, tension, 0.5 * math.pi, force=-amplitude * tension**2, gel=self.gel,
-                                            substrate=self.substrate or HalfSpace(),
-                                            rtol=1e-8))
+                                            substrate=self.substrate, rtol=1e-8))
         return theory.rotation_tail(v, q_cut).value
 
     def _line_conditions(self, line: str, phi_mean: float, eps_mean: float, guess) -> tuple[float, float, float]:
@@ -588,10 +587,9 @@ def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult |
         point.failed(failure.status, failure.message)
     else:
         got, retries = solve_with_retries(solver, float(v))
-        vertical = None if isinstance(got, NonlinearResult) else past_vertical(solver, got[2])
         if isinstance(got, NonlinearResult):
             point.failed(got.status, f"{got.message} (v = {v:g} v*)")
-        elif vertical:
+        elif vertical := past_vertical(solver, got[2]):
             point.failed(Status.NO_SOLUTION, f"{vertical} (v = {v:g} v*)")
         else:
             front, rear, levels = got

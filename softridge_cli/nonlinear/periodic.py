@@ -198,7 +198,6 @@ class NonlinearSolver:
         m = -2j * mu
         m[0] = 0.0
         m[-1] = 0.0
-        self.m_substrate = m           # −2i sgn(q) μ(−qv): stress per surface gradient on a half-space
         if self.layer is not None:
             self.m_eps = m / self._kxx
             m = m / self._kyy
@@ -214,13 +213,11 @@ class NonlinearSolver:
         N, L = p.points, self.L
         with np.errstate(divide="ignore", invalid="ignore"):
             base = np.where(q > 0, 1.0 / (1j * q), 0.0) * (N / L)
-        for name, x0 in (("sig_f", R := self.R), ("sig_r", -R)):
+        for line, x0 in (("f", self.R), ("r", -self.R)):
             coeff = base * np.exp(-1j * q * (x0 - self.x[0]))
-            setattr(self, name, self.fft.backward(m * coeff).copy())
-            if self.layer is not None:   # the strain's jumps answer to m/K_xx
-                setattr(self, name.replace("sig", "sig_eps"), self.fft.backward(self.m_eps * coeff).copy())
-        if self.layer is None:
-            self.sig_eps_f, self.sig_eps_r = self.sig_f, self.sig_r
+            sig = self.fft.backward(m * coeff).copy()
+            setattr(self, f"sig_{line}", sig)   # the strain's jumps answer to m/K_xx (m on a half-space)
+            setattr(self, f"sig_eps_{line}", sig if self.layer is None else self.fft.backward(self.m_eps * coeff).copy())
 
     # -- residual and Jacobian --------------------------------------------
     def unpack(self, u):
@@ -550,10 +547,8 @@ class NonlinearSolver:
             form = np.abs(phi_hat) ** 2 + np.abs(eps_hat) ** 2
         else:   # w^H 𝒦⁻¹ w, w = (ε̃, φ̃): the layer's stored-energy form
             kxx, kyy, kc = self._kxx, self._kyy, self._kc
-            with np.errstate(divide="ignore", invalid="ignore"):
-                form = (kyy * np.abs(eps_hat) ** 2 + kxx * np.abs(phi_hat) ** 2
-                        + 2.0 * kc * np.imag(np.conj(eps_hat) * phi_hat)) / (kxx * kyy - kc * kc)
-            form[0] = 0.0
+            form = (kyy * np.abs(eps_hat) ** 2 + kxx * np.abs(phi_hat) ** 2
+                    + 2.0 * kc * np.imag(np.conj(eps_hat) * phi_hat)) / (kxx * kyy - kc * kc)
         power = 2.0 * v * np.sum(weight * loss * form) / L
         _, _, _, th0f, th0r = self.unpack(static_u)
         return float(power / (v * (math.sin(th0f) + math.sin(th0r))))
