@@ -11,9 +11,9 @@ from __future__ import annotations
 import os
 from dataclasses import replace
 
-from softridge_cli.worker import SINGLE_THREAD
+from softridge_cli.worker import pin_single_thread
 
-os.environ.update(SINGLE_THREAD)
+pin_single_thread()
 
 from softridge_cli.nonlinear import IsolatedLineSolver, auto_ladder, solve_points  # noqa: E402
 from softridge_cli.surfaces import SurfaceEnergy as S  # noqa: E402

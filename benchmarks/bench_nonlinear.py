@@ -14,9 +14,9 @@ import statistics
 import time
 from pathlib import Path
 
-from softridge_cli.worker import SINGLE_THREAD
+from softridge_cli.worker import pin_single_thread
 
-os.environ.update(SINGLE_THREAD)   # one core, as the CLI and its workers run (BLAS threads otherwise)
+pin_single_thread()   # one core, as the CLI and its workers run (BLAS threads otherwise)
 
 from softridge_cli import fftplans  # noqa: E402
 from softridge_cli.nonlinear import IsolatedLineSolver, auto_ladder  # noqa: E402

@@ -15,9 +15,9 @@ import os
 import statistics
 import time
 
-from softridge_cli.worker import SINGLE_THREAD
+from softridge_cli.worker import pin_single_thread
 
-os.environ.update(SINGLE_THREAD)   # the plain loop single-threaded too, as the CLI runs it
+pin_single_thread()   # the plain loop single-threaded too, as the CLI runs it
 
 import numpy as np  # noqa: E402
 

@@ -8,17 +8,15 @@ Exit status: 0 when every point converged, 1 when some points carry no result
 from __future__ import annotations
 
 import math
-import os
 import shlex
 import sys
 from pathlib import Path
 
-from .worker import SINGLE_THREAD
+from .worker import pin_single_thread
 
 # the numerics run one thread per process, here as in the workers, so that every scheduler
 # gives the same bits and N workers use N cores (set before numpy is first imported)
-for _key, _value in SINGLE_THREAD.items():
-    os.environ[_key] = _value
+pin_single_thread()
 
 import click  # noqa: E402
 

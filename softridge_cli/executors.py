@@ -11,20 +11,23 @@ rest of that task (from the static state) to be solved again.
 
 from __future__ import annotations
 
+import math
 import os
 import queue
 from collections import deque
 import select
+import signal
 import subprocess
 import sys
 import threading
 import time
-from dataclasses import dataclass
+import warnings
+from dataclasses import dataclass, replace
 from typing import Callable
 
 from .results import PointResult, Status
 from .sweep import Task, TaskRecord, record_task, run_task
-from .worker import SINGLE_THREAD, read_frame, write_frame
+from .worker import SINGLE_THREAD, can_fork, forked, read_frame, write_frame
 
 DEFAULT_TIME_LIMIT = 600.0   # seconds per speed point
 
@@ -53,13 +56,79 @@ def _describe_exit(code: int | None) -> str:
     if code is None:
         return "still running"
     if code < 0:
-        import signal
-
         try:
             return f"killed by {signal.Signals(-code).name}"
         except ValueError:
             return f"killed by signal {-code}"
     return f"exit status {code}"
+
+
+class _Forked:
+    """A forked worker process, with the part of subprocess.Popen's interface a Supervisor uses."""
+
+    def __init__(self, pid: int, task_fd: int, event_fd: int):
+        self.pid, self.returncode = pid, None
+        self.stdin, self.stdout = os.fdopen(task_fd, "wb", buffering=0), os.fdopen(event_fd, "rb", buffering=0)
+
+    def poll(self) -> int | None:
+        if self.returncode is None:
+            pid, status = os.waitpid(self.pid, os.WNOHANG)
+            if pid:
+                self.returncode = os.waitstatus_to_exitcode(status)
+        return self.returncode
+
+    def wait(self, timeout: float | None = None) -> int:
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while self.poll() is None:
+            if deadline is not None and time.monotonic() > deadline:
+                raise subprocess.TimeoutExpired(f"worker {self.pid}", timeout)
+            time.sleep(0.005)
+        return self.returncode
+
+    def kill(self) -> None:
+        if self.poll() is None:
+            os.kill(self.pid, signal.SIGKILL)
+
+
+# Python ≥ 3.12 warns of fork() in a process with threads (the supervisors'): the child runs only the
+# worker loop, which takes no lock another thread of the parent can hold (see _fork_worker)
+warnings.filterwarnings("ignore", message=r".*use of fork\(\) may lead to deadlocks", category=DeprecationWarning)
+_FORK_LOCK = threading.Lock()
+_PIPES: set[int] = set()   # the parent's ends of every forked worker's pipes (a new child closes them)
+
+
+def _fork_worker() -> _Forked:
+    """A worker forked from this process: it has every module imported and starts at once."""
+    from . import sweep  # noqa: F401 - what the child runs, imported once here
+    from .nonlinear import graded, isolated  # noqa: F401
+    from . import fftplans
+
+    fftplans.import_backend()
+    with _FORK_LOCK:   # pipes and fork together, so that no child holds another worker's pipe
+        task_r, task_w = os.pipe()
+        event_r, event_w = os.pipe()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        pid = os.fork()
+        if pid == 0:
+            for fd in (*_PIPES, task_w, event_r):
+                os.close(fd)
+            forked(task_r, event_w)   # never returns
+        os.close(task_r)
+        os.close(event_w)
+        proc = _Forked(pid, task_w, event_r)
+        _PIPES.update((task_w, event_r))
+    return proc
+
+
+def _close(*pipes) -> None:
+    """Close a worker's pipes, its numbers no longer among those a new child closes (an fd number
+    freed here may be reused by the next pipe)."""
+    with _FORK_LOCK:
+        for pipe in pipes:
+            if not pipe.closed:
+                _PIPES.discard(pipe.fileno())
+                pipe.close()
 
 
 class Supervisor:
@@ -72,18 +141,28 @@ class Supervisor:
         self.stopping = threading.Event()
 
     def _start(self) -> None:
+        if can_fork():
+            self.proc = _fork_worker()
+        else:
+            self.proc = self._spawn()
+            with _FORK_LOCK:   # a worker forked later must not hold this one's pipes either
+                _PIPES.update((self.proc.stdin.fileno(), self.proc.stdout.fileno()))
+        ready = self._next(time.monotonic() + 300.0)
+        if not (isinstance(ready, tuple) and ready[0] == "ready"):
+            self.kill()
+            raise RuntimeError(f"the worker process did not start ({ready})")
+
+    @staticmethod
+    def _spawn() -> subprocess.Popen:
+        """A fresh interpreter running ``python -m softridge_cli.worker`` (its imports take ~0.4 s)."""
         env = dict(os.environ, **SINGLE_THREAD)
         # a Dask nanny sets this for its workers; inherited, it sends every large array to mmap and
         # doubles the solver's time
         env.pop("MALLOC_TRIM_THRESHOLD_", None)
         src = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
         env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-        self.proc = subprocess.Popen([sys.executable, "-m", "softridge_cli.worker"], stdin=subprocess.PIPE,
-                                     stdout=subprocess.PIPE, env=env, bufsize=0)
-        ready = self._next(time.monotonic() + 300.0)
-        if not (isinstance(ready, tuple) and ready[0] == "ready"):
-            self.kill()
-            raise RuntimeError(f"the worker process did not start ({ready})")
+        return subprocess.Popen([sys.executable, "-m", "softridge_cli.worker"], stdin=subprocess.PIPE,
+                                stdout=subprocess.PIPE, env=env, bufsize=0)
 
     def _next(self, deadline: float):
         """The next event, "timeout" past the deadline, "stopped", or None if the worker died."""
@@ -104,15 +183,14 @@ class Supervisor:
             if self.proc.poll() is None:
                 self.proc.kill()
             self.proc.wait()
-            for pipe in (self.proc.stdin, self.proc.stdout):
-                pipe.close()
+            _close(self.proc.stdin, self.proc.stdout)
             self.proc = None
 
     def close(self) -> None:
         """Let the worker process finish and exit."""
         if self.proc is not None:
             try:
-                self.proc.stdin.close()
+                _close(self.proc.stdin)
                 self.proc.wait(timeout=10)
             except (OSError, subprocess.TimeoutExpired):
                 pass
@@ -373,16 +451,38 @@ def execute(tasks: list[Task], executor, records: dict[str, list[TaskRecord]],
             on_record: Callable[[Task, TaskRecord], None] | None = None,
             on_point: Callable[[Task, PointResult], None] | None = None) -> dict[str, list[TaskRecord]]:
     """Run what ``records`` lacks of ``tasks`` on ``executor``; every finished or failed task's
-    record is passed to ``on_record`` (the journal) and added to ``records``."""
-    todo = [t for task in tasks for t in covered(task, records)]
-    todo.sort(key=lambda t: -t.cost)   # longest first: the last tasks to finish are short
+    record is passed to ``on_record`` (the journal) and added to ``records``. A ladder's static tasks
+    run first; the tasks on that ladder wait for them and carry their outcomes (the same bits as
+    solving them where they run, which they do if a static task failed). Static outcomes are not
+    records: a resumed sweep solves them again."""
+    todo = [t for task in tasks if task.kind != "static" for t in covered(task, records)]
+    needed = {(t.scene_index, t.ladder) for t in todo}
+    statics = {}   # (scene, ladder) → {"pending": static tasks not finished, "outcomes": {level: …}}
+    for t in tasks:
+        if t.kind == "static" and (t.scene_index, t.ladder) in needed:
+            group = statics.setdefault((t.scene_index, t.ladder), {"pending": set(), "outcomes": {}, "held": [],
+                                                                   "levels": len(t.ladder.grids())})
+            group["pending"].add(t)
     live: dict[Task, list] = {}   # the events of each running task (tasks hash by identity)
 
     def submit(task: Task) -> None:
         live[task] = []
         executor.submit(task)
 
+    def release(group) -> None:   # the group's static tasks are done: its tasks go, with the outcomes
+        out, n = group["outcomes"], group["levels"]
+        whole = tuple(out[k] for k in range(n)) if math.isfinite(n) and all(k in out for k in range(n)) else None
+        for task in sorted(group["held"], key=lambda t: -t.cost):
+            submit(task if whole is None else replace(task, statics=whole))
+        group["held"] = []
+
+    ready = []
     for task in todo:
+        group = statics.get((task.scene_index, task.ladder))
+        (group["held"] if group else ready).append(task)
+    for group in statics.values():
+        ready.extend(group["pending"])
+    for task in sorted(ready, key=lambda t: -t.cost):   # static tasks first, then the longest
         submit(task)
     while live:
         task, (kind, value) = executor.next()
@@ -392,6 +492,17 @@ def execute(tasks: list[Task], executor, records: dict[str, list[TaskRecord]],
                 on_point(task, value)
             continue
         events = live.pop(task)
+        if task.kind == "static":
+            group = statics[(task.scene_index, task.ladder)]
+            group["pending"].discard(task)
+            if kind == "done":
+                for level, outcome in next((v for k, v in events if k == "statics"), []):
+                    group["outcomes"][level] = outcome
+            else:   # the tasks on the ladder solve its levels themselves
+                group["levels"] = math.inf
+            if not group["pending"]:
+                release(group)
+            continue
         if kind == "done":
             record = record_task(task, events)
         else:

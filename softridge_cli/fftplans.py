@@ -56,6 +56,15 @@ class RealFFT:
         return self._real
 
 
+def import_backend(backend: str = "pyfftw") -> None:
+    """Import the FFT library now rather than at the first plan (a process about to fork workers)."""
+    if backend == "pyfftw":
+        try:
+            import pyfftw  # noqa: F401
+        except ImportError:
+            pass
+
+
 @functools.lru_cache(maxsize=32)
 def plan(n: int, backend: str = "pyfftw", threads: int | None = None) -> RealFFT:
     """The cached plan for size n (threads default: SOFTRIDGE_FFT_THREADS or 1)."""

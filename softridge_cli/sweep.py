@@ -100,36 +100,50 @@ LINEAR_CHUNK = 64  # linear speeds per task: each is ~1 ms, so a task amortises 
 
 @dataclass(frozen=True, eq=False)
 class Task:
-    """One unit of work: a continuation chain of speeds (``kind = "points"``) or one profile
-    (``kind = "profile"``) of one scene. Its numbers depend only on the task, never on where or
-    when it runs, so tasks can go to any worker in any order and a sweep can be resumed by task."""
+    """One unit of work: a continuation chain of speeds (``kind = "points"``), one profile
+    (``kind = "profile"``), or the static solves of some levels of a ladder (``kind = "static"``) that
+    the chains on it share. Its numbers depend only on the task, never on where or when it runs, so
+    tasks can go to any worker in any order and a sweep can be resumed by task."""
 
     scene: Scene
     scene_index: int
-    kind: str                      # "points" or "profile"
+    kind: str                      # "points", "profile" or "static"
     speeds: tuple[float, ...]      # in the order solved (continuation order for nonlinear chains)
     ladder: object = None          # the nonlinear solver's Ladder (None: linear theory)
+    levels: tuple[int, ...] = ()   # a static task's levels of the ladder
+    # the static outcomes of every level of the ladder, solved by its static tasks (not part of the
+    # task's identity: the same bits as solving them here); None: solved where the task runs
+    statics: object = field(default=None, repr=False)
 
     @functools.cached_property
     def key(self) -> str:
-        """A name that identifies the task's work across runs: scene, kind, grid, speeds."""
+        """A name that identifies the task's work across runs: scene, kind, grid, speeds (levels)."""
         lad = "" if self.ladder is None else f"{self.ladder!r}"
         text = f"{self.scene.fingerprint()}|{self.kind}|{lad}|{[float.hex(v) for v in self.speeds]}"
+        if self.kind == "static":
+            text += f"|{list(self.levels)}"
         return hashlib.sha256(text.encode()).hexdigest()[:32]
 
     @property
     def cost(self) -> float:
-        """A rough relative cost, to start the longest tasks first."""
+        """A rough relative cost, to start the longest tasks first (static tasks before all: the
+        chains on their ladder wait for them)."""
         if self.ladder is None:
             return 1e-3 * len(self.speeds)
         if _graded(self.ladder):   # dense solves, ~ unknowns³
             return (len(self.speeds) + 1) * 4.0 * self.ladder.unknowns(self.scene.n, 1.0) ** 3 / 1e4
-        return (len(self.speeds) + 1) * self.ladder.period_ratio * self.ladder.half_width / self.ladder.spacing
+        if self.kind == "static":
+            grids = self.ladder.grids()
+            return 1e30 * (1.0 + sum(self.ladder.points(*grids[k]) for k in self.levels) / 1e12)
+        # the first speed from the static state costs ~1.25 times a continued one; v = 0 is the static state
+        moving = sum(v != 0.0 for v in self.speeds)
+        size = self.ladder.period_ratio * self.ladder.half_width / self.ladder.spacing
+        return (moving + 0.25 * (moving > 0) + 0.01) * size
 
     def remainder(self, done) -> "Task | None":
         """The task of this chain's speeds not in ``done`` (a record always holds at least one), solved
         afresh from the static state: what is left when a worker died, hung or raised during it.
-        None when nothing is left; a profile task has no remainder (a failed profile is no profile)."""
+        None when nothing is left; a profile or static task has no remainder."""
         rest = tuple(v for v in self.speeds if v not in done)
         if self.kind != "points" or not rest:
             return None
@@ -201,10 +215,37 @@ def kernel_substrate(scene: Scene) -> HalfSpace | Layer:
     return Layer(h) if math.isfinite(h) else HalfSpace()
 
 
+def chain_cut(branch: list[float], chain: int) -> list[list[float]]:
+    """A continuation branch cut into chains of at most ``chain`` neighbouring speeds, the last one
+    halved: the sweep's shortest tasks then run last, whatever the worker count (docs/method.md)."""
+    chains = [branch[i:i + chain] for i in range(0, len(branch), chain)]
+    last = chains.pop()
+    half = (len(last) + 1) // 2
+    return chains + [c for c in (last[:half], last[half:]) if c]
+
+
+STATIC_PARTS = 2   # static tasks per shared ladder: its levels in parts of about equal size
+
+
+def static_parts(scene: Scene, index: int, ladder) -> list[Task]:
+    """The static solves of a ladder's levels as STATIC_PARTS tasks of about equal grid size (largest
+    level first), so that workers share them instead of each solving every level."""
+    grids = ladder.grids()
+    parts: list[list[int]] = [[] for _ in range(min(STATIC_PARTS, len(grids)))]
+    load = [0] * len(parts)
+    for k in sorted(range(len(grids)), key=lambda k: -ladder.points(*grids[k])):
+        j = load.index(min(load))
+        parts[j].append(k)
+        load[j] += ladder.points(*grids[k])
+    return [Task(scene, index, "static", (), ladder, tuple(sorted(p))) for p in parts if p]
+
+
 def plan_scene(scene: Scene, index: int = 0) -> list[Task]:
     """The tasks of one scene. Nonlinear: speeds that need the same grid share a ladder; along each
-    sign of v they form continuation chains of at most ``scene.chain`` neighbouring speeds, each
-    started from the static solution. Linear: chunks of independent speeds. One task per profile."""
+    sign of v they form continuation chains of at most ``scene.chain`` neighbouring speeds
+    (:func:`chain_cut`), each started from the static solution; a periodic ladder that several tasks
+    use has its static solves as tasks of their own (:func:`static_parts`). Linear: chunks of
+    independent speeds. One task per profile."""
     tasks = []
     if scene.method != "nonlinear":
         v = [float(x) for x in scene.velocities]
@@ -219,11 +260,15 @@ def plan_scene(scene: Scene, index: int = 0) -> list[Task]:
         groups.setdefault(_ladder_of(scene, float(v)), []).append(float(v))
     for ladder in sorted(groups, key=_coarse_first):
         for branch in continuation_branches(groups[ladder]):
-            for i in range(0, len(branch), scene.chain):
-                tasks.append(Task(scene, index, "points", tuple(branch[i:i + scene.chain]), ladder))
+            for speeds in chain_cut(branch, scene.chain):
+                tasks.append(Task(scene, index, "points", tuple(speeds), ladder))
     tasks += [Task(scene, index, "profile", (float(p),), _ladder_of(scene, float(p)))
               for p in scene.profile_velocities]
-    return tasks
+    users: dict = {}
+    for t in tasks:
+        users[t.ladder] = users.get(t.ladder, 0) + 1
+    shared = [lad for lad, count in users.items() if count > 1 and not _graded(lad)]
+    return [t for lad in shared for t in static_parts(scene, index, lad)] + tasks
 
 
 def plan(scenes: list[Scene]) -> list[Task]:
@@ -232,7 +277,8 @@ def plan(scenes: list[Scene]) -> list[Task]:
 
 
 # events a task emits while it runs: ("static", (theta_f, theta_r) | None) once the static state is
-# solved, ("start", v) before each speed, ("point", PointResult), ("profile", Profile)
+# solved, ("start", v) before each speed, ("point", PointResult), ("profile", Profile); a static
+# task: ("statics", [(level, (NonlinearResult, continued)), …])
 Event = tuple[str, object]
 
 
@@ -243,11 +289,9 @@ class SolverCache:
 
     def __init__(self, size: int = 2):
         self.size = size
-        self._kept: dict = {}
+        self._kept: dict = {}   # (scene, ladder) → [solver, outcome of its static solves, prepared]
 
-    def get(self, scene: Scene, ladder, start=None):
-        """The solver of (scene, ladder) and the outcome of its static solves (``start``: static states
-        at nearby parameters to start them from, see IsolatedLineSolver.prepare)."""
+    def _entry(self, scene: Scene, ladder) -> list:
         from .nonlinear import IsolatedLineSolver
         from .nonlinear.graded import GradedSolver
 
@@ -260,9 +304,23 @@ class SolverCache:
             else:
                 solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft, gel=scene.gel,
                                             substrate=kernel_substrate(scene))
-            self._kept[key] = (solver, solver.prepare(start))
+            self._kept[key] = [solver, None, False]
         self._kept[key] = self._kept.pop(key)   # most recently used last
         return self._kept[key]
+
+    def solver(self, scene: Scene, ladder):
+        """The solver of (scene, ladder), its static state not necessarily solved (a static task's)."""
+        return self._entry(scene, ladder)[0]
+
+    def get(self, scene: Scene, ladder, start=None, statics=None):
+        """The solver of (scene, ladder) and the outcome of its static solves (``start``: static states
+        at nearby parameters to start them from, see IsolatedLineSolver.prepare; ``statics``: the
+        levels' static outcomes, solved by the static tasks)."""
+        entry = self._entry(scene, ladder)
+        if not entry[2]:
+            entry[1] = entry[0].prepare(start) if statics is None else entry[0].adopt(statics)
+            entry[2] = True
+        return entry[0], entry[1]
 
 
 def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
@@ -279,7 +337,12 @@ def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
             yield ("profile", _linear_profile(scene, theory, task.speeds[0]))
         return
     cache = cache or SolverCache(1)
-    solver, failure = cache.get(scene, task.ladder)
+    if task.kind == "static":
+        solver = cache.solver(scene, task.ladder)
+        skip = solver.no_young_angle() is not None   # no static state to solve: adopt() says why
+        yield ("statics", [] if skip else [(k, solver.static_level(k)) for k in task.levels])
+        return
+    solver, failure = cache.get(scene, task.ladder, statics=task.statics)
     yield ("static", solver.static_theta if failure is None else None)
     if task.kind == "points":   # one continuation chain from the static state
         if failure is None:
@@ -501,6 +564,8 @@ def run_scene(scene: Scene, progress: Progress | None = None) -> SceneRun:
     cache = SolverCache()
     records: dict[str, list[TaskRecord]] = {}
     for task in tasks:
+        if task.kind == "static":   # in one process the chains' cache solves the static states
+            continue
         events = []
         for event in run_task(task, cache):
             events.append(event)

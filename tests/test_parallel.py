@@ -73,6 +73,7 @@ def test_the_scene_is_several_chains():
     tasks = plan_scene(scene)
     chains = [t.speeds for t in tasks if t.kind == "points"]
     assert sorted(v for c in chains for v in c) == sorted(scene.velocities)
+    assert [t.kind for t in tasks[:2]] == ["static", "static"]   # the chains' shared ladder
     assert all(len(c) <= 2 for c in chains) and len(chains) >= 4
     for c in chains:   # continuation order: growing |v|, one sign per chain
         assert list(c) == sorted(c, key=abs) and len({np.sign(v) for v in c if v}) <= 1
@@ -89,10 +90,12 @@ def load_scenes_text(text: str, tmp=Path("/tmp")):
 
 
 def test_one_and_two_workers_and_serial_give_identical_files(clean_run, tmp_path):
+    """Workers forked from the CLI (the default on Linux), spawned ones, one worker and none."""
     scene, clean = clean_run
-    for args in (("-w", "1"), ("--scheduler", "serial")):
-        out = tmp_path / f"{args[-1]}.h5"
-        r = run_cli("sweep", str(scene), "-o", str(out), "-q", *args, cwd=tmp_path)
+    for args, env in ((("-w", "1"), None), (("--scheduler", "serial"), None),
+                      (("-w", "2"), {"SOFTRIDGE_WORKER_START": "spawn"})):
+        out = tmp_path / f"{args[-1]}-{bool(env)}.h5"
+        r = run_cli("sweep", str(scene), "-o", str(out), "-q", *args, cwd=tmp_path, env=env)
         assert r.returncode == 0, r.stderr
         assert_same_values(clean, out)
     _, scenes = read_run(clean)
@@ -243,6 +246,16 @@ def test_a_worker_that_raises_hangs_or_dies_is_isolated(clean_run, tmp_path):
         assert line in r.stderr
 
 
+def test_a_worker_that_dies_in_a_static_task_changes_no_bit(clean_run, tmp_path):
+    """The chains on a ladder whose static tasks failed solve its static states themselves."""
+    scene, clean = clean_run
+    out = tmp_path / "static-faults.h5"
+    r = run_cli("sweep", str(scene), "-o", str(out), "-q", "-w", "2", cwd=tmp_path,
+                env={"SOFTRIDGE_FAULTS": "exit@static"})
+    assert r.returncode == 0, r.stderr
+    assert_same_values(clean, out)
+
+
 def test_the_lock_refuses_a_concurrent_writer(tmp_path):
     scene = tmp_path / "lin.toml"
     scene.write_text(LINEAR)
@@ -338,14 +351,31 @@ def test_the_journal_drops_a_torn_record(tmp_path):
 
 
 def test_points_keep_their_values_whatever_the_chain_worker(tmp_path):
-    """A solver reused for a second chain restarts from its static state: the same bits as a new one."""
+    """A solver reused for a second chain restarts from its static state, and static states solved by
+    the static tasks (in another cache, in parts) are adopted as they are: the same bits as a new one."""
+    from dataclasses import replace
+
     from softridge_cli.sweep import SolverCache, record_task, run_task
 
     scene = load_scenes_text(NONLINEAR)
-    tasks = [t for t in plan_scene(scene) if t.kind == "points"][:3]
+    planned = plan_scene(scene)
+    tasks = [t for t in planned if t.kind == "points"][:3]
     shared = SolverCache()
     a = [record_task(t, run_task(t, shared)) for t in tasks]
     b = [record_task(t, run_task(t, SolverCache())) for t in reversed(tasks)][::-1]
+    ladder = tasks[0].ladder
+    parts = [t for t in planned if t.kind == "static" and t.ladder == ladder]
+    assert len(parts) == 2 and sorted(k for t in parts for k in t.levels) == list(range(len(ladder.grids())))
+    outcomes = dict(o for t in parts for _, found in run_task(t, SolverCache()) for o in found)
+    statics = tuple(outcomes[k] for k in range(len(outcomes)))
+    c = [record_task(t, run_task(replace(t, statics=statics), SolverCache())) if t.ladder == ladder else rb
+         for t, rb in zip(tasks, b)]
+    assert any(t.ladder == ladder for t in tasks[1:])
+    for ra, rb, rc in zip(a, b, c):
+        for pa, pc in zip(ra.points, rc.points):
+            for line in ("front", "rear"):
+                x, y = (np.array(astuple(getattr(p, line))) for p in (pa, pc))
+                assert np.array_equal(x, y, equal_nan=True)
     for ra, rb in zip(a, b):
         for pa, pb in zip(ra.points, rb.points):
             for line in ("front", "rear"):

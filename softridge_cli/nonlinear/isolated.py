@@ -40,6 +40,14 @@ class Ladder:
         n = int(round(self.period_ratio * half_width / spacing))
         return n + (n % 2)
 
+    def grids(self) -> list[tuple[float, float]]:
+        """(R, Δ) of every level in the solver's order: the drops R₀ … at Δ, the cross level (2R₀, Δ/2),
+        then the refinements (R₀, Δ/2^j), so that the last grid is the finest."""
+        grids = [(self.half_width * 2**k, self.spacing) for k in range(self.levels)]
+        if self.cross and self.refine and self.levels >= 2:
+            grids.append((2.0 * self.half_width, 0.5 * self.spacing))
+        return grids + [(self.half_width, self.spacing / 2**j) for j in range(1, int(self.refine) + 1)]
+
     @property
     def largest_half_width(self) -> float:
         """Half-width of the ladder's largest drop, R₀·2^(levels−1)."""
@@ -137,15 +145,9 @@ class IsolatedLineSolver:
         self.substrate = substrate or HalfSpace()
         self.u_sv, self.u_sl = float(sv.stress(0.0)), float(sl.stress(0.0))
         nR = ladder.levels
-        grids = [(ladder.half_width * 2**k, ladder.spacing) for k in range(nR)]
-        self.cross_level = None   # (2R₀, Δ/2), before the refinements so that the last grid is the finest
-        if ladder.cross and ladder.refine and nR >= 2:
-            self.cross_level = len(grids)
-            grids.append((2.0 * ladder.half_width, 0.5 * ladder.spacing))
-        self.refined_levels = list(range(len(grids), len(grids) + int(ladder.refine)))   # (R₀, Δ/2^j)
-        for j in range(1, int(ladder.refine) + 1):
-            grids.append((ladder.half_width, ladder.spacing / 2**j))
-        self.grids = grids
+        self.grids = grids = ladder.grids()
+        self.refined_levels = list(range(len(grids) - int(ladder.refine), len(grids)))   # (R₀, Δ/2^j)
+        self.cross_level = nR if len(grids) > nR + int(ladder.refine) else None            # (2R₀, Δ/2)
         self.shuttleworth = sv.has_shuttleworth or sl.has_shuttleworth
         cls = ShuttleworthSolver if self.shuttleworth else NonlinearSolver
         self.solvers = [
@@ -312,29 +314,54 @@ class IsolatedLineSolver:
     def prepare(self, start=None) -> NonlinearResult | None:
         """Static solves of every level; returns the first failure, if any. ``start``: static states of
         the same ladder at nearby parameters, the Newton starts (a fit's next evaluation)."""
+        outcomes = []
+        if self.no_young_angle() is None:
+            for k in range(len(self.solvers)):
+                outcomes.append(self.static_level(k, None if start is None else start[k]))
+                if not outcomes[-1][0].success:
+                    break
+        return self.adopt(outcomes)
+
+    def no_young_angle(self) -> NonlinearResult | None:
+        """The failure of a scene whose zero-strain tensions have no Young angle, else None."""
+        why = no_young_angle(self.sv.g0 - self.sl.g0)
+        return None if why is None else NonlinearResult(0.0, False, Status.NO_SOLUTION, why)
+
+    def static_level(self, k: int, start=None) -> tuple[NonlinearResult, bool]:
+        """The static solve of level k alone, and whether it needed continuation in the parameters. It
+        depends on nothing but the level's grid, so levels can be solved anywhere, in any order."""
+        solver = self.solvers[k]
+        res = solver.solve(0.0, start)
+        if not res.success and start is not None:
+            res = solver.solve(0.0)
+        continued = False
+        if not res.success and res.status != Status.NO_SOLUTION:   # not (yet) proven to have none
+            cont, reached = static_by_continuation(solver)
+            if cont.success:
+                res, continued = cont, True
+            else:   # judged on the direct solve's last iterate, once the continuation failed too
+                self._explain(res)
+                what = "Shuttleworth coefficients" if self.shuttleworth else "solid tensions"
+                res.message = (f"{res.message}; continuation in the {what} stopped at t = {reached:.3g} "
+                               f"of 1 ({cont.message})")
+        return res, continued
+
+    def adopt(self, outcomes) -> NonlinearResult | None:
+        """Take the static outcomes (:meth:`static_level`) of the levels in order, up to the first
+        failure, which is returned (None when every level has its static state)."""
         self.static = []
         self.continued_levels = 0   # levels whose static state needed continuation in the parameters
-        why = no_young_angle(self.sv.g0 - self.sl.g0)
-        if why is not None:
-            return NonlinearResult(0.0, False, Status.NO_SOLUTION, why)
-        for k, solver in enumerate(self.solvers):
-            res = solver.solve(0.0, None if start is None else start[k])
-            if not res.success and start is not None:
-                res = solver.solve(0.0)
-            if not res.success and res.status != Status.NO_SOLUTION:   # not (yet) proven to have none
-                cont, reached = static_by_continuation(solver)
-                if cont.success:
-                    res = cont
-                    self.continued_levels += 1
-                else:   # judged on the direct solve's last iterate, once the continuation failed too
-                    self._explain(res)
-                    what = "Shuttleworth coefficients" if self.shuttleworth else "solid tensions"
-                    res.message = (f"{res.message}; continuation in the {what} stopped at t = {reached:.3g} "
-                                   f"of 1 ({cont.message})")
+        failure = self.no_young_angle()
+        if failure is not None:
+            return failure
+        for k, (res, continued) in enumerate(outcomes):
             if not res.success:
                 return res
             self.static.append(res)
+            self.continued_levels += continued
             self._states[k] = res.state
+        if len(self.static) < len(self.solvers):
+            raise ValueError(f"static outcomes of {len(self.static)} of {len(self.solvers)} levels")
         self._static_posts = {model: [self._post(k, 0.0, st, model) for k, st in enumerate(self.static)]
                               for model in ("weighted", "mean")}
         self.static_limits = {}
