@@ -97,10 +97,24 @@ _FORK_LOCK = threading.Lock()
 _PIPES: set[int] = set()   # the parent's ends of every forked worker's pipes (a new child closes them)
 
 
+# what a worker runs, imported once in the process its workers are forked from
+WORKER_MODULES = ("softridge_cli.sweep", "softridge_cli.nonlinear.isolated", "softridge_cli.nonlinear.graded",
+                  "softridge_cli.fftplans")
+
+
+def _preload() -> list[str]:
+    """WORKER_MODULES and the FFT library, for a Dask worker to import as it starts."""
+    import importlib.util
+
+    return list(WORKER_MODULES) + (["pyfftw"] if importlib.util.find_spec("pyfftw") else [])
+
+
 def _fork_worker() -> _Forked:
     """A worker forked from this process: it has every module imported and starts at once."""
-    from . import sweep  # noqa: F401 - what the child runs, imported once here
-    from .nonlinear import graded, isolated  # noqa: F401
+    import importlib
+
+    for name in WORKER_MODULES:
+        importlib.import_module(name)
     from . import fftplans
 
     fftplans.import_backend()
@@ -355,8 +369,13 @@ class DaskExecutor:
         self.time_limit = time_limit
         self._cluster = None
         if address == "local":
-            self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                         dashboard_address=None)
+            import dask
+
+            # workers born single-threaded (the SINGLE_THREAD environment is this process's) and without
+            # the nanny's allocator setting, with the solver imported: their supervisors fork workers
+            with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+                self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                             dashboard_address=None, preload=_preload())
             self._client = Client(self._cluster)
         elif address.endswith(".json"):
             self._client = Client(scheduler_file=address, timeout="10s")

@@ -58,11 +58,13 @@ def test_jacobian_matches_finite_differences(v):
     rng = np.random.default_rng(2)
     u = s.initial_state()
     u[:512] = 0.05 * np.sin(2 * np.pi * s.x / s.L) + 0.01 * rng.standard_normal(512)
-    du = rng.standard_normal(u.size)
     h = 1e-6
-    fd = (s.residual(u + h * du) - s.residual(u - h * du)) / (2 * h)
-    an = s.jvp(u, du)
-    assert np.abs(fd - an).max() <= 1e-6 * np.abs(an).max()
+    jumps_only = np.zeros(u.size)   # the preconditioner's columns: no continuous part, no FFT
+    jumps_only[512:] = rng.standard_normal(4)
+    for du in (rng.standard_normal(u.size), jumps_only):
+        fd = (s.residual(u + h * du) - s.residual(u - h * du)) / (2 * h)
+        an = s.jvp(u, du)
+        assert np.abs(fd - an).max() <= 1e-6 * np.abs(an).max()
 
 
 def _law_of_cosines_jump(a, b):

@@ -49,11 +49,13 @@ def test_jacobian_matches_finite_differences(v):
     u[:N] = 0.03 * np.sin(2 * np.pi * s.x / s.L)
     u[N:2 * N] = 0.02 * np.cos(2 * np.pi * s.x / s.L) + 1e-3 * rng.standard_normal(N)
     u[2 * N + 2:2 * N + 4] = (0.05, -0.04)
-    du = rng.standard_normal(u.size)
     h = 1e-6
-    fd = (s.residual(u + h * du) - s.residual(u - h * du)) / (2 * h)
-    an = s.jvp(u, du)
-    assert np.abs(fd - an).max() <= 1e-8 * np.abs(an).max()
+    jumps_only = np.zeros(u.size)   # the preconditioner's columns: no continuous part, no FFT
+    jumps_only[2 * N:] = rng.standard_normal(6)
+    for du in (rng.standard_normal(u.size), jumps_only):
+        fd = (s.residual(u + h * du) - s.residual(u - h * du)) / (2 * h)
+        an = s.jvp(u, du)
+        assert np.abs(fd - an).max() <= 1e-8 * np.abs(an).max()
 
 
 def test_raw_solve_satisfies_the_line_conditions_and_both_backends_agree():
@@ -273,7 +275,7 @@ def _static(surfaces, ladder, max_newton):
 
 @pytest.mark.parametrize("surfaces, ladder, cap", [
     (STRONG, Ladder(60.0, 0.06, levels=2, refine=0), 5),                               # Shuttleworth coefficients
-    ((SurfaceEnergy(1.2), SurfaceEnergy(0.4)), Ladder(12.0, 0.006, levels=2, refine=0), 4),   # solid tensions
+    ((SurfaceEnergy(1.15), SurfaceEnergy(0.3)), Ladder(12.0, 0.006, levels=2, refine=0), 4),  # solid tensions
 ])
 def test_a_static_state_newton_cannot_reach_is_found_by_continuation_in_the_parameters(surfaces, ladder, cap):
     direct, failure = _static(surfaces, ladder, 40)

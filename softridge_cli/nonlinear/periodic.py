@@ -38,6 +38,9 @@ from ..results import Status
 from ..surfaces import SurfaceEnergy, neumann_triangle_closes
 
 
+PRECONDITIONER_REUSE = 2.0   # a Newton solve rebuilds its preconditioner once GMRES needs this many times more iterations
+
+
 @dataclass(frozen=True)
 class NonlinearProblem:
     """Specification of one drop: tensions (units of γ), rheology, and the numerical domain (units of γ/G)."""
@@ -228,13 +231,17 @@ class NonlinearSolver:
         """A field with jumps J_f, J_r at the lines, from its continuous part on the grid: the field,
         its derivative, m ⋆ field and the continuous part's spectrum. Linear in its arguments, so it
         serves states and their perturbations alike. ``strain``: ε's stiffness (m/K_xx on a layer)."""
+        sig_f, sig_r = (self.sig_eps_f, self.sig_eps_r) if strain else (self.sig_f, self.sig_r)
+        f = cont + Jf * self.S_f
+        f += Jr * self.S_r
+        mf = Jf * sig_f
+        mf += Jr * sig_r
+        if not cont.any():   # a perturbation of the jumps alone (the preconditioner's scalar columns)
+            return f, np.full_like(cont, -(Jf + Jr) / self.L), mf, np.zeros(self.q.size, dtype=complex)
         c = self.fft.forward(cont).copy()
-        f = cont + Jf * self.S_f + Jr * self.S_r
-        df = self.fft.backward(self.iq * c).copy() - (Jf + Jr) / self.L
-        if strain:
-            mf = self.fft.backward(self.m_eps * c).copy() + Jf * self.sig_eps_f + Jr * self.sig_eps_r
-        else:
-            mf = self.fft.backward(self.m * c).copy() + Jf * self.sig_f + Jr * self.sig_r
+        df = self.fft.backward(self.iq * c).copy()
+        df -= (Jf + Jr) / self.L
+        mf += self.fft.backward((self.m_eps if strain else self.m) * c)
         return f, df, mf, c
 
     def fields(self, u):
@@ -284,10 +291,14 @@ class NonlinearSolver:
         """c ⋆ field for a layer's coupling multiplier c(q) (it decays as e^{−2qh₀}: smooth)."""
         return self.fft.backward(c * self.fft.forward(field)).copy()
 
-    def _gauge(self, F, phic):
+    def _gauge(self, F, phic, out=None):
         """Replace the unresolvable modes of the balance (mean, Nyquist) by φ_c's own: gauge and pinning."""
         alt = self._alt
-        return F - F.mean() - alt * np.dot(F, alt) / alt.size + phic.mean() + alt * np.dot(phic, alt) / alt.size
+        out = np.empty_like(F) if out is None else out
+        np.multiply(alt, (np.dot(phic, alt) - np.dot(F, alt)) / alt.size, out=out)
+        out += F
+        out += phic.mean() - F.mean()
+        return out
 
     def residual(self, u):
         """Field residual (mean replaced by the gauge) and the four Neumann components."""
@@ -312,29 +323,30 @@ class NonlinearSolver:
         dphic, dJf, dJr, dthf, dthr = self.unpack(du)
         if cache is None:
             cache = self.linearisation(u)
-        phi, dphi, cp, sp, press = cache[:5]
-        thf, thr = cache[9:]
-        dphi_, ddphi_, mdphi, c = self._jumped(dphic, dJf, dJr)
-        dpress = self._traction_lin(thf, thr, dthf, dthr)[0]
-        ups = self.ups
-        dF = (mdphi + dphi_ * (sp * (ups * cp * dphi + press) + ups * cp * sp * dphi)
-              - ups * cp * cp * ddphi_ - cp * dpress)
+        cp = cache[2]
+        thf, thr = cache[9:11]
+        p1, p2, q1, q2 = cache[11]   # the balances' coefficients of δφ and δφ' (linearisation)
+        dphi_, ddphi_, dF, c = self._jumped(dphic, dJf, dJr)
+        dF += p1 * dphi_
+        dF += p2 * ddphi_
+        if self.problem.drop_traction:
+            dF -= cp * self._traction_lin(thf, thr, dthf, dthr)[0]
         if self.layer is not None:
-            px = self._traction(thf, thr)[1]
-            dpx = self._traction_lin(thf, thr, dthf, dthr)[1]
-            dFx = (-sp * dphi_ * (px - ups * sp * dphi)
-                   + cp * (dpx - ups * (cp * dphi_ * dphi + sp * ddphi_)))
+            dFx = q1 * dphi_
+            dFx += q2 * ddphi_
+            if self.problem.drop_traction:
+                dFx += cp * self._traction_lin(thf, thr, dthf, dthr)[1]
             dF -= self._coupled(self.c_phi, dFx)
         N = self.problem.points
         out = np.empty_like(du)
-        out[:N] = self._gauge(dF, dphic)
+        self._gauge(dF, dphic, out[:N])
         out[N:] = self._lines_lin(cache, (self._interp(c, self._interp_f), self._interp(c, self._interp_r)),
                                   dJf, dJr, dthf, dthr)
         return out
 
     def _lines_lin(self, cache, ip, dJf, dJr, dthf, dthr):
         """Linearised Neumann rows for the values of δφ_c at the lines, ip = (δφ_c(R), δφ_c(−R))."""
-        fm, fp, rm, rp, thf, thr = cache[5:]
+        fm, fp, rm, rp, thf, thr = cache[5:11]
         af, ar = ip
         d_fm = af + dJr * self.S_r_at_f - 0.5 * dJf
         d_fp = af + dJr * self.S_r_at_f + 0.5 * dJf
@@ -352,7 +364,14 @@ class NonlinearSolver:
         _, _, _, thf, thr = self.unpack(u)
         phi, dphi, _, at_f, at_r, _ = self.fields(u)
         (fm, fp), (rm, rp) = self.tips(u, at_f, at_r)
-        return phi, dphi, np.cos(phi), np.sin(phi), self._traction(thf, thr)[0], fm, fp, rm, rp, thf, thr
+        cp, sp = np.cos(phi), np.sin(phi)
+        py, px = self._traction(thf, thr)
+        ups = self.ups
+        # δF = m ⋆ δφ + p1 δφ + p2 δφ' (− cos φ δP_y'); on a layer the tangential balance's q1 δφ + q2 δφ'
+        p1 = sp * (ups * cp * dphi + py) + ups * cp * sp * dphi
+        p2 = -ups * cp * cp
+        q = (None, None) if self.layer is None else (-sp * (px - ups * sp * dphi) - ups * cp * cp * dphi, -ups * cp * sp)
+        return phi, dphi, cp, sp, py, fm, fp, rm, rp, thf, thr, (p1, p2, *q)
 
     # -- preconditioner ----------------------------------------------------
     def preconditioner(self, u, cache):
@@ -430,6 +449,7 @@ class NonlinearSolver:
         total_gmres = 0
         it = 0
         last_step = math.inf
+        M, first = None, None   # the preconditioner, and GMRES's iterations with it when fresh
         while True:
             scale = self.residual_scale(u)
             if norm <= p.tol * scale or (last_step <= 1e-13 and norm <= 1e3 * p.tol * scale):
@@ -441,7 +461,8 @@ class NonlinearSolver:
             it += 1
             cache = self.linearisation(u)
             J = LinearOperator((u.size, u.size), matvec=lambda d: self.jvp(u, d, cache), dtype=float)
-            M = self.preconditioner(u, cache)
+            if M is None:   # built at the solve's first iterate, kept while GMRES converges as fast
+                M = self.preconditioner(u, cache)
             count = [0]
 
             def cb(_):
@@ -450,6 +471,9 @@ class NonlinearSolver:
             du, info = gmres(J, -r, M=M, rtol=1e-4, atol=0.0, restart=60, maxiter=5,
                              callback=cb, callback_type="pr_norm")
             total_gmres += count[0]
+            first = count[0] if first is None else first
+            if count[0] > max(PRECONDITIONER_REUSE * first, first + 4):
+                M, first = None, None
             # backtracking line search on the max-norm residual
             step = 1.0
             while True:
@@ -684,8 +708,14 @@ class ShuttleworthSolver(NonlinearSolver):
         py, px = self._traction(thf, thr)
         A = ups * dphi * cp + ups_e * deps * sp + py
         B = -ups * dphi * sp + ups_e * deps * cp + px
+        # the balances' local parts G_y = sin φ δφ A − cos φ δA, G_x = sin φ δφ B − cos φ δB as
+        # coefficients of δφ, δε, δφ', δε' (δP' apart): δF_y = m ⋆ δφ + G_y, δF_x = m_ε ⋆ δε + G_x
+        a_p = -ups * dphi * sp + ups_e * deps * cp          # ∂A/∂φ
+        b_p = -ups * dphi * cp - ups_e * deps * sp          # ∂B/∂φ
+        gy = (sp * A - cp * a_p, -cp * (ups_e * dphi * cp + ups_ee * deps * sp), -ups * cp * cp, -ups_e * sp * cp)
+        gx = (sp * B - cp * b_p, -cp * (-ups_e * dphi * sp + ups_ee * deps * cp), ups * sp * cp, -ups_e * cp * cp)
         return dict(phi=phi, eps=eps, dphi=dphi, deps=deps, ups=ups, ups_e=ups_e, ups_ee=ups_ee, cp=cp, sp=sp,
-                    A=A, B=B, at=at, thf=thf, thr=thr, tips=self.tips_all(u, at))
+                    A=A, B=B, gy=gy, gx=gx, at=at, thf=thf, thr=thr, tips=self.tips_all(u, at))
 
     def jvp(self, u, du, cache=None):
         if cache is None:
@@ -695,21 +725,26 @@ class ShuttleworthSolver(NonlinearSolver):
         dphic, depsc, dJf, dJr, dKf, dKr, dthf, dthr = self.unpack_all(du)
         dphi, ddphi, mdphi, cphi = self._jumped(dphic, dJf, dJr)
         deps, ddeps, mdeps, ceps = self._jumped(depsc, dKf, dKr, strain=True)
-        dpy, dpx = self._traction_lin(c["thf"], c["thr"], dthf, dthr)
-        ups, ue, uee, cp, sp = c["ups"], c["ups_e"], c["ups_ee"], c["cp"], c["sp"]
-        phid, epsd = c["dphi"], c["deps"]
-        dA = (ue * deps * phid * cp + ups * ddphi * cp - ups * phid * sp * dphi
-              + uee * deps * epsd * sp + ue * ddeps * sp + ue * epsd * cp * dphi + dpy)
-        dB = (-ue * deps * phid * sp - ups * ddphi * sp - ups * phid * cp * dphi
-              + uee * deps * epsd * cp + ue * ddeps * cp - ue * epsd * sp * dphi + dpx)
-        dFy = mdphi + sp * dphi * c["A"] - cp * dA
-        dFx = mdeps + sp * dphi * c["B"] - cp * dB
+        gy, gx = [], []
+        for g, out_ in ((c["gy"], gy), (c["gx"], gx)):
+            acc = g[0] * dphi
+            acc += g[1] * deps
+            acc += g[2] * ddphi
+            acc += g[3] * ddeps
+            out_.append(acc)
+        gy, gx = gy[0], gx[0]
+        if self.problem.drop_traction:
+            dpy, dpx = self._traction_lin(c["thf"], c["thr"], dthf, dthr)
+            gy -= c["cp"] * dpy
+            gx -= c["cp"] * dpx
         if self.layer is not None:
-            dFy -= self._coupled(self.c_phi, cp * dB - sp * dphi * c["B"])
-            dFx -= self._coupled(self.c_eps, cp * dA - sp * dphi * c["A"])
+            mdphi += self._coupled(self.c_phi, gx)
+            mdeps += self._coupled(self.c_eps, gy)
+        mdphi += gy
+        mdeps += gx
         out = np.empty_like(du)
-        out[:N] = self._gauge(dFy, dphic)
-        out[N:2 * N] = self._gauge(dFx, depsc)
+        self._gauge(mdphi, dphic, out[:N])
+        self._gauge(mdeps, depsc, out[N:2 * N])
         ip = (self._interp(cphi, self._interp_f), self._interp(cphi, self._interp_r),
               self._interp(ceps, self._interp_f), self._interp(ceps, self._interp_r))
         out[2 * N:] = self._lines_lin(c, ip, dJf, dJr, dKf, dKr, dthf, dthr)

@@ -1,0 +1,118 @@
+"""The seed scenes' cost table: per scene, the time per speed point at solver.tolerance = 1e-4 and
+1e-6 (median over 0.01, 1 and 100 v*, the refinements a point needs included, the static solves not),
+the share of the method's kernel in the run (FFTs on the periodic grid; LU factorisations and solves
+on the graded mesh), and the wall time of a 24-speed sweep (0 and 23 speeds from 1e-2 to 1e2 v*, the
+scene's own tolerance) on 1 and 2 workers of the process pool, medians of interleaved runs.
+
+All timings come from this one run (the machine is shared): compare them with each other only.
+Run with `make bench`, or `python benchmarks/bench_scenes.py [--repeat N] [--scenes a,b]`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+from softridge_cli.worker import pin_single_thread
+
+pin_single_thread()   # one core, as the CLI and its workers run
+
+import numpy as np  # noqa: E402
+
+from softridge_cli import fftplans  # noqa: E402
+from softridge_cli.executors import ProcessExecutor, execute  # noqa: E402
+from softridge_cli.nonlinear import graded  # noqa: E402
+from softridge_cli.scene import load_scenes  # noqa: E402
+from softridge_cli.sweep import assemble, plan, run_scene  # noqa: E402
+
+CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+SEED = ("linear-check", "large-deformation", "symmetric-shuttleworth", "asymmetric-working", "asymmetric-printed")
+POINT_SPEEDS = [0.01, 1.0, 100.0]
+SWEEP_SPEEDS = [0.0] + [float(x) for x in np.logspace(-2, 2, 23)]
+
+
+class KernelClock:
+    """Adds up the time spent in the methods' kernels: RealFFT.forward/backward (periodic grid) and
+    lu_factor/lu_solve (graded mesh)."""
+
+    def __init__(self):
+        self.seconds = 0.0
+        self._saved = [(fftplans.RealFFT, "forward"), (fftplans.RealFFT, "backward"),
+                       (graded, "lu_factor"), (graded, "lu_solve")]
+        self._orig = [getattr(owner, name) for owner, name in self._saved]
+
+    def __enter__(self):
+        clock = self
+
+        def timed(fn):
+            def wrapper(*args, **kwargs):
+                t0 = time.perf_counter()
+                try:
+                    return fn(*args, **kwargs)
+                finally:
+                    clock.seconds += time.perf_counter() - t0
+            return wrapper
+
+        for (owner, name), fn in zip(self._saved, self._orig):
+            setattr(owner, name, timed(fn))
+        return self
+
+    def __exit__(self, *exc):
+        for (owner, name), fn in zip(self._saved, self._orig):
+            setattr(owner, name, fn)
+
+
+def per_point(path: Path, tolerance: float) -> tuple[float, float, int, str]:
+    """(median s per point, kernel share of the run, points converged, discretisation) at a tolerance."""
+    scene = load_scenes(path, [f"solver.tolerance={tolerance}", "velocity.profiles=[]",
+                               f"velocity.values={POINT_SPEEDS}"])[0]
+    with KernelClock() as clock:
+        t0 = time.perf_counter()
+        run = run_scene(scene)
+        wall = time.perf_counter() - t0
+    ok = sum(p.success for p in run.points)
+    return statistics.median(p.wall_time for p in run.points), clock.seconds / wall, ok, scene.nonlinear_discretisation
+
+
+def sweep(scenes, workers: int) -> tuple[float, int]:
+    """Wall time of the whole sweep in the pool (its start-up included) and the points converged."""
+    t0 = time.perf_counter()
+    executor = ProcessExecutor(workers)
+    tasks = plan(scenes)
+    records = execute(tasks, executor, {})
+    executor.close()
+    wall = time.perf_counter() - t0
+    run = assemble(scenes[0], tasks, records)
+    return wall, sum(p.success for p in run.points)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--scenes", default=",".join(SEED))
+    args = ap.parse_args()
+    print(f"seed scenes: s per point at tolerance 1e-4 and 1e-6 (median of {POINT_SPEEDS} v*; converged of "
+          f"{len(POINT_SPEEDS)}), kernel share; 24-speed sweep (0, 1e-2 ... 1e2 v*) on 1 and 2 workers, "
+          f"medians of {args.repeat} interleaved runs")
+    print(f"{'scene':>24} {'method':>8} {'1e-4 s/pt':>9} {'kernel':>6} {'1e-6 s/pt':>9} {'kernel':>6}"
+          f" {'1 worker':>8} {'2 workers':>9} {'speed-up':>8} {'points':>7}")
+    for name in args.scenes.split(","):
+        path = CONFIGS / f"seed-{name}-nonlinear.toml"
+        t4, k4, ok4, method = per_point(path, 1e-4)
+        t6, k6, ok6, _ = per_point(path, 1e-6)
+        scenes = load_scenes(path, ["velocity.profiles=[]", f"velocity.values={SWEEP_SPEEDS}"])
+        walls: dict[int, list[float]] = {1: [], 2: []}
+        converged = 0
+        for _ in range(args.repeat):
+            for w in walls:
+                wall, converged = sweep(scenes, w)
+                walls[w].append(wall)
+        one, two = (statistics.median(walls[w]) for w in (1, 2))
+        print(f"{name:>24} {method:>8} {t4:>6.2f} ({ok4}) {k4:>6.0%} {t6:>6.2f} ({ok6}) {k6:>6.0%}"
+              f" {one:>7.2f}s {two:>8.2f}s {one / two:>7.2f}x {converged:>3}/{len(SWEEP_SPEEDS)}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
