@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import os
+import sys
 
 import numpy as np
 
@@ -29,8 +30,7 @@ class RealFFT:
             raise ValueError(f"FFT size must be even and >= 2, got {n}")
         self.n, self.backend, self.threads = n, backend, threads
         if backend == "pyfftw":
-            import pyfftw
-
+            pyfftw = _pyfftw()
             pyfftw.interfaces.cache.enable()
             self._real = pyfftw.empty_aligned(n, dtype="float64")
             self._spec = pyfftw.empty_aligned(n // 2 + 1, dtype="complex128")
@@ -56,11 +56,27 @@ class RealFFT:
         return self._real
 
 
+def _pyfftw():
+    """The pyfftw module. Where dask is installed but not loaded, pyfftw's package __init__ would import
+    dask.array for an interface this tool does not use (0.1 s at every process start): dask is hidden
+    while pyfftw loads, and visible again after."""
+    if "pyfftw" in sys.modules or "dask" in sys.modules:
+        import pyfftw
+
+        return pyfftw
+    sys.modules["dask"] = None   # makes `import dask…` raise ImportError, which pyfftw expects
+    try:
+        import pyfftw
+    finally:
+        del sys.modules["dask"]
+    return pyfftw
+
+
 def import_backend(backend: str = "pyfftw") -> None:
     """Import the FFT library now rather than at the first plan (a process about to fork workers)."""
     if backend == "pyfftw":
         try:
-            import pyfftw  # noqa: F401
+            _pyfftw()
         except ImportError:
             pass
 

@@ -135,10 +135,11 @@ class Task:
         if self.kind == "static":
             grids = self.ladder.grids()
             return 1e30 * (1.0 + sum(self.ladder.points(*grids[k]) for k in self.levels) / 1e12)
-        # the first speed from the static state costs ~1.25 times a continued one; v = 0 is the static state
-        moving = sum(v != 0.0 for v in self.speeds)
-        size = self.ladder.period_ratio * self.ladder.half_width / self.ladder.spacing
-        return (moving + 0.25 * (moving > 0) + 0.01) * size
+        # a continued speed costs ~1 + 0.1 log10(1 + |v|/v*) (measured on the working scene, 1e-2 … 1e2 v*),
+        # the first from the static state ~0.25 more; v = 0 is the static state
+        speeds = [abs(v) for v in self.speeds if v != 0.0]
+        work = sum(1.0 + 0.1 * math.log10(1.0 + v) for v in speeds) + 0.25 * bool(speeds)
+        return (work + 0.01) * self.ladder.period_ratio * self.ladder.half_width / self.ladder.spacing
 
     def remainder(self, done) -> "Task | None":
         """The task of this chain's speeds not in ``done`` (a record always holds at least one), solved
@@ -216,9 +217,12 @@ def kernel_substrate(scene: Scene) -> HalfSpace | Layer:
 
 
 def chain_cut(branch: list[float], chain: int) -> list[list[float]]:
-    """A continuation branch cut into chains of at most ``chain`` neighbouring speeds, the last one
-    halved: the sweep's shortest tasks then run last, whatever the worker count (docs/method.md)."""
-    chains = [branch[i:i + chain] for i in range(0, len(branch), chain)]
+    """A continuation branch cut into chains of ``chain`` neighbouring moving speeds (v = 0, the static
+    state, costs nothing and rides with the first), the last one halved: the sweep's shortest tasks
+    then run last, whatever the worker count (docs/method.md)."""
+    rest = [v for v in branch if v != 0.0]
+    chains = [rest[i:i + chain] for i in range(0, len(rest), chain)] or [[]]
+    chains[0] = [v for v in branch if v == 0.0] + chains[0]
     last = chains.pop()
     half = (len(last) + 1) // 2
     return chains + [c for c in (last[:half], last[half:]) if c]
@@ -525,6 +529,13 @@ def record_task(task: Task, events) -> TaskRecord:
     return record
 
 
+def records_of(task: Task, records: dict[str, list[TaskRecord]]) -> list[TaskRecord]:
+    """The records of a task and of its remainders (what was solved again after a worker failed in it)."""
+    recs = list(records.get(task.key, []))
+    rest = task.remainder({p.velocity for r in recs for p in r.points}) if recs else None
+    return recs + (records_of(rest, records) if rest is not None else [])
+
+
 def assemble(scene: Scene, tasks: list[Task], records: dict[str, list[TaskRecord]]) -> SceneRun:
     """The SceneRun of one scene from the records of its tasks (each task may have several records:
     what it did before a failure, and its remainder's)."""
@@ -532,7 +543,7 @@ def assemble(scene: Scene, tasks: list[Task], records: dict[str, list[TaskRecord
     profiles: dict[float, Profile] = {}
     static: dict = {}
     for task in tasks:
-        for rec in records.get(task.key, []):
+        for rec in records_of(task, records):
             for p in rec.points:
                 found[p.velocity] = p
             for prof in rec.profiles:

@@ -74,7 +74,9 @@ def test_the_scene_is_several_chains():
     chains = [t.speeds for t in tasks if t.kind == "points"]
     assert sorted(v for c in chains for v in c) == sorted(scene.velocities)
     assert [t.kind for t in tasks[:2]] == ["static", "static"]   # the chains' shared ladder
-    assert all(len(c) <= 2 for c in chains) and len(chains) >= 4
+    # chains of 2 moving speeds (v = 0, the static state, rides with the first), the last of each sign halved
+    assert all(sum(v != 0.0 for v in c) <= 2 for c in chains) and len(chains) >= 4
+    assert (0.0, 0.1, 1.0) in chains and (10.0,) in chains and (100.0,) in chains
     for c in chains:   # continuation order: growing |v|, one sign per chain
         assert list(c) == sorted(c, key=abs) and len({np.sign(v) for v in c if v}) <= 1
     assert [t.speeds for t in tasks if t.kind == "profile"] == [(0.0,), (10.0,)]
