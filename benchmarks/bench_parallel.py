@@ -1,8 +1,11 @@
 """Benchmark of parallel sweeps: a 32-point nonlinear sweep (the working asymmetric Shuttleworth
-scene of `make sweep`, 16 speeds each way from 1e-3 to 1e2 v*) in a plain loop in this process, in the process pool with
-1 and 2 workers, and on a Dask LocalCluster with 1 and 2 workers. Reports the median wall time of
-each, the speed-up of 2 workers over 1, and the per-point overhead of the pool and of Dask against
-the plain loop. Every variant must give the same numbers; the benchmark checks it.
+scene of `make sweep`, 16 speeds each way from 1e-3 to 1e2 v*) in a plain loop in this process, in the
+process pool with 1 and 2 workers, on a Dask LocalCluster with 1 and 2 workers started for each sweep
+(as `--scheduler local` does), and on a running LocalCluster of 1 and 2 workers (cluster start-up not
+counted: the cluster outlives the sweep). Reports the median wall time of each, the speed-up of 2
+workers over 1 and the parallel efficiency, and the per-point overhead of the pool and of Dask against
+the plain loop; then the 24-speed sweep of a new user for chains of 8 and 4. Every variant must give
+the same numbers; the benchmark checks it.
 
 All timings come from this one run (the machine is shared): compare them with each other only.
 Run with `make bench`, or `python benchmarks/bench_parallel.py [--repeat N]`.
@@ -102,11 +105,18 @@ def main() -> None:
     }
     import importlib.util
 
+    clusters = {}
     if importlib.util.find_spec("distributed") is not None:
-        from softridge_cli.executors import DaskExecutor
+        from softridge_cli.executors import DaskExecutor, local_cluster
 
         variants["dask local, 1 worker"] = lambda: DaskExecutor("local", 1)
         variants["dask local, 2 workers"] = lambda: DaskExecutor("local", 2)
+        for w in (1, 2):
+            t0 = time.perf_counter()
+            clusters[w] = local_cluster(w)
+            print(f"LocalCluster of {w} started in {time.perf_counter() - t0:.2f} s")
+        variants["dask running, 1 worker"] = lambda: DaskExecutor(clusters[1].scheduler_address, 1)
+        variants["dask running, 2 workers"] = lambda: DaskExecutor(clusters[2].scheduler_address, 2)
     else:
         print("dask.distributed is not installed: no Dask rows")
     tasks = plan(sc)
@@ -124,14 +134,18 @@ def main() -> None:
         times[name] = statistics.median(walls)
         print(f"  {name:<24} {times[name]:7.2f} s   ({' '.join(f'{w:.2f}' for w in walls)})")
     base = times["plain loop"]
-    print(f"speed-up of 2 workers over 1 (pool): {times['pool, 1 worker'] / times['pool, 2 workers']:.2f}x")
+    print(f"speed-up of 2 workers over 1 (pool): {times['pool, 1 worker'] / times['pool, 2 workers']:.2f}x, "
+          f"parallel efficiency {times['pool, 1 worker'] / (2 * times['pool, 2 workers']):.0%}")
     print(f"per-point overhead of the pool (1 worker) against the plain loop: "
           f"{(times['pool, 1 worker'] - base) / 32 * 1e3:+.0f} ms")
-    if "dask local, 1 worker" in times:
-        print(f"speed-up of 2 workers over 1 (dask): "
-              f"{times['dask local, 1 worker'] / times['dask local, 2 workers']:.2f}x")
-        print(f"per-point overhead of Dask (1 worker, cluster start-up included) against the plain loop: "
-              f"{(times['dask local, 1 worker'] - base) / 32 * 1e3:+.0f} ms")
+    for kind in ("local", "running"):
+        if f"dask {kind}, 1 worker" in times:
+            one, two = times[f"dask {kind}, 1 worker"], times[f"dask {kind}, 2 workers"]
+            print(f"dask {kind}: speed-up of 2 workers over 1 {one / two:.2f}x, parallel efficiency "
+                  f"{one / (2 * two):.0%}; per-point overhead (1 worker) against the plain loop "
+                  f"{(one - base) / 32 * 1e3:+.0f} ms")
+    for cluster in clusters.values():
+        cluster.close()
     print("all variants gave identical numbers")
     balance(args.repeat)
 

@@ -354,6 +354,18 @@ def _dask_run(task: Task, time_limit: float) -> list:
     return events
 
 
+def local_cluster(workers: int):
+    """A Dask LocalCluster of ``workers`` single-threaded processes made for sweeps: born with this
+    process's SINGLE_THREAD environment and without the nanny's allocator setting, the solver imported
+    as they start, so that their supervisors fork workers (:func:`can_fork`)."""
+    import dask
+    from dask.distributed import LocalCluster
+
+    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                            preload=_preload())
+
+
 class DaskExecutor:
     """Tasks on a Dask cluster: ``address`` is a scheduler address (tcp://host:8786), a scheduler
     file (JSON, as written by ``dask scheduler --scheduler-file``) or "local" for a LocalCluster
@@ -363,19 +375,13 @@ class DaskExecutor:
 
     def __init__(self, address: str, workers: int, time_limit: float = DEFAULT_TIME_LIMIT):
         try:
-            from dask.distributed import Client, LocalCluster, as_completed
+            from dask.distributed import Client, as_completed
         except ImportError:
             raise RuntimeError("--scheduler needs dask.distributed: pip install 'softridge[dask]'") from None
         self.time_limit = time_limit
         self._cluster = None
         if address == "local":
-            import dask
-
-            # workers born single-threaded (the SINGLE_THREAD environment is this process's) and without
-            # the nanny's allocator setting, with the solver imported: their supervisors fork workers
-            with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
-                self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                             dashboard_address=None, preload=_preload())
+            self._cluster = local_cluster(workers)
             self._client = Client(self._cluster)
         elif address.endswith(".json"):
             self._client = Client(scheduler_file=address, timeout="10s")

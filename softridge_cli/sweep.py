@@ -224,8 +224,11 @@ def chain_cut(branch: list[float], chain: int) -> list[list[float]]:
     chains = [rest[i:i + chain] for i in range(0, len(rest), chain)] or [[]]
     chains[0] = [v for v in branch if v == 0.0] + chains[0]
     last = chains.pop()
-    half = (len(last) + 1) // 2
-    return chains + [c for c in (last[:half], last[half:]) if c]
+    while len(last) > 1:   # the last chain in halves, its last half in halves, …: 4 → 2, 1, 1
+        half = (len(last) + 1) // 2
+        chains.append(last[:half])
+        last = last[half:]
+    return chains + [last]
 
 
 STATIC_PARTS = 2   # static tasks per shared ladder: its levels in parts of about equal size
