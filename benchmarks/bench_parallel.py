@@ -105,18 +105,25 @@ def main() -> None:
     }
     import importlib.util
 
-    clusters = {}
+    clusters, started = {}, {}
     if importlib.util.find_spec("distributed") is not None:
         from softridge_cli.executors import DaskExecutor, local_cluster
 
         variants["dask local, 1 worker"] = lambda: DaskExecutor("local", 1)
         variants["dask local, 2 workers"] = lambda: DaskExecutor("local", 2)
-        for w in (1, 2):
-            t0 = time.perf_counter()
-            clusters[w] = local_cluster(w)
-            print(f"LocalCluster of {w} started in {time.perf_counter() - t0:.2f} s")
-        variants["dask running, 1 worker"] = lambda: DaskExecutor(clusters[1].scheduler_address, 1)
-        variants["dask running, 2 workers"] = lambda: DaskExecutor(clusters[2].scheduler_address, 2)
+        def running(w):   # one cluster at a time, started on its first sweep (not timed), closed after
+            def make():
+                if w not in clusters:
+                    for old in list(clusters):
+                        clusters.pop(old).close()
+                    t0 = time.perf_counter()
+                    clusters[w] = local_cluster(w)
+                    started[w] = time.perf_counter() - t0
+                return DaskExecutor(clusters[w].scheduler_address, w)
+            return make
+
+        variants["dask running, 1 worker"] = running(1)
+        variants["dask running, 2 workers"] = running(2)
     else:
         print("dask.distributed is not installed: no Dask rows")
     tasks = plan(sc)
@@ -125,6 +132,8 @@ def main() -> None:
     times, ref = {}, None
     for name, make in variants.items():
         walls = []
+        if name.startswith("dask running"):
+            make()   # the cluster's start, not the sweep's
         for _ in range(args.repeat):
             wall, values = sweep(sc, make)
             walls.append(wall)
@@ -144,6 +153,8 @@ def main() -> None:
             print(f"dask {kind}: speed-up of 2 workers over 1 {one / two:.2f}x, parallel efficiency "
                   f"{one / (2 * two):.0%}; per-point overhead (1 worker) against the plain loop "
                   f"{(one - base) / 32 * 1e3:+.0f} ms")
+    for w, seconds in started.items():
+        print(f"a LocalCluster of {w} (not counted in the 'running' rows) started in {seconds:.2f} s")
     for cluster in clusters.values():
         cluster.close()
     print("all variants gave identical numbers")

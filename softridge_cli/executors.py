@@ -361,7 +361,9 @@ def local_cluster(workers: int):
     import dask
     from dask.distributed import LocalCluster
 
-    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+    # one task at a time per worker (1.0): a worker never holds a queue of its own while another idles
+    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+                          "distributed.scheduler.worker-saturation": 1.0}):
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                             preload=_preload())
 
@@ -390,12 +392,14 @@ class DaskExecutor:
         self.workers = workers if address == "local" else len(self._client.scheduler_info().get("workers", {}))
         self._done = as_completed()
         self._futures: dict = {}
+        self._submitted = 0
         self._events: deque = deque()
         self.address = address
 
     def submit(self, task: Task) -> None:
-        fut = self._client.submit(_dask_run, task, self.time_limit, pure=False, key=f"softridge-{task.key}-"
-                                  f"{len(self._futures)}")
+        self._submitted += 1   # the order execute() submits in (longest first) is the order to run in
+        fut = self._client.submit(_dask_run, task, self.time_limit, pure=False, priority=-self._submitted,
+                                  key=f"softridge-{task.key}-{self._submitted}")
         self._futures[fut.key] = (fut, task)
         self._done.add(fut)
 
