@@ -133,7 +133,7 @@ def main() -> None:
     for name, make in variants.items():
         walls = []
         if name.startswith("dask running"):
-            make()   # the cluster's start, not the sweep's
+            make().close()   # the cluster's start, not the sweep's
         for _ in range(args.repeat):
             wall, values = sweep(sc, make)
             walls.append(wall)

@@ -76,8 +76,9 @@ def per_point(path: Path, tolerance: float) -> tuple[float, float, int, str]:
     return statistics.median(p.wall_time for p in run.points), clock.seconds / wall, ok, scene.nonlinear_discretisation
 
 
-def sweep(scenes, workers: int) -> tuple[float, int]:
-    """Wall time of the whole sweep in the pool (its start-up included) and the points converged."""
+def sweep(scenes, workers: int) -> tuple[float, int, str]:
+    """Wall time of the whole sweep in the pool (its start-up included), the points converged, and the
+    first failed point's status and message."""
     t0 = time.perf_counter()
     executor = ProcessExecutor(workers)
     tasks = plan(scenes)
@@ -85,12 +86,14 @@ def sweep(scenes, workers: int) -> tuple[float, int]:
     executor.close()
     wall = time.perf_counter() - t0
     run = assemble(scenes[0], tasks, records)
-    return wall, sum(p.success for p in run.points)
+    failed = [p for p in run.points if not p.success]
+    why = f"{failed[0].status.name.lower()}: {failed[0].message[:90]}" if failed else ""
+    return wall, sum(p.success for p in run.points), why
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--scenes", default=",".join(SEED))
     args = ap.parse_args()
     print(f"seed scenes: s per point at tolerance 1e-4 and 1e-6 (median of {POINT_SPEEDS} v*; converged of "
@@ -101,17 +104,21 @@ def main() -> None:
     for name in args.scenes.split(","):
         path = CONFIGS / f"seed-{name}-nonlinear.toml"
         t4, k4, ok4, method = per_point(path, 1e-4)
-        t6, k6, ok6, _ = per_point(path, 1e-6)
+        t6, k6, ok6, _ = per_point(path, 1e-6) if ok4 else (0.0, 0.0, 0, method)
         scenes = load_scenes(path, ["velocity.profiles=[]", f"velocity.values={SWEEP_SPEEDS}"])
         walls: dict[int, list[float]] = {1: [], 2: []}
         converged = 0
         for _ in range(args.repeat):
             for w in walls:
-                wall, converged = sweep(scenes, w)
+                wall, converged, why = sweep(scenes, w)
                 walls[w].append(wall)
         one, two = (statistics.median(walls[w]) for w in (1, 2))
+        if not converged:   # nothing to time: every point is refused (no solution), as the run file says why
+            print(f"{name:>24} {method:>8}  no point converges ({why}): nothing to time", flush=True)
+            continue
         print(f"{name:>24} {method:>8} {t4:>6.2f} ({ok4}) {k4:>6.0%} {t6:>6.2f} ({ok6}) {k6:>6.0%}"
-              f" {one:>7.2f}s {two:>8.2f}s {one / two:>7.2f}x {converged:>3}/{len(SWEEP_SPEEDS)}", flush=True)
+              f" {one:>7.2f}s {two:>8.2f}s {one / two:>7.2f}x {converged:>3}/{len(SWEEP_SPEEDS)}"
+              f"   (2 workers: {' '.join(f'{w:.2f}' for w in walls[2])})", flush=True)
 
 
 if __name__ == "__main__":
