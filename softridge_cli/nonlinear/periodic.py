@@ -161,6 +161,7 @@ class NonlinearSolver:
         self._alt = np.where(np.arange(N) % 2 == 0, 1.0, -1.0)   # the Nyquist mode
         self._no_traction = np.zeros(N)
         self.velocity = None
+        self._last = None   # (state, fields) of the last state asked (_once)
         # a layer: the φ balance's stiffness m/K_yy and the tangential traction's share K_yx/K_yy of
         # it, the strain's m/K_xx and K_xy/K_xx (substrate.py); None on the half-space
         sub = p.substrate
@@ -212,6 +213,7 @@ class NonlinearSolver:
             self.m_eps = m
         self.m = m
         self.velocity = v
+        self._last = None   # fields depend on the velocity too
         # exact Fourier coefficients of S(x − x0), truncated at the grid's Nyquist
         N, L = p.points, self.L
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -244,8 +246,21 @@ class NonlinearSolver:
         mf += self.fft.backward((self.m_eps if strain else self.m) * c)
         return f, df, mf, c
 
+    def _once(self, u, build):
+        """build(u), kept for the last state asked: a Newton iterate's residual, its scale, its
+        linearisation and its result all need the same fields (read-only: callers copy what they change)."""
+        last = self._last
+        if last is not None and last[0].shape == u.shape and np.array_equal(last[0], u):
+            return last[1]
+        out = build(u)
+        self._last = (u.copy(), out)
+        return out
+
     def fields(self, u):
         """φ, φ', m ⋆ φ on the grid and φ_c's values at the lines, for state u."""
+        return self._once(u, self._fields)
+
+    def _fields(self, u):
         phic, Jf, Jr, thf, thr = self.unpack(u)
         phi, dphi, mphi, c = self._jumped(phic, Jf, Jr)
         at_f = self._interp(c, self._interp_f)
@@ -636,6 +651,10 @@ class ShuttleworthSolver(NonlinearSolver):
         return ups, ups_e, ups_ee
 
     def all_fields(self, u):
+        """φ, ε, φ', ε', m ⋆ φ, m_ε ⋆ ε, the continuous parts' values at the lines and their spectra."""
+        return self._once(u, self._all_fields)
+
+    def _all_fields(self, u):
         phic, epsc, Jf, Jr, Kf, Kr, thf, thr = self.unpack_all(u)
         phi, dphi, mphi, cphi = self._jumped(phic, Jf, Jr)
         eps, deps, meps, ceps = self._jumped(epsc, Kf, Kr, strain=True)
@@ -818,7 +837,7 @@ class ShuttleworthSolver(NonlinearSolver):
         """The solved strain on the grid and the discarded mean tangential traction."""
         _, Fx, fields = self._balances(u)
         thf, thr = self.unpack_all(u)[6:]
-        return fields[1], float(Fx.mean()) - self._pull_mean(thf, thr)[1]
+        return fields[1].copy(), float(Fx.mean()) - self._pull_mean(thf, thr)[1]
 
     def eps_hat(self, u):
         """Continuous Fourier coefficients of ε over one period (exact jump coefficients)."""
