@@ -342,10 +342,13 @@ class ProcessExecutor:
 _DASK_SUPERVISOR: Supervisor | None = None
 
 
-def _dask_run(task: Task, time_limit: float) -> list:
+def _dask_run(task: Task, time_limit: float, statics=None) -> list:
     """A task on a Dask worker: in that worker's own supervised worker process, so it runs as in
-    the process pool (one thread, a time limit, a crash isolated)."""
+    the process pool (one thread, a time limit, a crash isolated). ``statics``: the task's static
+    outcomes, scattered to the workers once rather than sent with every task."""
     global _DASK_SUPERVISOR
+    if statics is not None:
+        task = replace(task, statics=statics)
     if _DASK_SUPERVISOR is None:
         _DASK_SUPERVISOR = Supervisor(time_limit)
     _DASK_SUPERVISOR.time_limit = time_limit
@@ -393,13 +396,20 @@ class DaskExecutor:
         self._done = as_completed()
         self._futures: dict = {}
         self._submitted = 0
+        self._scattered: dict = {}   # id of a statics tuple → (the tuple, its future on the workers)
         self._events: deque = deque()
         self.address = address
 
     def submit(self, task: Task) -> None:
         self._submitted += 1   # the order execute() submits in (longest first) is the order to run in
-        fut = self._client.submit(_dask_run, task, self.time_limit, pure=False, priority=-self._submitted,
-                                  key=f"softridge-{task.key}-{self._submitted}")
+        statics = None
+        if task.statics is not None:   # a ladder's static outcomes go to each worker once
+            if id(task.statics) not in self._scattered:
+                whole = self._client.scatter([task.statics], broadcast=True)[0]   # one future for the tuple
+                self._scattered[id(task.statics)] = (task.statics, whole)
+            statics = self._scattered[id(task.statics)][1]
+        fut = self._client.submit(_dask_run, replace(task, statics=None), self.time_limit, statics, pure=False,
+                                  priority=-self._submitted, key=f"softridge-{task.key}-{self._submitted}")
         self._futures[fut.key] = (fut, task)
         self._done.add(fut)
 
