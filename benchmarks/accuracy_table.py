@@ -8,7 +8,6 @@ Run with `python benchmarks/accuracy_table.py`.
 
 from __future__ import annotations
 
-import os
 from dataclasses import replace
 
 from softridge_cli.worker import pin_single_thread

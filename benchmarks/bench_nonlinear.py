@@ -9,7 +9,6 @@ Medians of repeated runs in one single-threaded process; ratios are within this 
 from __future__ import annotations
 
 import math
-import os
 import statistics
 import time
 from pathlib import Path
@@ -18,7 +17,7 @@ from softridge_cli.worker import pin_single_thread
 
 pin_single_thread()   # one core, as the CLI and its workers run (BLAS threads otherwise)
 
-from softridge_cli import fftplans  # noqa: E402
+from bench_scenes import FFT, KernelClock  # noqa: E402 - the kernel clock of the seed-scene table
 from softridge_cli.nonlinear import IsolatedLineSolver, auto_ladder  # noqa: E402
 from softridge_cli.scene import load_scenes  # noqa: E402
 from softridge_cli.substrate import Layer  # noqa: E402
@@ -36,31 +35,11 @@ SCENES = {
 }
 
 
-class FFTClock:
+class FFTClock(KernelClock):
     """Adds up the time spent inside RealFFT.forward/backward."""
 
     def __init__(self):
-        self.seconds = 0.0
-        self._fwd, self._bwd = fftplans.RealFFT.forward, fftplans.RealFFT.backward
-
-    def __enter__(self):
-        clock = self
-
-        def timed(fn):
-            def wrapper(*args, **kwargs):
-                t0 = time.perf_counter()
-                try:
-                    return fn(*args, **kwargs)
-                finally:
-                    clock.seconds += time.perf_counter() - t0
-            return wrapper
-
-        fftplans.RealFFT.forward = timed(self._fwd)
-        fftplans.RealFFT.backward = timed(self._bwd)
-        return self
-
-    def __exit__(self, *exc):
-        fftplans.RealFFT.forward, fftplans.RealFFT.backward = self._fwd, self._bwd
+        super().__init__(FFT)
 
 
 def run(surfaces, v: float, backend: str, repeat: int = 3, thickness: float = math.inf):

@@ -33,14 +33,17 @@ POINT_SPEEDS = [0.01, 1.0, 100.0]
 SWEEP_SPEEDS = [0.0] + [float(x) for x in np.logspace(-2, 2, 23)]
 
 
-class KernelClock:
-    """Adds up the time spent in the methods' kernels: RealFFT.forward/backward (periodic grid) and
-    lu_factor/lu_solve (graded mesh)."""
+FFT = ((fftplans.RealFFT, "forward"), (fftplans.RealFFT, "backward"))
+LU = ((graded, "lu_factor"), (graded, "lu_solve"))
 
-    def __init__(self):
+
+class KernelClock:
+    """Adds up the time spent in the methods' kernels (``targets``: (owner, name) of the functions):
+    RealFFT.forward/backward (periodic grid) and lu_factor/lu_solve (graded mesh)."""
+
+    def __init__(self, targets=FFT + LU):
         self.seconds = 0.0
-        self._saved = [(fftplans.RealFFT, "forward"), (fftplans.RealFFT, "backward"),
-                       (graded, "lu_factor"), (graded, "lu_solve")]
+        self._saved = list(targets)
         self._orig = [getattr(owner, name) for owner, name in self._saved]
 
     def __enter__(self):
