@@ -22,7 +22,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .nonlinear import IsolatedLineSolver, Ladder, auto_ladder
+from .nonlinear import IsolatedLineSolver, Ladder
 from .scene import Scene
 
 METHODS = ("truncated", "tail", "isolated")
