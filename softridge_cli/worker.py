@@ -142,6 +142,8 @@ def forked(in_fd: int, out_fd: int) -> None:
         devnull = os.open(os.devnull, os.O_RDONLY)
         os.dup2(devnull, 0)
         os.dup2(2, 1)   # prints cannot corrupt the event stream
+        # fresh stream objects: the parent's may have been locked by another of its threads at the fork
+        sys.stderr = open(2, "w", buffering=1, closefd=False)
         sys.stdout = sys.stderr
         serve(in_fd, out_fd)
     except BaseException:   # noqa: BLE001 - the parent sees the pipe close and records the failure
