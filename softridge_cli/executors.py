@@ -11,7 +11,6 @@ rest of that task (from the static state) to be solved again.
 
 from __future__ import annotations
 
-import math
 import os
 import queue
 from collections import deque
@@ -26,7 +25,7 @@ from dataclasses import dataclass, replace
 from typing import Callable
 
 from .results import PointResult, Status
-from .sweep import Task, TaskRecord, record_task, run_task
+from .sweep import Task, TaskRecord, follow, record_task, run_task
 from .worker import SINGLE_THREAD, can_fork, forked, read_frame, write_frame
 
 DEFAULT_TIME_LIMIT = 600.0   # seconds per speed point
@@ -461,16 +460,6 @@ def make_executor(scheduler: str, workers: int, time_limit: float):
 # the scheduling loop
 # ---------------------------------------------------------------------------
 
-def covered(task: Task, records: dict[str, list[TaskRecord]]) -> list[Task]:
-    """The tasks still to run for ``task`` given the records already made: none, the task, or
-    the remainder of an interrupted one (followed recursively)."""
-    recs = records.get(task.key)
-    if not recs:
-        return [task]
-    rest = task.remainder({p.velocity for r in recs for p in r.points})
-    return [] if rest is None else covered(rest, records)
-
-
 def _failed_record(task: Task, events: list, failure: Failure) -> TaskRecord:
     """The record of a task that ended abnormally: what it finished, and its point in flight failed."""
     record = record_task(task, events)
@@ -494,13 +483,15 @@ def execute(tasks: list[Task], executor, records: dict[str, list[TaskRecord]],
     run first; the tasks on that ladder wait for them and carry their outcomes (the same bits as
     solving them where they run, which they do if a static task failed). Static outcomes are not
     records: a resumed sweep solves them again."""
-    todo = [t for task in tasks if task.kind != "static" for t in covered(task, records)]
+    todo = [rest for task in tasks if task.kind != "static" if (rest := follow(task, records)[1]) is not None]
     needed = {(t.scene_index, t.ladder) for t in todo}
-    statics = {}   # (scene, ladder) → {"pending": static tasks not finished, "outcomes": {level: …}}
+    # per (scene, ladder): its static tasks not finished, their outcomes by level, the tasks held for
+    # them, and whether one failed (the held tasks then solve the static state themselves)
+    statics = {}
     for t in tasks:
         if t.kind == "static" and (t.scene_index, t.ladder) in needed:
-            group = statics.setdefault((t.scene_index, t.ladder), {"pending": set(), "outcomes": {}, "held": [],
-                                                                   "levels": len(t.ladder.grids())})
+            group = statics.setdefault((t.scene_index, t.ladder),
+                                       {"pending": set(), "outcomes": {}, "held": [], "failed": False})
             group["pending"].add(t)
     live: dict[Task, list] = {}   # the events of each running task (tasks hash by identity)
 
@@ -508,9 +499,10 @@ def execute(tasks: list[Task], executor, records: dict[str, list[TaskRecord]],
         live[task] = []
         executor.submit(task)
 
-    def release(group) -> None:   # the group's static tasks are done: its tasks go, with the outcomes
-        out, n = group["outcomes"], group["levels"]
-        whole = tuple(out[k] for k in range(n)) if math.isfinite(n) and all(k in out for k in range(n)) else None
+    def release(key) -> None:   # the ladder's static tasks are done: its tasks go, with the outcomes
+        group, n = statics[key], len(key[1].grids())
+        out = group["outcomes"]
+        whole = None if group["failed"] or any(k not in out for k in range(n)) else tuple(out[k] for k in range(n))
         for task in sorted(group["held"], key=lambda t: -t.cost):
             submit(task if whole is None else replace(task, statics=whole))
         group["held"] = []
@@ -521,7 +513,7 @@ def execute(tasks: list[Task], executor, records: dict[str, list[TaskRecord]],
         (group["held"] if group else ready).append(task)
     for group in statics.values():
         ready.extend(group["pending"])
-    for task in sorted(ready, key=lambda t: -t.cost):   # static tasks first, then the longest
+    for task in sorted(ready, key=lambda t: (t.kind != "static", -t.cost)):   # static tasks first, then the longest
         submit(task)
     while live:
         task, (kind, value) = executor.next()
@@ -532,15 +524,16 @@ def execute(tasks: list[Task], executor, records: dict[str, list[TaskRecord]],
             continue
         events = live.pop(task)
         if task.kind == "static":
-            group = statics[(task.scene_index, task.ladder)]
+            key = (task.scene_index, task.ladder)
+            group = statics[key]
             group["pending"].discard(task)
             if kind == "done":
                 for level, outcome in next((v for k, v in events if k == "statics"), []):
                     group["outcomes"][level] = outcome
-            else:   # the tasks on the ladder solve its levels themselves
-                group["levels"] = math.inf
+            else:
+                group["failed"] = True
             if not group["pending"]:
-                release(group)
+                release(key)
             continue
         if kind == "done":
             record = record_task(task, events)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+from collections import Counter
 import math
 import time
 from dataclasses import dataclass, field, replace
@@ -126,15 +127,14 @@ class Task:
 
     @property
     def cost(self) -> float:
-        """A rough relative cost, to start the longest tasks first (static tasks before all: the
-        chains on their ladder wait for them)."""
+        """A rough relative cost, to start the longest tasks first."""
         if self.ladder is None:
             return 1e-3 * len(self.speeds)
         if _graded(self.ladder):   # dense solves, ~ unknowns³
             return (len(self.speeds) + 1) * 4.0 * self.ladder.unknowns(self.scene.n, 1.0) ** 3 / 1e4
-        if self.kind == "static":
+        if self.kind == "static":   # grid points, as a chain's speed costs
             grids = self.ladder.grids()
-            return 1e30 * (1.0 + sum(self.ladder.points(*grids[k]) for k in self.levels) / 1e12)
+            return float(sum(self.ladder.points(*grids[k]) for k in self.levels))
         # a continued speed costs ~1 + 0.1 log10(1 + |v|/v*) (measured on the working scene, 1e-2 … 1e2 v*),
         # the first from the static state ~0.25 more; v = 0 is the static state
         speeds = [abs(v) for v in self.speeds if v != 0.0]
@@ -271,9 +271,7 @@ def plan_scene(scene: Scene, index: int = 0) -> list[Task]:
                 tasks.append(Task(scene, index, "points", tuple(speeds), ladder))
     tasks += [Task(scene, index, "profile", (float(p),), _ladder_of(scene, float(p)))
               for p in scene.profile_velocities]
-    users: dict = {}
-    for t in tasks:
-        users[t.ladder] = users.get(t.ladder, 0) + 1
+    users = Counter(t.ladder for t in tasks)
     shared = [lad for lad, count in users.items() if count > 1 and not _graded(lad)]
     return [t for lad in shared for t in static_parts(scene, index, lad)] + tasks
 
@@ -532,11 +530,17 @@ def record_task(task: Task, events) -> TaskRecord:
     return record
 
 
-def records_of(task: Task, records: dict[str, list[TaskRecord]]) -> list[TaskRecord]:
-    """The records of a task and of its remainders (what was solved again after a worker failed in it)."""
-    recs = list(records.get(task.key, []))
-    rest = task.remainder({p.velocity for r in recs for p in r.points}) if recs else None
-    return recs + (records_of(rest, records) if rest is not None else [])
+def follow(task: Task, records: dict[str, list[TaskRecord]]) -> tuple[list[TaskRecord], Task | None]:
+    """The records of a task and of its remainders (what was solved again after a worker failed in
+    it), and what of it is still to run (None: nothing)."""
+    found: list[TaskRecord] = []
+    while task is not None:
+        recs = records.get(task.key)
+        if not recs:
+            return found, task
+        found += recs
+        task = task.remainder({p.velocity for r in recs for p in r.points})
+    return found, None
 
 
 def assemble(scene: Scene, tasks: list[Task], records: dict[str, list[TaskRecord]]) -> SceneRun:
@@ -546,7 +550,7 @@ def assemble(scene: Scene, tasks: list[Task], records: dict[str, list[TaskRecord
     profiles: dict[float, Profile] = {}
     static: dict = {}
     for task in tasks:
-        for rec in records_of(task, records):
+        for rec in follow(task, records)[0]:
             for p in rec.points:
                 found[p.velocity] = p
             for prof in rec.profiles:

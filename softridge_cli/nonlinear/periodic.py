@@ -124,6 +124,16 @@ def _sides(line: str, sv: SurfaceEnergy, sl: SurfaceEnergy) -> tuple[SurfaceEner
     return (sv, sl) if line == "front" else (sl, sv)
 
 
+def _combination(coefficients, fields, into: np.ndarray | None = None) -> np.ndarray:
+    """Σ coefficient × field, pointwise, term by term into ``into`` (or a new array): a
+    Jacobian-vector product's local part."""
+    terms = list(zip(coefficients, fields))
+    acc = terms[0][0] * terms[0][1] if into is None else into
+    for a, f in terms[1:] if into is None else terms:
+        acc += a * f
+    return acc
+
+
 class NonlinearSolver:
     """Newton–Krylov solver of a :class:`NonlinearProblem`; the FFT plan and grid are built once."""
 
@@ -342,15 +352,14 @@ class NonlinearSolver:
         thf, thr = cache[9:11]
         p1, p2, q1, q2 = cache[11]   # the balances' coefficients of δφ and δφ' (linearisation)
         dphi_, ddphi_, dF, c = self._jumped(dphic, dJf, dJr)
-        dF += p1 * dphi_
-        dF += p2 * ddphi_
-        if self.problem.drop_traction:
-            dF -= cp * self._traction_lin(thf, thr, dthf, dthr)[0]
+        _combination((p1, p2), (dphi_, ddphi_), into=dF)
+        dpy, dpx = self._traction_lin(thf, thr, dthf, dthr) if self.problem.drop_traction else (None, None)
+        if dpy is not None:
+            dF -= cp * dpy
         if self.layer is not None:
-            dFx = q1 * dphi_
-            dFx += q2 * ddphi_
-            if self.problem.drop_traction:
-                dFx += cp * self._traction_lin(thf, thr, dthf, dthr)[1]
+            dFx = _combination((q1, q2), (dphi_, ddphi_))
+            if dpx is not None:
+                dFx += cp * dpx
             dF -= self._coupled(self.c_phi, dFx)
         N = self.problem.points
         out = np.empty_like(du)
@@ -744,14 +753,7 @@ class ShuttleworthSolver(NonlinearSolver):
         dphic, depsc, dJf, dJr, dKf, dKr, dthf, dthr = self.unpack_all(du)
         dphi, ddphi, mdphi, cphi = self._jumped(dphic, dJf, dJr)
         deps, ddeps, mdeps, ceps = self._jumped(depsc, dKf, dKr, strain=True)
-        gy, gx = [], []
-        for g, out_ in ((c["gy"], gy), (c["gx"], gx)):
-            acc = g[0] * dphi
-            acc += g[1] * deps
-            acc += g[2] * ddphi
-            acc += g[3] * ddeps
-            out_.append(acc)
-        gy, gx = gy[0], gx[0]
+        gy, gx = (_combination(c[g], (dphi, deps, ddphi, ddeps)) for g in ("gy", "gx"))
         if self.problem.drop_traction:
             dpy, dpx = self._traction_lin(c["thf"], c["thr"], dthf, dthr)
             gy -= c["cp"] * dpy
