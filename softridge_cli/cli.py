@@ -510,7 +510,7 @@ def _describe(s: Scene) -> str:
             lines.append("  kernel      " + (f"the layer's 2x2 Green's tensor, h0 = {h:.4g} gamma/G" if math.isfinite(h)
                                              else "the half-space's: the layer changes the linear delta_theta by less "
                                                   "than a tenth of the tolerance at every speed"))
-        sizes = [lad.points(lad.half_width * 2**k, lad.spacing) for k in range(lad.levels)]
+        sizes = [lad.points(*grid) for grid in lad.grids()[:lad.levels]]
         lines.append(f"  ladder      line pairs R = {lad.half_width:.4g} x 2^k (k < {lad.levels}) gamma/G, spacing "
                      f"{lad.spacing:.4g} gamma/G, grids {sizes} + refinements at R0 and one at 2R0")
     if s.method == "linear":

@@ -98,9 +98,9 @@ def converge_scene(scene: Scene, speeds, levels: int = 4, progress=None) -> Conv
     """Solve each speed at ``levels`` spacings by every method and measure the errors."""
     study = ConvergeStudy(scene)
     p = 1.0 - scene.n
-    for v in (float(x) for x in speeds):
-        from .sweep import _ladder_of
+    from .sweep import _ladder_of
 
+    for v in (float(x) for x in speeds):
         base = _ladder_of(replace(scene, discretisation="periodic"), v)
         found: dict = {}
         for k in range(levels):
