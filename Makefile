@@ -46,6 +46,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_linear.py
 	$(BIN)/python benchmarks/bench_nonlinear.py
 	$(BIN)/python benchmarks/bench_parallel.py
+	$(BIN)/python benchmarks/bench_graded.py
 	$(BIN)/python benchmarks/bench_scenes.py
 
 # every stiff and extreme scene of configs/stress/ in full, then their table, then the long statistical

@@ -11,7 +11,7 @@ import pytest
 
 from softridge_cli.linear import LinearProblem, LinearTheory
 from softridge_cli.nonlinear import IsolatedLineSolver, auto_ladder, solve_point
-from softridge_cli.nonlinear.graded import GradedLine, GradedMesh, GradedSolver, graded_point
+from softridge_cli.nonlinear.graded import GradedLine, GradedMesh, GradedSolver, _gmres, graded_point
 from softridge_cli.surfaces import SurfaceEnergy
 
 
@@ -120,6 +120,81 @@ def test_rigid_triangle_rotates_with_the_ridge():
     p = graded_point(solved(1.0, v_max=10.0), 10.0)
     assert p.front.delta_theta == pytest.approx(p.front.delta_rotation, abs=1e-12)
     assert p.front.theta_s == pytest.approx(2.0 * math.pi / 3.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("v", [0.0, 2.0, -2.0])
+def test_jacobian_against_central_differences(v):
+    # the dense Jacobian (formed in place, columns scaled) against differences of the residual
+    line = GradedLine(0.5, 0.9, 1.3, GradedMesh(v_max=10.0))
+    z = line.solve(0.0).state
+    line.set_velocity(v)
+    z = z + 1e-3 * np.random.default_rng(1).standard_normal(z.size) * line._unscale   # off the solution
+    scale = np.random.default_rng(2).uniform(0.5, 2.0, z.size)
+    jac = line.jacobian(z, scale)
+    for d in np.random.default_rng(4).standard_normal((3, z.size)):
+        h = 1e-6 / np.linalg.norm(d * scale / line._unscale)
+        fd = (line.residual(z + h * d * scale) - line.residual(z - h * d * scale)) / (2.0 * h)
+        assert np.linalg.norm(jac @ d - fd) < 1e-6 * np.linalg.norm(fd)
+
+
+def test_gmres_reaches_its_preconditioned_tolerance_or_says_it_cannot():
+    # an ill-conditioned system (condition ~1e10, as the mesh's panels make it) with a preconditioner
+    # from a matrix 20 % off: the answer meets rtol in the preconditioned norm, against a direct solve
+    rng = np.random.default_rng(3)
+    n = 120
+    A = np.logspace(0, 10, n)[:, None] * (np.eye(n) + 0.3 * rng.standard_normal((n, n)) / math.sqrt(n))
+    P = A * (1.0 + 0.2 * rng.standard_normal((n, n)) / math.sqrt(n))
+    b = rng.standard_normal(n)
+    pre = lambda r: np.linalg.solve(P, r)   # noqa: E731
+    x = _gmres(A, b, pre, 1e-8, 40)
+    exact = np.linalg.solve(A, b)
+    assert np.linalg.norm(pre(A @ x - b)) <= 1e-8 * np.linalg.norm(pre(b))
+    assert np.linalg.norm(x - exact) < 1e-6 * np.linalg.norm(exact)
+    assert _gmres(A, b, pre, 1e-8, 2) is None      # two iterations cannot reach 1e-8 with a preconditioner 20 % off
+    assert np.array_equal(_gmres(A, 0.0 * b, pre, 1e-8, 4), 0.0 * b)
+
+
+def test_kept_factors_give_newtons_values_with_fewer_factorisations(monkeypatch):
+    # a chain of speeds with the Jacobian's factors kept as GMRES's preconditioner against exact Newton
+    # (a factorisation every iterate): the same values to 1e-12 rad, with a fraction of the factorisations
+    speeds = [0.5, 0.8, 1.3, 2.0, 3.2]
+
+    def chain():
+        count = [0]
+        factor = GradedLine._factor
+
+        def counted(self, jac):
+            count[0] += 1
+            return factor(self, jac)
+
+        monkeypatch.setattr(GradedLine, "_factor", counted)
+        s = solved(1.3, 0.9, v_max=10.0)
+        points = [graded_point(s, v) for v in speeds]
+        monkeypatch.setattr(GradedLine, "_factor", factor)
+        return points, count[0]
+
+    kept, n_kept = chain()
+    monkeypatch.setattr(GradedLine, "_krylov_cap", lambda self: 0)   # GMRES never suffices: Newton's own steps
+    exact, n_exact = chain()
+    for a, b in zip(kept, exact):
+        for la, lb in ((a.front, b.front), (a.rear, b.rear)):
+            assert abs(la.delta_theta - lb.delta_theta) < 1e-12
+            assert abs(la.theta_s - lb.theta_s) < 1e-12
+    assert n_kept < n_exact / 3
+
+
+def test_a_restarted_solver_forgets_what_it_solved_before():
+    # kept factors steer only GMRES, but their bits would carry one chain's history into the next: a kept
+    # solver restarted (as the sweep's solver cache does between tasks) gives a new solver's bits
+    used = solved(1.0, v_max=10.0)
+    for v in (0.3, 3.0, -2.0):
+        graded_point(used, v)
+    used.restart()
+    new = solved(1.0, v_max=10.0)
+    for v in (1.0, 2.0):
+        a, b = graded_point(used, v), graded_point(new, v)
+        assert (a.front.delta_theta, a.rear.delta_theta, a.front.theta_s) == \
+            (b.front.delta_theta, b.rear.delta_theta, b.front.theta_s)
 
 
 def test_no_triangle_is_no_solution():

@@ -76,6 +76,35 @@ class GradedMesh:
         return replace(self, per_decade=2 * self.per_decade)
 
 
+def _gmres(A, b, precondition, rtol: float, cap: int) -> np.ndarray | None:
+    """x with ‖P⁻¹(b − Ax)‖ ≤ rtol ‖P⁻¹b‖ by GMRES on the left-preconditioned system, or None where
+    ``cap`` iterations do not reach it. The preconditioned residual is the error of x in the units of
+    the unknowns (P ≈ A): the graded mesh's Jacobian spans panels from 1e-14 to 1e10, its condition
+    number is ~1e11, and its plain residual says little about the step."""
+    c = precondition(b)
+    beta = float(np.linalg.norm(c))
+    if not beta > 0.0:
+        return np.zeros_like(b) if beta == 0.0 else None
+    V = np.empty((cap + 1, b.size))
+    H = np.zeros((cap + 1, cap))
+    V[0] = c / beta
+    for k in range(cap):
+        w = precondition(A @ V[k])
+        for _ in range(2):   # modified Gram–Schmidt, twice (the basis stays orthogonal to rounding)
+            for j in range(k + 1):
+                h = V[j] @ w
+                H[j, k] += h
+                w -= h * V[j]
+        H[k + 1, k] = np.linalg.norm(w)
+        e1 = np.zeros(k + 2)
+        e1[0] = beta
+        y = np.linalg.lstsq(H[: k + 2, : k + 1], e1, rcond=None)[0]
+        if np.linalg.norm(H[: k + 2, : k + 1] @ y - e1) <= rtol * beta or not H[k + 1, k] > 0.0:
+            return V[: k + 1].T @ y
+        V[k + 1] = w / H[k + 1, k]
+    return None
+
+
 def _moment_log(j: int, w, e):
     """∫₀^u s^j ln|s| ds / e^j at u = e·w (scaled so that tiny panels neither underflow nor lose digits)."""
     aw = np.abs(w)
@@ -84,14 +113,21 @@ def _moment_log(j: int, w, e):
     return np.where(aw > 0.0, val, 0.0)
 
 
-def _moment_power(j: int, w, e, n: float, w_pos: float, w_neg: float):
-    """∫₀^u s^j k(s)|s|^{−n} ds / e^j at u = e·w, k = w_pos for s > 0 and w_neg for s < 0."""
-    k = np.where(w > 0.0, w_pos, w_neg)
-    return k * e ** (1.0 - n) * np.sign(w) ** (j + 1) * np.abs(w) ** (j + 1 - n) / (j + 1 - n)
+def _side(u, positive: bool):
+    """1 where u lies on the given side of 0 (u > 0, or u ≤ 0), else 0."""
+    return ((u > 0.0) == positive).astype(float)
+
+
+def _moment_power(j: int, w, e, n: float, positive: bool):
+    """∫₀^u s^j |s|^{−n} ds / e^j at u = e·w, where u lies on the given side of 0 (else 0)."""
+    return _side(w, positive) * e ** (1.0 - n) * np.sign(w) ** (j + 1) * np.abs(w) ** (j + 1 - n) / (j + 1 - n)
 
 
 NEAR = 4.0     # a source panel is near a node closer than NEAR half-widths to its centre: exact moments
 FAR_NODES = 12  # Gauss points of a far panel's integral
+KRYLOV_RTOL = 1e-4          # forcing term of the inexact Newton steps on kept factors
+KRYLOV_PER_ITERATION = 40   # one factorisation costs n/31 … n/48 GMRES iterations (n = 458 … 3594, benchmarks/bench_graded.py)
+ASSEMBLY_CHUNK = 2**21   # kernel values evaluated at once while assembling (16 MiB)
 
 
 @dataclass
@@ -149,7 +185,9 @@ class GradedLine:
         self.row_minus = np.where(self.left, self.weights, 0.0)     # φ⁻ = ∫_{x<0} g
         self.row_plus = np.where(~self.left, -self.weights, 0.0)    # φ⁺ = −∫_{x>0} g
         self._elastic = -(1.0 / math.pi) * self._assemble(_moment_log, lambda u: np.log(np.abs(u)))
-        self._viscous: dict[bool, np.ndarray] = {}
+        self._viscous: dict[bool, np.ndarray] = {}   # the viscous kernel's parts from x − s > 0 and < 0
+        self._kernels: dict[bool, np.ndarray] = {}   # per sign of v: weight 1 ahead of the line, cos nπ behind
+        self.forget_factors()
         self.v = 0.0
         self.A = self._elastic
 
@@ -177,10 +215,11 @@ class GradedLine:
         eta = np.broadcast_to(self.half[None, :], d.shape)
         tq, wq = np.polynomial.legendre.leggauss(FAR_NODES)
         basis_q = np.vander(tq, p, increasing=True) @ self._vinv
-        out = np.zeros((M, P, p))
-        for q in range(FAR_NODES):
-            kv = wq[q] * eta * kernel(d - eta * tq[q])
-            out += kv[:, :, None] * basis_q[q][None, None, :]
+        out = np.empty((M, P, p))
+        rows = max(1, ASSEMBLY_CHUNK // (P * FAR_NODES))   # Gauss points of the far panels, a block of rows at a time
+        for i in range(0, M, rows):
+            u = d[i:i + rows, :, None] - eta[i:i + rows, :, None] * tq
+            out[i:i + rows] = (kernel(u) * (wq * eta[i:i + rows, :, None])) @ basis_q
         ii, jj = np.nonzero(np.abs(d) < NEAR * eta)
         en = self.half[jj]
         r = d[ii, jj] / en   # the node's offset from the panel centre, in half-widths
@@ -200,13 +239,15 @@ class GradedLine:
             self.A = self._elastic
             return
         n, key = self.n, v > 0.0
-        if key not in self._viscous:
+        if not self._viscous:   # the kernel's two sides at once; each sign of v weights them
+            for side in (True, False):   # the part from x − s > 0, then from x − s < 0
+                self._viscous[side] = (gamma(n) / math.pi) * self._assemble(
+                    lambda j, w, e: _moment_power(j, w, e, n, side), lambda u: _side(u, side) * np.abs(u) ** (-n))
+        if key not in self._kernels:
             c = math.cos(math.pi * n)
-            wp, wn = (1.0, c) if key else (c, 1.0)
-            self._viscous[key] = (gamma(n) / math.pi) * self._assemble(
-                lambda j, w, e: _moment_power(j, w, e, n, wp, wn),
-                lambda u: np.where(u > 0.0, wp, wn) * np.abs(u) ** (-n))
-        self.A = self._elastic + abs(v) ** n * self._viscous[key]
+            ahead, behind = (self._viscous[True], self._viscous[False])[:: 1 if key else -1]
+            self._kernels[key] = ahead + c * behind
+        self.A = self._elastic + abs(v) ** n * self._kernels[key]
 
     def unpack(self, z):
         """(g, θ, c) of a state vector."""
@@ -223,29 +264,66 @@ class GradedLine:
         out[self.size + 1] = self.uv * math.sin(pp) - self.ul * math.sin(pm) + math.sin(theta)
         return out
 
-    def jacobian(self, z) -> np.ndarray:
-        """The exact Jacobian of :meth:`residual`."""
+    def jacobian(self, z, scale=None) -> np.ndarray:
+        """The exact Jacobian of :meth:`residual`; ``scale``: its columns multiplied by it (the dense
+        block is formed in place, without temporaries of its size)."""
         g, theta, _ = self.unpack(z)
         M = self.size
         phi = self.C @ g
         pm, pp = self.row_minus @ g, self.row_plus @ g
         jac = np.empty((M + 2, M + 2))
-        jac[:M, :M] = 2.0 * self.A - (self.upsilon * np.sin(2.0 * phi) * g)[:, None] * self.C
-        jac[np.arange(M), np.arange(M)] += self.upsilon * np.cos(phi) ** 2
+        block = jac[:M, :M]
+        np.multiply(self.C, (-self.upsilon * np.sin(2.0 * phi) * g)[:, None], out=block)
+        block += self.A
+        block += self.A
+        block[np.arange(M), np.arange(M)] += self.upsilon * np.cos(phi) ** 2
         jac[:M, M] = 0.0
         jac[:M, M + 1] = -1.0
         jac[M, :M] = -self.uv * math.sin(pp) * self.row_plus + self.ul * math.sin(pm) * self.row_minus
         jac[M, M], jac[M, M + 1] = math.sin(theta), 0.0
         jac[M + 1, :M] = self.uv * math.cos(pp) * self.row_plus - self.ul * math.cos(pm) * self.row_minus
         jac[M + 1, M], jac[M + 1, M + 1] = math.cos(theta), 0.0
+        if scale is not None:
+            jac *= scale[None, :]
         return jac
 
-    def _newton_step(self, lu, F) -> np.ndarray | None:
-        """−J⁻¹F from the factors of the column-scaled Jacobian; None where it is not finite."""
+    def forget_factors(self) -> None:
+        """Drop the kept Jacobian factors, so that the next solves depend on their own states alone."""
+        self._factors: dict[int, tuple] = {}
+
+    def _factor(self, jac) -> tuple:
+        """LU factors of the column-scaled Jacobian with its rows equilibrated, kept for v's sign."""
+        rows = 1.0 / np.max(np.abs(jac), axis=1)
+        factors = (lu_factor(jac * rows[:, None], check_finite=False), rows)
+        self._factors[int(np.sign(self.v))] = factors
+        return factors
+
+    def _krylov_cap(self) -> int:
+        """GMRES iterations worth one factorisation (n³/3 against ~n² work an iteration; measured
+        break-even on this mesh's sizes): beyond them the Jacobian is factored afresh."""
+        return int(np.clip(self.size // KRYLOV_PER_ITERATION, 4, 100))
+
+    def _newton_step(self, jac, F, fresh: list) -> np.ndarray | None:
+        """−J⁻¹F for the column-scaled Jacobian ``jac``: directly where the kept factors are jac's own
+        (``fresh[0]``), else by GMRES preconditioned with them, refactoring where GMRES needs more than
+        :meth:`_krylov_cap` iterations; None where it is not finite. The Newton steps are then inexact
+        to KRYLOV_RTOL (:func:`_gmres`), which keeps the convergence superlinear (Dembo, Eisenstat and
+        Steihaug) while a factorisation serves several iterates and speeds."""
         if not np.all(np.isfinite(F)):
             return None
-        factors, rows = lu
-        step = lu_solve(factors, -F * rows, check_finite=False) * self._unscale
+        factors = self._factors.get(int(np.sign(self.v)))
+        step = None
+        if factors is not None and not fresh[0]:
+            lu, rows = factors
+            step = _gmres(jac, -F, lambda x: lu_solve(lu, rows * x, check_finite=False), KRYLOV_RTOL,
+                          self._krylov_cap())
+        if step is None:
+            if not fresh[0]:
+                factors = self._factor(jac)
+                fresh[0] = True
+            lu, rows = factors
+            step = lu_solve(lu, -F * rows, check_finite=False)
+        step = step * self._unscale
         return step if np.all(np.isfinite(step)) else None
 
     def _change(self, step) -> float:
@@ -268,13 +346,12 @@ class GradedLine:
         it, change = 0, math.inf
         while it < self.MAX_NEWTON:
             it += 1
-            try:   # in the scaled unknowns (φ′ times its node's weight: what it adds to φ), rows equilibrated
-                jac = self.jacobian(z) * self._unscale[None, :]
-                rows = 1.0 / np.max(np.abs(jac), axis=1)
-                lu = (lu_factor(jac * rows[:, None], check_finite=False), rows)
+            jac = self.jacobian(z, self._unscale)   # in the scaled unknowns: what φ′ adds to φ
+            fresh = [False]   # whether the kept factors are this iterate's Jacobian's
+            try:
+                step = self._newton_step(jac, F, fresh)
             except (ValueError, np.linalg.LinAlgError) as exc:
                 return GradedSolve(v, False, Status.NOT_CONVERGED, f"singular Jacobian ({exc})", nit=it)
-            step = self._newton_step(lu, F)
             if step is None:
                 return GradedSolve(v, False, Status.NOT_CONVERGED, f"Newton step not finite after {it} iterations",
                                    nit=it)
@@ -288,7 +365,10 @@ class GradedLine:
             while True:
                 trial = z + lam * step
                 Ft = self.residual(trial)
-                probe = self._newton_step(lu, Ft)
+                try:
+                    probe = self._newton_step(jac, Ft, fresh)
+                except (ValueError, np.linalg.LinAlgError) as exc:
+                    return GradedSolve(v, False, Status.NOT_CONVERGED, f"singular Jacobian ({exc})", nit=it)
                 nxt = math.inf if probe is None else self._change(probe)
                 if nxt <= (1.0 - 0.25 * lam) * change:
                     break
@@ -298,6 +378,9 @@ class GradedLine:
                                        f"no Newton step shortens the next one (steps of {change:.3g} rad) after "
                                        f"{it} iterations", nit=it, residual=change)
             z, F = trial, Ft
+            if lam == 1.0 and nxt < atol:   # the simplified correction is Newton's error now (Deuflhard's NLEQ-ERR)
+                z, change = z + probe, nxt
+                break
         else:
             return GradedSolve(v, False, Status.NOT_CONVERGED,
                                f"Newton stopped after {it} iterations with steps of {change:.3g} rad", nit=it,
@@ -382,6 +465,8 @@ class GradedSolver:
         """Static solves of every level; returns the first failure, if any. ``start``: static states of
         the same mesh at nearby parameters, the Newton starts (a fit's next evaluation)."""
         self.static = []
+        for line in self.lines:
+            line.forget_factors()
         if not neumann_triangle_closes(self.u_sv, self.u_sl, 1.0):
             return GradedSolve(0.0, False, Status.NO_SOLUTION,
                                f"no Neumann triangle: the solid tensions Upsilon_SV = {self.u_sv:.4g}, Upsilon_SL = "
@@ -411,6 +496,8 @@ class GradedSolver:
         """Start the next continuation from the static solutions (and forget the critical speeds
         found on the way, so that a chain's numbers depend on the chain alone)."""
         self._states = {(k, s): st.state for k, st in enumerate(self.static) for s in (1.0, -1.0)}
+        for line in self.lines:
+            line.forget_factors()
         self.at = 0.0
         self.critical: dict = {}
 
