@@ -1,8 +1,9 @@
 """The seed scenes' cost table: per scene, the time per speed point at solver.tolerance = 1e-4 and
 1e-6 (median over 0.01, 1 and 100 v*, the refinements a point needs included, the static solves not),
-the share of the method's kernel in the run (FFTs on the periodic grid; LU factorisations and solves
-on the graded mesh), and the wall time of a 24-speed sweep (0 and 23 speeds from 1e-2 to 1e2 v*, the
-scene's own tolerance) on 1 and 2 workers of the process pool, medians of interleaved runs.
+the share of the method's kernel in the run (FFTs on the periodic grid; dense linear algebra on the
+graded mesh: LU factorisations and solves, GMRES), and the wall time of a 24-speed sweep (0 and 23
+speeds from 1e-2 to 1e2 v*, the scene's own tolerance) on 1 and 2 workers of the process pool,
+medians of interleaved runs.
 
 All timings come from this one run (the machine is shared): compare them with each other only.
 Run with `make bench`, or `python benchmarks/bench_scenes.py [--repeat N] [--scenes a,b]`.
@@ -34,28 +35,34 @@ SWEEP_SPEEDS = [0.0] + [float(x) for x in np.logspace(-2, 2, 23)]
 
 
 FFT = ((fftplans.RealFFT, "forward"), (fftplans.RealFFT, "backward"))
-LU = ((graded, "lu_factor"), (graded, "lu_solve"))
+DENSE = ((graded, "lu_factor"), (graded, "lu_solve"), (graded, "_gmres"))
 
 
 class KernelClock:
     """Adds up the time spent in the methods' kernels (``targets``: (owner, name) of the functions):
-    RealFFT.forward/backward (periodic grid) and lu_factor/lu_solve (graded mesh)."""
+    RealFFT.forward/backward (periodic grid); the dense linear algebra of the graded mesh, LU
+    factorisations and solves and GMRES on the dense Jacobian (its products and preconditioner
+    solves). A kernel called inside another counts once."""
 
-    def __init__(self, targets=FFT + LU):
+    def __init__(self, targets=FFT + DENSE):
         self.seconds = 0.0
         self._saved = list(targets)
         self._orig = [getattr(owner, name) for owner, name in self._saved]
 
     def __enter__(self):
         clock = self
+        depth = [0]
 
         def timed(fn):
             def wrapper(*args, **kwargs):
+                depth[0] += 1
                 t0 = time.perf_counter()
                 try:
                     return fn(*args, **kwargs)
                 finally:
-                    clock.seconds += time.perf_counter() - t0
+                    depth[0] -= 1
+                    if depth[0] == 0:
+                        clock.seconds += time.perf_counter() - t0
             return wrapper
 
         for (owner, name), fn in zip(self._saved, self._orig):
