@@ -29,7 +29,9 @@ from softridge_cli.scene import load_scenes  # noqa: E402
 from softridge_cli.sweep import assemble, plan, run_scene  # noqa: E402
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
-SEED = ("linear-check", "large-deformation", "symmetric-shuttleworth", "asymmetric-working", "asymmetric-printed")
+# the seed scenes as their files set them, and the working scene on the graded mesh (name:discretisation)
+SEED = ("linear-check", "large-deformation", "symmetric-shuttleworth", "asymmetric-working", "asymmetric-working:graded",
+        "asymmetric-printed")
 POINT_SPEEDS = [0.01, 1.0, 100.0]
 SWEEP_SPEEDS = [0.0] + [float(x) for x in np.logspace(-2, 2, 23)]
 
@@ -74,10 +76,10 @@ class KernelClock:
             setattr(owner, name, fn)
 
 
-def per_point(path: Path, tolerance: float) -> tuple[float, float, int, str]:
+def per_point(path: Path, tolerance: float, sets=()) -> tuple[float, float, int, str]:
     """(median s per point, kernel share of the run, points converged, discretisation) at a tolerance."""
     scene = load_scenes(path, [f"solver.tolerance={tolerance}", "velocity.profiles=[]",
-                               f"velocity.values={POINT_SPEEDS}"])[0]
+                               f"velocity.values={POINT_SPEEDS}", *sets])[0]
     with KernelClock() as clock:
         t0 = time.perf_counter()
         run = run_scene(scene)
@@ -112,10 +114,12 @@ def main() -> None:
     print(f"{'scene':>24} {'method':>8} {'1e-4 s/pt':>9} {'kernel':>6} {'1e-6 s/pt':>9} {'kernel':>6}"
           f" {'1 worker':>8} {'2 workers':>9} {'speed-up':>8} {'points':>7}")
     for name in args.scenes.split(","):
+        name, _, forced = name.partition(":")
+        sets = [f"solver.discretisation={forced}"] if forced else []
         path = CONFIGS / f"seed-{name}-nonlinear.toml"
-        t4, k4, ok4, method = per_point(path, 1e-4)
-        t6, k6, ok6, _ = per_point(path, 1e-6) if ok4 else (0.0, 0.0, 0, method)
-        scenes = load_scenes(path, ["velocity.profiles=[]", f"velocity.values={SWEEP_SPEEDS}"])
+        t4, k4, ok4, method = per_point(path, 1e-4, sets)
+        t6, k6, ok6, _ = per_point(path, 1e-6, sets) if ok4 else (0.0, 0.0, 0, method)
+        scenes = load_scenes(path, ["velocity.profiles=[]", f"velocity.values={SWEEP_SPEEDS}", *sets])
         walls: dict[int, list[float]] = {1: [], 2: []}
         converged = 0
         for _ in range(args.repeat):

@@ -189,18 +189,21 @@ def _write_profiles(g: h5py.Group, run: SceneRun) -> None:
     _strings(pg, "message", [p.message for p in run.profiles], [pv], "status message per profile")
     extra = run.profiles[0].extra
     if extra:
-        eps.attrs["long_name"] = "passive surface strain of constant tensions (no one-sided limits at the line)"
+        graded = extra["attrs"].get("discretisation") == "graded"
+        if not run.scene.has_shuttleworth:
+            eps.attrs["long_name"] = "passive surface strain of constant tensions (no one-sided limits at the line)"
         _data(pg, "eps_error", np.vstack([p.extra["front_eps_error"] for p in run.profiles]), dims, "1",
-              "change of eps from the next smaller drop")
+              "change of eps from the next coarser mesh" if graded else "change of eps from the next smaller drop")
         for key, value in extra["attrs"].items():
             pg.attrs[key] = value
-        if extra["attrs"].get("discretisation") == "graded":
+        if graded:
             pg.attrs["note"] = ("nonlinear profiles of the isolated line on the finest graded mesh; phi_error and "
                                 "h_error are the change from the next coarser mesh")
-            eps.attrs["undefined"] = ("the graded mesh does not solve the passive strain of constant tensions "
-                                      "(discretisation = \"periodic\" does)")
-            pg.attrs["eps_undefined"] = ("the graded mesh does not solve the passive strain\nof constant "
-                                         "tensions (discretisation = \"periodic\" does)")
+            if not run.scene.has_shuttleworth:
+                eps.attrs["undefined"] = ("the graded mesh does not solve the passive strain of constant tensions "
+                                          "(discretisation = \"periodic\" does)")
+                pg.attrs["eps_undefined"] = ("the graded mesh does not solve the passive strain\nof constant "
+                                             "tensions (discretisation = \"periodic\" does)")
         else:
             pg.attrs["note"] = ("nonlinear profiles are those of the largest drop of the ladder, without the "
                                 "tail correction; phi_error includes the rotation the grid cannot carry")

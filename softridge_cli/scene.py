@@ -306,9 +306,9 @@ class Scene:
         """The nonlinear solver's discretisation: as set, or with "auto" the graded real-space mesh for
         constant tensions where the periodic grid's tail model of the tip is not to be trusted (large
         slopes, min Υ < GRADED_BELOW γ, or n > GRADED_ABOVE_N, where its share is capped) and
-        n ≤ GRADED_N_MAX; the periodic FFT grid otherwise (small slopes at moderate n, n → 1, and every
-        Shuttleworth scene: the graded mesh has no strain unknowns; every tabulated gel: its kernel is the
-        power law's closed form)."""
+        n ≤ GRADED_N_MAX; the periodic FFT grid otherwise (small slopes at moderate n, n → 1, every
+        Shuttleworth scene, whose validated path it is and which it gives Δθ_P and the drop's profiles,
+        and every tabulated gel: the graded kernel is the power law's closed form)."""
         if self.discretisation != "auto":
             return self.discretisation
         constant = (not (self.sv.has_shuttleworth or self.sl.has_shuttleworth) and self.gel is None
@@ -545,9 +545,6 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
     if t["solver"]["discretisation"] == "graded" and gel is not None:
         raise _fail(where, "solver.discretisation", '"graded" needs the power-law gel (its kernel is the closed-form '
                     'transform of (i omega)^n); this scene has rheology.table; allowed: "auto" or "periodic"')
-    if t["solver"]["discretisation"] == "graded" and (sv.has_shuttleworth or sl.has_shuttleworth):
-        raise _fail(where, "solver.discretisation", '"graded" solves constant tensions only (no strain unknowns); '
-                    'this scene has a Shuttleworth effect; allowed: "auto" or "periodic"')
     if method == "nonlinear" and math.isfinite(t["substrate"]["thickness"]):
         if t["solver"]["discretisation"] == "graded":
             raise _fail(where, "solver.discretisation", '"graded" solves the half-space (its kernel is the '

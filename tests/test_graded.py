@@ -281,3 +281,107 @@ def test_a_periodic_point_that_misses_is_solved_on_the_graded_mesh(tmp_path):
         assert p.success and p.front.delta_theta_error <= 1e-4 * p.front.delta_theta
         lin = LinearTheory(LinearProblem(0.5, 10.0, 0.5 * math.pi, rtol=1e-12)).delta_theta(p.velocity).value
         assert 0.0 < p.front.delta_theta / lin - 1.0 < 3e-3
+
+
+# -- the Shuttleworth effect on the graded mesh (GradedStrainLine) ------------------------------------
+
+WORKING = (SurfaceEnergy(5.5, 5.5, 10.0), SurfaceEnergy(5.0, 4.5, 10.0))   # the seed's asymmetric working scene
+
+
+def strained(surfaces=WORKING, v_max=100.0, **mesh):
+    sv, sl = surfaces
+    s = GradedSolver(0.5, float(sv.stress(0.0)), float(sl.stress(0.0)), GradedMesh(v_max=v_max, **mesh), (sv, sl))
+    assert s.prepare() is None
+    return s
+
+
+@pytest.mark.parametrize("v", [0.0, 2.0, -2.0])
+def test_strain_jacobian_against_central_differences(v):
+    from softridge_cli.nonlinear.graded import GradedStrainLine
+
+    sv, sl = WORKING
+    line = GradedStrainLine(0.5, sl, sv, GradedMesh(v_max=10.0))
+    z = line.solve(0.0).state
+    line.set_velocity(v)
+    z = z + 1e-3 * np.random.default_rng(1).standard_normal(z.size) * line._unscale   # off the solution
+    jac = line.jacobian(z, line._unscale)
+    for d in np.random.default_rng(4).standard_normal((3, z.size)):
+        h = 1e-6 / np.linalg.norm(d)
+        fd = (line.residual(z + h * d * line._unscale) - line.residual(z - h * d * line._unscale)) / (2.0 * h)
+        assert np.linalg.norm(jac @ d - fd) < 1e-6 * np.linalg.norm(fd)
+
+
+def test_strain_line_converges_at_high_order_and_the_estimate_bounds_the_error():
+    # the working scene's front line at v*: 2, 4 and 8 panels per decade; the finest is the reference
+    from softridge_cli.nonlinear.graded import GradedStrainLine
+
+    sv, sl = WORKING
+    vals = []
+    for pd in (2, 4, 8):
+        line = GradedStrainLine(0.5, sl, sv, GradedMesh(per_decade=pd, v_max=1.0))
+        st = line.solve(0.0)
+        dy = line.solve(1.0, st.state)
+        assert st.success and dy.success
+        vals.append((dy.theta - st.theta, dy.eps_plus - dy.eps_minus))
+    d = np.abs(np.diff(np.array(vals), axis=0))
+    assert np.all(d[1] / d[0] < 2.0**-4)   # at least fourth order per doubling (measured: 2^-5.0 on Δθ)
+    p = graded_point(strained(v_max=1.0), 1.0)                  # levels 2, 4
+    assert abs(p.front.delta_theta - vals[-1][0]) <= p.front.delta_theta_error
+
+
+@pytest.mark.parametrize("v", [0.1, 100.0])
+def test_strain_line_agrees_with_the_periodic_path(v):
+    # the same isolated line by an independent discretisation: the FFT ladder with its jumps, tail model
+    # and R → ∞ and Δ → 0 fits (the working scene's values, docs/accuracy.md). Δθ, θ_S and the strain's
+    # one-sided limits agree within the sum of the two estimates
+    sv, sl = WORKING
+    g = graded_point(strained(v_max=v), v)
+    s = IsolatedLineSolver(0.5, sv, sl, auto_ladder(0.5, 11.0, 9.5, v))
+    assert s.prepare() is None
+    s.restart()
+    f = solve_point(s, v)
+    assert g.success and f.success
+    for a, b in ((g.front, f.front), (g.rear, f.rear)):
+        assert abs(a.delta_theta - b.delta_theta) <= a.delta_theta_error + b.delta_theta_error
+        assert abs(a.theta_s - b.theta_s) <= a.theta_s_error + b.theta_s_error
+        assert abs((a.eps_plus - a.eps_minus) - (b.eps_plus - b.eps_minus)) < 1e-5
+
+
+def test_strain_line_conditions_hold_and_the_lines_mirror():
+    # the stored one-sided limits satisfy Neumann's vector balance and the equal chemical potentials;
+    # v → −v swaps the lines (x → −x: φ odd, ε even, the sides exchanged)
+    from softridge_cli.nonlinear.periodic import line_balance
+
+    sv, sl = WORKING
+    s = strained(v_max=10.0)
+    p = graded_point(s, 3.0)
+    assert p.success and p.front.delta_theta > 0 > p.rear.delta_theta
+    for name, line, (plus, minus) in (("front", p.front, (sv, sl)), ("rear", p.rear, (sl, sv))):
+        res = line_balance(name, plus, minus, line.phi_minus, line.phi_plus, line.eps_minus, line.eps_plus, line.theta)
+        assert np.abs(res).max() < 1e-10
+        assert line.upsilon_plus == pytest.approx(float(plus.stress(line.eps_plus)), abs=1e-14)
+    q = graded_point(s, -3.0)
+    assert q.rear.theta == pytest.approx(p.front.theta, abs=1e-12)
+    assert (q.rear.eps_minus, q.rear.eps_plus) == pytest.approx((p.front.eps_plus, p.front.eps_minus), abs=1e-12)
+
+
+def test_a_shuttleworth_sweep_on_the_graded_mesh(tmp_path):
+    # discretisation = "graded" on a Shuttleworth scene: 1e-6 met at 100 v* (the periodic grid cannot,
+    # docs/accuracy.md), the strain's limits and profile stored
+    from softridge_cli.scene import load_scenes
+    from softridge_cli.sweep import run_scene
+    from tests.scenes import scene_toml
+
+    f = tmp_path / "s.toml"
+    f.write_text(scene_toml("sw", sv="[5.5, 5.5, 10.0]", sl="[5.0, 4.5, 10.0]",
+                            velocity=("values = [0.0, 100.0]", "profiles = [100.0]"),
+                            extra='[solver]\nmethod = "nonlinear"\ndiscretisation = "graded"\ntolerance = 1e-6\n'))
+    scene = load_scenes(f)[0]
+    assert scene.nonlinear_discretisation == "graded"
+    run = run_scene(scene)
+    p = run.points[1]
+    assert p.success and p.diagnostics["discretisation"] == 1.0
+    assert p.front.delta_theta_error <= 1e-7 and p.front.delta_theta == pytest.approx(0.0621014, abs=1e-6)
+    assert p.front.eps_plus - p.front.eps_minus == pytest.approx(-0.0505, abs=1e-3)
+    prof = run.profiles[0]
+    assert np.all(np.isfinite(prof.eps)) and np.max(np.abs(prof.eps)) < 0.06

@@ -5,7 +5,6 @@ theory, the approach to the half-space, the line conditions, the kernel switch a
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest

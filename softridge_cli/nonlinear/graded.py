@@ -33,8 +33,9 @@ from scipy.linalg import lu_factor, lu_solve
 from scipy.special import comb, gamma
 
 from ..results import Status
-from ..surfaces import neumann_triangle_closes, no_young_angle
+from ..surfaces import SurfaceEnergy, neumann_triangle_closes, no_young_angle
 from .continuation import solve_with_retries
+from .periodic import line_balance
 
 
 @dataclass(frozen=True)
@@ -148,6 +149,9 @@ class GradedSolve:
     residual: float = math.nan
     state: np.ndarray | None = field(default=None, repr=False)
     line: str = ""                   # of a GradedSolver's failure: the line that failed
+    eps_minus: float = math.nan      # the strain's one-sided limits (a Shuttleworth line; else undefined)
+    eps_plus: float = math.nan
+    far_tangential: float = math.nan  # c_x: the uniform tangential stress the truncated far field leaves
 
 
 class GradedLine:
@@ -301,7 +305,7 @@ class GradedLine:
     def _krylov_cap(self) -> int:
         """GMRES iterations worth one factorisation (n³/3 against ~n² work an iteration; measured
         break-even on this mesh's sizes): beyond them the Jacobian is factored afresh."""
-        return int(np.clip(self.size // KRYLOV_PER_ITERATION, 4, 100))
+        return int(np.clip(self._unscale.size // KRYLOV_PER_ITERATION, 4, 100))
 
     def _newton_step(self, jac, F, fresh: list) -> np.ndarray | None:
         """−J⁻¹F for the column-scaled Jacobian ``jac``: directly where the kept factors are jac's own
@@ -385,13 +389,8 @@ class GradedLine:
             return GradedSolve(v, False, Status.NOT_CONVERGED,
                                f"Newton stopped after {it} iterations with steps of {change:.3g} rad", nit=it,
                                residual=change)
-        g, theta, c = self.unpack(z)
-        p = self.mesh.nodes
-        phi = self.C @ g
-        tip = self._tip_share(g)
-        far = float(max(np.abs(phi[:p]).max(), np.abs(phi[-p:]).max()))
-        out = GradedSolve(v, True, Status.CONVERGED, "converged", float(theta), float(self.row_minus @ g),
-                          float(self.row_plus @ g), float(c), far, tip, it, change, z)
+        out = self._solved(v, z, it, change)
+        theta = out.theta
         tip = max(abs(out.phi_minus), abs(out.phi_plus))
         if not 0.0 < theta < math.pi:
             out.success, out.status = False, Status.NO_SOLUTION
@@ -402,6 +401,19 @@ class GradedLine:
                            f"{math.degrees(tip):.4g} deg), where the normal balance loses its capillary term "
                            "(docs/model.md)")
         return out
+
+    def _solved(self, v: float, z, it: int, change: float) -> GradedSolve:
+        """The converged solve's outputs: the line's angles, the far field's stress and slope, what
+        the mesh ends could miss."""
+        g, theta, c = self.unpack(z)
+        return GradedSolve(v, True, Status.CONVERGED, "converged", float(theta), float(self.row_minus @ g),
+                           float(self.row_plus @ g), float(c), self._far(g), self._tip_share(g), it, change, z)
+
+    def _far(self, g) -> float:
+        """The largest |φ| (of g = φ′; ε of ε′) on the outermost panels: what the mesh's ends leave."""
+        p = self.mesh.nodes
+        phi = self.C @ g
+        return float(max(np.abs(phi[:p]).max(), np.abs(phi[-p:]).max()))
 
     def _tip_share(self, g) -> float:
         """What the panels at the line could miss, both sides: the first panel's integral of φ′ and
@@ -415,7 +427,10 @@ class GradedLine:
 
     def phi_at(self, z, x) -> np.ndarray:
         """φ at arbitrary points x ≠ 0 (exact integral of the panels' polynomials)."""
-        g, _, _ = self.unpack(z)
+        return self._integral_at(self.unpack(z)[0], x)
+
+    def _integral_at(self, g, x) -> np.ndarray:
+        """The field whose slope is g (from the far end of each side) at points x ≠ 0."""
         p = self.mesh.nodes
         x = np.asarray(x, dtype=float)
         coef = (g.reshape(self.panels, p) @ self._vinv.T)   # monomial coefficients in t per panel
@@ -431,26 +446,162 @@ class GradedLine:
         return np.where(left, cum[i] + part, -(cum[-1] - cum[i] - part))
 
 
+class GradedStrainLine(GradedLine):
+    """A front line with strain-dependent tensions (the Shuttleworth effect) on one mesh level: the
+    strain ε = ∫ε′ from the far end of its side, as φ, with ε(±∞) = 0 and its jump K = −∫ε′ exact; the
+    normal and tangential balances
+
+        2 K ⋆ φ′ + cos φ (Υ φ′ cos φ + Υ_ε ε′ sin φ) = c_y,
+        2 K ⋆ ε′ + cos φ (−Υ φ′ sin φ + Υ_ε ε′ cos φ) = c_x
+
+    at every node (on a half-space the strain's stiffness is the slope's, so one kernel serves both),
+    Υ(ε) of the side (SL at x < 0, SV at x > 0), and at the line the exact Neumann balance with Υ at
+    the strained one-sided limits and the equality of the chemical potentials μ(ε⁻) = μ(ε⁺)
+    (MODEL sections 4–6). Unknowns: φ′ and ε′ at the nodes, θ, c_y, c_x."""
+
+    def __init__(self, n: float, liquid: SurfaceEnergy, vapour: SurfaceEnergy, mesh: GradedMesh,
+                 per_decade: int | None = None):
+        super().__init__(n, float(liquid.stress(0.0)), float(vapour.stress(0.0)), mesh, per_decade)
+        self.liquid, self.vapour = liquid, vapour
+        left = self.left
+        self._g = [np.where(left, getattr(liquid, k), getattr(vapour, k)) for k in ("g0", "g1", "g2")]
+        self._unscale = np.concatenate([1.0 / self.weights, 1.0 / self.weights, [1.0, 1.0, 1.0]])
+
+    def _surf(self, eps):
+        """Υ, Υ_ε, Υ_εε at the nodes for strain eps (SL at x < 0, SV at x > 0)."""
+        g0, g1, g2 = self._g
+        return ((g0 + g1) + (2.0 * g1 + g2) * eps + 1.5 * g2 * eps**2, (2.0 * g1 + g2) + 3.0 * g2 * eps, 3.0 * g2)
+
+    def unpack(self, z):
+        """(φ′, θ, c_y): the view the slope's helpers (profiles, tip share) use."""
+        M = self.size
+        return z[:M], z[2 * M], z[2 * M + 1]
+
+    def unpack_all(self, z):
+        """(φ′, ε′, θ, c_y, c_x) of a state vector."""
+        M = self.size
+        return z[:M], z[M:2 * M], z[2 * M], z[2 * M + 1], z[2 * M + 2]
+
+    def _limits(self, g, h) -> tuple[float, float, float, float]:
+        """φ⁻, φ⁺, ε⁻, ε⁺ at the line."""
+        return (float(self.row_minus @ g), float(self.row_plus @ g), float(self.row_minus @ h),
+                float(self.row_plus @ h))
+
+    def residual(self, z) -> np.ndarray:
+        """Normal and tangential balances at every node, then Neumann (x, y) and the chemical
+        potentials at the line."""
+        g, h, theta, cy, cx = self.unpack_all(z)
+        M = self.size
+        phi, eps = self.C @ g, self.C @ h
+        ups, ups_e, _ = self._surf(eps)
+        cp, sp = np.cos(phi), np.sin(phi)
+        out = np.empty(2 * M + 3)
+        out[:M] = 2.0 * (self.A @ g) + cp * (ups * g * cp + ups_e * h * sp) - cy
+        out[M:2 * M] = 2.0 * (self.A @ h) + cp * (-ups * g * sp + ups_e * h * cp) - cx
+        out[2 * M:] = line_balance("front", self.vapour, self.liquid, *self._limits(g, h), theta)
+        return out
+
+    def jacobian(self, z, scale=None) -> np.ndarray:
+        """The exact Jacobian of :meth:`residual` (``scale``: its columns multiplied by it)."""
+        g, h, theta, _, _ = self.unpack_all(z)
+        M = self.size
+        phi, eps = self.C @ g, self.C @ h
+        ups, ups_e, ups_ee = self._surf(eps)
+        cp, sp = np.cos(phi), np.sin(phi)
+        ay, ax = ups * g * cp + ups_e * h * sp, -ups * g * sp + ups_e * h * cp
+        # each balance's local part as coefficients of δφ, δε (through C) and δφ′, δε′ (at the node)
+        local = ((-sp * ay + cp * ax, cp * (ups_e * g * cp + ups_ee * h * sp), ups * cp * cp, ups_e * sp * cp),
+                 (-sp * ax - cp * ay, cp * (-ups_e * g * sp + ups_ee * h * cp), -ups * sp * cp, ups_e * cp * cp))
+        jac = np.empty((2 * M + 3, 2 * M + 3))   # every entry is written below
+        jac[:2 * M, 2 * M:] = 0.0
+        jac[2 * M:, :] = 0.0
+        diag = np.arange(M)
+        for r, (d_phi, d_eps, d_g, d_h) in enumerate(local):
+            rows = slice(r * M, (r + 1) * M)
+            for c, (through_c, at_node) in enumerate(((d_phi, d_g), (d_eps, d_h))):
+                block = jac[rows, c * M:(c + 1) * M]
+                np.multiply(self.C, through_c[:, None], out=block)
+                if r == c:
+                    block += self.A
+                    block += self.A
+                block[diag, diag] += at_node
+        jac[:M, 2 * M + 1] = -1.0
+        jac[M:2 * M, 2 * M + 2] = -1.0
+        pm, pp, em, ep = self._limits(g, h)
+        a, b = float(self.vapour.stress(ep)), float(self.liquid.stress(em))
+        da, db = float(self.vapour.stress_derivative(ep)), float(self.liquid.stress_derivative(em))
+        rm, rp, k = self.row_minus, self.row_plus, 2 * M
+        jac[k, :M] = -a * math.sin(pp) * rp + b * math.sin(pm) * rm
+        jac[k, M:2 * M] = da * math.cos(pp) * rp - db * math.cos(pm) * rm
+        jac[k, k] = math.sin(theta)
+        jac[k + 1, :M] = a * math.cos(pp) * rp - b * math.cos(pm) * rm
+        jac[k + 1, M:2 * M] = da * math.sin(pp) * rp - db * math.sin(pm) * rm
+        jac[k + 1, k] = math.cos(theta)
+        jac[k + 2, M:2 * M] = _potential_slope(self.vapour, ep) * rp - _potential_slope(self.liquid, em) * rm
+        if scale is not None:
+            jac *= scale[None, :]
+        return jac
+
+    def _change(self, step) -> float:
+        """The largest change of φ, ε (at the nodes) and θ that a step makes."""
+        M = self.size
+        return float(max(np.abs(self.C @ step[:M]).max(), np.abs(self.C @ step[M:2 * M]).max(), abs(step[2 * M])))
+
+    def initial_state(self) -> np.ndarray:
+        """Flat and unstrained, θ at Young's angle of the zero-strain energies (90° where it has none)."""
+        z = np.zeros(2 * self.size + 3)
+        c = self.vapour.g0 - self.liquid.g0
+        z[2 * self.size] = math.acos(c) if abs(c) < 1.0 else 0.5 * math.pi
+        return z
+
+    def _solved(self, v: float, z, it: int, change: float) -> GradedSolve:
+        g, h, theta, cy, cx = self.unpack_all(z)
+        pm, pp, em, ep = self._limits(g, h)
+        return GradedSolve(v, True, Status.CONVERGED, "converged", float(theta), pm, pp, float(cy),
+                           max(self._far(g), self._far(h)), self._tip_share(g) + self._tip_share(h), it, change, z,
+                           eps_minus=em, eps_plus=ep, far_tangential=float(cx))
+
+    def eps_at(self, z, x) -> np.ndarray:
+        """ε at arbitrary points x ≠ 0 (exact integral of the panels' polynomials of ε′)."""
+        return self._integral_at(self.unpack_all(z)[1], x)
+
+
+def _potential_slope(surface: SurfaceEnergy, eps: float) -> float:
+    """dμ/dε of μ(ε) = (1 + ε)² γ′(ε)."""
+    return float(2.0 * (1.0 + eps) * surface.energy_derivative(eps) + (1.0 + eps) ** 2 * surface.g2)
+
+
 def _line_values(sol: GradedSolve, line: str) -> dict:
     """Line outputs of a front-line solve; ``line = "rear"`` reads it as the mirror image of the rear
-    line (x → −x, v → −v: φ∓ → −φ±, the same θ, θ_S and rotation)."""
+    line (x → −x, v → −v: φ∓ → −φ±, ε∓ → ε±, the same θ, θ_S and rotation)."""
     pm, pp = (sol.phi_minus, sol.phi_plus) if line == "front" else (-sol.phi_plus, -sol.phi_minus)
+    em, ep = (sol.eps_minus, sol.eps_plus) if line == "front" else (sol.eps_plus, sol.eps_minus)
     rotation = -0.5 * (pm + pp) if line == "front" else 0.5 * (pm + pp)
-    return dict(theta=sol.theta, phi_minus=pm, phi_plus=pp, theta_s=math.pi - (pm - pp), rotation=rotation)
+    out = dict(theta=sol.theta, phi_minus=pm, phi_plus=pp, theta_s=math.pi - (pm - pp), rotation=rotation)
+    if math.isfinite(em):
+        out.update(eps_minus=em, eps_plus=ep)
+    return out
 
 
 class GradedSolver:
-    """Isolated front and rear lines with constant tensions on ``mesh.levels`` graded meshes (panels
-    per decade doubled each level). The finest level is the result; the error estimate is its change
-    from the next coarser level (an over-estimate once the order is reached: the error falls by 2⁵–2⁸
-    per doubling, docs/method.md) plus what the mesh ends could miss, the tip panels' share of ∫φ′
-    and the slope left at x_max. Rear lines are solved as mirrored front lines at −v."""
+    """Isolated front and rear lines on ``mesh.levels`` graded meshes (panels per decade doubled each
+    level), with constant tensions Υ_SV, Υ_SL or, given ``surfaces = (sv, sl)`` with a Shuttleworth
+    effect, strain-dependent ones (:class:`GradedStrainLine`). The finest level is the result; the error
+    estimate is its change from the next coarser level (an over-estimate once the order is reached: the
+    error falls by 2⁵–2⁸ per doubling, docs/method.md) plus what the mesh ends could miss, the tip
+    panels' share of ∫φ′ (and ∫ε′) and the slope (strain) left at x_max. Rear lines are solved as
+    mirrored front lines at −v."""
 
-    def __init__(self, n: float, upsilon_sv: float, upsilon_sl: float, mesh: GradedMesh):
+    def __init__(self, n: float, upsilon_sv: float, upsilon_sl: float, mesh: GradedMesh, surfaces=None):
         self.n, self.mesh = n, mesh
         self.u_sv, self.u_sl = float(upsilon_sv), float(upsilon_sl)
-        self.lines = [GradedLine(n, upsilon_sl, upsilon_sv, mesh, mesh.per_decade * 2**k)
-                      for k in range(mesh.levels)]
+        self.surfaces = surfaces if surfaces is not None and any(x.has_shuttleworth for x in surfaces) else None
+        if self.surfaces is None:
+            self.lines = [GradedLine(n, upsilon_sl, upsilon_sv, mesh, mesh.per_decade * 2**k)
+                          for k in range(mesh.levels)]
+        else:
+            sv, sl = self.surfaces
+            self.lines = [GradedStrainLine(n, sl, sv, mesh, mesh.per_decade * 2**k) for k in range(mesh.levels)]
         self.static: list[GradedSolve] = []
         self._states: dict = {}
         self.at = 0.0
@@ -459,7 +610,7 @@ class GradedSolver:
     @property
     def unknowns(self) -> int:
         """Unknowns of the finest level."""
-        return self.lines[-1].size + 2
+        return self.lines[-1]._unscale.size
 
     def prepare(self, start=None) -> GradedSolve | None:
         """Static solves of every level; returns the first failure, if any. ``start``: static states of
@@ -467,11 +618,15 @@ class GradedSolver:
         self.static = []
         for line in self.lines:
             line.forget_factors()
-        if not neumann_triangle_closes(self.u_sv, self.u_sl, 1.0):
+        if self.surfaces is not None:   # strained tensions: the zero-strain energies' Young angle must exist
+            why = no_young_angle(self.surfaces[0].g0 - self.surfaces[1].g0)
+            if why is not None:
+                return GradedSolve(0.0, False, Status.NO_SOLUTION, why)
+        elif not neumann_triangle_closes(self.u_sv, self.u_sl, 1.0):
             return GradedSolve(0.0, False, Status.NO_SOLUTION,
                                f"no Neumann triangle: the solid tensions Upsilon_SV = {self.u_sv:.4g}, Upsilon_SL = "
                                f"{self.u_sl:.4g} gamma and gamma cannot balance at the line (MODEL.md section 9)")
-        why = no_young_angle(self.u_sv - self.u_sl)   # constant tensions: Υ = γ⁰
+        why = None if self.surfaces is not None else no_young_angle(self.u_sv - self.u_sl)   # constant: Υ = γ⁰
         if why is not None:
             return GradedSolve(0.0, False, Status.NO_SOLUTION, why)
         for k, line in enumerate(self.lines):
@@ -551,9 +706,10 @@ class GradedSolver:
         return out[0], out[1], solves
 
     def profile(self, x):
-        """φ(x) and h(x) (h(0±) = 0) about each line of the last solve at the points x ≠ 0 (measured
-        from the line, liquid at x < 0), on the finest mesh, their errors the change from the next
-        coarser mesh; ε is NaN (the passive strain of constant tensions is not solved on this mesh)."""
+        """φ(x), h(x) (h(0±) = 0) and, with a Shuttleworth effect, ε(x) about each line of the last solve
+        at the points x ≠ 0 (measured from the line, liquid at x < 0), on the finest mesh, their errors
+        the change from the next coarser mesh; with constant tensions ε is NaN (their passive strain is
+        not solved on this mesh)."""
         from ..results import Profile
 
         v, solves = self.last
@@ -563,10 +719,12 @@ class GradedSolver:
             fields_ = []
             for k in (-1, -2):
                 phi = sign * self.lines[k].phi_at(solves[line][k].state, sign * x)
-                fields_.append((phi, _height(x, phi)))
-            (phi, h), (phi_c, h_c) = fields_
-            out[line] = dict(x=x, phi=phi, h=h, eps=np.full_like(x, np.nan), phi_error=np.abs(phi - phi_c),
-                             h_error=np.abs(h - h_c), eps_error=np.full_like(x, np.nan))
+                eps = (self.lines[k].eps_at(solves[line][k].state, sign * x) if self.surfaces is not None
+                       else np.full_like(x, np.nan))   # ε is even under the mirror, φ odd
+                fields_.append((phi, _height(x, phi), eps))
+            (phi, h, eps), (phi_c, h_c, eps_c) = fields_
+            out[line] = dict(x=x, phi=phi, h=h, eps=eps, phi_error=np.abs(phi - phi_c),
+                             h_error=np.abs(h - h_c), eps_error=np.abs(eps - eps_c))
         f = out["front"]
         fs = solves["front"][-1]
         prof = Profile(float(v), f["x"], f["phi"], f["h"], f["eps"], f["phi_error"], f["h_error"],
@@ -741,6 +899,14 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
     }
     tensions = {"front": (solver.u_sl, solver.u_sv), "rear": (solver.u_sv, solver.u_sl)}
     for name, est in (("front", front), ("rear", rear)):
+        strain = {}
+        if solver.surfaces is not None:   # Υ at the strained one-sided limits: SL inside the drop, SV outside
+            sv, sl = solver.surfaces
+            minus, plus = (sl, sv) if name == "front" else (sv, sl)
+            em, ep = est["eps_minus"][0], est["eps_plus"][0]
+            strain = dict(eps_minus=em, eps_plus=ep, upsilon_minus=float(minus.stress(em)),
+                          upsilon_plus=float(plus.stress(ep)))
+            tensions[name] = (strain["upsilon_minus"], strain["upsilon_plus"])
         line = LineResult(
             theta=est["theta"][0], delta_theta=est["delta_theta"][0],
             delta_theta_error=est["delta_theta"][1] + 1e-13,
@@ -749,7 +915,20 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
             rotation=est["rotation"][0], delta_rotation=est["delta_rotation"][0],
             phi_minus=est["phi_minus"][0], phi_plus=est["phi_plus"][0],
             upsilon_minus=tensions[name][0], upsilon_plus=tensions[name][1],
+            **{k: strain[k] for k in ("eps_minus", "eps_plus") if k in strain},
         )
         setattr(point, name, line)
+        if strain:   # the chemical-potential condition's other roots: an ambiguous branch is not a result
+            from .isolated import _root_gap
+
+            gap = _root_gap(name, *solver.surfaces, line)
+            point.diagnostics[f"root_gap_{name}"] = gap
+            err = est["eps_plus"][1] + est["eps_minus"][1]
+            if gap < 10.0 * err:
+                point.failed(Status.NOT_CONVERGED,
+                             f"another root of the chemical-potential condition at the {name} line lies "
+                             f"{gap:.2g} from eps+ = {line.eps_plus:.4g}, within ten error estimates ({err:.2g}): "
+                             "the branch is ambiguous and none is chosen (MODEL.md section 9)")
+                break
     point.wall_time = time.perf_counter() - t0
     return point
