@@ -498,7 +498,7 @@ def _describe(s: Scene) -> str:
         upsilon = max(s.upsilon_sv0, s.upsilon_sl0)
         lines.append(f"  mesh        graded, isolated lines: {mesh.x_min(s.n):.0e} ... {mesh.x_max(upsilon):.0e} gamma/G from "
                      f"the line, {mesh.per_decade} and {mesh.finest_per_decade} panels per decade, "
-                     f"{mesh.unknowns(s.n, upsilon)} unknowns")
+                     f"{mesh.unknowns(s.n, upsilon, s.has_shuttleworth)} unknowns")
     elif s.method == "nonlinear":
         from .nonlinear import auto_ladder
         from .sweep import kernel_thickness

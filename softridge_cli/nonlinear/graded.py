@@ -67,10 +67,12 @@ class GradedMesh:
         """Panels per decade of the finest level, the one whose values are stored."""
         return self.per_decade * 2 ** (self.levels - 1)
 
-    def unknowns(self, n: float, upsilon: float) -> int:
-        """Unknowns of the finest level (both sides of the line)."""
+    def unknowns(self, n: float, upsilon: float, strain: bool = False) -> int:
+        """Unknowns of the finest level (both sides of the line): φ′ at the nodes, θ and c; with
+        ``strain`` (a Shuttleworth effect) ε′ at the nodes and c_x too."""
         pd = self.finest_per_decade
-        return 2 * self.nodes * (1 + math.ceil(pd * math.log10(self.x_max(upsilon) / self.x_min(n)))) + 2
+        nodes = 2 * self.nodes * (1 + math.ceil(pd * math.log10(self.x_max(upsilon) / self.x_min(n))))
+        return 2 * nodes + 3 if strain else nodes + 2
 
     def finer(self) -> "GradedMesh":
         """The mesh with twice the panels per decade."""
