@@ -215,19 +215,25 @@ def test_periodic_path_at_order_one_slopes_is_not_converged():
     assert g.success and g.front.delta_theta_error < 1e-4   # the graded mesh resolves it
 
 
-def test_sweep_picks_the_graded_mesh_for_large_slopes(tmp_path):
+def graded_sweep(tmp_path, solver: str, **toml):
+    """The run of a scene file (tests.scenes.scene_toml with ``toml``, the [solver] lines ``solver``)
+    that the nonlinear solver puts on the graded mesh, and its first moving point, solved there."""
     from softridge_cli.scene import load_scenes
     from softridge_cli.sweep import run_scene
     from tests.scenes import scene_toml
 
     f = tmp_path / "s.toml"
-    f.write_text(scene_toml("big", sv="[1.0, 0.0, 0.0]", velocity=("values = [0.0, 10.0]",),
-                            extra='[solver]\nmethod = "nonlinear"\ntolerance = 1e-4\n'))
+    f.write_text(scene_toml("graded", extra=f'[solver]\nmethod = "nonlinear"\n{solver}', **toml))
     scene = load_scenes(f)[0]
     assert scene.nonlinear_discretisation == "graded"
     run = run_scene(scene)
     p = run.points[1]
     assert p.success and p.diagnostics["discretisation"] == 1.0
+    return run, p
+
+
+def test_sweep_picks_the_graded_mesh_for_large_slopes(tmp_path):
+    _, p = graded_sweep(tmp_path, "tolerance = 1e-4\n", sv="[1.0, 0.0, 0.0]", velocity=("values = [0.0, 10.0]",))
     assert p.front.delta_theta_error <= 1e-4 * p.front.delta_theta
 
 
@@ -368,19 +374,8 @@ def test_strain_line_conditions_hold_and_the_lines_mirror():
 def test_a_shuttleworth_sweep_on_the_graded_mesh(tmp_path):
     # discretisation = "graded" on a Shuttleworth scene: 1e-6 met at 100 v* (the periodic grid cannot,
     # docs/accuracy.md), the strain's limits and profile stored
-    from softridge_cli.scene import load_scenes
-    from softridge_cli.sweep import run_scene
-    from tests.scenes import scene_toml
-
-    f = tmp_path / "s.toml"
-    f.write_text(scene_toml("sw", sv="[5.5, 5.5, 10.0]", sl="[5.0, 4.5, 10.0]",
-                            velocity=("values = [0.0, 100.0]", "profiles = [100.0]"),
-                            extra='[solver]\nmethod = "nonlinear"\ndiscretisation = "graded"\ntolerance = 1e-6\n'))
-    scene = load_scenes(f)[0]
-    assert scene.nonlinear_discretisation == "graded"
-    run = run_scene(scene)
-    p = run.points[1]
-    assert p.success and p.diagnostics["discretisation"] == 1.0
+    run, p = graded_sweep(tmp_path, 'discretisation = "graded"\ntolerance = 1e-6\n', sv="[5.5, 5.5, 10.0]",
+                          sl="[5.0, 4.5, 10.0]", velocity=("values = [0.0, 100.0]", "profiles = [100.0]"))
     assert p.front.delta_theta_error <= 1e-7 and p.front.delta_theta == pytest.approx(0.0621014, abs=1e-6)
     assert p.front.eps_plus - p.front.eps_minus == pytest.approx(-0.0505, abs=1e-3)
     prof = run.profiles[0]
