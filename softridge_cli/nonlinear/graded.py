@@ -129,7 +129,7 @@ def _moment_power(j: int, w, e, n: float, positive: bool):
 NEAR = 4.0     # a source panel is near a node closer than NEAR half-widths to its centre: exact moments
 FAR_NODES = 12  # Gauss points of a far panel's integral
 KRYLOV_RTOL = 1e-4          # forcing term of the inexact Newton steps on kept factors
-KRYLOV_PER_ITERATION = 40   # one factorisation costs n/31 … n/48 GMRES iterations (n = 458 … 3594, benchmarks/bench_graded.py)
+KRYLOV_PER_ITERATION = 40   # one factorisation costs n/28 … n/48 GMRES iterations (n = 458 … 3594; benchmarks/bench_graded.py)
 ASSEMBLY_CHUNK = 2**21   # kernel values evaluated at once while assembling (16 MiB)
 
 
@@ -245,7 +245,7 @@ class GradedLine:
             self.A = self._elastic
             return
         n, key = self.n, v > 0.0
-        if not self._viscous:   # the kernel's two sides at once; each sign of v weights them
+        if not self._viscous:   # the kernel's two sides, assembled once; each sign of v weights them
             for side in (True, False):   # the part from x − s > 0, then from x − s < 0
                 self._viscous[side] = (gamma(n) / math.pi) * self._assemble(
                     lambda j, w, e: _moment_power(j, w, e, n, side), lambda u: _side(u, side) * np.abs(u) ** (-n))
