@@ -380,3 +380,26 @@ def test_a_shuttleworth_sweep_on_the_graded_mesh(tmp_path):
     assert p.front.eps_plus - p.front.eps_minus == pytest.approx(-0.0505, abs=1e-3)
     prof = run.profiles[0]
     assert np.all(np.isfinite(prof.eps)) and np.max(np.abs(prof.eps)) < 0.06
+
+
+def test_a_strained_state_that_would_wrinkle_is_no_solution_and_a_failure_says_why():
+    # the stress scene shuttleworth-collapse: Υ_SV(ε) = 1 + 2ε + 3ε², whose stiffness 2 + 6ε vanishes at
+    # ε = −1/3. Continued in v the front line fails before its strain gets there, and says where the last
+    # iterate had gone; a state pushed past it, or past 1 + ε = 0, is refused as the periodic path refuses it
+    from softridge_cli.nonlinear.graded import GradedStrainLine
+
+    sv, sl = SurfaceEnergy(1.0, 0.0, 2.0), SurfaceEnergy(0.8, -0.5, 2.0)
+    line = GradedStrainLine(0.5, sl, sv, GradedMesh(v_max=100.0))
+    z = line.solve(0.0).state
+    assert line._inadmissible(z) is None
+    for v in np.geomspace(0.01, 3.0, 14):
+        got = line.solve(v, z)
+        if not got.success:
+            break
+        z = got.state
+    assert not got.success and "dUpsilon_SV/deps" in got.message and "may wrinkle" in got.message
+    M = line.size
+    for factor, words in ((2.0, "falls with stretching"), (10.0, "1 + eps")):
+        pushed = z.copy()
+        pushed[M:2 * M] *= factor   # the strain's slope, hence ε, scaled up
+        assert words in line._inadmissible(pushed)

@@ -35,7 +35,7 @@ from scipy.special import comb, gamma
 from ..results import Status
 from ..surfaces import SurfaceEnergy, neumann_triangle_closes, no_young_angle
 from .continuation import solve_with_retries
-from .periodic import line_balance
+from .periodic import line_balance, wrinkling
 
 
 @dataclass(frozen=True)
@@ -382,19 +382,21 @@ class GradedLine:
                 if lam < 1e-6:
                     return GradedSolve(v, False, Status.NOT_CONVERGED,
                                        f"no Newton step shortens the next one (steps of {change:.3g} rad) after "
-                                       f"{it} iterations", nit=it, residual=change)
+                                       f"{it} iterations{self._hint(z)}", nit=it, residual=change)
             z, F = trial, Ft
             if lam == 1.0 and nxt < atol:   # the simplified correction is Newton's error now (Deuflhard's NLEQ-ERR)
                 z, change = z + probe, nxt
                 break
         else:
             return GradedSolve(v, False, Status.NOT_CONVERGED,
-                               f"Newton stopped after {it} iterations with steps of {change:.3g} rad", nit=it,
-                               residual=change)
+                               f"Newton stopped after {it} iterations with steps of {change:.3g} rad{self._hint(z)}",
+                               nit=it, residual=change)
         out = self._solved(v, z, it, change)
         theta = out.theta
         tip = max(abs(out.phi_minus), abs(out.phi_plus))
-        if not 0.0 < theta < math.pi:
+        if (why := self._inadmissible(z)) is not None:
+            out.success, out.status, out.message = False, Status.NO_SOLUTION, why
+        elif not 0.0 < theta < math.pi:
             out.success, out.status = False, Status.NO_SOLUTION
             out.message = f"no travelling wave: the liquid angle is {math.degrees(theta):.4g} deg, outside (0, 180)"
         elif tip >= 0.5 * math.pi:
@@ -403,6 +405,14 @@ class GradedLine:
                            f"{math.degrees(tip):.4g} deg), where the normal balance loses its capillary term "
                            "(docs/model.md)")
         return out
+
+    def _hint(self, z) -> str:
+        """What a failed solve's last iterate says about why (appended to its message)."""
+        return ""
+
+    def _inadmissible(self, z) -> str | None:
+        """Why a converged state is no solution of the model, or None."""
+        return None
 
     def _solved(self, v: float, z, it: int, change: float) -> GradedSolve:
         """The converged solve's outputs: the line's angles, the far field's stress and slope, what
@@ -562,6 +572,29 @@ class GradedStrainLine(GradedLine):
         return GradedSolve(v, True, Status.CONVERGED, "converged", float(theta), pm, pp, float(cy),
                            max(self._far(g), self._far(h)), self._tip_share(g) + self._tip_share(h), it, change, z,
                            eps_minus=em, eps_plus=ep, far_tangential=float(cx))
+
+    def _wrinkling(self, z) -> tuple[str, str] | None:
+        """(what, why) where the strain of state z makes a surface wrinkle at a node or at the line."""
+        g, h, *_ = self.unpack_all(z)
+        eps = self.C @ h
+        _, _, em, ep = self._limits(g, h)
+        return wrinkling(((self.liquid, np.append(eps[self.left], em), "SL"),
+                          (self.vapour, np.append(eps[~self.left], ep), "SV")))
+
+    def _hint(self, z) -> str:
+        soft = self._wrinkling(z)
+        return "" if soft is None else f"; the last iterate has {soft[0]}, the surface may wrinkle"
+
+    def _inadmissible(self, z) -> str | None:
+        """1 + ε ≤ 0 anywhere (MODEL section 9), or a surface that wrinkles (docs/model.md): no smooth
+        ridge, as on the periodic path."""
+        g, h, *_ = self.unpack_all(z)
+        _, _, em, ep = self._limits(g, h)
+        lowest = float(min(np.min(self.C @ h), em, ep))
+        if not 1.0 + lowest > 0.0:
+            return f"no solution: the surface is compressed to 1 + eps = {1 + lowest:.3g} <= 0 (MODEL.md section 9)"
+        soft = self._wrinkling(z)
+        return None if soft is None else f"no solution: {soft[0]}: {soft[1]} (docs/model.md)"
 
     def eps_at(self, z, x) -> np.ndarray:
         """ε at arbitrary points x ≠ 0 (exact integral of the panels' polynomials of ε′)."""

@@ -885,19 +885,25 @@ class ShuttleworthSolver(NonlinearSolver):
     def softening(self, eps, eps_f, eps_r) -> tuple[str, str] | None:
         """(what, why) if the strain field makes a surface wrinkle (SurfaceEnergy.instability) anywhere on
         the surface or at a line's one-sided limits, else None: no smooth ridge exists there."""
-        sides = ((self.sl, eps[self.inside], "SL"), (self.sv, eps[~self.inside], "SV"),
-                 (self.sl, np.array([eps_f[0], eps_r[1]]), "SL"), (self.sv, np.array([eps_f[1], eps_r[0]]), "SV"))
-        for surface, e, name in sides:
-            found = surface.instability(e)
-            if found is None:
-                continue
-            kind, j = found
-            if kind == "stress":
-                return (f"Upsilon_{name} = {float(surface.stress(e[j])):.3g} gamma <= 0 at eps = {e[j]:.3g}",
-                        "a surface under compression wrinkles")
-            return (f"dUpsilon_{name}/deps = {float(surface.stress_derivative(e[j])):.3g} gamma <= 0 at "
-                    f"eps = {e[j]:.3g}", "a surface stress that falls with stretching wrinkles")
-        return None
+        return wrinkling(((self.sl, eps[self.inside], "SL"), (self.sv, eps[~self.inside], "SV"),
+                          (self.sl, np.array([eps_f[0], eps_r[1]]), "SL"),
+                          (self.sv, np.array([eps_f[1], eps_r[0]]), "SV")))
+
+
+def wrinkling(sides) -> tuple[str, str] | None:
+    """(what, why) for the first of ``sides`` = ((surface, strains, name), …) whose strains make it
+    wrinkle (SurfaceEnergy.instability), else None."""
+    for surface, e, name in sides:
+        found = surface.instability(e)
+        if found is None:
+            continue
+        kind, j = found
+        if kind == "stress":
+            return (f"Upsilon_{name} = {float(surface.stress(e[j])):.3g} gamma <= 0 at eps = {e[j]:.3g}",
+                    "a surface under compression wrinkles")
+        return (f"dUpsilon_{name}/deps = {float(surface.stress_derivative(e[j])):.3g} gamma <= 0 at "
+                f"eps = {e[j]:.3g}", "a surface stress that falls with stretching wrinkles")
+    return None
 
 
 # ---------------------------------------------------------------------------
