@@ -52,6 +52,11 @@ class SurfaceEnergy:
         return (1.0 + eps) ** 2 * self.energy_derivative(eps)
 
 
+    def chemical_potential_derivative(self, eps):
+        """dμ/dε = 2(1+ε) γ'(ε) + (1+ε)² γ²: how the line condition μ₊(ε⁺) = μ₋(ε⁻) responds to the strain."""
+        eps = np.asarray(eps, dtype=float)
+        return 2 * (1 + eps) * self.energy_derivative(eps) + (1 + eps) ** 2 * self.g2
+
     def strains_at_potential(self, mu: float) -> np.ndarray:
         """Every strain with 1 + ε > 0 at which μ(ε) = mu: the real roots of the cubic
         γ² ε³ + (γ¹ + 2γ²) ε² + (2γ¹ + γ²) ε + γ¹ − mu (none without a Shuttleworth effect)."""

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import functools
 import hashlib
-from collections import Counter
 import math
 import time
+from collections import Counter
 from dataclasses import dataclass, field, replace
 from typing import Callable, Iterator
 
@@ -131,7 +131,8 @@ class Task:
         if self.ladder is None:
             return 1e-3 * len(self.speeds)
         if _graded(self.ladder):   # dense solves, ~ unknowns³
-            return (len(self.speeds) + 1) * 4.0 * self.ladder.unknowns(self.scene.n, 1.0, self.scene.has_shuttleworth) ** 3 / 1e4
+            unknowns = self.ladder.unknowns(self.scene.n, 1.0, self.scene.has_shuttleworth)
+            return (len(self.speeds) + 1) * 4.0 * unknowns**3 / 1e4
         if self.kind == "static":   # grid points, as a chain's speed costs
             grids = self.ladder.grids()
             return float(sum(self.ladder.points(*grids[k]) for k in self.levels))

@@ -35,7 +35,8 @@ from scipy.special import comb, gamma
 from ..results import Status
 from ..surfaces import SurfaceEnergy, neumann_triangle_closes, no_young_angle
 from .continuation import solve_with_retries
-from .periodic import line_balance, wrinkling
+from .periodic import (_sides, balance_coefficients, inadmissible_strain, line_balance, surface_stresses,
+                       wrinkling_hint)
 
 
 @dataclass(frozen=True)
@@ -475,14 +476,11 @@ class GradedStrainLine(GradedLine):
                  per_decade: int | None = None):
         super().__init__(n, float(liquid.stress(0.0)), float(vapour.stress(0.0)), mesh, per_decade)
         self.liquid, self.vapour = liquid, vapour
-        left = self.left
-        self._g = [np.where(left, getattr(liquid, k), getattr(vapour, k)) for k in ("g0", "g1", "g2")]
         self._unscale = np.concatenate([1.0 / self.weights, 1.0 / self.weights, [1.0, 1.0, 1.0]])
 
     def _surf(self, eps):
         """Υ, Υ_ε, Υ_εε at the nodes for strain eps (SL at x < 0, SV at x > 0)."""
-        g0, g1, g2 = self._g
-        return ((g0 + g1) + (2.0 * g1 + g2) * eps + 1.5 * g2 * eps**2, (2.0 * g1 + g2) + 3.0 * g2 * eps, 3.0 * g2)
+        return surface_stresses(self.left, self.liquid, self.vapour, eps)
 
     def unpack(self, z):
         """(φ′, θ, c_y): the view the slope's helpers (profiles, tip share) use."""
@@ -520,10 +518,10 @@ class GradedStrainLine(GradedLine):
         phi, eps = self.C @ g, self.C @ h
         ups, ups_e, ups_ee = self._surf(eps)
         cp, sp = np.cos(phi), np.sin(phi)
-        ay, ax = ups * g * cp + ups_e * h * sp, -ups * g * sp + ups_e * h * cp
-        # each balance's local part as coefficients of δφ, δε (through C) and δφ′, δε′ (at the node)
-        local = ((-sp * ay + cp * ax, cp * (ups_e * g * cp + ups_ee * h * sp), ups * cp * cp, ups_e * sp * cp),
-                 (-sp * ax - cp * ay, cp * (-ups_e * g * sp + ups_ee * h * cp), -ups * sp * cp, ups_e * cp * cp))
+        # each balance's local part as coefficients of δφ, δε (through C) and δφ′, δε′ (at the node): the
+        # periodic path's, with the sign of these balances (2K ⋆ φ′ = −m ⋆ φ)
+        _, _, gy, gx = balance_coefficients(ups, ups_e, ups_ee, cp, sp, g, h)
+        local = (tuple(-c for c in gy), tuple(-c for c in gx))
         jac = np.empty((2 * M + 3, 2 * M + 3))   # every entry is written below
         jac[:2 * M, 2 * M:] = 0.0
         jac[2 * M:, :] = 0.0
@@ -549,7 +547,8 @@ class GradedStrainLine(GradedLine):
         jac[k + 1, :M] = a * math.cos(pp) * rp - b * math.cos(pm) * rm
         jac[k + 1, M:2 * M] = da * math.sin(pp) * rp - db * math.sin(pm) * rm
         jac[k + 1, k] = math.cos(theta)
-        jac[k + 2, M:2 * M] = _potential_slope(self.vapour, ep) * rp - _potential_slope(self.liquid, em) * rm
+        jac[k + 2, M:2 * M] = (float(self.vapour.chemical_potential_derivative(ep)) * rp
+                               - float(self.liquid.chemical_potential_derivative(em)) * rm)
         if scale is not None:
             jac *= scale[None, :]
         return jac
@@ -573,37 +572,23 @@ class GradedStrainLine(GradedLine):
                            max(self._far(g), self._far(h)), self._tip_share(g) + self._tip_share(h), it, change, z,
                            eps_minus=em, eps_plus=ep, far_tangential=float(cx))
 
-    def _wrinkling(self, z) -> tuple[str, str] | None:
-        """(what, why) where the strain of state z makes a surface wrinkle at a node or at the line."""
+    def _strains(self, z):
+        """Each surface with its strains at the nodes and at the line (for the checks of the periodic path)."""
         g, h, *_ = self.unpack_all(z)
         eps = self.C @ h
         _, _, em, ep = self._limits(g, h)
-        return wrinkling(((self.liquid, np.append(eps[self.left], em), "SL"),
-                          (self.vapour, np.append(eps[~self.left], ep), "SV")))
+        return ((self.liquid, np.append(eps[self.left], em), "SL"), (self.vapour, np.append(eps[~self.left], ep), "SV"))
 
     def _hint(self, z) -> str:
-        soft = self._wrinkling(z)
-        return "" if soft is None else f"; the last iterate has {soft[0]}, the surface may wrinkle"
+        return wrinkling_hint(self._strains(z))
 
     def _inadmissible(self, z) -> str | None:
-        """1 + ε ≤ 0 anywhere (MODEL section 9), or a surface that wrinkles (docs/model.md): no smooth
-        ridge, as on the periodic path."""
-        g, h, *_ = self.unpack_all(z)
-        _, _, em, ep = self._limits(g, h)
-        lowest = float(min(np.min(self.C @ h), em, ep))
-        if not 1.0 + lowest > 0.0:
-            return f"no solution: the surface is compressed to 1 + eps = {1 + lowest:.3g} <= 0 (MODEL.md section 9)"
-        soft = self._wrinkling(z)
-        return None if soft is None else f"no solution: {soft[0]}: {soft[1]} (docs/model.md)"
+        """1 + ε ≤ 0 anywhere or a surface that wrinkles: no smooth ridge, as on the periodic path."""
+        return inadmissible_strain(self._strains(z))
 
     def eps_at(self, z, x) -> np.ndarray:
         """ε at arbitrary points x ≠ 0 (exact integral of the panels' polynomials of ε′)."""
         return self._integral_at(self.unpack_all(z)[1], x)
-
-
-def _potential_slope(surface: SurfaceEnergy, eps: float) -> float:
-    """dμ/dε of μ(ε) = (1 + ε)² γ′(ε)."""
-    return float(2.0 * (1.0 + eps) * surface.energy_derivative(eps) + (1.0 + eps) ** 2 * surface.g2)
 
 
 def _line_values(sol: GradedSolve, line: str) -> dict:
@@ -936,8 +921,7 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
     for name, est in (("front", front), ("rear", rear)):
         strain = {}
         if solver.surfaces is not None:   # Υ at the strained one-sided limits: SL inside the drop, SV outside
-            sv, sl = solver.surfaces
-            minus, plus = (sl, sv) if name == "front" else (sv, sl)
+            plus, minus = _sides(name, *solver.surfaces)
             em, ep = est["eps_minus"][0], est["eps_plus"][0]
             strain = dict(eps_minus=em, eps_plus=ep, upsilon_minus=float(minus.stress(em)),
                           upsilon_plus=float(plus.stress(ep)))
@@ -954,16 +938,9 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
         )
         setattr(point, name, line)
         if strain:   # the chemical-potential condition's other roots: an ambiguous branch is not a result
-            from .isolated import _root_gap
+            from .isolated import ambiguous_branch
 
-            gap = _root_gap(name, *solver.surfaces, line)
-            point.diagnostics[f"root_gap_{name}"] = gap
-            err = est["eps_plus"][1] + est["eps_minus"][1]
-            if gap < 10.0 * err:
-                point.failed(Status.NOT_CONVERGED,
-                             f"another root of the chemical-potential condition at the {name} line lies "
-                             f"{gap:.2g} from eps+ = {line.eps_plus:.4g}, within ten error estimates ({err:.2g}): "
-                             "the branch is ambiguous and none is chosen (MODEL.md section 9)")
+            if ambiguous_branch(point, name, *solver.surfaces, line, est["eps_plus"][1] + est["eps_minus"][1]):
                 break
     point.wall_time = time.perf_counter() - t0
     return point

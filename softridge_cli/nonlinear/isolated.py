@@ -601,6 +601,22 @@ def _root_gap(line: str, sv: SurfaceEnergy, sl: SurfaceEnergy, result) -> float:
     return float(others.min()) if others.size else math.inf
 
 
+def ambiguous_branch(point, name: str, sv: SurfaceEnergy, sl: SurfaceEnergy, line, err: float) -> bool:
+    """Whether another root of the chemical-potential condition at ``name``'s line lies within ten error
+    estimates ``err`` of ε⁺ (the branch is then ambiguous: ``point`` is failed, none is chosen); the
+    distance is recorded in its diagnostics either way."""
+    gap = _root_gap(name, sv, sl, line)
+    point.diagnostics[f"root_gap_{name}"] = gap
+    if gap >= 10.0 * err:
+        return False
+    point.failed(Status.NOT_CONVERGED,
+                 f"another root of the chemical-potential condition at the {name} line "
+                 f"lies {gap:.2g} from eps+ = {line.eps_plus:.4g}, within ten error "
+                 f"estimates ({err:.2g}): the branch is ambiguous and none "
+                 "is chosen (MODEL.md section 9)")
+    return True
+
+
 def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult | None = None,
                 regime_check: bool = True):
     """The PointResult of one speed, started from the solver's current states (the last speed's).
@@ -650,17 +666,9 @@ def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult |
                     delta_theta_p_error=est["delta_theta_p"].error + 1e-13,
                 )
                 setattr(point, name, line)
-                if solver.shuttleworth:
-                    gap = _root_gap(name, solver.sv, solver.sl, line)
-                    point.diagnostics[f"root_gap_{name}"] = gap
-                    err = est["eps_plus"].error + est["eps_minus"].error
-                    if gap < 10.0 * err:
-                        point.failed(Status.NOT_CONVERGED,
-                                     f"another root of the chemical-potential condition at the {name} line "
-                                     f"lies {gap:.2g} from eps+ = {line.eps_plus:.4g}, within ten error "
-                                     f"estimates ({err:.2g}): the branch is ambiguous and none "
-                                     "is chosen (MODEL.md section 9)")
-                        break
+                if solver.shuttleworth and ambiguous_branch(point, name, solver.sv, solver.sl, line,
+                                                            est["eps_plus"].error + est["eps_minus"].error):
+                    break
                 if not 0.0 < line.theta < math.pi:
                     outside = max(-line.theta, line.theta - math.pi)
                     err = est["theta"].error

@@ -652,12 +652,7 @@ class ShuttleworthSolver(NonlinearSolver):
 
     def _surf(self, eps):
         """Υ, Υ_ε, Υ_εε on the grid for strain eps (SL inside the drop, SV outside)."""
-        ins = self.inside
-        sv, sl = self.sv, self.sl
-        ups = np.where(ins, sl.stress(eps), sv.stress(eps))
-        ups_e = np.where(ins, sl.stress_derivative(eps), sv.stress_derivative(eps))
-        ups_ee = np.where(ins, 3.0 * sl.g2, 3.0 * sv.g2)
-        return ups, ups_e, ups_ee
+        return surface_stresses(self.inside, self.sl, self.sv, eps)
 
     def all_fields(self, u):
         """φ, ε, φ', ε', m ⋆ φ, m_ε ⋆ ε, the continuous parts' values at the lines and their spectra."""
@@ -734,14 +729,7 @@ class ShuttleworthSolver(NonlinearSolver):
         ups, ups_e, ups_ee = self._surf(eps)
         cp, sp = np.cos(phi), np.sin(phi)
         py, px = self._traction(thf, thr)
-        A = ups * dphi * cp + ups_e * deps * sp + py
-        B = -ups * dphi * sp + ups_e * deps * cp + px
-        # the balances' local parts G_y = sin φ δφ A − cos φ δA, G_x = sin φ δφ B − cos φ δB as
-        # coefficients of δφ, δε, δφ', δε' (δP' apart): δF_y = m ⋆ δφ + G_y, δF_x = m_ε ⋆ δε + G_x
-        a_p = -ups * dphi * sp + ups_e * deps * cp          # ∂A/∂φ
-        b_p = -ups * dphi * cp - ups_e * deps * sp          # ∂B/∂φ
-        gy = (sp * A - cp * a_p, -cp * (ups_e * dphi * cp + ups_ee * deps * sp), -ups * cp * cp, -ups_e * sp * cp)
-        gx = (sp * B - cp * b_p, -cp * (-ups_e * dphi * sp + ups_ee * deps * cp), ups * sp * cp, -ups_e * cp * cp)
+        A, B, gy, gx = balance_coefficients(ups, ups_e, ups_ee, cp, sp, dphi, deps, py, px)
         return dict(phi=phi, eps=eps, dphi=dphi, deps=deps, ups=ups, ups_e=ups_e, ups_ee=ups_ee, cp=cp, sp=sp,
                     A=A, B=B, gy=gy, gx=gx, at=at, thf=thf, thr=thr, tips=self.tips_all(u, at))
 
@@ -785,9 +773,6 @@ class ShuttleworthSolver(NonlinearSolver):
         (fm, fp), (rm, rp), (efm, efp), (erm, erp) = c["tips"]
         sv, sl = self.sv, self.sl
 
-        def dmu(e, ea):
-            return 2 * (1 + ea) * float(e.energy_derivative(ea)) + (1 + ea) ** 2 * e.g2
-
         a_p, a_m = float(sv.stress(efp)), float(sl.stress(efm))
         a_pe, a_me = float(sv.stress_derivative(efp)), float(sl.stress_derivative(efm))
         b_p, b_m = float(sl.stress(erp)), float(sv.stress(erm))
@@ -797,12 +782,12 @@ class ShuttleworthSolver(NonlinearSolver):
             - a_me * d_efm * math.cos(fm) + a_m * math.sin(fm) * d_fm + math.sin(thf) * dthf,
             a_pe * d_efp * math.sin(fp) + a_p * math.cos(fp) * d_fp
             - a_me * d_efm * math.sin(fm) - a_m * math.cos(fm) * d_fm + math.cos(thf) * dthf,
-            dmu(sv, efp) * d_efp - dmu(sl, efm) * d_efm,
+            float(sv.chemical_potential_derivative(efp)) * d_efp - float(sl.chemical_potential_derivative(efm)) * d_efm,
             b_pe * d_erp * math.cos(rp) - b_p * math.sin(rp) * d_rp
             - b_me * d_erm * math.cos(rm) + b_m * math.sin(rm) * d_rm - math.sin(thr) * dthr,
             b_pe * d_erp * math.sin(rp) + b_p * math.cos(rp) * d_rp
             - b_me * d_erm * math.sin(rm) - b_m * math.cos(rm) * d_rm + math.cos(thr) * dthr,
-            dmu(sl, erp) * d_erp - dmu(sv, erm) * d_erm,
+            float(sl.chemical_potential_derivative(erp)) * d_erp - float(sv.chemical_potential_derivative(erm)) * d_erm,
         ])
 
     def preconditioner(self, u, cache):
@@ -865,29 +850,57 @@ class ShuttleworthSolver(NonlinearSolver):
             neumann_residual=float(np.abs(r[2 * N:]).max()), mean_traction=self.mean_traction,
             state=u.copy(),
         )
+        sides = ((self.sl, eps[self.inside], "SL"), (self.sv, eps[~self.inside], "SV"),
+                 (self.sl, np.array([ef[0], er[1]]), "SL"), (self.sv, np.array([ef[1], er[0]]), "SV"))
         if res.success:
-            lowest = float(min(np.min(eps), *ef, *er))
-            if not 1.0 + lowest > 0.0:
-                res.success, res.status = False, Status.NO_SOLUTION
-                res.message = (f"no solution: the surface is compressed to 1 + eps = {1 + lowest:.3g} <= 0 "
-                               "(MODEL.md section 9)")
-            elif (soft := self.softening(eps, ef, er)) is not None:
-                res.success, res.status = False, Status.NO_SOLUTION
-                res.message = f"no solution: {soft[0]}: {soft[1]} (docs/model.md)"
+            if (why := inadmissible_strain(sides)) is not None:
+                res.success, res.status, res.message = False, Status.NO_SOLUTION, why
             elif not (0.0 < thf < math.pi and 0.0 < thr < math.pi):
                 res.success, res.status = False, Status.NO_SOLUTION
                 res.message = (f"no travelling wave: liquid angles {math.degrees(thf):.4g}, "
                                f"{math.degrees(thr):.4g} deg, outside (0, 180)")
-        elif (soft := self.softening(eps, ef, er)) is not None:
-            res.message = f"{message}; the last iterate has {soft[0]}, the surface may wrinkle"
+        else:
+            res.message = f"{message}{wrinkling_hint(sides)}"
         return res
 
-    def softening(self, eps, eps_f, eps_r) -> tuple[str, str] | None:
-        """(what, why) if the strain field makes a surface wrinkle (SurfaceEnergy.instability) anywhere on
-        the surface or at a line's one-sided limits, else None: no smooth ridge exists there."""
-        return wrinkling(((self.sl, eps[self.inside], "SL"), (self.sv, eps[~self.inside], "SV"),
-                          (self.sl, np.array([eps_f[0], eps_r[1]]), "SL"),
-                          (self.sv, np.array([eps_f[1], eps_r[0]]), "SV")))
+
+def balance_coefficients(ups, ups_e, ups_ee, cp, sp, dphi, deps, py=0.0, px=0.0):
+    """The capillary terms of the normal and tangential balances, A = Υ φ' cos φ + Υ_ε ε' sin φ + P_y and
+    B = −Υ φ' sin φ + Υ_ε ε' cos φ + P_x, and their linearised local parts G_y = sin φ δφ A − cos φ δA,
+    G_x = sin φ δφ B − cos φ δB as coefficients of δφ, δε, δφ', δε' (δP' apart): δF_y = m ⋆ δφ + G_y,
+    δF_x = m_ε ⋆ δε + G_x. Returns A, B, G_y's and G_x's coefficients."""
+    A = ups * dphi * cp + ups_e * deps * sp + py
+    B = -ups * dphi * sp + ups_e * deps * cp + px
+    a_p = -ups * dphi * sp + ups_e * deps * cp          # ∂A/∂φ
+    b_p = -ups * dphi * cp - ups_e * deps * sp          # ∂B/∂φ
+    gy = (sp * A - cp * a_p, -cp * (ups_e * dphi * cp + ups_ee * deps * sp), -ups * cp * cp, -ups_e * sp * cp)
+    gx = (sp * B - cp * b_p, -cp * (-ups_e * dphi * sp + ups_ee * deps * cp), ups * sp * cp, -ups_e * cp * cp)
+    return A, B, gy, gx
+
+
+def surface_stresses(liquid_side, sl: SurfaceEnergy, sv: SurfaceEnergy, eps):
+    """Υ, Υ_ε and Υ_εε at strains eps: SL's where ``liquid_side``, SV's elsewhere."""
+    return (np.where(liquid_side, sl.stress(eps), sv.stress(eps)),
+            np.where(liquid_side, sl.stress_derivative(eps), sv.stress_derivative(eps)),
+            np.where(liquid_side, 3.0 * sl.g2, 3.0 * sv.g2))
+
+
+def inadmissible_strain(sides) -> str | None:
+    """Why the strains of ``sides`` = ((surface, strains, name), …), a converged state's on the surface
+    and at the lines' one-sided limits, are no solution of the model, or None: the surface compressed
+    to 1 + ε ≤ 0 (MODEL section 9), or a surface that wrinkles (docs/model.md)."""
+    lowest = min(float(np.min(e)) for _, e, _ in sides)
+    if not 1.0 + lowest > 0.0:
+        return f"no solution: the surface is compressed to 1 + eps = {1 + lowest:.3g} <= 0 (MODEL.md section 9)"
+    soft = wrinkling(sides)
+    return None if soft is None else f"no solution: {soft[0]}: {soft[1]} (docs/model.md)"
+
+
+def wrinkling_hint(sides) -> str:
+    """What a failed solve's last iterate says (appended to its message) where its strains would make a
+    surface wrinkle, else nothing."""
+    soft = wrinkling(sides)
+    return "" if soft is None else f"; the last iterate has {soft[0]}, the surface may wrinkle"
 
 
 def wrinkling(sides) -> tuple[str, str] | None:
