@@ -49,14 +49,16 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_graded.py
 	$(BIN)/python benchmarks/bench_scenes.py
 
-# every stiff and extreme scene of configs/stress/ in full, then their table, then the long statistical
-# tests (marked stress: the nonlinear fit's coverage over noise draws) (about an hour)
+# every stiff and extreme scene of configs/stress/ in full, then their table, then the
+# graded mesh's order test against meshes four times finer, then the long statistical tests (marked
+# stress: the nonlinear fit's coverage over noise draws) (about an hour and a quarter)
 STRESS := $(basename $(notdir $(wildcard configs/stress/*.toml)))
 stress: $(STAMP)
 	mkdir -p runs/stress
 	for s in $(filter-out n-1.0,$(STRESS)); do $(BIN)/softridge sweep configs/stress/$$s.toml -o runs/stress/$$s.h5 --overwrite -q || true; done
 	$(BIN)/softridge sweep configs/stress/n-1.0.toml -o runs/stress/n-1.0.h5 || true
 	$(BIN)/python benchmarks/stress_table.py $(foreach s,$(filter-out n-1.0,$(STRESS)),runs/stress/$(s).h5)
+	$(BIN)/python benchmarks/graded_order.py
 	$(BIN)/python -m pytest -q -s -m stress
 
 # the example fit: synthetic angles of water on PDMS (linear theory, Upsilon_s = 27 mN/m, 0.3 deg noise)

@@ -29,9 +29,9 @@ from softridge_cli.scene import load_scenes  # noqa: E402
 from softridge_cli.sweep import assemble, plan, run_scene  # noqa: E402
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
-# the seed scenes as their files set them, and the working scene on the graded mesh (name:discretisation)
-SEED = ("linear-check", "large-deformation", "symmetric-shuttleworth", "asymmetric-working", "asymmetric-working:graded",
-        "asymmetric-printed")
+# the seed scenes as their files set them, and the working scene on the periodic grid (name:discretisation)
+SEED = ("linear-check", "large-deformation", "symmetric-shuttleworth", "asymmetric-working",
+        "asymmetric-working:periodic", "asymmetric-printed")
 POINT_SPEEDS = [0.01, 1.0, 100.0]
 SWEEP_SPEEDS = [0.0] + [float(x) for x in np.logspace(-2, 2, 23)]
 

@@ -202,7 +202,8 @@ class WarmSpeeds:
     def theta(self, scene: Scene, vhat) -> np.ndarray:
         """θ_front (rad) at the speeds vhat (v*); FitError where the solver has no converged result."""
         from .nonlinear import continuation_branches, error_excess, solve_point
-        from .sweep import _ladder_of, _on_graded_mesh, _to_tolerance
+        from .nonlinear.graded import graded_point
+        from .sweep import _graded, _ladder_of, _on_graded_mesh, _to_tolerance
 
         cache = _StartedCache(self.static)
         got: dict[float, float] = {}
@@ -215,7 +216,7 @@ class WarmSpeeds:
                     solver, failure = cache.get(scene, ladder)
                     if failure is None:
                         solver.resume(snap)
-                        point = solve_point(solver, v)
+                        point = graded_point(solver, v) if _graded(ladder) else solve_point(solver, v)
                         if point.success and error_excess(point, scene.tolerance) <= 1.0:
                             self.warm += 1
                         else:

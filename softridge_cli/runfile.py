@@ -142,6 +142,11 @@ def _write_scene(root: h5py.File, run: SceneRun) -> None:
                 ds.attrs["undefined"] = EPS_UNDEFINED
             elif name in ("eps_minus", "eps_plus") and not scene.has_shuttleworth:
                 ds.attrs["undefined"] = EPS_UNDEFINED_CONSTANT
+            elif (name in ("delta_theta_p", "delta_theta_p_error") and not scene.has_shuttleworth
+                  and any(p.diagnostics.get("discretisation") == 1.0 for p in run.points)):
+                ds.attrs["undefined"] = ("NaN at the points solved on the graded mesh (diagnostic discretisation = 1): "
+                                         "it does not solve the passive strain of constant tensions, whose "
+                                         "dissipation is part of P")
             if name == "theta_s_error" and scene.method == "linear":
                 ds.attrs["note"] = "closed form in the linear theory: exact up to rounding"
         if scene.method == "nonlinear":

@@ -303,18 +303,20 @@ class Scene:
 
     @property
     def nonlinear_discretisation(self) -> str:
-        """The nonlinear solver's discretisation: as set, or with "auto" the graded real-space mesh for
-        constant tensions where the periodic grid's tail model of the tip is not to be trusted (large
-        slopes, min Υ < GRADED_BELOW γ, or n > GRADED_ABOVE_N, where its share is capped) and
-        n ≤ GRADED_N_MAX; the periodic FFT grid otherwise (small slopes at moderate n, n → 1, every
-        Shuttleworth scene, whose validated path it is and which it gives Δθ_P and the drop's profiles,
-        and every tabulated gel: the graded kernel is the power law's closed form)."""
+        """The nonlinear solver's discretisation: as set, or with "auto" the graded real-space mesh on a
+        half-space of the power-law gel with n ≤ GRADED_N_MAX, for every Shuttleworth scene (its strain
+        and Δθ_P solved there, checked against the periodic path at small slopes and brute force at
+        order-one ones, docs/accuracy.md) and for constant tensions where the periodic grid's tail model
+        of the tip is not to be trusted (large slopes, min Υ < GRADED_BELOW γ, or n > GRADED_ABOVE_N,
+        where its share is capped); the periodic FFT grid otherwise (constant tensions at small slopes
+        and moderate n, where it also gives their passive strain and Δθ_P, n → 1, layers, and every
+        tabulated gel: the graded kernel is the power law's closed form)."""
         if self.discretisation != "auto":
             return self.discretisation
-        constant = (not (self.sv.has_shuttleworth or self.sl.has_shuttleworth) and self.gel is None
-                    and math.isinf(self.thickness))
+        if self.gel is not None or not math.isinf(self.thickness) or self.n > GRADED_N_MAX:
+            return "periodic"
         weak_tail = min(self.upsilon_sv0, self.upsilon_sl0) < GRADED_BELOW or self.n > GRADED_ABOVE_N
-        return "graded" if constant and weak_tail and self.n <= GRADED_N_MAX else "periodic"
+        return "graded" if self.has_shuttleworth or weak_tail else "periodic"
 
     @property
     def graded_fallback(self) -> bool:

@@ -468,19 +468,38 @@ def _on_graded_mesh(scene: Scene, v: float, missed: PointResult, cache) -> Point
 GRADED_MAX_PER_DECADE = 16   # panels per decade on the finest graded mesh a point may refine to
 
 
+GRADED_MAX_TIP_DIGITS = 12.0   # the deepest first panel a point may move to (n = 0.95: x_min = 1e-240)
+
+
 def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache):
-    """Solve v on a graded mesh, doubling the panels per decade until the error estimates meet
-    ``scene.tolerance`` (at most GRADED_MAX_PER_DECADE on the finest level)."""
+    """Solve v on a graded mesh until the error estimates meet ``scene.tolerance``: on each mesh first
+    its two levels, then the order test on a third (:meth:`GradedSolver.solve`, ``tested``), then the
+    next mesh: a deeper first panel where what it could miss is most of the estimate (up to
+    GRADED_MAX_TIP_DIGITS), else twice the panels per decade (at most GRADED_MAX_PER_DECADE on the
+    finest level)."""
     from .nonlinear import error_excess
     from .nonlinear.graded import graded_point
 
     point = graded_point(solver, v, failure)
     spent = point.wall_time
     excess = error_excess(point, scene.tolerance) if point.success else 0.0
+    tested = False
     while excess > 1.0:
-        nxt = mesh.finer()
-        if nxt.finest_per_decade > GRADED_MAX_PER_DECADE:
-            break
+        if not tested:   # the same mesh with its order test: a bound from the order, not the plain change
+            tested = True
+            if solver.prepare_middle():   # its static solve, once per solver (not the point's, as a mesh's)
+                sharp = graded_point(solver, v, tested=True)
+                spent += sharp.wall_time
+                if sharp.success:
+                    point, excess = sharp, error_excess(sharp, scene.tolerance)
+            continue
+        worst = max(ln.delta_theta_error for ln in (point.front, point.rear))
+        if 2.0 * point.diagnostics.get("tip_share", 0.0) > worst and mesh.deeper().tip_digits <= GRADED_MAX_TIP_DIGITS:
+            nxt = mesh.deeper()
+        else:
+            nxt = mesh.finer()
+            if nxt.finest_per_decade > GRADED_MAX_PER_DECADE:
+                break
         fine_solver, fine_failure = cache.get(scene, nxt)
         if fine_failure is not None:
             break
@@ -489,7 +508,7 @@ def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache):
         spent += fine.wall_time
         if not fine.success:
             break
-        point, mesh, solver = fine, nxt, fine_solver
+        point, mesh, solver, tested = fine, nxt, fine_solver, False
         excess = error_excess(point, scene.tolerance)
     point.wall_time = spent
     if excess > 1.0:

@@ -11,7 +11,8 @@ import pytest
 
 from softridge_cli.linear import LinearProblem, LinearTheory
 from softridge_cli.nonlinear import IsolatedLineSolver, auto_ladder, solve_point
-from softridge_cli.nonlinear.graded import GradedLine, GradedMesh, GradedSolver, _gmres, graded_point
+from softridge_cli.nonlinear.graded import (NEWTON_ATOL, ORDER_TEST_SAFETY, GradedLine, GradedMesh, GradedSolver, _gmres,
+                                           graded_point, order_bound)
 from softridge_cli.surfaces import SurfaceEnergy
 
 
@@ -95,6 +96,13 @@ def test_estimate_at_order_one_slopes_bounds_a_differently_built_mesh(v):
     ref = got.theta - st.theta
     assert abs(p.front.delta_theta - ref) <= p.front.delta_theta_error
     assert p.front.delta_theta_error < 5e-5 * ref
+    # the order test on a third mesh (3 panels per decade): the same value, and a bound that still holds
+    # against the other mesh. Here what the mesh ends could miss (4.8e-7 at 10 v*, 1.7e-6 at 100 v*) is most
+    # of it; the test's own part is 2.7e-7 and 3.0e-8 against changes of 4.7e-6 and 6.5e-7
+    s = solved(1.0, v_max=v)
+    t = graded_point(s, v) and graded_point(s, v, tested=True)
+    assert t.diagnostics["per_decade_middle"] == 3.0 and t.front.delta_theta == p.front.delta_theta
+    assert abs(t.front.delta_theta - ref) <= t.front.delta_theta_error < p.front.delta_theta_error
 
 
 def test_near_n_of_one_the_tip_panel_reaches_deep_enough():
@@ -120,6 +128,39 @@ def test_rigid_triangle_rotates_with_the_ridge():
     p = graded_point(solved(1.0, v_max=10.0), 10.0)
     assert p.front.delta_theta == pytest.approx(p.front.delta_rotation, abs=1e-12)
     assert p.front.theta_s == pytest.approx(2.0 * math.pi / 3.0, abs=1e-12)
+
+
+def power_law(order: float, scale: float, per_decade=(2, 3, 4), exact: float = 0.7, next_term: float = 0.0):
+    """A quantity's values on meshes of ``per_decade`` panels per decade whose error is a power law (with a
+    second term of order + 2 where ``next_term``)."""
+    return [exact + scale * k**-order + next_term * k ** -(order + 2.0) for k in per_decade]
+
+
+@pytest.mark.parametrize("order", [4.0, 4.5, 5.0, 6.0, 7.9])
+@pytest.mark.parametrize("scale", [3e-4, -2e-6])
+def test_the_order_test_bounds_power_laws_between_the_panels_orders(order, scale):
+    # an error ∝ per_decade^(−p) with 4 ≤ p ≤ 8 (cubic panels: at least 4, Gauss superconvergence at most 8):
+    # the bound holds and is the p = 4 tail, far below the plain change from the coarsest mesh
+    q = power_law(order, scale)
+    est = order_bound(*q, (2, 3, 4), 4)
+    error = abs(q[-1] - 0.7)
+    r = 4.0 / 3.0
+    assert error <= est == pytest.approx(ORDER_TEST_SAFETY * error * (r**order - 1.0) / (r**4 - 1.0), rel=1e-9)
+    assert est < 0.1 * abs(q[0] - q[-1])
+
+
+@pytest.mark.parametrize("q", [power_law(3.0, 1e-4), power_law(9.0, 1e-4), [0.7 + 1e-5, 0.7 - 2e-6, 0.7 + 1e-7],
+                               power_law(4.0, 1e-4, next_term=-2e-4)])
+def test_the_order_test_falls_back_to_the_plain_change_outside_the_asymptotic_regime(q):
+    # too slow (p = 3), too fast (p = 9: the panels cannot converge so fast: a coincidence), changes of both
+    # signs, and a fourth-order error masked by an opposite sixth-order one (the ratio reads p ≈ 11): the
+    # plain change from the coarsest mesh, which bounds the error in each case here
+    assert order_bound(*q, (2, 3, 4), 4) == abs(q[0] - q[-1]) >= abs(q[-1] - 0.7)
+
+
+def test_the_order_test_claims_no_less_than_newton_leaves():
+    q = power_law(5.0, 1e-12)
+    assert order_bound(*q, (2, 3, 4), 4) == NEWTON_ATOL
 
 
 @pytest.mark.parametrize("v", [0.0, 2.0, -2.0])
@@ -232,6 +273,17 @@ def graded_sweep(tmp_path, solver: str, **toml):
     return run, p
 
 
+def test_a_point_whose_estimate_is_the_tip_bound_moves_to_a_deeper_first_panel(tmp_path):
+    # Υ = γ, 100 v* at 1e-6: on the default mesh the order-tested change is 3e-8, but what the first panels
+    # could miss bounds at 1.7e-6 (x_min^(1/2) = 1e-8): the point is solved again with the first panel 4
+    # digits deeper, not with more panels per decade. The value moves by 3e-10 from the default mesh's (the
+    # bound is 5000× pessimistic there), which the sextic mesh of the test above confirms to 1.3e-8
+    run, p = graded_sweep(tmp_path, "tolerance = 1e-6\n", sv="[1.0, 0.0, 0.0]", velocity=("values = [0.0, 100.0]",))
+    assert p.diagnostics["tip_digits"] == 12.0 and p.diagnostics["per_decade"] == 4.0
+    assert p.diagnostics["tip_share"] < 1e-9 and p.front.delta_theta_error <= 1e-6 * p.front.delta_theta
+    assert abs(p.front.delta_theta - 0.513258451342) < 1e-9   # the default mesh's value (tested above)
+
+
 def test_sweep_picks_the_graded_mesh_for_large_slopes(tmp_path):
     _, p = graded_sweep(tmp_path, "tolerance = 1e-4\n", sv="[1.0, 0.0, 0.0]", velocity=("values = [0.0, 10.0]",))
     assert p.front.delta_theta_error <= 1e-4 * p.front.delta_theta
@@ -331,15 +383,21 @@ def test_strain_line_converges_at_high_order_and_the_estimate_bounds_the_error()
         vals.append((dy.theta - st.theta, dy.eps_plus - dy.eps_minus))
     d = np.abs(np.diff(np.array(vals), axis=0))
     assert np.all(d[1] / d[0] < 2.0**-4)   # at least fourth order per doubling (measured: 2^-5.0 on Δθ)
-    p = graded_point(strained(v_max=1.0), 1.0)                  # levels 2, 4
+    s = strained(v_max=1.0)
+    p = graded_point(s, 1.0)                  # levels 2, 4
     assert abs(p.front.delta_theta - vals[-1][0]) <= p.front.delta_theta_error
+    # with the order test (a third mesh at 3 per decade) the bound is 15× tighter and holds against the
+    # finest (whose own error is ~2^-5 of the stored value's; measured: 0.5 of the bound)
+    t = graded_point(s, 1.0, tested=True)
+    assert abs(t.front.delta_theta - vals[-1][0]) <= t.front.delta_theta_error < p.front.delta_theta_error / 10
 
 
 @pytest.mark.parametrize("v", [0.1, 100.0])
 def test_strain_line_agrees_with_the_periodic_path(v):
     # the same isolated line by an independent discretisation: the FFT ladder with its jumps, tail model
-    # and R → ∞ and Δ → 0 fits (the working scene's values, docs/accuracy.md). Δθ, θ_S and the strain's
-    # one-sided limits agree within the sum of the two estimates
+    # and R → ∞ and Δ → 0 fits (the working scene's values, docs/accuracy.md). Δθ, θ_S, Δθ_P (the periodic
+    # path's from its spectrum, the graded mesh's from the viscous kernel's response in real space) and the
+    # strain's one-sided limits agree within the sum of the two estimates
     sv, sl = WORKING
     g = graded_point(strained(v_max=v), v)
     s = IsolatedLineSolver(0.5, sv, sl, auto_ladder(0.5, 11.0, 9.5, v))
@@ -350,7 +408,31 @@ def test_strain_line_agrees_with_the_periodic_path(v):
     for a, b in ((g.front, f.front), (g.rear, f.rear)):
         assert abs(a.delta_theta - b.delta_theta) <= a.delta_theta_error + b.delta_theta_error
         assert abs(a.theta_s - b.theta_s) <= a.theta_s_error + b.theta_s_error
+        assert abs(a.delta_theta_p - b.delta_theta_p) <= a.delta_theta_p_error + b.delta_theta_p_error
         assert abs((a.eps_plus - a.eps_minus) - (b.eps_plus - b.eps_minus)) < 1e-5
+    assert g.front.delta_theta_p > 0.0 and g.rear.delta_theta_p == -g.front.delta_theta_p   # P ≥ 0, one per drop
+
+
+# shuttleworth-strong (configs/stress): Υ_SL(0) = 1.5γ with γ¹_SL = −1, slopes of order one. Front and rear Δθ
+# at v* by brute force: raw periodic line pairs (ShuttleworthSolver, no tail model, no drop traction) on
+# R = 10 … 1280 γ/G and spacings down to 1e-5 γ/G (4e6 points), Δ → 0 fits in powers of Δ^{1/2} and R → ∞
+# steps each extrapolated in Δ (docs/accuracy.md, "The Shuttleworth effect on the graded mesh")
+STRONG = (SurfaceEnergy(3.0, 3.0, 5.0), SurfaceEnergy(2.5, -1.0, 5.0))
+STRONG_BRUTE = {"front": (0.514830, 5e-6), "rear": (-0.440460, 4e-6)}
+
+
+def test_strain_line_at_order_one_slopes_agrees_with_brute_force():
+    # the periodic path with its tail model is 3.2e-4 off here (0.5151479 ± 2.8e-4); the graded mesh is within
+    # its estimate plus the brute force's uncertainty, with the order test too
+    s = strained(STRONG, v_max=1.0)
+    graded_point(s, 0.1)
+    p = graded_point(s, 1.0)
+    t = graded_point(s, 1.0, tested=True)
+    for point in (p, t):
+        for name, (ref, err) in STRONG_BRUTE.items():
+            line = getattr(point, name)
+            assert abs(line.delta_theta - ref) <= line.delta_theta_error + err
+    assert t.front.delta_theta_error < 2e-6 < p.front.delta_theta_error
 
 
 def test_strain_line_conditions_hold_and_the_lines_mirror():
@@ -377,6 +459,8 @@ def test_a_shuttleworth_sweep_on_the_graded_mesh(tmp_path):
     run, p = graded_sweep(tmp_path, 'discretisation = "graded"\ntolerance = 1e-6\n', sv="[5.5, 5.5, 10.0]",
                           sl="[5.0, 4.5, 10.0]", velocity=("values = [0.0, 100.0]", "profiles = [100.0]"))
     assert p.front.delta_theta_error <= 1e-7 and p.front.delta_theta == pytest.approx(0.0621014, abs=1e-6)
+    # met on the default mesh (2 and 4 panels per decade) by its order test at 3, without the 4/8 mesh
+    assert (p.diagnostics["per_decade"], p.diagnostics["per_decade_middle"]) == (4.0, 3.0)
     assert p.front.eps_plus - p.front.eps_minus == pytest.approx(-0.0505, abs=1e-3)
     prof = run.profiles[0]
     assert np.all(np.isfinite(prof.eps)) and np.max(np.abs(prof.eps)) < 0.06

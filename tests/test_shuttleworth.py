@@ -182,7 +182,7 @@ def test_at_1e4_the_large_speed_point_takes_a_fourth_spacing_and_is_honest():
     from scenes import scene_toml
 
     text = scene_toml("deep", sv="[5.5, 5.5, 10.0]", sl="[5.0, 4.5, 10.0]", velocity=("values = [100.0]",),
-                      extra='[solver]\nmethod = "nonlinear"\ntolerance = 1e-4\n')
+                      extra='[solver]\nmethod = "nonlinear"\ndiscretisation = "periodic"\ntolerance = 1e-4\n')
     (scene,) = scenes_from_text(text, "deep.toml")
     point = run_scene(scene).points[0]
     base = auto_ladder(0.5, 11.0, 9.5, 100.0)

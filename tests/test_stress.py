@@ -37,7 +37,8 @@ CASES = {
     "tension-0.6": ([0.0, 0.01, 1.0], {1.0: Status.NO_SOLUTION}, ("beyond the critical speed",)),
     "tension-1e4": ([0.0, 0.01, 1.0], {}, ()),
     "shuttleworth-strong": ([0.0, 0.01, 1.0], {}, ()),
-    "shuttleworth-collapse": ([0.0, 1.0], {1.0: Status.NOT_CONVERGED}, ("line search failed",)),
+    # the SV stiffness 2 + 6ε nears zero on the way: the graded mesh's Newton loses its way there and says where
+    "shuttleworth-collapse": ([0.0, 1.0], {1.0: Status.NOT_CONVERGED}, ("the surface may wrinkle",)),
 }
 
 

@@ -17,10 +17,10 @@ def continuation_branches(velocities) -> list[list[float]]:
     return [b for b in (pos, neg) if b]
 
 
-def _attempt(solver, v: float):
-    """solver.solve(v); an exception becomes a failed result with its text."""
+def _attempt(solver, v: float, options: dict):
+    """solver.solve(v, **options); an exception becomes a failed result with its text."""
     try:
-        return solver.solve(v)
+        return solver.solve(v, **options)
     except Exception as exc:  # one bad point must not stop a sweep
         return NonlinearResult(v, False, Status.ERROR, f"{type(exc).__name__}: {exc}")
 
@@ -33,28 +33,28 @@ def continuation_speeds(start: float, v: float, steps: int = CONTINUATION_STEPS)
     return [v / 2.0 ** (steps - j) for j in range(steps)]
 
 
-def solve_with_retries(solver, v: float):
+def solve_with_retries(solver, v: float, **options):
     """A solve at v from the last converged state; if it fails, again from the static state, then by
     continuation in v from the last converged speed, before giving up. Returns (outcome, the number
     of retries used); after a failure the solver continues from the last converged state. Works with
-    any solver whose solve(v) returns a tuple on success and a failed result otherwise, with
+    any solver whose solve(v, **options) returns a tuple on success and a failed result otherwise, with
     snapshot(), resume(), restart() (the periodic ladder and the graded mesh alike)."""
     snap = solver.snapshot()
-    got = _attempt(solver, v)
+    got = _attempt(solver, v, options)
     if isinstance(got, tuple):
         return got, 0
     first = got
     if snap[1] != 0.0:
         solver.restart()
-        got = _attempt(solver, v)
+        got = _attempt(solver, v, options)
         if isinstance(got, tuple):
             return got, 1
     solver.resume(snap)
     for step in continuation_speeds(snap[1], v):
-        if not isinstance(_attempt(solver, step), tuple):
+        if not isinstance(_attempt(solver, step, options), tuple):
             break
     else:
-        got = _attempt(solver, v)
+        got = _attempt(solver, v, options)
         if isinstance(got, tuple):
             return got, 2
     solver.resume(snap)

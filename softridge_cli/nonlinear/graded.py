@@ -75,9 +75,24 @@ class GradedMesh:
         nodes = 2 * self.nodes * (1 + math.ceil(pd * math.log10(self.x_max(upsilon) / self.x_min(n))))
         return 2 * nodes + 3 if strain else nodes + 2
 
+    @property
+    def middle_per_decade(self) -> int | None:
+        """Panels per decade of the level between the two finest (¾ of the finest), where the order
+        test (:func:`order_bound`) solves a third mesh; None where it is not a whole number."""
+        finest = self.finest_per_decade
+        return 3 * finest // 4 if finest % 4 == 0 else None
+
     def finer(self) -> "GradedMesh":
         """The mesh with twice the panels per decade."""
         return replace(self, per_decade=2 * self.per_decade)
+
+    def deeper(self) -> "GradedMesh":
+        """The mesh whose first panel ends TIP_DEEPER digits closer to the line (what lies below it
+        100× less at n = ½; the same panels above the old x_min, a few more below)."""
+        return replace(self, tip_digits=self.tip_digits + TIP_DEEPER)
+
+
+TIP_DEEPER = 4.0   # digits a deeper mesh adds to tip_digits
 
 
 def _gmres(A, b, precondition, rtol: float, cap: int) -> np.ndarray | None:
@@ -94,11 +109,11 @@ def _gmres(A, b, precondition, rtol: float, cap: int) -> np.ndarray | None:
     V[0] = c / beta
     for k in range(cap):
         w = precondition(A @ V[k])
-        for _ in range(2):   # modified Gram–Schmidt, twice (the basis stays orthogonal to rounding)
-            for j in range(k + 1):
-                h = V[j] @ w
-                H[j, k] += h
-                w -= h * V[j]
+        basis = V[: k + 1]
+        for _ in range(2):   # classical Gram–Schmidt, twice (CGS2: orthogonal to rounding, as MGS2)
+            h = basis @ w
+            H[: k + 1, k] += h
+            w -= h @ basis
         H[k + 1, k] = np.linalg.norm(w)
         e1 = np.zeros(k + 2)
         e1[0] = beta
@@ -107,6 +122,34 @@ def _gmres(A, b, precondition, rtol: float, cap: int) -> np.ndarray | None:
             return V[: k + 1].T @ y
         V[k + 1] = w / H[k + 1, k]
     return None
+
+
+ORDER_TEST_SAFETY = 1.25   # Roache's factor of safety for an error bound from three meshes (measured need: ≤ 1.26)
+NEWTON_ATOL = 1e-11        # each level's Newton solve stops at steps below this (rad): no bound claims less
+
+
+def order_ratio(order: float, coarse: int, middle: int, fine: int) -> float:
+    """(Q_m − Q_f)/(Q_c − Q_m) for an error ∝ per_decade^(−order) on meshes of coarse < middle < fine
+    panels per decade."""
+    c, m, f = (float(x) ** -order for x in (coarse, middle, fine))
+    return (m - f) / (c - m)
+
+
+def order_bound(coarse: float, middle: float, fine: float, per_decade: tuple[int, int, int], nodes: int) -> float:
+    """The error estimate of the finest of three meshes' values of one quantity. Polynomials of degree
+    nodes − 1 on each panel make the error fall at least like per_decade^(−nodes) (and at most like
+    the Gauss nodes' per_decade^(−2·nodes)). Where the changes Q_c − Q_m and Q_m − Q_f have one sign
+    and their ratio lies between those two orders' (the values are in the asymptotic regime), the
+    error is bounded by the slower order's tail, |Q_m − Q_f| / ((f/m)^nodes − 1), times
+    ORDER_TEST_SAFETY and no less than NEWTON_ATOL; elsewhere it is the plain change |Q_c − Q_f| from
+    the coarsest mesh (an over-estimate once the order is reached)."""
+    d1, d2 = coarse - middle, middle - fine
+    if d1 * d2 > 0.0:
+        c, m, f = per_decade
+        slack = 1.0 + 1e-6   # a pure power law of either order is inside, rounding apart
+        if order_ratio(2.0 * nodes, c, m, f) / slack <= d2 / d1 <= order_ratio(float(nodes), c, m, f) * slack:
+            return max(ORDER_TEST_SAFETY * abs(d2) / ((f / m) ** nodes - 1.0), NEWTON_ATOL)
+    return abs(coarse - fine)
 
 
 def _moment_log(j: int, w, e):
@@ -343,7 +386,7 @@ class GradedLine:
         z[self.size] = 0.5 * math.pi
         return z
 
-    def solve(self, v: float, guess: np.ndarray | None = None, atol: float = 1e-11) -> GradedSolve:
+    def solve(self, v: float, guess: np.ndarray | None = None, atol: float = NEWTON_ATOL) -> GradedSolve:
         """Newton's method with a backtracking line search from ``guess`` (default: flat), until a
         full step changes φ and θ by less than ``atol`` rad (quadratic convergence: the error left is
         far smaller)."""
@@ -406,6 +449,19 @@ class GradedLine:
                            f"{math.degrees(tip):.4g} deg), where the normal balance loses its capillary term "
                            "(docs/model.md)")
         return out
+
+    def dissipation(self, sol: GradedSolve) -> float:
+        """P = ∫ σ·u̇ dx with u̇ = −v (ε, φ) (MODEL section 7), the power the solid dissipates at this
+        line in a converged solve: the viscous part of the kernel's response, |v|ⁿ (K_v ⋆ φ′_tot) at the
+        nodes, against φ by the panels' Gauss weights (the elastic part stores, dissipating nothing)."""
+        if sol.velocity == 0.0:
+            return 0.0
+        return self._power(self.unpack(sol.state)[0], sol.velocity)
+
+    def _power(self, g, v: float) -> float:
+        """2v |v|ⁿ ∫ f (K_v ⋆ f′_tot) dx for one field of slope g (φ′ or ε′) at speed v."""
+        viscous = self._kernels[v > 0.0]
+        return float(2.0 * v * abs(v) ** self.n * (self.weights * (self.C @ g)) @ (viscous @ g))
 
     def _hint(self, z) -> str:
         """What a failed solve's last iterate says about why (appended to its message)."""
@@ -572,6 +628,13 @@ class GradedStrainLine(GradedLine):
                            max(self._far(g), self._far(h)), self._tip_share(g) + self._tip_share(h), it, change, z,
                            eps_minus=em, eps_plus=ep, far_tangential=float(cx))
 
+    def dissipation(self, sol: GradedSolve) -> float:
+        """P of the slope and the strain (:meth:`GradedLine.dissipation`): one kernel serves both."""
+        if sol.velocity == 0.0:
+            return 0.0
+        g, h, *_ = self.unpack_all(sol.state)
+        return self._power(g, sol.velocity) + self._power(h, sol.velocity)
+
     def _strains(self, z):
         """Each surface with its strains at the nodes and at the line (for the checks of the periodic path)."""
         g, h, *_ = self.unpack_all(z)
@@ -609,23 +672,30 @@ class GradedSolver:
     effect, strain-dependent ones (:class:`GradedStrainLine`). The finest level is the result; the error
     estimate is its change from the next coarser level (an over-estimate once the order is reached: the
     error falls by 2⁵–2⁸ per doubling, docs/method.md) plus what the mesh ends could miss, the tip
-    panels' share of ∫φ′ (and ∫ε′) and the slope (strain) left at x_max. Rear lines are solved as
-    mirrored front lines at −v."""
+    panels' share of ∫φ′ (and ∫ε′) and the slope (strain) left at x_max. ``solve(v, tested=True)``
+    also solves a third mesh between the two finest and, where the three meshes show the order, bounds
+    the error by the order's tail instead (:func:`order_bound`). Rear lines are solved as mirrored
+    front lines at −v."""
 
     def __init__(self, n: float, upsilon_sv: float, upsilon_sl: float, mesh: GradedMesh, surfaces=None):
         self.n, self.mesh = n, mesh
         self.u_sv, self.u_sl = float(upsilon_sv), float(upsilon_sl)
         self.surfaces = surfaces if surfaces is not None and any(x.has_shuttleworth for x in surfaces) else None
-        if self.surfaces is None:
-            self.lines = [GradedLine(n, upsilon_sl, upsilon_sv, mesh, mesh.per_decade * 2**k)
-                          for k in range(mesh.levels)]
-        else:
-            sv, sl = self.surfaces
-            self.lines = [GradedStrainLine(n, sl, sv, mesh, mesh.per_decade * 2**k) for k in range(mesh.levels)]
+        self.lines = [self._line(mesh.per_decade * 2**k) for k in range(mesh.levels)]
+        self.middle: GradedLine | None = None     # the order test's mesh, built and solved at rest when first used
         self.static: list[GradedSolve] = []
+        self.middle_static: GradedSolve | None = None
         self._states: dict = {}
+        self._solves: dict = {}   # (level, sign of v) → its last converged solve (reused at the same speed)
         self.at = 0.0
         self.critical: dict = {}   # (line, sign of v) → CriticalSpeed found in this chain
+
+    def _line(self, per_decade: int) -> GradedLine:
+        """The line of one mesh level."""
+        if self.surfaces is None:
+            return GradedLine(self.n, self.u_sl, self.u_sv, self.mesh, per_decade)
+        sv, sl = self.surfaces
+        return GradedStrainLine(self.n, sl, sv, self.mesh, per_decade)
 
     @property
     def unknowns(self) -> int:
@@ -635,7 +705,7 @@ class GradedSolver:
     def prepare(self, start=None) -> GradedSolve | None:
         """Static solves of every level; returns the first failure, if any. ``start``: static states of
         the same mesh at nearby parameters, the Newton starts (a fit's next evaluation)."""
-        self.static = []
+        self.static, self.middle_static = [], None
         for line in self.lines:
             line.forget_factors()
         if self.surfaces is not None:   # strained tensions: the zero-strain energies' Young angle must exist
@@ -660,6 +730,22 @@ class GradedSolver:
         self.restart()
         return None
 
+    def prepare_middle(self) -> bool:
+        """Whether the order test's mesh is there with its static state (built and solved at the first
+        call, like a level's in :meth:`prepare`; False where the mesh has no middle level or its static
+        solve fails)."""
+        if self.middle_static is None:
+            pd = self.mesh.middle_per_decade
+            if pd is None or len(self.static) < len(self.lines):
+                return False
+            if self.middle is None:
+                self.middle = self._line(pd)
+            got = self.middle.solve(0.0)
+            if not got.success:
+                return False
+            self.middle_static = got
+        return True
+
     @property
     def static_theta(self) -> tuple[float, float] | None:
         """(θ_f, θ_r) of the static solve on the finest mesh; None until prepare() succeeded."""
@@ -670,8 +756,12 @@ class GradedSolver:
     def restart(self) -> None:
         """Start the next continuation from the static solutions (and forget the critical speeds
         found on the way, so that a chain's numbers depend on the chain alone)."""
-        self._states = {(k, s): st.state for k, st in enumerate(self.static) for s in (1.0, -1.0)}
-        for line in self.lines:
+        rest = dict(enumerate(self.static))
+        if self.middle_static is not None:
+            rest["middle"] = self.middle_static
+        self._states = {(k, s): st.state for k, st in rest.items() for s in (1.0, -1.0)}
+        self._solves = {}
+        for line in self.lines + ([self.middle] if self.middle is not None else []):
             line.forget_factors()
         self.at = 0.0
         self.critical: dict = {}
@@ -681,49 +771,90 @@ class GradedSolver:
         return dict(self._states), self.at
 
     def resume(self, snap) -> None:
-        """Continue from a snapshot."""
-        self._states, self.at = dict(snap[0]), snap[1]
+        """Continue from a snapshot (of this solver, or of one at nearby parameters: a fit's next
+        evaluation); its states are Newton starts, so no solve is reused."""
+        self._states, self.at, self._solves = dict(snap[0]), snap[1], {}
 
-    def _solve_level(self, k: int, v: float) -> GradedSolve:
-        """Level k's front line at v ≠ 0, from the last state of v's sign."""
+    def _solve_level(self, k, v: float) -> GradedSolve:
+        """Level k's (or the middle mesh's, k = "middle") front line at v ≠ 0, from the last state of
+        v's sign; a level solved at v already gives that solve."""
         key = (k, 1.0 if v > 0.0 else -1.0)
-        got = self.lines[k].solve(v, self._states[key])
+        done = self._solves.get(key)
+        if done is not None and done.velocity == v:
+            return done
+        if key not in self._states:   # the middle mesh, first used in this chain: from rest
+            self._states[key] = self.middle_static.state
+        got = (self.middle if k == "middle" else self.lines[k]).solve(v, self._states[key])
         if got.success:
             self._states[key] = got.state
+            self._solves[key] = got
         return got
 
-    def solve(self, v: float):
+    def solve(self, v: float, tested: bool = False):
         """(front, rear, solves) at speed v: per line a dict of name → (value, error); or the failed
-        GradedSolve."""
-        solves = {}
+        GradedSolve. ``tested``: with the order test on the middle mesh (:func:`order_bound`), where
+        the mesh has one."""
+        tested = tested and self.prepare_middle()
+        levels = list(range(len(self.lines))) + (["middle"] if tested else [])
+        solves, middle = {}, {}
         for line, sv in (("front", v), ("rear", -v)):
             per_level = []
-            for k in range(len(self.lines)):
-                got = self._solve_level(k, sv) if sv != 0.0 else self.static[k]
+            for k in levels:
+                if sv == 0.0:
+                    got = self.middle_static if k == "middle" else self.static[k]
+                else:
+                    got = self._solve_level(k, sv)
                 if not got.success:
                     got.message, got.line = f"{line} line: {got.message}", line
                     return got
                 per_level.append(got)
+            if tested:
+                middle[line] = per_level.pop()
             solves[line] = per_level
+        if tested:
+            solves["middle"] = middle
         out = []
+        finest = self.mesh.finest_per_decade
+        per_mesh = [(line, [solves["front"][k], solves["rear"][k]], self.static[k]) for k, line in enumerate(self.lines)]
+        if tested:
+            per_mesh.append((self.middle, [middle["front"], middle["rear"]], self.middle_static))
+        dthp = [self._delta_theta_p(v, *m) for m in per_mesh]
         for line in ("front", "rear"):
             levels = solves[line]
             vals = [_line_values(s, line) for s in levels]
             stat = [_line_values(s, line) for s in self.static]
-            for d, st in zip(vals, stat):
+            if tested:
+                vals.append(_line_values(middle[line], line))
+                stat.append(_line_values(self.middle_static, line))
+            for d, st, p in zip(vals, stat, dthp):
                 d["delta_theta"] = d["theta"] - st["theta"]
                 d["delta_theta_s"] = d["theta_s"] - st["theta_s"]
                 d["delta_rotation"] = d["rotation"] - st["rotation"]
-            fine, coarse = vals[-1], vals[-2]
+                d["delta_theta_p"] = p if line == "front" else -p
+            fine, coarse = vals[len(levels) - 1], vals[len(levels) - 2]
             ends = levels[-1].tip_share + levels[-1].far_phi + self.static[-1].tip_share + self.static[-1].far_phi
             est = {}
             for key, value in fine.items():
                 exact = v == 0.0 and key.startswith("delta_")   # zero by definition at rest
-                est[key] = (value, 0.0 if exact else abs(value - coarse[key]) + ends)
+                if exact:
+                    change = 0.0
+                elif tested:
+                    change = order_bound(coarse[key], vals[-1][key], value,
+                                           (finest // 2, self.mesh.middle_per_decade, finest), self.mesh.nodes)
+                else:
+                    change = abs(value - coarse[key])
+                est[key] = (value, 0.0 if exact else change + ends)
             out.append(est)
         self.at = v
         self.last = (v, solves)
         return out[0], out[1], solves
+
+    def _delta_theta_p(self, v: float, mesh: GradedLine, pair, rest: GradedSolve) -> float:
+        """Δθ_P of one mesh: both lines' dissipation over v (sin θ_f(0) + sin θ_r(0)) (MODEL section 6);
+        NaN with constant tensions, whose passive strain (part of P) is not solved here."""
+        if self.surfaces is None:
+            return math.nan
+        return 0.0 if v == 0.0 else sum(mesh.dissipation(s) for s in pair) / (2.0 * v * math.sin(rest.theta))
 
     def profile(self, x):
         """φ(x), h(x) (h(0±) = 0) and, with a Shuttleworth effect, ε(x) about each line of the last solve
@@ -866,10 +997,10 @@ def critical_speed(solver: GradedSolver, line: str, v_bad: float) -> CriticalSpe
     return CriticalSpeed(line, sign * value, err + abs(value - coarse), why)
 
 
-def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = None):
-    """The PointResult of one speed on a graded mesh, from the solver's current states. A speed
-    beyond a line's critical speed (found by :func:`critical_speed` once per chain and sign) is
-    no_solution and says so."""
+def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = None, tested: bool = False):
+    """The PointResult of one speed on a graded mesh, from the solver's current states (``tested``:
+    with the order test of :meth:`GradedSolver.solve`). A speed beyond a line's critical speed (found
+    by :func:`critical_speed` once per chain and sign) is no_solution and says so."""
     from ..results import LineResult, PointResult
 
     t0 = time.perf_counter()
@@ -884,8 +1015,8 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
                       key=lambda c: abs(c.value))
 
     known = beyond()
-    got, retries = (None, 0) if known else solve_with_retries(solver, float(v))
-    if not known and not isinstance(got, tuple) and getattr(got, "line", ""):   # where does each line stop?
+    got, retries = (None, 0) if known else solve_with_retries(solver, float(v), tested=tested)
+    if not known and not tested and not isinstance(got, tuple) and getattr(got, "line", ""):   # where does each line stop?
         for name in ("front", "rear"):
             found = critical_speed(solver, name, float(v))
             if found is not None:
@@ -907,6 +1038,8 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
     front, rear, solves = got
     finest = [solves[name][-1] for name in ("front", "rear")]
     point.nfev = sum(s.nit for name in ("front", "rear") for s in solves[name])
+    if "middle" in solves:
+        point.nfev += sum(s.nit for s in solves["middle"].values())
     point.diagnostics = {
         "newton_iterations": float(point.nfev),
         "residual": max(s.residual for s in finest),
@@ -917,6 +1050,11 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
         "per_decade": float(solver.mesh.finest_per_decade),
         "grid_points": float(solver.unknowns),
     }
+    if "middle" in solves:
+        point.diagnostics["per_decade_middle"] = float(solver.mesh.middle_per_decade)
+    # the part of the estimate that bounds what the first panels could miss (moving and static solves)
+    point.diagnostics["tip_share"] = max(s.tip_share for s in finest) + solver.static[-1].tip_share
+    point.diagnostics["tip_digits"] = float(solver.mesh.tip_digits)
     tensions = {"front": (solver.u_sl, solver.u_sv), "rear": (solver.u_sv, solver.u_sl)}
     for name, est in (("front", front), ("rear", rear)):
         strain = {}
@@ -932,6 +1070,7 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
             theta_s=est["theta_s"][0], delta_theta_s=est["delta_theta_s"][0],
             theta_s_error=est["theta_s"][1] + 1e-13,
             rotation=est["rotation"][0], delta_rotation=est["delta_rotation"][0],
+            delta_theta_p=est["delta_theta_p"][0], delta_theta_p_error=est["delta_theta_p"][1] + 1e-13,
             phi_minus=est["phi_minus"][0], phi_plus=est["phi_plus"][0],
             upsilon_minus=tensions[name][0], upsilon_plus=tensions[name][1],
             **{k: strain[k] for k in ("eps_minus", "eps_plus") if k in strain},
