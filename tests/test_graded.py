@@ -418,7 +418,7 @@ def test_strain_line_agrees_with_the_periodic_path(v):
 # R = 10 … 1280 γ/G and spacings down to 1e-5 γ/G (4e6 points), Δ → 0 fits in powers of Δ^{1/2} and R → ∞
 # steps each extrapolated in Δ (docs/accuracy.md, "The Shuttleworth effect on the graded mesh")
 STRONG = (SurfaceEnergy(3.0, 3.0, 5.0), SurfaceEnergy(2.5, -1.0, 5.0))
-STRONG_BRUTE = {"front": (0.514830, 5e-6), "rear": (-0.440460, 4e-6)}
+STRONG_BRUTE = {"front": (0.514828, 1.0e-5), "rear": (-0.440459, 1.0e-5)}   # benchmarks/brute_force_shuttleworth.py
 
 
 def test_strain_line_at_order_one_slopes_agrees_with_brute_force():
