@@ -26,6 +26,7 @@ pin_single_thread()
 
 import numpy as np  # noqa: E402
 
+from brute_force import FITS, fit  # noqa: E402   (the constant-tension brute force's Δ → 0 fits)
 from softridge_cli.nonlinear import NonlinearProblem  # noqa: E402
 from softridge_cli.nonlinear.graded import GradedMesh, GradedSolver, graded_point  # noqa: E402
 from softridge_cli.nonlinear.periodic import ShuttleworthSolver  # noqa: E402
@@ -38,8 +39,6 @@ R0 = 160.0
 SPACINGS = [0.01 / 2**k for k in range(6)]          # 0.01 … 3.1e-4 at R₀
 STEPS = {320.0: [0.005 / 2**k for k in range(4)],     # the R-steps' spacings (0.005 … 6.25e-4)
          640.0: [0.005, 0.0025], 1280.0: [0.005]}
-FITS = {"(1/2, 1)": (0.5, 1.0), "(1/2, 1, 3/2)": (0.5, 1.0, 1.5), "(1/2, 1, 3/2, 2)": (0.5, 1.0, 1.5, 2.0),
-        "(1/2, 1, D ln D)": (0.5, 1.0, "log")}
 
 
 def raw(R: float, dx: float) -> tuple[float, float]:
@@ -57,12 +56,6 @@ def raw(R: float, dx: float) -> tuple[float, float]:
             raise RuntimeError(f"R = {R}, dx = {dx}, v = {w}: {res.message}")
         u = res.state
     return res.theta_f - st.theta_f, res.theta_r - st.theta_r
-
-
-def fit(dx, q, powers) -> float:
-    """The Δ → 0 limit of q(Δ) = q₀ + Σ c_p Δ^p (least squares)."""
-    cols = [np.ones_like(dx)] + [dx * np.log(dx) if p == "log" else dx**p for p in powers]
-    return float(np.linalg.lstsq(np.column_stack(cols), q, rcond=None)[0][0])
 
 
 def to_zero(dx, q) -> tuple[float, float]:

@@ -51,7 +51,6 @@ class SurfaceEnergy:
         eps = np.asarray(eps, dtype=float)
         return (1.0 + eps) ** 2 * self.energy_derivative(eps)
 
-
     def chemical_potential_derivative(self, eps):
         """dμ/dε = 2(1+ε) γ'(ε) + (1+ε)² γ²: how the line condition μ₊(ε⁺) = μ₋(ε⁻) responds to the strain."""
         eps = np.asarray(eps, dtype=float)

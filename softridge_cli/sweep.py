@@ -465,9 +465,7 @@ def _on_graded_mesh(scene: Scene, v: float, missed: PointResult, cache) -> Point
     return missed
 
 
-GRADED_MAX_PER_DECADE = 16   # panels per decade on the finest graded mesh a point may refine to
-
-
+GRADED_MAX_PER_DECADE = 16     # panels per decade on the finest graded mesh a point may refine to
 GRADED_MAX_TIP_DIGITS = 12.0   # the deepest first panel a point may move to (n = 0.95: x_min = 1e-240)
 
 
@@ -493,13 +491,13 @@ def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache):
                 if sharp.success:
                     point, excess = sharp, error_excess(sharp, scene.tolerance)
             continue
-        worst = max(ln.delta_theta_error for ln in (point.front, point.rear))
-        if 2.0 * point.diagnostics.get("tip_share", 0.0) > worst and mesh.deeper().tip_digits <= GRADED_MAX_TIP_DIGITS:
-            nxt = mesh.deeper()
-        else:
-            nxt = mesh.finer()
-            if nxt.finest_per_decade > GRADED_MAX_PER_DECADE:
-                break
+        largest = max(ln.delta_theta_error for ln in (point.front, point.rear))
+        deeper = mesh.deeper()   # where what the first panels could miss is most of the estimate
+        tip_bound = (2.0 * point.diagnostics.get("tip_share", 0.0) > largest
+                     and deeper.tip_digits <= GRADED_MAX_TIP_DIGITS)
+        nxt = deeper if tip_bound else mesh.finer()
+        if nxt.finest_per_decade > GRADED_MAX_PER_DECADE:
+            break
         fine_solver, fine_failure = cache.get(scene, nxt)
         if fine_failure is not None:
             break

@@ -100,7 +100,8 @@ def test_estimate_at_order_one_slopes_bounds_a_differently_built_mesh(v):
     # against the other mesh. Here what the mesh ends could miss (4.8e-7 at 10 v*, 1.7e-6 at 100 v*) is most
     # of it; the test's own part is 2.7e-7 and 3.0e-8 against changes of 4.7e-6 and 6.5e-7
     s = solved(1.0, v_max=v)
-    t = graded_point(s, v) and graded_point(s, v, tested=True)
+    graded_point(s, v)
+    t = graded_point(s, v, tested=True)
     assert t.diagnostics["per_decade_middle"] == 3.0 and t.front.delta_theta == p.front.delta_theta
     assert abs(t.front.delta_theta - ref) <= t.front.delta_theta_error < p.front.delta_theta_error
 

@@ -450,19 +450,6 @@ class GradedLine:
                            "(docs/model.md)")
         return out
 
-    def dissipation(self, sol: GradedSolve) -> float:
-        """P = ∫ σ·u̇ dx with u̇ = −v (ε, φ) (MODEL section 7), the power the solid dissipates at this
-        line in a converged solve: the viscous part of the kernel's response, |v|ⁿ (K_v ⋆ φ′_tot) at the
-        nodes, against φ by the panels' Gauss weights (the elastic part stores, dissipating nothing)."""
-        if sol.velocity == 0.0:
-            return 0.0
-        return self._power(self.unpack(sol.state)[0], sol.velocity)
-
-    def _power(self, g, v: float) -> float:
-        """2v |v|ⁿ ∫ f (K_v ⋆ f′_tot) dx for one field of slope g (φ′ or ε′) at speed v."""
-        viscous = self._kernels[v > 0.0]
-        return float(2.0 * v * abs(v) ** self.n * (self.weights * (self.C @ g)) @ (viscous @ g))
-
     def _hint(self, z) -> str:
         """What a failed solve's last iterate says about why (appended to its message)."""
         return ""
@@ -629,11 +616,16 @@ class GradedStrainLine(GradedLine):
                            eps_minus=em, eps_plus=ep, far_tangential=float(cx))
 
     def dissipation(self, sol: GradedSolve) -> float:
-        """P of the slope and the strain (:meth:`GradedLine.dissipation`): one kernel serves both."""
-        if sol.velocity == 0.0:
+        """P = ∫ σ·u̇ dx with u̇ = −v (ε, φ) (MODEL section 7), the power the solid dissipates at this
+        line in a converged solve: per field f (φ and ε, one kernel serving both), 2v|v|ⁿ ∫ f (K_v ⋆
+        f′_tot) dx, the viscous part of the kernel's response at the nodes against f by the panels' Gauss
+        weights (the elastic part stores, dissipating nothing)."""
+        v = sol.velocity
+        if v == 0.0:
             return 0.0
+        viscous = self._kernels[v > 0.0]
         g, h, *_ = self.unpack_all(sol.state)
-        return self._power(g, sol.velocity) + self._power(h, sol.velocity)
+        return float(sum(2.0 * v * abs(v) ** self.n * (self.weights * (self.C @ f)) @ (viscous @ f) for f in (g, h)))
 
     def _strains(self, z):
         """Each surface with its strains at the nodes and at the line (for the checks of the periodic path)."""
@@ -756,13 +748,11 @@ class GradedSolver:
     def restart(self) -> None:
         """Start the next continuation from the static solutions (and forget the critical speeds
         found on the way, so that a chain's numbers depend on the chain alone)."""
-        rest = dict(enumerate(self.static))
-        if self.middle_static is not None:
-            rest["middle"] = self.middle_static
-        self._states = {(k, s): st.state for k, st in rest.items() for s in (1.0, -1.0)}
+        meshes = self._meshes(self.middle_static is not None)
+        self._states = {(k, s): self._rest(k).state for k in meshes for s in (1.0, -1.0)}
         self._solves = {}
-        for line in self.lines + ([self.middle] if self.middle is not None else []):
-            line.forget_factors()
+        for k in self._meshes(self.middle is not None):
+            self._line_of(k).forget_factors()
         self.at = 0.0
         self.critical: dict = {}
 
@@ -775,6 +765,18 @@ class GradedSolver:
         evaluation); its states are Newton starts, so no solve is reused."""
         self._states, self.at, self._solves = dict(snap[0]), snap[1], {}
 
+    def _meshes(self, middle: bool) -> list:
+        """The keys of the meshes: the levels 0 … L−1, and "middle" (the order test's) if asked."""
+        return list(range(len(self.lines))) + (["middle"] if middle else [])
+
+    def _line_of(self, k) -> GradedLine:
+        """The line of mesh k (a level, or "middle")."""
+        return self.middle if k == "middle" else self.lines[k]
+
+    def _rest(self, k) -> GradedSolve:
+        """The static solve of mesh k (a level, or "middle")."""
+        return self.middle_static if k == "middle" else self.static[k]
+
     def _solve_level(self, k, v: float) -> GradedSolve:
         """Level k's (or the middle mesh's, k = "middle") front line at v ≠ 0, from the last state of
         v's sign; a level solved at v already gives that solve."""
@@ -782,9 +784,8 @@ class GradedSolver:
         done = self._solves.get(key)
         if done is not None and done.velocity == v:
             return done
-        if key not in self._states:   # the middle mesh, first used in this chain: from rest
-            self._states[key] = self.middle_static.state
-        got = (self.middle if k == "middle" else self.lines[k]).solve(v, self._states[key])
+        start = self._states.get(key)   # None: the middle mesh, first used in this chain (from rest)
+        got = self._line_of(k).solve(v, self._rest(k).state if start is None else start)
         if got.success:
             self._states[key] = got.state
             self._solves[key] = got
@@ -795,66 +796,57 @@ class GradedSolver:
         GradedSolve. ``tested``: with the order test on the middle mesh (:func:`order_bound`), where
         the mesh has one."""
         tested = tested and self.prepare_middle()
-        levels = list(range(len(self.lines))) + (["middle"] if tested else [])
-        solves, middle = {}, {}
+        meshes = self._meshes(tested)
+        got = {}   # (mesh, line) → its solve; the rear line is the front line at −v
         for line, sv in (("front", v), ("rear", -v)):
-            per_level = []
-            for k in levels:
-                if sv == 0.0:
-                    got = self.middle_static if k == "middle" else self.static[k]
-                else:
-                    got = self._solve_level(k, sv)
-                if not got.success:
-                    got.message, got.line = f"{line} line: {got.message}", line
-                    return got
-                per_level.append(got)
-            if tested:
-                middle[line] = per_level.pop()
-            solves[line] = per_level
+            for k in meshes:
+                sol = self._rest(k) if sv == 0.0 else self._solve_level(k, sv)
+                if not sol.success:
+                    sol.message, sol.line = f"{line} line: {sol.message}", line
+                    return sol
+                got[(k, line)] = sol
+        solves = {line: [got[(k, line)] for k in range(len(self.lines))] for line in ("front", "rear")}
         if tested:
-            solves["middle"] = middle
+            solves["middle"] = {line: got[("middle", line)] for line in ("front", "rear")}
+        dthp = {k: self._delta_theta_p(v, k, [got[(k, "front")], got[(k, "rear")]]) for k in meshes}
+        L, finest = len(self.lines), self.mesh.finest_per_decade
         out = []
-        finest = self.mesh.finest_per_decade
-        per_mesh = [(line, [solves["front"][k], solves["rear"][k]], self.static[k]) for k, line in enumerate(self.lines)]
-        if tested:
-            per_mesh.append((self.middle, [middle["front"], middle["rear"]], self.middle_static))
-        dthp = [self._delta_theta_p(v, *m) for m in per_mesh]
         for line in ("front", "rear"):
-            levels = solves[line]
-            vals = [_line_values(s, line) for s in levels]
-            stat = [_line_values(s, line) for s in self.static]
-            if tested:
-                vals.append(_line_values(middle[line], line))
-                stat.append(_line_values(self.middle_static, line))
-            for d, st, p in zip(vals, stat, dthp):
+            vals = {}
+            for k in meshes:
+                d, st = _line_values(got[(k, line)], line), _line_values(self._rest(k), line)
                 d["delta_theta"] = d["theta"] - st["theta"]
                 d["delta_theta_s"] = d["theta_s"] - st["theta_s"]
                 d["delta_rotation"] = d["rotation"] - st["rotation"]
-                d["delta_theta_p"] = p if line == "front" else -p
-            fine, coarse = vals[len(levels) - 1], vals[len(levels) - 2]
-            ends = levels[-1].tip_share + levels[-1].far_phi + self.static[-1].tip_share + self.static[-1].far_phi
+                d["delta_theta_p"] = dthp[k] if line == "front" else -dthp[k]
+                vals[k] = d
+            fine, coarse = vals[L - 1], vals[L - 2]
+            top = got[(L - 1, line)]
+            ends = top.tip_share + top.far_phi + self.static[-1].tip_share + self.static[-1].far_phi
             est = {}
             for key, value in fine.items():
-                exact = v == 0.0 and key.startswith("delta_")   # zero by definition at rest
-                if exact:
-                    change = 0.0
-                elif tested:
-                    change = order_bound(coarse[key], vals[-1][key], value,
-                                           (finest // 2, self.mesh.middle_per_decade, finest), self.mesh.nodes)
+                if v == 0.0 and key.startswith("delta_"):   # zero by definition at rest
+                    est[key] = (value, 0.0)
+                    continue
+                if tested:
+                    change = order_bound(coarse[key], vals["middle"][key], value,
+                                         (finest // 2, self.mesh.middle_per_decade, finest), self.mesh.nodes)
                 else:
                     change = abs(value - coarse[key])
-                est[key] = (value, 0.0 if exact else change + ends)
+                est[key] = (value, change + ends)
             out.append(est)
         self.at = v
         self.last = (v, solves)
         return out[0], out[1], solves
 
-    def _delta_theta_p(self, v: float, mesh: GradedLine, pair, rest: GradedSolve) -> float:
-        """Δθ_P of one mesh: both lines' dissipation over v (sin θ_f(0) + sin θ_r(0)) (MODEL section 6);
+    def _delta_theta_p(self, v: float, k, pair) -> float:
+        """Δθ_P on mesh k: both lines' dissipation over v (sin θ_f(0) + sin θ_r(0)) (MODEL section 6);
         NaN with constant tensions, whose passive strain (part of P) is not solved here."""
         if self.surfaces is None:
             return math.nan
-        return 0.0 if v == 0.0 else sum(mesh.dissipation(s) for s in pair) / (2.0 * v * math.sin(rest.theta))
+        if v == 0.0:
+            return 0.0
+        return sum(self._line_of(k).dissipation(sol) for sol in pair) / (2.0 * v * math.sin(self._rest(k).theta))
 
     def profile(self, x):
         """φ(x), h(x) (h(0±) = 0) and, with a Shuttleworth effect, ε(x) about each line of the last solve
@@ -1016,7 +1008,8 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
 
     known = beyond()
     got, retries = (None, 0) if known else solve_with_retries(solver, float(v), tested=tested)
-    if not known and not tested and not isinstance(got, tuple) and getattr(got, "line", ""):   # where does each line stop?
+    # where does each line stop? (not asked of the order test's extra solve: the plain point has answered)
+    if not known and not tested and not isinstance(got, tuple) and getattr(got, "line", ""):
         for name in ("front", "rear"):
             found = critical_speed(solver, name, float(v))
             if found is not None:
