@@ -130,17 +130,10 @@ class Task:
         """A rough relative cost, to start the longest tasks first."""
         if self.ladder is None:
             return 1e-3 * len(self.speeds)
-        if _graded(self.ladder):   # dense solves, ~ unknowns³
-            unknowns = self.ladder.unknowns(self.scene.n, 1.0, self.scene.has_shuttleworth)
-            return (len(self.speeds) + 1) * 4.0 * unknowns**3 / 1e4
         if self.kind == "static":   # grid points, as a chain's speed costs
             grids = self.ladder.grids()
             return float(sum(self.ladder.points(*grids[k]) for k in self.levels))
-        # a continued speed costs ~1 + 0.1 log10(1 + |v|/v*) (measured on the working scene, 1e-2 … 1e2 v*),
-        # the first from the static state ~0.25 more; v = 0 is the static state
-        speeds = [abs(v) for v in self.speeds if v != 0.0]
-        work = sum(1.0 + 0.1 * math.log10(1.0 + v) for v in speeds) + 0.25 * bool(speeds)
-        return (work + 0.01) * self.ladder.period_ratio * self.ladder.half_width / self.ladder.spacing
+        return chain_cost(self.scene, self.ladder, self.speeds)
 
     def remainder(self, done) -> "Task | None":
         """The task of this chain's speeds not in ``done`` (a record always holds at least one), solved
@@ -217,19 +210,99 @@ def kernel_substrate(scene: Scene) -> HalfSpace | Layer:
     return Layer(h) if math.isfinite(h) else HalfSpace()
 
 
-def chain_cut(branch: list[float], chain: int) -> list[list[float]]:
-    """A continuation branch cut into chains of ``chain`` neighbouring moving speeds (v = 0, the static
-    state, costs nothing and rides with the first), the last one halved: the sweep's shortest tasks
-    then run last, whatever the worker count (docs/method.md)."""
+GRADED_START_UNKNOWNS = 1650.0   # unknowns at which a chain's start on the graded mesh costs one more speed
+
+
+@dataclass(frozen=True)
+class ChainWork:
+    """The rough relative cost of continuation chains on one domain: a continued speed costs
+    ``speed(v)``, the start from the static state ``start`` more, in units of ``unit``. Graded mesh:
+    ~1 + 0.2 log₁₀(|v|/v*) (clipped to [0.3, 2]), the start n/1650 for n unknowns (fresh
+    factorisations, ~n³, against GMRES iterations, ~n² each: measured 1.1 at n = 1813 on the working
+    scene, 0.55 at n = 906 on large-deformation), a unit ~n². Periodic ladder: ~1 + 0.1 log₁₀(1 +
+    |v|/v*), the start 0.25, a unit ~grid points (measured on the working scene, 1e-2 … 1e2 v*)."""
+
+    graded: bool
+    start: float
+    unit: float
+
+    @classmethod
+    def of(cls, scene: Scene, domain) -> "ChainWork":
+        if _graded(domain):
+            n = domain.unknowns(scene.n, 1.0, scene.has_shuttleworth)
+            return cls(True, n / GRADED_START_UNKNOWNS, n**2 * 1e-3)
+        return cls(False, 0.25, domain.period_ratio * domain.half_width / domain.spacing)
+
+    def speed(self, v: float) -> float:
+        """A continued moving speed's cost, in units (v = 0, the static state, costs nothing)."""
+        v = abs(v)
+        if v == 0.0:
+            return 0.0
+        if self.graded:
+            return min(max(1.0 + 0.2 * math.log10(v), 0.3), 2.0)
+        return 1.0 + 0.1 * math.log10(1.0 + v)
+
+    def cost(self, speeds) -> float:
+        """A chain's (or a profile's) cost, solved from the static state."""
+        moving = [v for v in speeds if v != 0.0]
+        return (sum(self.speed(v) for v in moving) + self.start * bool(moving) + 0.01) * self.unit
+
+
+def chain_cost(scene: Scene, domain, speeds) -> float:
+    """A rough relative cost of a chain of speeds (or a profile) on its domain (:class:`ChainWork`):
+    to cut branches into chains of equal cost and to start the longest first."""
+    return ChainWork.of(scene, domain).cost(speeds)
+
+
+def chain_cut(branch: list[float], chain: int, work: ChainWork) -> list[list[float]]:
+    """A continuation branch cut into chains of neighbouring moving speeds of about equal cost (the
+    largest as small as a cut allows), ``chain`` moving speeds a chain on average: their count is
+    rounded up to an even number (one chain stays one). v = 0, the static state, costs nothing and
+    rides with the first. Two workers then share a branch evenly, a chain start is paid only where a
+    chain is needed, and the cut depends on the speeds alone (docs/method.md)."""
     rest = [v for v in branch if v != 0.0]
-    chains = [rest[i:i + chain] for i in range(0, len(rest), chain)] or [[]]
-    chains[0] = [v for v in branch if v == 0.0] + chains[0]
-    last = chains.pop()
-    while len(last) > 1:   # the last chain in halves, its last half in halves, …: 4 → 2, 1, 1
-        half = (len(last) + 1) // 2
-        chains.append(last[:half])
-        last = last[half:]
-    return chains + [last]
+    count = math.ceil(len(rest) / chain)
+    count = min(count + count % 2, len(rest)) if count > 1 else 1
+    chains = _balanced([work.speed(v) for v in rest], work.start, count)
+    out = [rest[i:j] for i, j in chains]
+    out[0] = [v for v in branch if v == 0.0] + out[0]
+    return out
+
+
+def _balanced(weights: list[float], start: float, count: int) -> list[tuple[int, int]]:
+    """The cut of items of ``weights`` into ``count`` contiguous non-empty runs (index ranges) whose
+    largest cost, ``start`` + the run's weights, is least (to a part in 1e-9): the least cap that the
+    greedy cut fits into ``count`` runs, by bisection, then the costliest runs halved until there
+    are ``count``."""
+    if count <= 1 or len(weights) <= 1:
+        return [(0, len(weights))]
+
+    def greedy(cap: float) -> list[tuple[int, int]]:
+        runs, i, load = [], 0, start
+        for j, w in enumerate(weights):
+            if j > i and load + w > cap:
+                runs.append((i, j))
+                i, load = j, start
+            load += w
+        return runs + [(i, len(weights))]
+
+    def cost(run):
+        return start + sum(weights[run[0]:run[1]])
+
+    lo, hi = start + max(weights), start + sum(weights)
+    while hi - lo > 1e-9 * hi:
+        mid = 0.5 * (lo + hi)
+        if len(greedy(mid)) <= count:
+            hi = mid
+        else:
+            lo = mid
+    runs = greedy(hi)
+    while len(runs) < count:   # fewer runs than asked: halve the costliest that has two items
+        k = max((k for k, (i, j) in enumerate(runs) if j - i > 1), key=lambda k: cost(runs[k]))
+        i, j = runs[k]
+        c = min(range(i + 1, j), key=lambda c: max(cost((i, c)), cost((c, j))))
+        runs[k:k + 1] = [(i, c), (c, j)]
+    return runs
 
 
 STATIC_PARTS = 2   # static tasks per shared ladder: its levels in parts of about equal size
@@ -268,7 +341,7 @@ def plan_scene(scene: Scene, index: int = 0) -> list[Task]:
         groups.setdefault(_ladder_of(scene, float(v)), []).append(float(v))
     for ladder in sorted(groups, key=_coarse_first):
         for branch in continuation_branches(groups[ladder]):
-            for speeds in chain_cut(branch, scene.chain):
+            for speeds in chain_cut(branch, scene.chain, ChainWork.of(scene, ladder)):
                 tasks.append(Task(scene, index, "points", tuple(speeds), ladder))
     tasks += [Task(scene, index, "profile", (float(p),), _ladder_of(scene, float(p)))
               for p in scene.profile_velocities]

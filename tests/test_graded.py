@@ -164,6 +164,44 @@ def test_the_order_test_claims_no_less_than_newton_leaves():
     assert order_bound(*q, (2, 3, 4), 4) == NEWTON_ATOL
 
 
+@pytest.mark.parametrize("n, per_decade", [(0.3, 8), (0.75, 3)])
+def test_kernel_matrices_against_high_precision_quadrature(n, per_decade):
+    # entries of the elastic and viscous matrices (the geometric panels' from a reference panel, the
+    # first panels' integrated directly) against 45-digit quadrature of ∫ (K(x_i − s) − K(x_i)) L_k(s) ds,
+    # on rows at the line, near it, at the ridge's scale and far away, relative to the row's largest
+    import mpmath as mp
+    from scipy.special import gamma
+
+    mp.mp.dps = 45
+    line = GradedLine(n, 1.0, 1.2, GradedMesh(per_decade=per_decade))
+    line.set_velocity(1.0)
+    p, M = line.mesh.nodes, line.size
+    kernels = {"elastic": (line._elastic, -1.0 / math.pi, lambda u: mp.log(abs(u))),
+               "ahead": (line._viscous[True], gamma(n) / math.pi, lambda u: abs(u) ** -n if u > 0 else mp.mpf(0)),
+               "behind": (line._viscous[False], gamma(n) / math.pi, lambda u: abs(u) ** -n if u < 0 else mp.mpf(0))}
+    rng = np.random.default_rng(7)
+    centre_row = M // 2
+    rows = [centre_row - 1, centre_row + 2, centre_row + 5 * p + 1, int(np.argmin(np.abs(line.x - 1.0))),
+            int(np.argmin(np.abs(line.x + 30.0))), M - 3, 2]
+    for name, (A, c, K) in kernels.items():
+        for i in rows:
+            x = mp.mpf(line.x[i])
+            own = i // p
+            for col in sorted(set([own * p + 1, (own + 1) * p + 2, (own - 3) * p, centre_row, centre_row - 3,
+                                   *rng.integers(0, M, 3)]) & set(range(M))):
+                b, k = divmod(col, p)
+                cen, h = mp.mpf(line.centre[b]), mp.mpf(line.half[b])
+                coef = [mp.mpf(a) for a in line._vinv[:, k]]
+                f = lambda tau, u: (K(u) - K(x)) * sum(a * tau**m for m, a in enumerate(coef)) * h   # u = x − s
+                t0 = (x - cen) / h
+                if abs(t0) < 1:   # the kernel's singularity inside: τ = t0 ∓ w⁴ makes the integrand smooth
+                    exact = c * (mp.quad(lambda w: 4 * w**3 * f(t0 - w**4, h * w**4), [0, (t0 + 1) ** 0.25])
+                                 + mp.quad(lambda w: 4 * w**3 * f(t0 + w**4, -h * w**4), [0, (1 - t0) ** 0.25]))
+                else:
+                    exact = c * mp.quad(lambda tau: f(tau, x - cen - h * tau), [-1, 1])
+                assert abs(A[i, col] - float(exact)) <= 1e-13 * np.abs(A[i]).max(), (name, i, col)
+
+
 @pytest.mark.parametrize("v", [0.0, 2.0, -2.0])
 def test_jacobian_against_central_differences(v):
     # the dense Jacobian (formed in place, columns scaled) against differences of the residual

@@ -3,6 +3,8 @@ the output lock, refusal to overwrite another scene's run, provenance, and deter
 
 from __future__ import annotations
 
+import itertools
+import math
 import os
 import signal
 import subprocess
@@ -19,7 +21,7 @@ from softridge_cli.journal import Journal, OutputLock
 from softridge_cli.results import PointResult, Status
 from softridge_cli.runfile import read_run
 from softridge_cli.scene import load_scenes
-from softridge_cli.sweep import TaskRecord, plan_scene
+from softridge_cli.sweep import ChainWork, TaskRecord, chain_cut, plan_scene
 from scenes import scene_toml
 
 # Upsilon = 10 gamma, constant tensions: ~0.3 s per nonlinear point; chains of two speeds
@@ -74,12 +76,30 @@ def test_the_scene_is_several_chains():
     chains = [t.speeds for t in tasks if t.kind == "points"]
     assert sorted(v for c in chains for v in c) == sorted(scene.velocities)
     assert [t.kind for t in tasks[:2]] == ["static", "static"]   # the chains' shared ladder
-    # chains of 2 moving speeds (v = 0, the static state, rides with the first), the last of each sign halved
-    assert all(sum(v != 0.0 for v in c) <= 2 for c in chains) and len(chains) >= 4
-    assert (0.0, 0.1, 1.0) in chains and (10.0,) in chains and (100.0,) in chains
+    # 2 moving speeds a chain on average, an even number of chains per sign, of about equal cost
+    # (v = 0, the static state, rides with the first)
+    assert sorted(chains) == sorted([(0.0, 0.1, 1.0), (10.0, 100.0), (-0.1, -1.0), (-10.0,)])
     for c in chains:   # continuation order: growing |v|, one sign per chain
         assert list(c) == sorted(c, key=abs) and len({np.sign(v) for v in c if v}) <= 1
     assert [t.speeds for t in tasks if t.kind == "profile"] == [(0.0,), (10.0,)]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_branch_is_cut_into_an_even_number_of_chains_of_least_largest_cost(seed):
+    # against every contiguous cut with that many chains (brute force), on costs that grow along the
+    # branch and noisy ones, with the chain start of the graded mesh and of the periodic grid
+    rng = np.random.default_rng(seed)
+    size = int(rng.integers(5, 14))
+    speeds = sorted(rng.uniform(0.01, 100.0, size)) if seed % 2 else list(np.geomspace(0.01, 100.0, size))
+    work = ChainWork(graded=bool(seed % 3), start=float(rng.uniform(0.2, 1.5)), unit=1.0)
+    chain = int(rng.integers(2, 5))
+    chains = chain_cut([0.0] + speeds, chain, work)
+    count = math.ceil(size / chain)
+    assert len(chains) == (count + count % 2 if count > 1 else 1)
+    assert [v for c in chains for v in c] == [0.0] + speeds   # neighbouring speeds, in order
+    best = min(max(work.cost(speeds[i:j]) for i, j in zip((0,) + cut, cut + (size,)))
+               for cut in itertools.combinations(range(1, size), len(chains) - 1))
+    assert max(work.cost(c) for c in chains) <= best * (1.0 + 1e-8)
 
 
 def load_scenes_text(text: str, tmp=Path("/tmp")):

@@ -200,6 +200,63 @@ class GradedSolve:
     far_tangential: float = math.nan  # c_x: the uniform tangential stress the truncated far field leaves
 
 
+class Linearisation:
+    """The Jacobian of a line's residual at one iterate, its columns scaled: F fields of node unknowns
+    (φ′, and ε′ with a Shuttleworth effect), whose balance r responds to field c through C (the
+    integral: ``through[r][c]`` δf), at the node (``at[r][c]`` δf′) and, for r = c, by the kernel
+    (2A δf′) and subtracts the constant ``constant[r]`` of the tail (θ and the constants); the line's
+    conditions are ``border`` (against the node unknowns) and ``corner`` (against the tail). Its
+    products take one dense product with A for all fields and O(nodes) more (GMRES's iterations read
+    A, not the Jacobian, F² times its size); the dense matrix is formed only where it is factored."""
+
+    def __init__(self, line: "GradedLine", through, at, border, corner, constant, scale=None):
+        self.line, self.through, self.at = line, through, at
+        self.border, self.corner, self.constant = border, corner, constant
+        self.scale = scale
+        self._dense: np.ndarray | None = None
+
+    def __matmul__(self, x) -> np.ndarray:
+        line, F = self.line, len(self.at)
+        M = line.size
+        u = x if self.scale is None else x * self.scale
+        U = u[:F * M].reshape(F, M)
+        CU = line.integrate(U)
+        AU = line.A @ U.T
+        y = np.empty_like(u)
+        for r in range(F):
+            yr = 2.0 * AU[:, r] - u[F * M + self.constant[r]]
+            for c in range(F):
+                yr += self.through[r][c] * CU[c] + self.at[r][c] * U[c]
+            y[r * M:(r + 1) * M] = yr
+        y[F * M:] = self.border @ u[:F * M] + self.corner @ u[F * M:]
+        return y
+
+    def dense(self) -> np.ndarray:
+        """The Jacobian as a matrix (formed once, in place, without temporaries of its size)."""
+        if self._dense is None:
+            line, F = self.line, len(self.at)
+            M, t = line.size, self.corner.shape[0]
+            jac = np.empty((F * M + t, F * M + t))
+            diag = np.arange(M)
+            for r in range(F):
+                rows = slice(r * M, (r + 1) * M)
+                for c in range(F):
+                    block = jac[rows, c * M:(c + 1) * M]
+                    np.multiply(line.C, self.through[r][c][:, None], out=block)
+                    if r == c:
+                        block += line.A
+                        block += line.A
+                    block[diag, diag] += self.at[r][c]
+                jac[rows, F * M:] = 0.0
+                jac[rows, F * M + self.constant[r]] = -1.0
+            jac[F * M:, :F * M] = self.border
+            jac[F * M:, F * M:] = self.corner
+            if self.scale is not None:
+                jac *= self.scale[None, :]
+            self._dense = jac
+        return self._dense
+
+
 class GradedLine:
     """A front line (liquid at x < 0, tension ``upsilon_liquid`` there, ``upsilon_vapour`` at x > 0)
     on one :class:`GradedMesh` level; kernels are assembled once per sign of v."""
@@ -215,7 +272,8 @@ class GradedLine:
         x_max = mesh.x_max(max(self.ul, self.uv))
         x_min = mesh.x_min(n)
         k = int(math.ceil(pd * math.log10(x_max / x_min)))
-        right = np.concatenate([[0.0], np.geomspace(x_min, x_max, k + 1)])
+        self.ratio = (x_max / x_min) ** (1.0 / k)   # of neighbouring panels' widths beyond the first
+        right = np.concatenate([[0.0], x_min * self.ratio ** np.arange(k + 1.0)])
         self.edges = np.concatenate([-right[::-1], right[1:]])
         p = mesh.nodes
         self.centre = 0.5 * (self.edges[1:] + self.edges[:-1])
@@ -231,6 +289,8 @@ class GradedLine:
         partial = ((t[:, None] ** (jj + 1) - (-1.0) ** (jj + 1)) / (jj + 1)) @ self._vinv   # ∫_{−1}^{t_i} L_k
         self.weights = np.repeat(self.half, p) * np.tile(wt, self.panels)   # ∫ L_k over its panel
         self.C = self._integration(partial, wt)
+        self._partial, self._wt = partial, wt
+        self._panel_left = self.centre < 0.0
         self._unscale = np.concatenate([1.0 / self.weights, [1.0, 1.0]])   # scaled unknowns → (g, θ, c)
         self.row_minus = np.where(self.left, self.weights, 0.0)     # φ⁻ = ∫_{x<0} g
         self.row_plus = np.where(~self.left, -self.weights, 0.0)    # φ⁺ = −∫_{x>0} g
@@ -256,30 +316,93 @@ class GradedLine:
                 C[rows, rows] = -self.half[i] * (full - partial)
         return C
 
-    def _assemble(self, moment, kernel) -> np.ndarray:
-        """A[i, k] = ∫ K(x_i − s) L_k(s) ds − K(x_i) ∫ L_k(s) ds: the response at node i to the basis
-        function k together with the jump it implies at the line (∫ g + J = 0)."""
-        p, P, M = self.mesh.nodes, self.panels, self.size
-        x = self.x[:, None]
-        d = x - self.centre[None, :]
-        eta = np.broadcast_to(self.half[None, :], d.shape)
+    def integrate(self, g) -> np.ndarray:
+        """C g for g of shape (…, nodes): φ from φ′ (ε from ε′), the integral from the far end of each
+        node's side; the panels' integrals summed along each side, in O(nodes) instead of C's dense
+        product."""
+        p, P = self.mesh.nodes, self.panels
+        G = g.reshape(*g.shape[:-1], P, p)
+        whole = (G @ self._wt) * self.half                  # each panel's integral
+        part = G @ self._partial.T * self.half[:, None]     # from each panel's left end to its nodes
+        before = np.cumsum(whole, axis=-1) - whole           # the panels to the left (x < 0: all of them)
+        after = np.cumsum(whole[..., ::-1], axis=-1)[..., ::-1] - whole
+        out = np.where(self._panel_left[:, None], before[..., None] + part,
+                       -(after[..., None] + whole[..., None] - part))
+        return out.reshape(g.shape)
+
+    def _integrals(self, x, centre, half, moment, kernel) -> np.ndarray:
+        """out[i, b, k] = ∫ K(x_i − s) L_k(s) ds over the panels b of centres ``centre`` and half-widths
+        ``half`` (L_k: the Lagrange polynomial of node k of the panel): Gauss quadrature where the
+        panel is far from x_i, the kernel's exact moments where it is near."""
+        p = self.mesh.nodes
+        d = x[:, None] - centre[None, :]
+        eta = np.broadcast_to(half[None, :], d.shape)
         tq, wq = np.polynomial.legendre.leggauss(FAR_NODES)
         basis_q = np.vander(tq, p, increasing=True) @ self._vinv
-        out = np.empty((M, P, p))
-        rows = max(1, ASSEMBLY_CHUNK // (P * FAR_NODES))   # Gauss points of the far panels, a block of rows at a time
-        for i in range(0, M, rows):
+        out = np.empty((x.size, centre.size, p))
+        rows = max(1, ASSEMBLY_CHUNK // (centre.size * FAR_NODES))   # a block of rows at a time
+        for i in range(0, x.size, rows):
             u = d[i:i + rows, :, None] - eta[i:i + rows, :, None] * tq
             out[i:i + rows] = (kernel(u) * (wq * eta[i:i + rows, :, None])) @ basis_q
         ii, jj = np.nonzero(np.abs(d) < NEAR * eta)
-        en = self.half[jj]
+        en = half[jj]
         r = d[ii, jj] / en   # the node's offset from the panel centre, in half-widths
         mono = np.zeros((ii.size, p))   # ∫_{−1}^{1} K(d − η t) tᵏ η dt from the moments of K (t = r − u/η)
         moments = [moment(j, r + 1.0, en) - moment(j, r - 1.0, en) for j in range(p)]
         for k in range(p):
             mono[:, k] = sum(comb(k, j) * r ** (k - j) * (-1.0) ** j * moments[j] for j in range(k + 1))
         out[ii, jj, :] = mono @ self._vinv
+        return out
+
+    def _assemble(self, moment, kernel, power: float | None = None) -> np.ndarray:
+        """A[i, k] = ∫ (K(x_i − s) − K(x_i)) L_k(s) ds: the response at node i to the basis function k
+        together with the jump it implies at the line (∫ g + J = 0). K is homogeneous, K(S u) =
+        S^(−power) K(u) (``power`` = n), or logarithmic, K(S u) = K(u) + ln S (``power`` None), and the
+        panels beyond the first ones are geometric on each side, S·[1, q] with S = x_min·q^(j−1); so
+        an entry between two of them is a power of the node's scale times the entry between a
+        reference panel of its side, [1, q] or [−q, −1], and the source panel scaled to the same index
+        offset (the logarithm's ln S cancels in K(x_i − s) − K(x_i)). Only the rows and columns of the
+        first panels, at the line, are integrated directly."""
+        p, P, M = self.mesh.nodes, self.panels, self.size
+        k = P // 2 - 1                     # geometric panels per side
+        first = np.array([k, k + 1])       # the panels at the line, [−x_min, 0] and [0, x_min]
+        first_rows = np.arange(k * p, (k + 2) * p)
+        first_cols = first_rows            # (the basis functions of those panels)
+        out = np.empty((M, P, p))
+        out[first_rows] = self._integrals(self.x[first_rows], self.centre, self.half, moment, kernel)
+        out[:, first] = self._integrals(self.x, self.centre[first], self.half[first], moment, kernel)
         A = out.reshape(M, M)
-        A -= kernel(self.x)[:, None] * self.weights[None, :]
+        A[first_rows] -= kernel(self.x[first_rows])[:, None] * self.weights[None, :]
+        rest = np.setdiff1d(np.arange(M), first_rows)
+        A[rest[:, None], first_cols[None, :]] -= kernel(self.x[rest])[:, None] * self.weights[None, first_cols]
+        if k == 0:
+            return A
+        q = self.ratio
+        c_ref, h_ref = 0.5 * (q + 1.0), 0.5 * (q - 1.0)
+        t, wt = np.polynomial.legendre.leggauss(p)
+        scales = q ** np.arange(-(k - 1), k, dtype=float)      # the offsets −(k − 1) … k − 1
+        ref_c = np.concatenate([-c_ref * scales, c_ref * scales])   # source side: left, then right
+        ref_h = np.concatenate([h_ref * scales, h_ref * scales])
+        weights = (ref_h[:, None] * wt[None, :]).ravel()           # ∫ L_k over each reference panel
+        ref = []
+        for side in (-1.0, 1.0):                                   # the reference node panel's side
+            x = side * c_ref + h_ref * t
+            raw = self._integrals(x, ref_c, ref_h, moment, kernel).reshape(p, -1)
+            ref.append(raw - kernel(x)[:, None] * weights[None, :])
+        ref = np.stack(ref).reshape(2, p, 2, 2 * k - 1, p)     # [node side, node, source side, offset, basis]
+        geo = np.concatenate([np.arange(k), np.arange(k + 2, P)])  # every geometric panel:
+        side = (geo > k).astype(int)                               # its side (0 left, 1 right),
+        j = np.where(side == 1, geo - k - 1, k - geo)              # its index (scale x_min·q^(j−1))
+        factor = (self.edges[k + 2] * q ** (j - 1.0)) ** (1.0 if power is None else 1.0 - power)
+        nodes = np.arange(p)
+        per = max(1, ASSEMBLY_CHUNK // (geo.size * p * p))        # row panels at a time
+        for a0 in range(0, geo.size, per):
+            a = np.arange(a0, min(a0 + per, geo.size))
+            offset = j[None, :] - j[a, None] + (k - 1)              # [row panel, source panel]
+            block = ref[side[a, None, None], nodes[None, :, None], side[None, None, :], offset[:, None, :]]
+            block *= factor[a, None, None, None]                    # [row panel, node, source panel, basis]
+            rows = (geo[a, None] * p + nodes[None, :]).ravel()
+            out[rows[:, None], geo[None, :]] = block.reshape(rows.size, geo.size, p)
         return A
 
     def set_velocity(self, v: float) -> None:
@@ -292,7 +415,7 @@ class GradedLine:
         if not self._viscous:   # the kernel's two sides, assembled once; each sign of v weights them
             for side in (True, False):   # the part from x − s > 0, then from x − s < 0
                 self._viscous[side] = (gamma(n) / math.pi) * self._assemble(
-                    lambda j, w, e: _moment_power(j, w, e, n, side), lambda u: _side(u, side) * np.abs(u) ** (-n))
+                    lambda j, w, e: _moment_power(j, w, e, n, side), lambda u: _side(u, side) * np.abs(u) ** (-n), n)
         if key not in self._kernels:
             c = math.cos(math.pi * n)
             ahead, behind = (self._viscous[True], self._viscous[False])[:: 1 if key else -1]
@@ -306,7 +429,7 @@ class GradedLine:
     def residual(self, z) -> np.ndarray:
         """Normal balance at every node, then the Neumann balance (x, y) at the line."""
         g, theta, c = self.unpack(z)
-        phi = self.C @ g
+        phi = self.integrate(g)
         pm, pp = self.row_minus @ g, self.row_plus @ g
         out = np.empty(self.size + 2)
         out[: self.size] = 2.0 * (self.A @ g) + self.upsilon * np.cos(phi) ** 2 * g - c
@@ -314,37 +437,30 @@ class GradedLine:
         out[self.size + 1] = self.uv * math.sin(pp) - self.ul * math.sin(pm) + math.sin(theta)
         return out
 
-    def jacobian(self, z, scale=None) -> np.ndarray:
-        """The exact Jacobian of :meth:`residual`; ``scale``: its columns multiplied by it (the dense
-        block is formed in place, without temporaries of its size)."""
+    def linearise(self, z, scale=None) -> "Linearisation":
+        """The exact Jacobian of :meth:`residual` at z (``scale``: its columns multiplied by it)."""
         g, theta, _ = self.unpack(z)
-        M = self.size
-        phi = self.C @ g
+        phi = self.integrate(g)
         pm, pp = self.row_minus @ g, self.row_plus @ g
-        jac = np.empty((M + 2, M + 2))
-        block = jac[:M, :M]
-        np.multiply(self.C, (-self.upsilon * np.sin(2.0 * phi) * g)[:, None], out=block)
-        block += self.A
-        block += self.A
-        block[np.arange(M), np.arange(M)] += self.upsilon * np.cos(phi) ** 2
-        jac[:M, M] = 0.0
-        jac[:M, M + 1] = -1.0
-        jac[M, :M] = -self.uv * math.sin(pp) * self.row_plus + self.ul * math.sin(pm) * self.row_minus
-        jac[M, M], jac[M, M + 1] = math.sin(theta), 0.0
-        jac[M + 1, :M] = self.uv * math.cos(pp) * self.row_plus - self.ul * math.cos(pm) * self.row_minus
-        jac[M + 1, M], jac[M + 1, M + 1] = math.cos(theta), 0.0
-        if scale is not None:
-            jac *= scale[None, :]
-        return jac
+        border = np.stack([-self.uv * math.sin(pp) * self.row_plus + self.ul * math.sin(pm) * self.row_minus,
+                           self.uv * math.cos(pp) * self.row_plus - self.ul * math.cos(pm) * self.row_minus])
+        corner = np.array([[math.sin(theta), 0.0], [math.cos(theta), 0.0]])
+        return Linearisation(self, [[-self.upsilon * np.sin(2.0 * phi) * g]], [[self.upsilon * np.cos(phi) ** 2]],
+                             border, corner, (1,), scale)
+
+    def jacobian(self, z, scale=None) -> np.ndarray:
+        """The exact Jacobian of :meth:`residual` as a dense matrix (``scale``: its columns multiplied by it)."""
+        return self.linearise(z, scale).dense()
 
     def forget_factors(self) -> None:
         """Drop the kept Jacobian factors, so that the next solves depend on their own states alone."""
         self._factors: dict[int, tuple] = {}
 
-    def _factor(self, jac) -> tuple:
+    def _factor(self, jac: Linearisation) -> tuple:
         """LU factors of the column-scaled Jacobian with its rows equilibrated, kept for v's sign."""
-        rows = 1.0 / np.max(np.abs(jac), axis=1)
-        factors = (lu_factor(jac * rows[:, None], check_finite=False), rows)
+        dense = jac.dense()
+        rows = 1.0 / np.max(np.abs(dense), axis=1)
+        factors = (lu_factor(dense * rows[:, None], overwrite_a=True, check_finite=False), rows)
         self._factors[int(np.sign(self.v))] = factors
         return factors
 
@@ -378,7 +494,7 @@ class GradedLine:
 
     def _change(self, step) -> float:
         """The largest change of φ (at the nodes) and θ that a step makes, in rad."""
-        return float(max(np.max(np.abs(self.C @ step[: self.size])), abs(step[self.size])))
+        return float(max(np.max(np.abs(self.integrate(step[: self.size]))), abs(step[self.size])))
 
     def initial_state(self) -> np.ndarray:
         """Flat surface, θ = 90°."""
@@ -396,7 +512,7 @@ class GradedLine:
         it, change = 0, math.inf
         while it < self.MAX_NEWTON:
             it += 1
-            jac = self.jacobian(z, self._unscale)   # in the scaled unknowns: what φ′ adds to φ
+            jac = self.linearise(z, self._unscale)   # in the scaled unknowns: what φ′ adds to φ
             fresh = [False]   # whether the kept factors are this iterate's Jacobian's
             try:
                 step = self._newton_step(jac, F, fresh)
@@ -545,7 +661,7 @@ class GradedStrainLine(GradedLine):
         potentials at the line."""
         g, h, theta, cy, cx = self.unpack_all(z)
         M = self.size
-        phi, eps = self.C @ g, self.C @ h
+        phi, eps = self.integrate(np.stack([g, h]))
         ups, ups_e, _ = self._surf(eps)
         cp, sp = np.cos(phi), np.sin(phi)
         out = np.empty(2 * M + 3)
@@ -554,52 +670,35 @@ class GradedStrainLine(GradedLine):
         out[2 * M:] = line_balance("front", self.vapour, self.liquid, *self._limits(g, h), theta)
         return out
 
-    def jacobian(self, z, scale=None) -> np.ndarray:
-        """The exact Jacobian of :meth:`residual` (``scale``: its columns multiplied by it)."""
+    def linearise(self, z, scale=None) -> "Linearisation":
+        """The exact Jacobian of :meth:`residual` at z (``scale``: its columns multiplied by it)."""
         g, h, theta, _, _ = self.unpack_all(z)
-        M = self.size
-        phi, eps = self.C @ g, self.C @ h
+        phi, eps = self.integrate(np.stack([g, h]))
         ups, ups_e, ups_ee = self._surf(eps)
         cp, sp = np.cos(phi), np.sin(phi)
         # each balance's local part as coefficients of δφ, δε (through C) and δφ′, δε′ (at the node): the
         # periodic path's, with the sign of these balances (2K ⋆ φ′ = −m ⋆ φ)
         _, _, gy, gx = balance_coefficients(ups, ups_e, ups_ee, cp, sp, g, h)
         local = (tuple(-c for c in gy), tuple(-c for c in gx))
-        jac = np.empty((2 * M + 3, 2 * M + 3))   # every entry is written below
-        jac[:2 * M, 2 * M:] = 0.0
-        jac[2 * M:, :] = 0.0
-        diag = np.arange(M)
-        for r, (d_phi, d_eps, d_g, d_h) in enumerate(local):
-            rows = slice(r * M, (r + 1) * M)
-            for c, (through_c, at_node) in enumerate(((d_phi, d_g), (d_eps, d_h))):
-                block = jac[rows, c * M:(c + 1) * M]
-                np.multiply(self.C, through_c[:, None], out=block)
-                if r == c:
-                    block += self.A
-                    block += self.A
-                block[diag, diag] += at_node
-        jac[:M, 2 * M + 1] = -1.0
-        jac[M:2 * M, 2 * M + 2] = -1.0
         pm, pp, em, ep = self._limits(g, h)
         a, b = float(self.vapour.stress(ep)), float(self.liquid.stress(em))
         da, db = float(self.vapour.stress_derivative(ep)), float(self.liquid.stress_derivative(em))
-        rm, rp, k = self.row_minus, self.row_plus, 2 * M
-        jac[k, :M] = -a * math.sin(pp) * rp + b * math.sin(pm) * rm
-        jac[k, M:2 * M] = da * math.cos(pp) * rp - db * math.cos(pm) * rm
-        jac[k, k] = math.sin(theta)
-        jac[k + 1, :M] = a * math.cos(pp) * rp - b * math.cos(pm) * rm
-        jac[k + 1, M:2 * M] = da * math.sin(pp) * rp - db * math.sin(pm) * rm
-        jac[k + 1, k] = math.cos(theta)
-        jac[k + 2, M:2 * M] = (float(self.vapour.chemical_potential_derivative(ep)) * rp
-                               - float(self.liquid.chemical_potential_derivative(em)) * rm)
-        if scale is not None:
-            jac *= scale[None, :]
-        return jac
+        rm, rp = self.row_minus, self.row_plus
+        border = np.stack([np.concatenate([-a * math.sin(pp) * rp + b * math.sin(pm) * rm,
+                                           da * math.cos(pp) * rp - db * math.cos(pm) * rm]),
+                           np.concatenate([a * math.cos(pp) * rp - b * math.cos(pm) * rm,
+                                           da * math.sin(pp) * rp - db * math.sin(pm) * rm]),
+                           np.concatenate([0.0 * rp, float(self.vapour.chemical_potential_derivative(ep)) * rp
+                                           - float(self.liquid.chemical_potential_derivative(em)) * rm])])
+        corner = np.zeros((3, 3))
+        corner[0, 0], corner[1, 0] = math.sin(theta), math.cos(theta)
+        return Linearisation(self, [list(r[:2]) for r in local], [list(r[2:]) for r in local], border, corner,
+                             (1, 2), scale)
 
     def _change(self, step) -> float:
         """The largest change of φ, ε (at the nodes) and θ that a step makes."""
         M = self.size
-        return float(max(np.abs(self.C @ step[:M]).max(), np.abs(self.C @ step[M:2 * M]).max(), abs(step[2 * M])))
+        return float(max(np.abs(self.integrate(step[:2 * M].reshape(2, M))).max(), abs(step[2 * M])))
 
     def initial_state(self) -> np.ndarray:
         """Flat and unstrained, θ at Young's angle of the zero-strain energies (90° where it has none)."""
