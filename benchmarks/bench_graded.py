@@ -18,7 +18,7 @@ from softridge_cli.worker import pin_single_thread
 pin_single_thread()   # one core, as the CLI and its workers run
 
 import numpy as np  # noqa: E402
-from scipy.linalg import lu_factor, lu_solve  # noqa: E402
+from scipy.linalg import lu_solve  # noqa: E402
 
 from softridge_cli.nonlinear import graded  # noqa: E402
 from softridge_cli.nonlinear.graded import GradedLine, GradedMesh, GradedSolver, graded_point  # noqa: E402
@@ -28,41 +28,51 @@ SPEEDS = [float(x) for x in np.logspace(-2, 2, 23)]
 
 
 def break_even(per_decade: int, repeat: int) -> tuple[int, float, float]:
-    """(unknowns, ms per factorisation, ms per GMRES iteration) on the mesh of ``per_decade``."""
+    """(unknowns, ms per factorisation, ms per GMRES iteration) on the mesh of ``per_decade``: a
+    factorisation as a solve makes one (the dense Jacobian formed, its rows equilibrated, LU in single
+    precision), an iteration's product from the blocks' coefficients and its preconditioner solve."""
     line = GradedLine(0.5, UPSILON, UPSILON, GradedMesh(v_max=100.0, per_decade=per_decade))
     z = line.solve(0.0).state
     line.set_velocity(1.0)
-    jac = line.jacobian(z) * line._unscale[None, :]
-    rows = 1.0 / np.max(np.abs(jac), axis=1)
     lu = []
     for _ in range(repeat):
+        jac = line.linearise(z, line._unscale)
         t0 = time.perf_counter()
-        factors = lu_factor(jac * rows[:, None], check_finite=False)
+        factors = line._factor(jac)
         lu.append(time.perf_counter() - t0)
     line.set_velocity(3.0)   # a Jacobian the factors are not exact for: GMRES runs its whole cap
-    other = line.jacobian(z) * line._unscale[None, :]
-    b = np.random.default_rng(0).standard_normal(other.shape[0])
+    other = line.linearise(z, line._unscale)
+    b = np.random.default_rng(0).standard_normal(z.size)
     cap, its = 30, []
     for _ in range(repeat):
         t0 = time.perf_counter()
-        graded._gmres(other, b, lambda x: lu_solve(factors, rows * x, check_finite=False), 1e-30, cap)
+        graded._gmres(other, b, line._preconditioner(factors), 1e-30, cap)
         its.append((time.perf_counter() - t0) / cap)
     return line.size + 2, 1e3 * statistics.median(lu), 1e3 * statistics.median(its)
 
 
-def chain(per_decade: int, speeds, exact: bool) -> tuple[float, float, int, list]:
-    """(static solve s, median s per point, factorisations, values) of one chain; ``exact``: a
-    factorisation at every iterate (GMRES never given an iteration)."""
-    count = [0]
-    factor, cap = GradedLine._factor, GradedLine._krylov_cap
+def _exact_step(self, jac, F, fresh):
+    """Exact Newton's step: the Jacobian factored in double precision at every iterate, solved directly."""
+    if not fresh[0]:
+        self._factor(jac, np.float64)
+        fresh[0] = True
+    lu, rows = self._factors[int(np.sign(self.v))]
+    return lu_solve(lu, -F * rows, check_finite=False) * self._unscale
 
-    def counted(self, jac):
+
+def chain(per_decade: int, speeds, exact: bool) -> tuple[float, float, int, list]:
+    """(static solve s, median s per point, factorisations, values) of one chain; ``exact``: exact
+    Newton (:func:`_exact_step`)."""
+    count = [0]
+    factor, step = GradedLine._factor, GradedLine._newton_step
+
+    def counted(self, jac, dtype=np.float32):
         count[0] += 1
-        return factor(self, jac)
+        return factor(self, jac, dtype)
 
     GradedLine._factor = counted
     if exact:
-        GradedLine._krylov_cap = lambda self: 0
+        GradedLine._newton_step = _exact_step
     try:
         solver = GradedSolver(0.5, UPSILON, UPSILON, GradedMesh(v_max=100.0, per_decade=per_decade))
         t0 = time.perf_counter()
@@ -73,7 +83,7 @@ def chain(per_decade: int, speeds, exact: bool) -> tuple[float, float, int, list
             line.set_velocity(-1.0)
         points = [graded_point(solver, v) for v in speeds]
     finally:
-        GradedLine._factor, GradedLine._krylov_cap = factor, cap
+        GradedLine._factor, GradedLine._newton_step = factor, step
     assert all(p.success for p in points)
     values = [(p.front.delta_theta, p.rear.delta_theta) for p in points]
     return static, statistics.median(p.wall_time for p in points), count[0], values

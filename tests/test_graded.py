@@ -239,13 +239,13 @@ def test_kept_factors_give_newtons_values_with_fewer_factorisations(monkeypatch)
     # (a factorisation every iterate): the same values to 1e-12 rad, with a fraction of the factorisations
     speeds = [0.5, 0.8, 1.3, 2.0, 3.2]
 
-    def chain():
+    def chain(counts=(np.float32, np.float64)):
         count = [0]
         factor = GradedLine._factor
 
-        def counted(self, jac):
-            count[0] += 1
-            return factor(self, jac)
+        def counted(self, jac, dtype=np.float32):
+            count[0] += dtype in counts
+            return factor(self, jac, dtype)
 
         monkeypatch.setattr(GradedLine, "_factor", counted)
         s = solved(1.3, 0.9, v_max=10.0)
@@ -254,8 +254,8 @@ def test_kept_factors_give_newtons_values_with_fewer_factorisations(monkeypatch)
         return points, count[0]
 
     kept, n_kept = chain()
-    monkeypatch.setattr(GradedLine, "_krylov_cap", lambda self: 0)   # GMRES never suffices: Newton's own steps
-    exact, n_exact = chain()
+    monkeypatch.setattr(GradedLine, "_krylov_cap", lambda self: 0)   # GMRES never suffices: Newton's own steps,
+    exact, n_exact = chain(counts=(np.float64,))   # factored in double precision and solved directly
     for a, b in zip(kept, exact):
         for la, lb in ((a.front, b.front), (a.rear, b.rear)):
             assert abs(la.delta_theta - lb.delta_theta) < 1e-12

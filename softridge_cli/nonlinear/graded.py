@@ -456,38 +456,50 @@ class GradedLine:
         """Drop the kept Jacobian factors, so that the next solves depend on their own states alone."""
         self._factors: dict[int, tuple] = {}
 
-    def _factor(self, jac: Linearisation) -> tuple:
-        """LU factors of the column-scaled Jacobian with its rows equilibrated, kept for v's sign."""
+    def _factor(self, jac: Linearisation, dtype=np.float32) -> tuple:
+        """LU factors of the column-scaled Jacobian with its rows equilibrated, kept for v's sign. In
+        single precision by default: they serve only as GMRES's preconditioner, the equilibrated
+        Jacobian's condition number is ~1e4 (so one or two iterations reach KRYLOV_RTOL), and they
+        take half the time and memory of double ones (less traffic when workers share a cache)."""
         dense = jac.dense()
         rows = 1.0 / np.max(np.abs(dense), axis=1)
-        factors = (lu_factor(dense * rows[:, None], overwrite_a=True, check_finite=False), rows)
+        scaled = np.empty(dense.shape, dtype)
+        np.multiply(dense, rows[:, None], out=scaled, casting="same_kind")
+        factors = (lu_factor(scaled, overwrite_a=True, check_finite=False), rows)
         self._factors[int(np.sign(self.v))] = factors
         return factors
+
+    @staticmethod
+    def _preconditioner(factors):
+        """x ↦ P⁻¹x for kept factors (in their precision, the result in double)."""
+        lu, rows = factors
+        dtype = lu[0].dtype
+        return lambda x: lu_solve(lu, (rows * x).astype(dtype, copy=False), check_finite=False).astype(float)
 
     def _krylov_cap(self) -> int:
         """GMRES iterations worth one factorisation (n³/3 against ~n² work an iteration; measured
         break-even on this mesh's sizes): beyond them the Jacobian is factored afresh."""
         return int(np.clip(self._unscale.size // KRYLOV_PER_ITERATION, 4, 100))
 
-    def _newton_step(self, jac, F, fresh: list) -> np.ndarray | None:
-        """−J⁻¹F for the column-scaled Jacobian ``jac``: directly where the kept factors are jac's own
-        (``fresh[0]``), else by GMRES preconditioned with them, refactoring where GMRES needs more than
-        :meth:`_krylov_cap` iterations; None where it is not finite. The Newton steps are then inexact
-        to KRYLOV_RTOL (:func:`_gmres`), which keeps the convergence superlinear (Dembo, Eisenstat and
-        Steihaug) while a factorisation serves several iterates and speeds."""
+    def _newton_step(self, jac: Linearisation, F, fresh: list) -> np.ndarray | None:
+        """−J⁻¹F for the column-scaled Jacobian ``jac`` by GMRES preconditioned with the kept factors,
+        refactoring where GMRES needs more than :meth:`_krylov_cap` iterations (``fresh[0]``: the kept
+        factors are jac's own), in double precision and directly where even fresh single-precision
+        factors do not reach the forcing term; None where it is not finite. The Newton steps are
+        inexact to KRYLOV_RTOL (:func:`_gmres`), which keeps the convergence superlinear (Dembo,
+        Eisenstat and Steihaug) while a factorisation serves several iterates and speeds."""
         if not np.all(np.isfinite(F)):
             return None
         factors = self._factors.get(int(np.sign(self.v)))
         step = None
-        if factors is not None and not fresh[0]:
-            lu, rows = factors
-            step = _gmres(jac, -F, lambda x: lu_solve(lu, rows * x, check_finite=False), KRYLOV_RTOL,
-                          self._krylov_cap())
-        if step is None:
-            if not fresh[0]:
-                factors = self._factor(jac)
-                fresh[0] = True
-            lu, rows = factors
+        if factors is not None:
+            step = _gmres(jac, -F, self._preconditioner(factors), KRYLOV_RTOL, self._krylov_cap())
+        if step is None and not fresh[0]:
+            factors = self._factor(jac)
+            fresh[0] = True
+            step = _gmres(jac, -F, self._preconditioner(factors), KRYLOV_RTOL, self._krylov_cap())
+        if step is None:   # kept as GMRES's preconditioner from here on
+            lu, rows = self._factor(jac, np.float64)
             step = lu_solve(lu, -F * rows, check_finite=False)
         step = step * self._unscale
         return step if np.all(np.isfinite(step)) else None
