@@ -256,6 +256,19 @@ class Linearisation:
             self._dense = jac
         return self._dense
 
+    def equilibrated(self, dtype=np.float64) -> tuple[np.ndarray, np.ndarray]:
+        """The matrix with each row scaled to a largest entry of 1, in ``dtype``, and those scales (the
+        dense matrix is handed over, not kept). Formed and scaled in double precision: the unscaled
+        columns span the panels' weights, beyond single precision's range on deep meshes (1e-80)."""
+        dense, self._dense = self.dense(), None
+        rows = 1.0 / np.maximum(dense.max(axis=1), -dense.min(axis=1))
+        if dtype == np.float64:
+            dense *= rows[:, None]
+            return dense, rows
+        out = np.empty(dense.shape, dtype)
+        np.multiply(dense, rows[:, None], out=out, casting="same_kind")
+        return out, rows
+
 
 class GradedLine:
     """A front line (liquid at x < 0, tension ``upsilon_liquid`` there, ``upsilon_vapour`` at x > 0)
@@ -461,11 +474,8 @@ class GradedLine:
         single precision by default: they serve only as GMRES's preconditioner, the equilibrated
         Jacobian's condition number is ~1e4 (so one or two iterations reach KRYLOV_RTOL), and they
         take half the time and memory of double ones (less traffic when workers share a cache)."""
-        dense = jac.dense()
-        rows = 1.0 / np.max(np.abs(dense), axis=1)
-        scaled = np.empty(dense.shape, dtype)
-        np.multiply(dense, rows[:, None], out=scaled, casting="same_kind")
-        factors = (lu_factor(scaled, overwrite_a=True, check_finite=False), rows)
+        matrix, rows = jac.equilibrated(dtype)
+        factors = (lu_factor(matrix, overwrite_a=True, check_finite=False), rows)
         self._factors[int(np.sign(self.v))] = factors
         return factors
 
@@ -609,6 +619,24 @@ class GradedLine:
         below = (abs(panel[mid - 2]) + abs(panel[mid + 1])) / (r ** (1.0 - self.n) - 1.0)
         return float(abs(panel[mid - 1]) + abs(panel[mid]) + below)
 
+    FIELDS = 1   # slope fields of the state (φ′), before its tail (θ, c)
+
+    def transfer(self, other: "GradedLine", z) -> np.ndarray:
+        """A state of ``other`` (the same line on another mesh of the same ends) as a state of this
+        mesh: its slope fields' panel polynomials at this mesh's nodes, the tail as it is. A start for
+        Newton on this mesh as close as the two meshes' discretisations (a coarser level solved at the
+        same speed is far closer than this level's last speed)."""
+        p, F, M = self.mesh.nodes, self.FIELDS, other.size
+        i = np.clip(np.searchsorted(other.edges, self.x) - 1, 0, other.panels - 1)
+        t = (self.x - other.centre[i]) / other.half[i]
+        powers = t[:, None] ** np.arange(p)[None, :]
+        out = np.empty(F * self.size + z.size - F * M)
+        for f in range(F):
+            coef = z[f * M:(f + 1) * M].reshape(other.panels, p) @ other._vinv.T   # monomials in t per panel
+            out[f * self.size:(f + 1) * self.size] = np.einsum("ij,ij->i", coef[i], powers)
+        out[F * self.size:] = z[F * M:]
+        return out
+
     def phi_at(self, z, x) -> np.ndarray:
         """φ at arbitrary points x ≠ 0 (exact integral of the panels' polynomials)."""
         return self._integral_at(self.unpack(z)[0], x)
@@ -642,6 +670,8 @@ class GradedStrainLine(GradedLine):
     Υ(ε) of the side (SL at x < 0, SV at x > 0), and at the line the exact Neumann balance with Υ at
     the strained one-sided limits and the equality of the chemical potentials μ(ε⁻) = μ(ε⁺)
     (MODEL sections 4–6). Unknowns: φ′ and ε′ at the nodes, θ, c_y, c_x."""
+
+    FIELDS = 2   # φ′ and ε′, before the tail (θ, c_y, c_x)
 
     def __init__(self, n: float, liquid: SurfaceEnergy, vapour: SurfaceEnergy, mesh: GradedMesh,
                  per_decade: int | None = None):
@@ -823,8 +853,12 @@ class GradedSolver:
         if why is not None:
             return GradedSolve(0.0, False, Status.NO_SOLUTION, why)
         for k, line in enumerate(self.lines):
-            got = line.solve(0.0, None if start is None else start[k])
-            if not got.success and start is not None:
+            if start is not None:
+                first = start[k]
+            else:   # the coarser level's static state on this mesh: two iterates instead of four
+                first = None if k == 0 else line.transfer(self.lines[k - 1], self.static[k - 1].state)
+            got = line.solve(0.0, first)
+            if not got.success and first is not None:
                 got = line.solve(0.0)
             if not got.success:
                 got.message = f"static state: {got.message}"
@@ -843,7 +877,9 @@ class GradedSolver:
                 return False
             if self.middle is None:
                 self.middle = self._line(pd)
-            got = self.middle.solve(0.0)
+            got = self.middle.solve(0.0, self.middle.transfer(self.lines[-1], self.static[-1].state))
+            if not got.success:
+                got = self.middle.solve(0.0)
             if not got.success:
                 return False
             self.middle_static = got
@@ -889,14 +925,25 @@ class GradedSolver:
         return self.middle_static if k == "middle" else self.static[k]
 
     def _solve_level(self, k, v: float) -> GradedSolve:
-        """Level k's (or the middle mesh's, k = "middle") front line at v ≠ 0, from the last state of
-        v's sign; a level solved at v already gives that solve."""
-        key = (k, 1.0 if v > 0.0 else -1.0)
+        """Level k's (or the middle mesh's, k = "middle") front line at v ≠ 0, from the next coarser
+        mesh's solve at v (level k − 1; the finest level for the middle mesh) where there is one, else
+        (or where that start fails) from this mesh's last state of v's sign; a mesh solved at v already
+        gives that solve."""
+        sign = 1.0 if v > 0.0 else -1.0
+        key = (k, sign)
         done = self._solves.get(key)
         if done is not None and done.velocity == v:
             return done
+        line = self._line_of(k)
         start = self._states.get(key)   # None: the middle mesh, first used in this chain (from rest)
-        got = self._line_of(k).solve(v, self._rest(k).state if start is None else start)
+        start = self._rest(k).state if start is None else start
+        source = len(self.lines) - 1 if k == "middle" else k - 1
+        coarser = self._solves.get((source, sign)) if source >= 0 else None
+        got = None
+        if coarser is not None and coarser.velocity == v:
+            got = line.solve(v, line.transfer(self._line_of(source), coarser.state))
+        if got is None or not got.success:
+            got = line.solve(v, start)
         if got.success:
             self._states[key] = got.state
             self._solves[key] = got
