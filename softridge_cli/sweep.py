@@ -210,17 +210,18 @@ def kernel_substrate(scene: Scene) -> HalfSpace | Layer:
     return Layer(h) if math.isfinite(h) else HalfSpace()
 
 
-GRADED_START_UNKNOWNS = 1650.0   # unknowns at which a chain's start on the graded mesh costs one more speed
+GRADED_START_UNKNOWNS = 1100.0   # unknowns at which a chain's start on the graded mesh costs one more speed
 
 
 @dataclass(frozen=True)
 class ChainWork:
     """The rough relative cost of continuation chains on one domain: a continued speed costs
     ``speed(v)``, the start from the static state ``start`` more, in units of ``unit``. Graded mesh:
-    ~1 + 0.2 log₁₀(|v|/v*) (clipped to [0.3, 2]), the start n/1650 for n unknowns (fresh
-    factorisations, ~n³, against GMRES iterations, ~n² each: measured 1.1 at n = 1813 on the working
-    scene, 0.55 at n = 906 on large-deformation), a unit ~n². Periodic ladder: ~1 + 0.1 log₁₀(1 +
-    |v|/v*), the start 0.25, a unit ~grid points (measured on the working scene, 1e-2 … 1e2 v*)."""
+    ~1 + 0.2 log₁₀(|v|/v*) (clipped to [0.3, 2]), the start (n/1100)² for n unknowns (fresh
+    factorisations of each level and sign against a speed's few GMRES iterations: measured 2.7 at
+    n = 1813 on the working scene, 0.6 at n = 906 on large-deformation), a unit ~n². Periodic ladder:
+    ~1 + 0.1 log₁₀(1 + |v|/v*), the start 0.25, a unit ~grid points (measured on the working scene,
+    1e-2 … 1e2 v*)."""
 
     graded: bool
     start: float
@@ -230,7 +231,7 @@ class ChainWork:
     def of(cls, scene: Scene, domain) -> "ChainWork":
         if _graded(domain):
             n = domain.unknowns(scene.n, 1.0, scene.has_shuttleworth)
-            return cls(True, n / GRADED_START_UNKNOWNS, n**2 * 1e-3)
+            return cls(True, (n / GRADED_START_UNKNOWNS) ** 2, n**2 * 1e-3)
         return cls(False, 0.25, domain.period_ratio * domain.half_width / domain.spacing)
 
     def speed(self, v: float) -> float:
