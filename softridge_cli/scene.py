@@ -213,7 +213,8 @@ SCHEMA: dict[str, Any] = {
         "rtol": Spec(_rtol, "a number in [1e-14, 0.1) (relative tolerance)", default=1e-10),
         "tolerance": Spec(_tolerance, "a number in [1e-8, 1] (relative error allowed on delta_theta and theta_s "
                           "by the nonlinear solver)", default=1e-2),
-        "chain": Spec(_int_at_least(1), "an integer >= 1 (speeds per continuation chain of the nonlinear solver)",
+        "chain": Spec(_int_at_least(1),
+                      "an integer >= 1 (moving speeds per continuation chain of the nonlinear solver, on average)",
                       default=4),
         "discretisation": Spec(_choice("auto", "graded", "periodic"),
                                '"auto", "graded" or "periodic" (the nonlinear solver\'s discretisation)', default="auto"),
@@ -266,7 +267,7 @@ class Scene:
     source: str = ""             # the scene file's path
     settings: dict = field(default_factory=dict, compare=False)  # the merged table, as given
     fft: str = "pyfftw"          # FFT backend of the nonlinear solver
-    chain: int = 4               # speeds per continuation chain (the nonlinear solver's unit of work)
+    chain: int = 4               # moving speeds per continuation chain, on average (the nonlinear solver's unit of work)
     tolerance: float = 1e-2      # relative error the nonlinear solver must reach on Δθ and θ_S
     discretisation: str = "auto"  # the nonlinear solver's: "graded", "periodic", or chosen by the scene
     gel: Any = None              # rheology.TabulatedGel from rheology.table (G, tau, n are then its own); None: power law

@@ -133,7 +133,7 @@ class Task:
         if self.kind == "static":   # grid points, as a chain's speed costs
             grids = self.ladder.grids()
             return float(sum(self.ladder.points(*grids[k]) for k in self.levels))
-        return chain_cost(self.scene, self.ladder, self.speeds)
+        return ChainWork.of(self.scene, self.ladder).cost(self.speeds)
 
     def remainder(self, done) -> "Task | None":
         """The task of this chain's speeds not in ``done`` (a record always holds at least one), solved
@@ -229,6 +229,7 @@ class ChainWork:
 
     @classmethod
     def of(cls, scene: Scene, domain) -> "ChainWork":
+        """The costs of chains of ``scene`` on ``domain`` (a graded mesh or a periodic ladder)."""
         if _graded(domain):
             n = domain.unknowns(scene.n, 1.0, scene.has_shuttleworth)
             return cls(True, (n / GRADED_START_UNKNOWNS) ** 2, n**2 * 1e-3)
@@ -247,12 +248,6 @@ class ChainWork:
         """A chain's (or a profile's) cost, solved from the static state."""
         moving = [v for v in speeds if v != 0.0]
         return (sum(self.speed(v) for v in moving) + self.start * bool(moving) + 0.01) * self.unit
-
-
-def chain_cost(scene: Scene, domain, speeds) -> float:
-    """A rough relative cost of a chain of speeds (or a profile) on its domain (:class:`ChainWork`):
-    to cut branches into chains of equal cost and to start the longest first."""
-    return ChainWork.of(scene, domain).cost(speeds)
 
 
 def chain_cut(branch: list[float], chain: int, work: ChainWork) -> list[list[float]]:
