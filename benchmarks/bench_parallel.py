@@ -2,10 +2,10 @@
 scene of `make sweep`, 16 speeds each way from 1e-3 to 1e2 v*) in a plain loop in this process, in the
 process pool with 1 and 2 workers, on a Dask LocalCluster with 1 and 2 workers started for each sweep
 (as `--scheduler local` does), and on a running LocalCluster of 1 and 2 workers (cluster start-up not
-counted: the cluster outlives the sweep). Reports the median wall time of each, the speed-up of 2
-workers over 1 and the parallel efficiency, and the per-point overhead of the pool and of Dask against
-the plain loop; then the 24-speed sweep of a new user for chains of 8 and 4. Every variant must give
-the same numbers; the benchmark checks it.
+counted: both clusters outlive the sweeps). Reports the median wall time of each over interleaved
+runs (after one untimed run each), the speed-up of 2 workers over 1 and the parallel efficiency, and
+the per-point overhead of the pool and of Dask against the plain loop; then the 24-speed sweep of a
+new user for solver.chain = 8 and 4. Every variant must give the same numbers; the benchmark checks it.
 
 All timings come from this one run (the machine is shared): compare them with each other only.
 Run with `make bench`, or `python benchmarks/bench_parallel.py [--repeat N]`.
@@ -69,7 +69,7 @@ def sweep(sc, make_executor):
 
 def balance(repeat: int) -> None:
     """The 24-speed sweep of a new user (0 and 23 speeds from 1e-2 to 1e2 v*, working asymmetric
-    scene): 1 against 2 workers for chains of 8 and of 4 speeds, medians of interleaved runs."""
+    scene): 1 against 2 workers for solver.chain = 8 and 4 (4 and 6 chains), medians of interleaved runs."""
     import tempfile
 
     v = [0.0] + [float(x) for x in np.logspace(-2, 2, 23)]
@@ -86,7 +86,7 @@ def balance(repeat: int) -> None:
     for c in by_chain:
         one, two = (statistics.median(walls[(c, w)]) for w in (1, 2))
         tasks = [t for t in plan(by_chain[c]) if t.kind == "points"]
-        print(f"  chains of <= {c} ({len(tasks)} chains): 1 worker {one:6.2f} s, 2 workers {two:6.2f} s, "
+        print(f"  solver.chain = {c} ({len(tasks)} chains): 1 worker {one:6.2f} s, 2 workers {two:6.2f} s, "
               f"speed-up {one / two:.2f}x")
 
 
@@ -111,37 +111,32 @@ def main() -> None:
 
         variants["dask local, 1 worker"] = lambda: DaskExecutor("local", 1)
         variants["dask local, 2 workers"] = lambda: DaskExecutor("local", 2)
-        def running(w):   # one cluster at a time, started on its first sweep (not timed), closed after
-            def make():
-                if w not in clusters:
-                    for old in list(clusters):
-                        clusters.pop(old).close()
-                    t0 = time.perf_counter()
-                    clusters[w] = local_cluster(w)
-                    started[w] = time.perf_counter() - t0
-                return DaskExecutor(clusters[w].scheduler_address, w)
-            return make
+        def running(w):   # a cluster of w workers, started before the timed runs and kept until the end
+            t0 = time.perf_counter()
+            clusters[w] = local_cluster(w)
+            started[w] = time.perf_counter() - t0
+            return lambda: DaskExecutor(clusters[w].scheduler_address, w)
 
         variants["dask running, 1 worker"] = running(1)
         variants["dask running, 2 workers"] = running(2)
     else:
         print("dask.distributed is not installed: no Dask rows")
     tasks = plan(sc)
-    print(f"32-point sweep: {len(tasks)} tasks (continuation chains of <= {sc[0].chain} speeds), "
-          f"{available_cores()} cores, medians of {args.repeat}")
-    times, ref = {}, None
-    for name, make in variants.items():
-        walls = []
-        if name.startswith("dask running"):
-            make().close()   # the cluster's start, not the sweep's
-        for _ in range(args.repeat):
+    print(f"32-point sweep: {len(tasks)} tasks (continuation chains of {sc[0].chain} speeds on average), "
+          f"{available_cores()} cores, medians of {args.repeat} interleaved runs")
+    walls, ref = {name: [] for name in variants}, None
+    for name, make in variants.items():   # each executor's first use (imports, a cluster's warm-up), not timed
+        sweep(sc, make)
+    for _ in range(args.repeat):
+        for name, make in variants.items():
             wall, values = sweep(sc, make)
-            walls.append(wall)
+            walls[name].append(wall)
             if ref is None:
                 ref = values
             assert np.array_equal(values, ref), f"{name} gave other numbers"
-        times[name] = statistics.median(walls)
-        print(f"  {name:<24} {times[name]:7.2f} s   ({' '.join(f'{w:.2f}' for w in walls)})")
+    times = {name: statistics.median(w) for name, w in walls.items()}
+    for name in variants:
+        print(f"  {name:<24} {times[name]:7.2f} s   ({' '.join(f'{w:.2f}' for w in walls[name])})")
     base = times["plain loop"]
     print(f"speed-up of 2 workers over 1 (pool): {times['pool, 1 worker'] / times['pool, 2 workers']:.2f}x, "
           f"parallel efficiency {times['pool, 1 worker'] / (2 * times['pool, 2 workers']):.0%}")
