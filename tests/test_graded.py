@@ -211,10 +211,31 @@ def test_jacobian_against_central_differences(v):
     z = z + 1e-3 * np.random.default_rng(1).standard_normal(z.size) * line._unscale   # off the solution
     scale = np.random.default_rng(2).uniform(0.5, 2.0, z.size)
     jac = line.jacobian(z, scale)
+    product = line.linearise(z, scale)   # GMRES's products, without the dense matrix
     for d in np.random.default_rng(4).standard_normal((3, z.size)):
         h = 1e-6 / np.linalg.norm(d * scale / line._unscale)
         fd = (line.residual(z + h * d * scale) - line.residual(z - h * d * scale)) / (2.0 * h)
         assert np.linalg.norm(jac @ d - fd) < 1e-6 * np.linalg.norm(fd)
+        assert np.linalg.norm(product @ d - jac @ d) < 1e-13 * np.linalg.norm(jac @ d)
+
+
+def test_integral_and_transfer_between_meshes_are_exact_for_panel_polynomials():
+    # φ = C g by panel sums against C's dense product; a slope that is one cubic on each side is its
+    # own panel polynomial on any mesh, so carried from the 2- to the 3- and 4-per-decade mesh it is
+    # exact at their nodes (and the tail is carried as it is)
+    mesh = GradedMesh(v_max=10.0)
+    coarse, middle, fine = (GradedLine(0.5, 1.0, 1.2, mesh, pd) for pd in (2, 3, 4))
+    g = np.random.default_rng(5).standard_normal((2, coarse.size)) / coarse.weights
+    assert np.abs(coarse.integrate(g) - (coarse.C @ g.T).T).max() <= 1e-14 * np.abs(coarse.C @ g.T).max()
+
+    def cubic(x):
+        return np.where(x < 0.0, 1.0 - 0.5 * x + 0.25 * x**2 - 0.125 * x**3, -2.0 + x - 0.3 * x**3)
+
+    z = np.concatenate([cubic(coarse.x), [1.1, 0.2]])
+    for line in (middle, fine):
+        carried = line.transfer(coarse, z)
+        assert np.allclose(carried[: line.size], cubic(line.x), rtol=1e-12, atol=1e-12)
+        assert list(carried[line.size:]) == [1.1, 0.2]
 
 
 def test_gmres_reaches_its_preconditioned_tolerance_or_says_it_cannot():
@@ -402,10 +423,21 @@ def test_strain_jacobian_against_central_differences(v):
     line.set_velocity(v)
     z = z + 1e-3 * np.random.default_rng(1).standard_normal(z.size) * line._unscale   # off the solution
     jac = line.jacobian(z, line._unscale)
+    product = line.linearise(z, line._unscale)   # GMRES's products, without the dense matrix
     for d in np.random.default_rng(4).standard_normal((3, z.size)):
         h = 1e-6 / np.linalg.norm(d)
         fd = (line.residual(z + h * d * line._unscale) - line.residual(z - h * d * line._unscale)) / (2.0 * h)
         assert np.linalg.norm(jac @ d - fd) < 1e-6 * np.linalg.norm(fd)
+        assert np.linalg.norm(product @ d - jac @ d) < 1e-13 * np.linalg.norm(jac @ d)
+    # a strained state carried to a finer mesh: each field as a single field is, the three tail unknowns
+    fine = GradedStrainLine(0.5, sl, sv, GradedMesh(v_max=10.0), 4)
+    carried = fine.transfer(line, z)
+    M, F = line.size, fine.size
+    assert carried.size == 2 * F + 3 and np.array_equal(carried[2 * F:], z[2 * M:])
+    single = [GradedLine(0.5, line.ul, line.uv, GradedMesh(v_max=10.0), pd) for pd in (2, 4)]   # the same meshes
+    for f in range(2):
+        alone = single[1].transfer(single[0], np.concatenate([z[f * M:(f + 1) * M], [0.0, 0.0]]))
+        assert np.array_equal(carried[f * F:(f + 1) * F], alone[:F])
 
 
 def test_strain_line_converges_at_high_order_and_the_estimate_bounds_the_error():

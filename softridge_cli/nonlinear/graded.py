@@ -275,6 +275,7 @@ class GradedLine:
     on one :class:`GradedMesh` level; kernels are assembled once per sign of v."""
 
     MAX_NEWTON = 40
+    FIELDS = 1   # slope fields of the state (φ′), before its tail (θ, c)
 
     def __init__(self, n: float, upsilon_liquid: float, upsilon_vapour: float, mesh: GradedMesh,
                  per_decade: int | None = None):
@@ -618,8 +619,6 @@ class GradedLine:
         r = self.edges[mid + 2] / self.edges[mid + 1]
         below = (abs(panel[mid - 2]) + abs(panel[mid + 1])) / (r ** (1.0 - self.n) - 1.0)
         return float(abs(panel[mid - 1]) + abs(panel[mid]) + below)
-
-    FIELDS = 1   # slope fields of the state (φ′), before its tail (θ, c)
 
     def transfer(self, other: "GradedLine", z) -> np.ndarray:
         """A state of ``other`` (the same line on another mesh of the same ends) as a state of this
