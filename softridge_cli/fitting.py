@@ -190,7 +190,8 @@ class WarmSpeeds:
     learnt at the same speed: its grid, chosen once to meet solver.tolerance (so that the model is one
     smooth function of the parameters and finite differences never straddle a change of grid), and
     its converged state, the next evaluation's Newton start (a few iterations instead of a
-    continuation from the static state). A warm point that misses the tolerance or fails is solved
+    continuation from the static state). A warm point on the graded mesh whose plain estimate misses
+    takes the mesh's order test, as a sweep's point does; one that still misses or fails is solved
     afresh, refining as a sweep does."""
 
     def __init__(self):
@@ -217,6 +218,9 @@ class WarmSpeeds:
                     if failure is None:
                         solver.resume(snap)
                         point = graded_point(solver, v) if _graded(ladder) else solve_point(solver, v)
+                        if (_graded(ladder) and point.success and error_excess(point, scene.tolerance) > 1.0
+                                and solver.prepare_middle()):   # the same mesh's order test, as a sweep's point
+                            point = graded_point(solver, v, tested=True)
                         if point.success and error_excess(point, scene.tolerance) <= 1.0:
                             self.warm += 1
                         else:

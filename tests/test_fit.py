@@ -109,6 +109,19 @@ def test_warm_starts_between_evaluations_do_not_change_the_model():
     assert np.max(np.abs(again - first)) < 1e-8, again - first
 
 
+def test_warm_starts_take_the_order_test_where_the_plain_estimate_misses():
+    # at 1e-6 the graded mesh's plain estimate misses and its order test meets: a warm evaluation takes
+    # the order test from its warm states too, instead of solving the speed again from the static state
+    sets = ["velocity.values=[1.0]", "velocity.profiles=[]", "surface.SL=[5.0, 4.0, 10.0]", "solver.tolerance=1e-6"]
+    v = np.array([1.0, -1.0])
+    _, warmed = _working_scene_model(sets)
+    warmed.theta([4.0], v)
+    again = warmed.theta([4.5], v)
+    assert warmed._warm.warm == 2 and warmed._warm.cold == 2
+    _, fresh = _working_scene_model(sets)
+    assert np.max(np.abs(again - fresh.theta([4.5], v))) < 1e-10
+
+
 @pytest.mark.stress
 def test_coverage_of_the_nonlinear_fit_over_noise_draws():
     # 50 draws of the working asymmetric scene's angles at +-0.1, +-1 v* (nonlinear solver, gamma_SL^1 =
