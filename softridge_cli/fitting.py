@@ -204,7 +204,7 @@ class WarmSpeeds:
         """θ_front (rad) at the speeds vhat (v*); FitError where the solver has no converged result."""
         from .nonlinear import continuation_branches, error_excess, solve_point
         from .nonlinear.graded import graded_point
-        from .sweep import _graded, _ladder_of, _on_graded_mesh, _to_tolerance
+        from .sweep import _graded, _ladder_of, _on_graded_mesh, _to_tolerance, with_order_test
 
         cache = _StartedCache(self.static)
         got: dict[float, float] = {}
@@ -217,10 +217,10 @@ class WarmSpeeds:
                     solver, failure = cache.get(scene, ladder)
                     if failure is None:
                         solver.resume(snap)
-                        point = graded_point(solver, v) if _graded(ladder) else solve_point(solver, v)
-                        if (_graded(ladder) and point.success and error_excess(point, scene.tolerance) > 1.0
-                                and solver.prepare_middle()):   # the same mesh's order test, as a sweep's point
-                            point = graded_point(solver, v, tested=True)
+                        if _graded(ladder):   # with the mesh's order test where needed, as a sweep's point
+                            point = with_order_test(scene, solver, v, graded_point(solver, v))
+                        else:
+                            point = solve_point(solver, v)
                         if point.success and error_excess(point, scene.tolerance) <= 1.0:
                             self.warm += 1
                         else:

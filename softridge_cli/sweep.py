@@ -538,28 +538,34 @@ GRADED_MAX_PER_DECADE = 16     # panels per decade on the finest graded mesh a p
 GRADED_MAX_TIP_DIGITS = 12.0   # the deepest first panel a point may move to (n = 0.95: x_min = 1e-240)
 
 
+def with_order_test(scene: Scene, solver, v: float, point: PointResult) -> PointResult:
+    """``point``, solved plainly on the solver's graded mesh, or where its estimate misses
+    ``scene.tolerance`` the same speed with the mesh's order test (:meth:`GradedSolver.solve`,
+    ``tested``: the levels' solves reused, one more mesh solved), if that converges; the wall time of
+    both. The order test's static solve is the solver's, once, not the point's."""
+    from .nonlinear import error_excess
+    from .nonlinear.graded import graded_point
+
+    if not (point.success and error_excess(point, scene.tolerance) > 1.0 and solver.prepare_middle()):
+        return point
+    sharp = graded_point(solver, v, tested=True)
+    kept = sharp if sharp.success else point
+    kept.wall_time = point.wall_time + sharp.wall_time
+    return kept
+
+
 def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache):
     """Solve v on a graded mesh until the error estimates meet ``scene.tolerance``: on each mesh first
-    its two levels, then the order test on a third (:meth:`GradedSolver.solve`, ``tested``), then the
-    next mesh: a deeper first panel where what it could miss is most of the estimate (up to
+    its two levels, then the order test on a third (:func:`with_order_test`), then the next mesh: a deeper first panel where what it could miss is most of the estimate (up to
     GRADED_MAX_TIP_DIGITS), else twice the panels per decade (at most GRADED_MAX_PER_DECADE on the
     finest level)."""
     from .nonlinear import error_excess
     from .nonlinear.graded import graded_point
 
-    point = graded_point(solver, v, failure)
+    point = with_order_test(scene, solver, v, graded_point(solver, v, failure))
     spent = point.wall_time
     excess = error_excess(point, scene.tolerance) if point.success else 0.0
-    tested = False
     while excess > 1.0:
-        if not tested:   # the same mesh with its order test: a bound from the order, not the plain change
-            tested = True
-            if solver.prepare_middle():   # its static solve, once per solver (not the point's, as a mesh's)
-                sharp = graded_point(solver, v, tested=True)
-                spent += sharp.wall_time
-                if sharp.success:
-                    point, excess = sharp, error_excess(sharp, scene.tolerance)
-            continue
         largest = max(ln.delta_theta_error for ln in (point.front, point.rear))
         deeper = mesh.deeper()   # where what the first panels could miss is most of the estimate
         tip_bound = (2.0 * point.diagnostics.get("tip_share", 0.0) > largest
@@ -571,11 +577,11 @@ def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache):
         if fine_failure is not None:
             break
         fine_solver.restart()
-        fine = graded_point(fine_solver, v)
+        fine = with_order_test(scene, fine_solver, v, graded_point(fine_solver, v))
         spent += fine.wall_time
         if not fine.success:
             break
-        point, mesh, solver, tested = fine, nxt, fine_solver, False
+        point, mesh, solver = fine, nxt, fine_solver
         excess = error_excess(point, scene.tolerance)
     point.wall_time = spent
     if excess > 1.0:

@@ -336,15 +336,31 @@ class GradedLine:
         """C g for g of shape (…, nodes): φ from φ′ (ε from ε′), the integral from the far end of each
         node's side; the panels' integrals summed along each side, in O(nodes) instead of C's dense
         product."""
-        p, P = self.mesh.nodes, self.panels
-        G = g.reshape(*g.shape[:-1], P, p)
-        whole = (G @ self._wt) * self.half                  # each panel's integral
+        G = self._panels(g)
+        whole = self._panel_integrals(G)
         part = G @ self._partial.T * self.half[:, None]     # from each panel's left end to its nodes
         before = np.cumsum(whole, axis=-1) - whole           # the panels to the left (x < 0: all of them)
         after = np.cumsum(whole[..., ::-1], axis=-1)[..., ::-1] - whole
         out = np.where(self._panel_left[:, None], before[..., None] + part,
                        -(after[..., None] + whole[..., None] - part))
         return out.reshape(g.shape)
+
+    def _panels(self, g) -> np.ndarray:
+        """Node values g of shape (…, nodes) as (…, panels, nodes per panel)."""
+        return g.reshape(*g.shape[:-1], self.panels, self.mesh.nodes)
+
+    def _panel_integrals(self, G) -> np.ndarray:
+        """Each panel's integral of the polynomial through its node values G (…, panels, nodes)."""
+        return (G @ self._wt) * self.half
+
+    def _locate(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """The panel of each point x and the point's place in it, t ∈ [−1, 1]."""
+        i = np.clip(np.searchsorted(self.edges, x) - 1, 0, self.panels - 1)
+        return i, (x - self.centre[i]) / self.half[i]
+
+    def _monomials(self, g) -> np.ndarray:
+        """Each panel's polynomial through the node values g, as coefficients of tᵏ (panels, nodes)."""
+        return self._panels(g) @ self._vinv.T
 
     def _integrals(self, x, centre, half, moment, kernel) -> np.ndarray:
         """out[i, b, k] = ∫ K(x_i − s) L_k(s) ds over the panels b of centres ``centre`` and half-widths
@@ -527,6 +543,15 @@ class GradedLine:
         z[self.size] = 0.5 * math.pi
         return z
 
+    def solve_from(self, v: float, starts) -> GradedSolve:
+        """:meth:`solve` from the first of ``starts`` (Newton starts; None: flat) that converges; the
+        last failure where none does."""
+        for z in starts:
+            got = self.solve(v, z)
+            if got.success:
+                break
+        return got
+
     def solve(self, v: float, guess: np.ndarray | None = None, atol: float = NEWTON_ATOL) -> GradedSolve:
         """Newton's method with a backtracking line search from ``guess`` (default: flat), until a
         full step changes φ and θ by less than ``atol`` rad (quadratic convergence: the error left is
@@ -609,17 +634,16 @@ class GradedLine:
     def _far(self, g) -> float:
         """The largest |φ| (of g = φ′; ε of ε′) on the outermost panels: what the mesh's ends leave."""
         p = self.mesh.nodes
-        phi = self.C @ g
+        phi = self.integrate(g)
         return float(max(np.abs(phi[:p]).max(), np.abs(phi[-p:]).max()))
 
     def _tip_share(self, g) -> float:
         """What the panels at the line could miss, both sides: the first panel's integral of φ′ and
         what a pure cusp c|x|^{−n} fitted to the second panel's integral I₂ puts below x_min,
         I₂/(r^{1−n} − 1) with r the panels' ratio (n → 1: the cusp's content below x_min grows)."""
-        p, mid = self.mesh.nodes, self.panels // 2   # panels mid − 1 and mid touch the line
-        panel = (g.reshape(self.panels, p) * self.weights.reshape(self.panels, p)).sum(axis=1)
-        r = self.edges[mid + 2] / self.edges[mid + 1]
-        below = (abs(panel[mid - 2]) + abs(panel[mid + 1])) / (r ** (1.0 - self.n) - 1.0)
+        mid = self.panels // 2   # panels mid − 1 and mid touch the line
+        panel = self._panel_integrals(self._panels(g))
+        below = (abs(panel[mid - 2]) + abs(panel[mid + 1])) / (self.ratio ** (1.0 - self.n) - 1.0)
         return float(abs(panel[mid - 1]) + abs(panel[mid]) + below)
 
     def transfer(self, other: "GradedLine", z) -> np.ndarray:
@@ -627,14 +651,13 @@ class GradedLine:
         mesh: its slope fields' panel polynomials at this mesh's nodes, the tail as it is. A start for
         Newton on this mesh as close as the two meshes' discretisations (a coarser level solved at the
         same speed is far closer than this level's last speed)."""
-        p, F, M = self.mesh.nodes, self.FIELDS, other.size
-        i = np.clip(np.searchsorted(other.edges, self.x) - 1, 0, other.panels - 1)
-        t = (self.x - other.centre[i]) / other.half[i]
-        powers = t[:, None] ** np.arange(p)[None, :]
+        F, M = self.FIELDS, other.size
+        i, t = other._locate(self.x)
+        powers = t[:, None] ** np.arange(self.mesh.nodes)[None, :]
         out = np.empty(F * self.size + z.size - F * M)
         for f in range(F):
-            coef = z[f * M:(f + 1) * M].reshape(other.panels, p) @ other._vinv.T   # monomials in t per panel
-            out[f * self.size:(f + 1) * self.size] = np.einsum("ij,ij->i", coef[i], powers)
+            coef = other._monomials(z[f * M:(f + 1) * M])[i]   # of the panel each node lies in
+            out[f * self.size:(f + 1) * self.size] = np.einsum("ij,ij->i", coef, powers)
         out[F * self.size:] = z[F * M:]
         return out
 
@@ -644,16 +667,12 @@ class GradedLine:
 
     def _integral_at(self, g, x) -> np.ndarray:
         """The field whose slope is g (from the far end of each side) at points x ≠ 0."""
-        p = self.mesh.nodes
         x = np.asarray(x, dtype=float)
-        coef = (g.reshape(self.panels, p) @ self._vinv.T)   # monomial coefficients in t per panel
-        i = np.clip(np.searchsorted(self.edges, x) - 1, 0, self.panels - 1)
-        t = (x - self.centre[i]) / self.half[i]
-        jj = np.arange(p)
+        coef = self._monomials(g)
+        i, t = self._locate(x)
+        jj = np.arange(self.mesh.nodes)
         part = ((t[:, None] ** (jj + 1) - (-1.0) ** (jj + 1)) / (jj + 1) * coef[i]).sum(axis=1) * self.half[i]
-        full = 2.0 * coef[:, 0] * self.half + sum(
-            coef[:, k] * self.half * (1.0 - (-1.0) ** (k + 1)) / (k + 1) for k in range(1, p))
-        cum = np.concatenate([[0.0], np.cumsum(full)])
+        cum = np.concatenate([[0.0], np.cumsum(self._panel_integrals(self._panels(g)))])
         left = x < 0.0
         # left: ∫ from −∞ to x; right: −∫ from x to ∞
         return np.where(left, cum[i] + part, -(cum[-1] - cum[i] - part))
@@ -767,12 +786,13 @@ class GradedStrainLine(GradedLine):
             return 0.0
         viscous = self._kernels[v > 0.0]
         g, h, *_ = self.unpack_all(sol.state)
-        return float(sum(2.0 * v * abs(v) ** self.n * (self.weights * (self.C @ f)) @ (viscous @ f) for f in (g, h)))
+        return float(sum(2.0 * v * abs(v) ** self.n * (self.weights * self.integrate(f)) @ (viscous @ f)
+                         for f in (g, h)))
 
     def _strains(self, z):
         """Each surface with its strains at the nodes and at the line (for the checks of the periodic path)."""
         g, h, *_ = self.unpack_all(z)
-        eps = self.C @ h
+        eps = self.integrate(h)
         _, _, em, ep = self._limits(g, h)
         return ((self.liquid, np.append(eps[self.left], em), "SL"), (self.vapour, np.append(eps[~self.left], ep), "SV"))
 
@@ -854,13 +874,11 @@ class GradedSolver:
         if why is not None:
             return GradedSolve(0.0, False, Status.NO_SOLUTION, why)
         for k, line in enumerate(self.lines):
-            if start is not None:
-                first = start[k]
-            else:   # the coarser level's static state on this mesh: two iterates instead of four
-                first = None if k == 0 else line.transfer(self.lines[k - 1], self.static[k - 1].state)
-            got = line.solve(0.0, first)
-            if not got.success and first is not None:
-                got = line.solve(0.0)
+            if start is not None:   # the nearby parameters' static state
+                starts = [start[k], None]
+            else:   # the coarser level's static state carried here (two iterates instead of four)
+                starts = [None] if k == 0 else [self._carry(k, self.static[k - 1]), None]
+            got = line.solve_from(0.0, starts)   # flat where that fails
             if not got.success:
                 got.message = f"static state: {got.message}"
                 return got
@@ -878,9 +896,7 @@ class GradedSolver:
                 return False
             if self.middle is None:
                 self.middle = self._line(pd)
-            got = self.middle.solve(0.0, self.middle.transfer(self.lines[-1], self.static[-1].state))
-            if not got.success:
-                got = self.middle.solve(0.0)
+            got = self.middle.solve_from(0.0, [self._carry("middle", self.static[-1]), None])
             if not got.success:
                 return False
             self.middle_static = got
@@ -925,6 +941,17 @@ class GradedSolver:
         """The static solve of mesh k (a level, or "middle")."""
         return self.middle_static if k == "middle" else self.static[k]
 
+    def _source(self, k):
+        """The mesh whose solve at the same speed starts mesh k's Newton: level k − 1, the finest level
+        for the middle mesh (None for level 0)."""
+        if k == "middle":
+            return len(self.lines) - 1
+        return k - 1 if k > 0 else None
+
+    def _carry(self, k, sol: GradedSolve) -> np.ndarray:
+        """A solve on mesh k's source mesh (:meth:`_source`) carried to mesh k, a Newton start."""
+        return self._line_of(k).transfer(self._line_of(self._source(k)), sol.state)
+
     def _solve_level(self, k, v: float) -> GradedSolve:
         """Level k's (or the middle mesh's, k = "middle") front line at v ≠ 0, from the next coarser
         mesh's solve at v (level k − 1; the finest level for the middle mesh) where there is one, else
@@ -935,16 +962,12 @@ class GradedSolver:
         done = self._solves.get(key)
         if done is not None and done.velocity == v:
             return done
-        line = self._line_of(k)
         start = self._states.get(key)   # None: the middle mesh, first used in this chain (from rest)
-        start = self._rest(k).state if start is None else start
-        source = len(self.lines) - 1 if k == "middle" else k - 1
-        coarser = self._solves.get((source, sign)) if source >= 0 else None
-        got = None
+        starts = [self._rest(k).state if start is None else start]
+        coarser = self._solves.get((self._source(k), sign))
         if coarser is not None and coarser.velocity == v:
-            got = line.solve(v, line.transfer(self._line_of(source), coarser.state))
-        if got is None or not got.success:
-            got = line.solve(v, start)
+            starts.insert(0, self._carry(k, coarser))
+        got = self._line_of(k).solve_from(v, starts)
         if got.success:
             self._states[key] = got.state
             self._solves[key] = got
