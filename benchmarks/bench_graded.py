@@ -18,7 +18,6 @@ from softridge_cli.worker import pin_single_thread
 pin_single_thread()   # one core, as the CLI and its workers run
 
 import numpy as np  # noqa: E402
-from scipy.linalg import lu_solve  # noqa: E402
 
 from softridge_cli.nonlinear import graded  # noqa: E402
 from softridge_cli.nonlinear.graded import GradedLine, GradedMesh, GradedSolver, graded_point  # noqa: E402
@@ -56,8 +55,7 @@ def _exact_step(self, jac, F, fresh):
     if not fresh[0]:
         self._factor(jac, np.float64)
         fresh[0] = True
-    lu, rows = self._factors[int(np.sign(self.v))]
-    return lu_solve(lu, -F * rows, check_finite=False) * self._unscale
+    return self._preconditioner(self._factors[int(np.sign(self.v))])(-F) * self._unscale
 
 
 def chain(per_decade: int, speeds, exact: bool) -> tuple[float, float, int, list]:

@@ -177,6 +177,7 @@ FAR_NODES = 12  # Gauss points of a far panel's integral
 KRYLOV_RTOL = 1e-4          # forcing term of the inexact Newton steps on kept factors
 KRYLOV_PER_ITERATION = 40   # one factorisation costs n/26 … n/52 GMRES iterations (n = 906 … 3594; benchmarks/bench_graded.py)
 ASSEMBLY_CHUNK = 2**21   # kernel values evaluated at once while assembling (16 MiB)
+EQUILIBRATE_ROWS = 64    # rows of the Jacobian formed at once for its factors (~1 MiB of double: in cache)
 
 
 @dataclass
@@ -215,7 +216,6 @@ class Linearisation:
         self.line, self.through, self.at = line, through, at
         self.border, self.corner, self.constant = border, corner, constant
         self.scale = scale
-        self._dense: np.ndarray | None = None
 
     def __matmul__(self, x) -> np.ndarray:
         line, F = self.line, len(self.at)
@@ -223,53 +223,68 @@ class Linearisation:
         u = x if self.scale is None else x * self.scale
         U = u[:F * M].reshape(F, M)
         CU = line.integrate(U)
-        AU = line.A @ U.T
         y = np.empty_like(u)
         for r in range(F):
-            yr = 2.0 * AU[:, r] - u[F * M + self.constant[r]]
+            yr = y[r * M:(r + 1) * M]
+            np.matmul(line.A, U[r], out=yr)   # one matrix-vector product per field (a product with F
+            yr *= 2.0                         # columns at once is 2–3× slower in BLAS, measured)
+            yr -= u[F * M + self.constant[r]]
             for c in range(F):
                 yr += self.through[r][c] * CU[c] + self.at[r][c] * U[c]
-            y[r * M:(r + 1) * M] = yr
         y[F * M:] = self.border @ u[:F * M] + self.corner @ u[F * M:]
         return y
 
     def dense(self) -> np.ndarray:
-        """The Jacobian as a matrix (formed once, in place, without temporaries of its size)."""
-        if self._dense is None:
-            line, F = self.line, len(self.at)
-            M, t = line.size, self.corner.shape[0]
-            jac = np.empty((F * M + t, F * M + t))
-            diag = np.arange(M)
-            for r in range(F):
-                rows = slice(r * M, (r + 1) * M)
-                for c in range(F):
-                    block = jac[rows, c * M:(c + 1) * M]
-                    np.multiply(line.C, self.through[r][c][:, None], out=block)
-                    if r == c:
-                        block += line.A
-                        block += line.A
-                    block[diag, diag] += self.at[r][c]
-                jac[rows, F * M:] = 0.0
-                jac[rows, F * M + self.constant[r]] = -1.0
-            jac[F * M:, :F * M] = self.border
-            jac[F * M:, F * M:] = self.corner
-            if self.scale is not None:
-                jac *= self.scale[None, :]
-            self._dense = jac
-        return self._dense
+        """The Jacobian as a matrix."""
+        out = np.empty((self.corner.shape[0] + len(self.at) * self.line.size,) * 2)
+        for lo, hi in self._blocks():
+            self._rows(lo, hi, out[lo:hi])
+        return out
 
     def equilibrated(self, dtype=np.float64) -> tuple[np.ndarray, np.ndarray]:
-        """The matrix with each row scaled to a largest entry of 1, in ``dtype``, and those scales (the
-        dense matrix is handed over, not kept). Formed and scaled in double precision: the unscaled
-        columns span the panels' weights, beyond single precision's range on deep meshes (1e-80)."""
-        dense, self._dense = self.dense(), None
-        rows = 1.0 / np.maximum(dense.max(axis=1), -dense.min(axis=1))
-        if dtype == np.float64:
-            dense *= rows[:, None]
-            return dense, rows
-        out = np.empty(dense.shape, dtype)
-        np.multiply(dense, rows[:, None], out=out, casting="same_kind")
+        """The matrix with each row scaled to a largest entry of 1, in ``dtype``, and those scales. Formed
+        a block of rows at a time in double precision (the unscaled columns span the panels' weights,
+        beyond single precision's range on deep meshes, 1e-80), each block scaled and cast into the
+        result while it is in cache: no matrix of double the result's size is formed (column-major, as
+        LAPACK factors it in place)."""
+        size = self.corner.shape[0] + len(self.at) * self.line.size
+        out, rows = np.empty((size, size), dtype, order="F"), np.empty(size)   # LAPACK's order: factored in place
+        buf = np.empty((EQUILIBRATE_ROWS, size))
+        for lo, hi in self._blocks():
+            block = self._rows(lo, hi, buf[: hi - lo])
+            rows[lo:hi] = 1.0 / np.maximum(block.max(axis=1), -block.min(axis=1))
+            np.multiply(block, rows[lo:hi, None], out=out[lo:hi], casting="same_kind")
         return out, rows
+
+    def _blocks(self):
+        """(lo, hi) of the blocks of rows the matrix is formed in, none across a field's rows."""
+        M, F = self.line.size, len(self.at)
+        edges = sorted({*range(0, F * M, EQUILIBRATE_ROWS), *(r * M for r in range(F + 1)),
+                        F * M + self.corner.shape[0]})
+        return list(zip(edges[:-1], edges[1:]))
+
+    def _rows(self, lo: int, hi: int, out) -> np.ndarray:
+        """Rows lo … hi − 1 of the Jacobian, in ``out`` (within one field's rows, or the line's conditions)."""
+        line, F = self.line, len(self.at)
+        M = line.size
+        if lo >= F * M:
+            out[:, :F * M] = self.border[lo - F * M:hi - F * M]
+            out[:, F * M:] = self.corner[lo - F * M:hi - F * M]
+        else:
+            r, i = divmod(lo, M)
+            local = np.arange(i, i + hi - lo)
+            for c in range(F):
+                block = out[:, c * M:(c + 1) * M]
+                np.multiply(line.C[i:i + hi - lo], self.through[r][c][i:i + hi - lo, None], out=block)
+                if r == c:
+                    block += line.A[i:i + hi - lo]
+                    block += line.A[i:i + hi - lo]
+                block[np.arange(hi - lo), local] += self.at[r][c][local]
+            out[:, F * M:] = 0.0
+            out[:, F * M + self.constant[r]] = -1.0
+        if self.scale is not None:
+            out *= self.scale[None, :]
+        return out
 
 
 class GradedLine:
@@ -503,7 +518,8 @@ class GradedLine:
         """x ↦ P⁻¹x for kept factors (in their precision, the result in double)."""
         lu, rows = factors
         dtype = lu[0].dtype
-        return lambda x: lu_solve(lu, (rows * x).astype(dtype, copy=False), check_finite=False).astype(float)
+        return lambda x: lu_solve(lu, (rows * x).astype(dtype, copy=False),
+                                  check_finite=False).astype(float)
 
     def _krylov_cap(self) -> int:
         """GMRES iterations worth one factorisation (n³/3 against ~n² work an iteration; measured
@@ -528,8 +544,7 @@ class GradedLine:
             fresh[0] = True
             step = _gmres(jac, -F, self._preconditioner(factors), KRYLOV_RTOL, self._krylov_cap())
         if step is None:   # kept as GMRES's preconditioner from here on
-            lu, rows = self._factor(jac, np.float64)
-            step = lu_solve(lu, -F * rows, check_finite=False)
+            step = self._preconditioner(self._factor(jac, np.float64))(-F)
         step = step * self._unscale
         return step if np.all(np.isfinite(step)) else None
 
