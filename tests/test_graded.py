@@ -202,6 +202,18 @@ def test_kernel_matrices_against_high_precision_quadrature(n, per_decade):
                 assert abs(A[i, col] - float(exact)) <= 1e-13 * np.abs(A[i]).max(), (name, i, col)
 
 
+def assert_equilibrated_is_the_scaled_jacobian(jac, linearisation):
+    # the factored matrix, formed a block of rows at a time: each row of the Jacobian scaled to a
+    # largest entry of 1, in the precision asked, column-major (LAPACK factors it in place)
+    rows = 1.0 / np.abs(jac).max(axis=1)
+    assert jac.shape[0] > 2 * 64   # several blocks of rows, and a field's rows ending inside one
+    for dtype in (np.float64, np.float32):
+        matrix, scales = linearisation.equilibrated(dtype)
+        assert matrix.dtype == dtype and matrix.flags.f_contiguous
+        assert np.array_equal(scales, rows)
+        assert np.array_equal(matrix, (jac * rows[:, None]).astype(dtype))
+
+
 @pytest.mark.parametrize("v", [0.0, 2.0, -2.0])
 def test_jacobian_against_central_differences(v):
     # the dense Jacobian (formed in place, columns scaled) against differences of the residual
@@ -217,6 +229,7 @@ def test_jacobian_against_central_differences(v):
         fd = (line.residual(z + h * d * scale) - line.residual(z - h * d * scale)) / (2.0 * h)
         assert np.linalg.norm(jac @ d - fd) < 1e-6 * np.linalg.norm(fd)
         assert np.linalg.norm(product @ d - jac @ d) < 1e-13 * np.linalg.norm(jac @ d)
+    assert_equilibrated_is_the_scaled_jacobian(jac, product)
 
 
 def test_integral_and_transfer_between_meshes_are_exact_for_panel_polynomials():
@@ -429,6 +442,7 @@ def test_strain_jacobian_against_central_differences(v):
         fd = (line.residual(z + h * d * line._unscale) - line.residual(z - h * d * line._unscale)) / (2.0 * h)
         assert np.linalg.norm(jac @ d - fd) < 1e-6 * np.linalg.norm(fd)
         assert np.linalg.norm(product @ d - jac @ d) < 1e-13 * np.linalg.norm(jac @ d)
+    assert_equilibrated_is_the_scaled_jacobian(jac, product)
     # a strained state carried to a finer mesh: each field as a single field is, the three tail unknowns
     fine = GradedStrainLine(0.5, sl, sv, GradedMesh(v_max=10.0), 4)
     carried = fine.transfer(line, z)

@@ -175,7 +175,7 @@ def _moment_power(j: int, w, e, n: float, positive: bool):
 NEAR = 4.0     # a source panel is near a node closer than NEAR half-widths to its centre: exact moments
 FAR_NODES = 12  # Gauss points of a far panel's integral
 KRYLOV_RTOL = 1e-4          # forcing term of the inexact Newton steps on kept factors
-KRYLOV_PER_ITERATION = 40   # one factorisation costs n/26 … n/52 GMRES iterations (n = 906 … 3594; benchmarks/bench_graded.py)
+KRYLOV_PER_ITERATION = 40   # one factorisation costs n/22 … n/42 GMRES iterations (n = 458 … 3594; benchmarks/bench_graded.py)
 ASSEMBLY_CHUNK = 2**21   # kernel values evaluated at once while assembling (16 MiB)
 EQUILIBRATE_ROWS = 64    # rows of the Jacobian formed at once for its factors (~1 MiB of double: in cache)
 
