@@ -224,10 +224,10 @@ class Linearisation:
         U = u[:F * M].reshape(F, M)
         CU = line.integrate(U)
         y = np.empty_like(u)
-        for r in range(F):
+        for r in range(F):   # a matrix-vector product per field: BLAS's product with F columns is 2–3× slower
             yr = y[r * M:(r + 1) * M]
-            np.matmul(line.A, U[r], out=yr)   # one matrix-vector product per field (a product with F
-            yr *= 2.0                         # columns at once is 2–3× slower in BLAS, measured)
+            np.matmul(line.A, U[r], out=yr)
+            yr *= 2.0
             yr -= u[F * M + self.constant[r]]
             for c in range(F):
                 yr += self.through[r][c] * CU[c] + self.at[r][c] * U[c]
@@ -518,8 +518,7 @@ class GradedLine:
         """x ↦ P⁻¹x for kept factors (in their precision, the result in double)."""
         lu, rows = factors
         dtype = lu[0].dtype
-        return lambda x: lu_solve(lu, (rows * x).astype(dtype, copy=False),
-                                  check_finite=False).astype(float)
+        return lambda x: lu_solve(lu, (rows * x).astype(dtype, copy=False), check_finite=False).astype(float)
 
     def _krylov_cap(self) -> int:
         """GMRES iterations worth one factorisation (n³/3 against ~n² work an iteration; measured
