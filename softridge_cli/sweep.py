@@ -556,9 +556,9 @@ def with_order_test(scene: Scene, solver, v: float, point: PointResult) -> Point
 
 def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache):
     """Solve v on a graded mesh until the error estimates meet ``scene.tolerance``: on each mesh first
-    its two levels, then the order test on a third (:func:`with_order_test`), then the next mesh: a deeper first panel where what it could miss is most of the estimate (up to
-    GRADED_MAX_TIP_DIGITS), else twice the panels per decade (at most GRADED_MAX_PER_DECADE on the
-    finest level)."""
+    its two levels, then the order test on a third (:func:`with_order_test`), then the next mesh: a
+    deeper first panel where what it could miss is most of the estimate (up to GRADED_MAX_TIP_DIGITS),
+    else twice the panels per decade (at most GRADED_MAX_PER_DECADE on the finest level)."""
     from .nonlinear import error_excess
     from .nonlinear.graded import graded_point
 

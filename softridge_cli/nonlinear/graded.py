@@ -209,8 +209,8 @@ class Linearisation:
     integral: ``through[r][c]`` δf), at the node (``at[r][c]`` δf′) and, for r = c, by the kernel
     (2A δf′) and subtracts the constant ``constant[r]`` of the tail (θ and the constants); the line's
     conditions are ``border`` (against the node unknowns) and ``corner`` (against the tail). Its
-    products take one dense product with A for all fields and O(nodes) more (GMRES's iterations read
-    A, not the Jacobian, F² times its size); the dense matrix is formed only where it is factored."""
+    products take one matrix-vector product with A per field and O(nodes) more (GMRES's iterations
+    read A, not the Jacobian, F² times its size); the dense matrix is formed only where it is factored."""
 
     def __init__(self, line: "GradedLine", through, at, border, corner, constant, scale=None):
         self.line, self.through, self.at = line, through, at
@@ -234,9 +234,14 @@ class Linearisation:
         y[F * M:] = self.border @ u[:F * M] + self.corner @ u[F * M:]
         return y
 
+    @property
+    def size(self) -> int:
+        """Unknowns: the fields' node values, then the tail."""
+        return len(self.at) * self.line.size + self.corner.shape[0]
+
     def dense(self) -> np.ndarray:
         """The Jacobian as a matrix."""
-        out = np.empty((self.corner.shape[0] + len(self.at) * self.line.size,) * 2)
+        out = np.empty((self.size, self.size))
         for lo, hi in self._blocks():
             self._rows(lo, hi, out[lo:hi])
         return out
@@ -247,9 +252,8 @@ class Linearisation:
         beyond single precision's range on deep meshes, 1e-80), each block scaled and cast into the
         result while it is in cache: no matrix of double the result's size is formed (column-major, as
         LAPACK factors it in place)."""
-        size = self.corner.shape[0] + len(self.at) * self.line.size
-        out, rows = np.empty((size, size), dtype, order="F"), np.empty(size)   # LAPACK's order: factored in place
-        buf = np.empty((EQUILIBRATE_ROWS, size))
+        out = np.empty((self.size, self.size), dtype, order="F")   # LAPACK's order: factored in place
+        rows, buf = np.empty(self.size), np.empty((EQUILIBRATE_ROWS, self.size))
         for lo, hi in self._blocks():
             block = self._rows(lo, hi, buf[: hi - lo])
             rows[lo:hi] = 1.0 / np.maximum(block.max(axis=1), -block.min(axis=1))
@@ -259,8 +263,7 @@ class Linearisation:
     def _blocks(self):
         """(lo, hi) of the blocks of rows the matrix is formed in, none across a field's rows."""
         M, F = self.line.size, len(self.at)
-        edges = sorted({*range(0, F * M, EQUILIBRATE_ROWS), *(r * M for r in range(F + 1)),
-                        F * M + self.corner.shape[0]})
+        edges = sorted({*range(0, F * M, EQUILIBRATE_ROWS), *(r * M for r in range(F + 1)), self.size})
         return list(zip(edges[:-1], edges[1:]))
 
     def _rows(self, lo: int, hi: int, out) -> np.ndarray:
@@ -316,11 +319,10 @@ class GradedLine:
         self.left = self.x < 0.0
         self.upsilon = np.where(self.left, self.ul, self.uv)
         self._vinv = np.linalg.inv(np.vander(t, p, increasing=True))   # node values → monomials in t
-        jj = np.arange(p)
-        partial = ((t[:, None] ** (jj + 1) - (-1.0) ** (jj + 1)) / (jj + 1)) @ self._vinv   # ∫_{−1}^{t_i} L_k
+        self._partial = self._primitives(t) @ self._vinv   # ∫_{−1}^{t_i} L_k
+        self._t, self._wt = t, wt
         self.weights = np.repeat(self.half, p) * np.tile(wt, self.panels)   # ∫ L_k over its panel
-        self.C = self._integration(partial, wt)
-        self._partial, self._wt = partial, wt
+        self.C = self._integration()
         self._panel_left = self.centre < 0.0
         self._unscale = np.concatenate([1.0 / self.weights, [1.0, 1.0]])   # scaled unknowns → (g, θ, c)
         self.row_minus = np.where(self.left, self.weights, 0.0)     # φ⁻ = ∫_{x<0} g
@@ -332,11 +334,11 @@ class GradedLine:
         self.v = 0.0
         self.A = self._elastic
 
-    def _integration(self, partial, wt) -> np.ndarray:
+    def _integration(self) -> np.ndarray:
         """C with φ(x_i) = (C g)_i: the integral of g from the far end of x_i's side."""
-        p, P, W = self.mesh.nodes, self.panels, self.weights
+        p, P, W, partial = self.mesh.nodes, self.panels, self.weights, self._partial
         C = np.zeros((self.size, self.size))
-        full = np.tile(wt, (p, 1))
+        full = np.tile(self._wt, (p, 1))
         for i in range(P):
             rows = slice(i * p, (i + 1) * p)
             if self.centre[i] < 0.0:
@@ -372,6 +374,12 @@ class GradedLine:
         """The panel of each point x and the point's place in it, t ∈ [−1, 1]."""
         i = np.clip(np.searchsorted(self.edges, x) - 1, 0, self.panels - 1)
         return i, (x - self.centre[i]) / self.half[i]
+
+    def _primitives(self, t) -> np.ndarray:
+        """∫_{−1}^{t} τᵏ dτ at the points t (points, nodes per panel): the panel polynomials' integrals
+        from the panel's left end, from their monomial coefficients."""
+        k = np.arange(self.mesh.nodes)
+        return (t[:, None] ** (k + 1) - (-1.0) ** (k + 1)) / (k + 1)
 
     def _monomials(self, g) -> np.ndarray:
         """Each panel's polynomial through the node values g, as coefficients of tᵏ (panels, nodes)."""
@@ -424,9 +432,8 @@ class GradedLine:
         A[rest[:, None], first_cols[None, :]] -= kernel(self.x[rest])[:, None] * self.weights[None, first_cols]
         if k == 0:
             return A
-        q = self.ratio
+        q, t, wt = self.ratio, self._t, self._wt
         c_ref, h_ref = 0.5 * (q + 1.0), 0.5 * (q - 1.0)
-        t, wt = np.polynomial.legendre.leggauss(p)
         scales = q ** np.arange(-(k - 1), k, dtype=float)      # the offsets −(k − 1) … k − 1
         ref_c = np.concatenate([-c_ref * scales, c_ref * scales])   # source side: left, then right
         ref_h = np.concatenate([h_ref * scales, h_ref * scales])
@@ -684,8 +691,7 @@ class GradedLine:
         x = np.asarray(x, dtype=float)
         coef = self._monomials(g)
         i, t = self._locate(x)
-        jj = np.arange(self.mesh.nodes)
-        part = ((t[:, None] ** (jj + 1) - (-1.0) ** (jj + 1)) / (jj + 1) * coef[i]).sum(axis=1) * self.half[i]
+        part = (self._primitives(t) * coef[i]).sum(axis=1) * self.half[i]
         cum = np.concatenate([[0.0], np.cumsum(self._panel_integrals(self._panels(g)))])
         left = x < 0.0
         # left: ∫ from −∞ to x; right: −∫ from x to ∞
