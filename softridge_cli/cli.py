@@ -122,6 +122,29 @@ def sweep(scene_file: str, output: str | None, overrides: tuple[str, ...], worke
     _Sweep(scenes, out, workers, scheduler, time_limit, overwrite, quiet, scene_file, text, command).run()
 
 
+class _Tally:
+    """Speeds done: a whole point, or both lines' halves of one (the graded mesh's lines are solved
+    apart); ``scenes``: the scene index of each task key."""
+
+    def __init__(self, scenes: dict[str, int]):
+        self.scenes, self.done, self._halves = scenes, 0, set()
+
+    def add(self, key: str, point: PointResult) -> int:
+        """Count a task's point (or half); 1 where it completes a speed, else 0."""
+        if point.line:
+            other = (self.scenes.get(key), point.velocity, "rear" if point.line == "front" else "front")
+            if other not in self._halves:
+                self._halves.add((self.scenes.get(key), point.velocity, point.line))
+                return 0
+            self._halves.discard(other)
+        self.done += 1
+        return 1
+
+    def count(self, records) -> int:
+        """The speeds the task records complete."""
+        return sum(self.add(rec.key, p) for rec in records for p in rec.points)
+
+
 class _Interrupted(Exception):
     def __init__(self, signum: int):
         self.signum = signum
@@ -181,14 +204,16 @@ class _Sweep:
         for rec in journal.records:
             records.setdefault(rec.key, []).append(rec)
         total = sum(len(s.velocities) for s in self.scenes)
-        resumed = sum(len(r.points) for r in journal.records)
+        scene_of = {t.key: t.scene_index for t in tasks}
+        resumed = _Tally(scene_of).count(journal.records)
+        tally = _Tally(scene_of)
         if resumed:
             click.echo(f"softridge: resuming: {resumed} of {total} points from {journal_path}", err=True)
         bar = tqdm(total=total, initial=resumed, unit="pt", disable=self.quiet or not sys.stderr.isatty(),
                    leave=False)
 
         def on_point(task, point: PointResult) -> None:
-            bar.update(1)
+            bar.update(tally.add(task.key, point))
             if not point.success:
                 line = (f"{task.scene.name}: v = {point.velocity:.4g} v*: {point.status.name.lower()}: "
                         f"{point.message}")
@@ -206,7 +231,7 @@ class _Sweep:
             bar.close()
             executor.kill()
             journal.close()
-            done = sum(len(r.points) for recs in records.values() for r in recs)
+            done = _Tally(scene_of).count(r for recs in records.values() for r in recs)
             click.echo(f"softridge: interrupted; {done} of {total} points are saved in {journal_path}: "
                        "run the same command again to resume", err=True)
             sys.exit(EXIT_INTERRUPTED if isinstance(exc, KeyboardInterrupt) else 128 + exc.signum)

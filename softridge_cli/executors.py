@@ -474,7 +474,7 @@ def _failed_record(task: Task, events: list, failure: Failure) -> TaskRecord:
     targets = in_flight or ([] if started else list(task.speeds))   # before any speed: the static solve
     why = failure.message if in_flight else f"{failure.message} (in the static solve)"
     for v in targets:
-        record.points.append(PointResult(velocity=v).failed(failure.status, f"{why} (v = {v:g} v*)"))
+        record.points.append(PointResult(velocity=v, line=task.line).failed(failure.status, f"{why} (v = {v:g} v*)"))
     return record
 
 

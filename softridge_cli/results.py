@@ -8,7 +8,7 @@ not converge are NaN and must never be read as results.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from enum import IntEnum
 
 import numpy as np
@@ -27,6 +27,9 @@ class Status(IntEnum):
     def meanings(cls) -> str:
         """Space-separated flag meanings, CF style."""
         return " ".join(s.name.lower() for s in cls)
+
+
+LINES = ("front", "rear")   # a drop's contact lines
 
 
 @dataclass
@@ -105,11 +108,17 @@ class PointResult:
     nfev: int = 0                            # integrand evaluations or Newton iterations
     diagnostics: dict = field(default_factory=dict)  # solver-specific numbers, see DIAGNOSTICS
     wall_time: float = 0.0                   # seconds spent on this point
+    line: str = ""   # "": the drop's point; "front" or "rear": one line's half, solved apart (merge_lines)
 
     @property
     def success(self) -> bool:
         """True when the point converged and its numbers are results."""
         return self.status == Status.CONVERGED
+
+    @property
+    def lines(self) -> list[LineResult]:
+        """The contact lines this point holds: both, or a half's one line."""
+        return [self.front, self.rear] if not self.line else [getattr(self, self.line)]
 
     def failed(self, status: Status, message: str) -> "PointResult":
         """Turn this point into a failure: every number is dropped, the reason kept."""
@@ -118,6 +127,33 @@ class PointResult:
         self.front = LineResult()
         self.rear = LineResult()
         return self
+
+
+# diagnostics that add up over a point's two halves (the rest: the larger of the two)
+SUMMED_DIAGNOSTICS = ("newton_iterations", "gmres_iterations")
+
+
+def merge_lines(front: PointResult, rear: PointResult) -> PointResult:
+    """The drop's point at one speed from its lines' halves, solved apart (``line`` "front" and
+    "rear"). Each half's delta_theta_p is its line's share of the drop's Δθ_P: the point's is their
+    sum (front; the rear line has its negative), with the sum of their errors. A failed half fails
+    the point, the front's failure first; the diagnostics are summed or the larger taken."""
+    point = PointResult(velocity=front.velocity, nfev=front.nfev + rear.nfev,
+                        wall_time=front.wall_time + rear.wall_time)
+    for half in (front, rear):
+        for key, value in half.diagnostics.items():
+            old = point.diagnostics.get(key)
+            point.diagnostics[key] = (value if old is None or math.isnan(old) else old + value
+                                      if key in SUMMED_DIAGNOSTICS else old if math.isnan(value) else max(old, value))
+    failed = next((h for h in (front, rear) if not h.success), None)
+    if failed is not None:
+        return point.failed(failed.status, failed.message)
+    point.front, point.rear = replace(front.front), replace(rear.rear)
+    share = (front.front.delta_theta_p, rear.rear.delta_theta_p)
+    error = front.front.delta_theta_p_error + rear.rear.delta_theta_p_error
+    point.front.delta_theta_p, point.rear.delta_theta_p = share[0] + share[1], -(share[0] + share[1])
+    point.front.delta_theta_p_error = point.rear.delta_theta_p_error = error
+    return point
 
 
 @dataclass

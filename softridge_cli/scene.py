@@ -267,7 +267,8 @@ class Scene:
     source: str = ""             # the scene file's path
     settings: dict = field(default_factory=dict, compare=False)  # the merged table, as given
     fft: str = "pyfftw"          # FFT backend of the nonlinear solver
-    chain: int = 4               # moving speeds per continuation chain, on average (the nonlinear solver's unit of work)
+    chain: int = 4               # moving speeds per continuation chain, on average (the nonlinear solver's unit of
+    #                              work; on the graded mesh a chain of one line, twice as long: sweep.LINE_CHAIN)
     tolerance: float = 1e-2      # relative error the nonlinear solver must reach on Δθ and θ_S
     discretisation: str = "auto"  # the nonlinear solver's: "graded", "periodic", or chosen by the scene
     gel: Any = None              # rheology.TabulatedGel from rheology.table (G, tau, n are then its own); None: power law

@@ -17,7 +17,7 @@ from typing import Callable, Iterator
 import numpy as np
 
 from .linear import LinearProblem, LinearTheory
-from .results import PointResult, Profile, Status
+from .results import LINES, PointResult, Profile, Status, merge_lines
 from .scene import Scene
 from .substrate import HalfSpace, Layer
 
@@ -115,6 +115,7 @@ class Task:
     # the static outcomes of every level of the ladder, solved by its static tasks (not part of the
     # task's identity: the same bits as solving them here); None: solved where the task runs
     statics: object = field(default=None, repr=False)
+    line: str = ""   # a graded chain's one line ("front" or "rear", each solved on its own); "": both
 
     @functools.cached_property
     def key(self) -> str:
@@ -123,6 +124,8 @@ class Task:
         text = f"{self.scene.fingerprint()}|{self.kind}|{lad}|{[float.hex(v) for v in self.speeds]}"
         if self.kind == "static":
             text += f"|{list(self.levels)}"
+        if self.line:
+            text += f"|{self.line}"
         return hashlib.sha256(text.encode()).hexdigest()[:32]
 
     @property
@@ -133,7 +136,7 @@ class Task:
         if self.kind == "static":   # grid points, as a chain's speed costs
             grids = self.ladder.grids()
             return float(sum(self.ladder.points(*grids[k]) for k in self.levels))
-        return ChainWork.of(self.scene, self.ladder).cost(self.speeds)
+        return ChainWork.of(self.scene, self.ladder).cost(self.speeds) * (0.5 if self.line else 1.0)
 
     def remainder(self, done) -> "Task | None":
         """The task of this chain's speeds not in ``done`` (a record always holds at least one), solved
@@ -250,15 +253,16 @@ class ChainWork:
         return (sum(self.speed(v) for v in moving) + self.start * bool(moving) + 0.01) * self.unit
 
 
-def chain_cut(branch: list[float], chain: int, work: ChainWork) -> list[list[float]]:
+def chain_cut(branch: list[float], chain: int, work: ChainWork, even: bool = True) -> list[list[float]]:
     """A continuation branch cut into chains of neighbouring moving speeds of about equal cost (the
-    largest as small as a cut allows), ``chain`` moving speeds a chain on average: their count is
-    rounded up to an even number (one chain stays one). v = 0, the static state, costs nothing and
-    rides with the first. Two workers then share a branch evenly, a chain start is paid only where a
-    chain is needed, and the cut depends on the speeds alone (docs/method.md)."""
+    largest as small as a cut allows), ``chain`` moving speeds a chain on average: with ``even``
+    their count is rounded up to an even number (one chain stays one). v = 0, the static state,
+    costs nothing and rides with the first. Two workers then share a branch evenly, a chain start is
+    paid only where a chain is needed, and the cut depends on the speeds alone (docs/method.md)."""
     rest = [v for v in branch if v != 0.0]
     count = math.ceil(len(rest) / chain)
-    count = min(count + count % 2, len(rest)) if count > 1 else 1
+    if even:
+        count = min(count + count % 2, len(rest)) if count > 1 else 1
     chains = _balanced([work.speed(v) for v in rest], work.start, count)
     out = [rest[i:j] for i, j in chains]
     out[0] = [v for v in branch if v == 0.0] + out[0]
@@ -301,6 +305,8 @@ def _balanced(weights: list[float], start: float, count: int) -> list[tuple[int,
     return runs
 
 
+LINE_CHAIN = 2   # a graded line's chain has this many times solver.chain speeds: each is half a point's work
+
 STATIC_PARTS = 2   # static tasks per shared ladder: its levels in parts of about equal size
 
 
@@ -319,9 +325,11 @@ def static_parts(scene: Scene, index: int, ladder) -> list[Task]:
 
 def plan_scene(scene: Scene, index: int = 0) -> list[Task]:
     """The tasks of one scene. Nonlinear: speeds that need the same grid share a ladder; along each
-    sign of v they form continuation chains of at most ``scene.chain`` neighbouring speeds
+    sign of v they form continuation chains of ``scene.chain`` neighbouring speeds on average
     (:func:`chain_cut`), each started from the static solution; a periodic ladder that several tasks
-    use has its static solves as tasks of their own (:func:`static_parts`). Linear: chunks of
+    use has its static solves as tasks of their own (:func:`static_parts`). On the graded mesh the
+    two lines' solves are independent, so each line of a chain is a task of its own, and its chains
+    are twice as long (LINE_CHAIN): as many tasks, half the chain starts. Linear: chunks of
     independent speeds. One task per profile."""
     tasks = []
     if scene.method != "nonlinear":
@@ -336,9 +344,14 @@ def plan_scene(scene: Scene, index: int = 0) -> list[Task]:
     for v in scene.velocities:
         groups.setdefault(_ladder_of(scene, float(v)), []).append(float(v))
     for ladder in sorted(groups, key=_coarse_first):
+        work = ChainWork.of(scene, ladder)
         for branch in continuation_branches(groups[ladder]):
-            for speeds in chain_cut(branch, scene.chain, ChainWork.of(scene, ladder)):
-                tasks.append(Task(scene, index, "points", tuple(speeds), ladder))
+            if work.graded:
+                for speeds in chain_cut(branch, LINE_CHAIN * scene.chain, work, even=False):
+                    tasks += [Task(scene, index, "points", tuple(speeds), ladder, line=line) for line in LINES]
+            else:
+                tasks += [Task(scene, index, "points", tuple(speeds), ladder)
+                          for speeds in chain_cut(branch, scene.chain, work)]
     tasks += [Task(scene, index, "profile", (float(p),), _ladder_of(scene, float(p)))
               for p in scene.profile_velocities]
     users = Counter(t.ladder for t in tasks)
@@ -422,10 +435,10 @@ def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
     if task.kind == "points":   # one continuation chain from the static state
         if failure is None:
             solver.restart()
-        ladder = task.ladder
+        ladder, lines = task.ladder, ((task.line,) if task.line else LINES)
         for v in task.speeds:
             yield ("start", v)
-            point, ladder, solver = _to_tolerance(scene, v, ladder, solver, failure, cache)
+            point, ladder, solver = _to_tolerance(scene, v, ladder, solver, failure, cache, lines)
             if point.status == Status.NOT_CONVERGED and scene.graded_fallback:
                 point = _on_graded_mesh(scene, v, point, cache)
             yield ("point", point)
@@ -444,16 +457,17 @@ def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
             yield ("profile", solver.profile())
 
 
-def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache):
+def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache, lines=LINES):
     """Solve v, refining until the error estimates meet ``scene.tolerance``: first one more spacing
     at R₀ (Δ/8, and the three-term resolution fit, where n has one), then half the spacing each
     time; stop when a halving shrinks them by less than half the order 1 − n expects (the tail
     model, not the grid, then limits), or when, at the rate measured, meeting it would exceed
-    MAX_REFINED_POINTS. Returns the point and the ladder and solver the chain goes on with."""
+    MAX_REFINED_POINTS. Returns the point and the ladder and solver the chain goes on with. ``lines``:
+    the graded mesh's lines to solve (a periodic grid solves both)."""
     from .nonlinear import MAX_REFINED_POINTS, deeper, error_excess, finer, regime_problem, solve_point
 
     if _graded(ladder):
-        return _graded_to_tolerance(scene, v, ladder, solver, failure, cache)
+        return _graded_to_tolerance(scene, v, ladder, solver, failure, cache, lines)
 
     def excess_of(pt, s):   # a point outside its asymptotic regime has no estimate to meet the tolerance with
         why = regime_problem(s, pt)
@@ -538,7 +552,7 @@ GRADED_MAX_PER_DECADE = 16     # panels per decade on the finest graded mesh a p
 GRADED_MAX_TIP_DIGITS = 12.0   # the deepest first panel a point may move to (n = 0.95: x_min = 1e-240)
 
 
-def with_order_test(scene: Scene, solver, v: float, point: PointResult) -> PointResult:
+def with_order_test(scene: Scene, solver, v: float, point: PointResult, lines=LINES) -> PointResult:
     """``point``, solved plainly on the solver's graded mesh, or where its estimate misses
     ``scene.tolerance`` the same speed with the mesh's order test (:meth:`GradedSolver.solve`,
     ``tested``: the levels' solves reused, one more mesh solved), if that converges; the wall time of
@@ -548,25 +562,26 @@ def with_order_test(scene: Scene, solver, v: float, point: PointResult) -> Point
 
     if not (point.success and error_excess(point, scene.tolerance) > 1.0 and solver.prepare_middle()):
         return point
-    sharp = graded_point(solver, v, tested=True)
+    sharp = graded_point(solver, v, tested=True, lines=lines)
     kept = sharp if sharp.success else point
     kept.wall_time = point.wall_time + sharp.wall_time
     return kept
 
 
-def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache):
+def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache, lines=LINES):
     """Solve v on a graded mesh until the error estimates meet ``scene.tolerance``: on each mesh first
     its two levels, then the order test on a third (:func:`with_order_test`), then the next mesh: a
     deeper first panel where what it could miss is most of the estimate (up to GRADED_MAX_TIP_DIGITS),
-    else twice the panels per decade (at most GRADED_MAX_PER_DECADE on the finest level)."""
+    else twice the panels per decade (at most GRADED_MAX_PER_DECADE on the finest level). ``lines``:
+    both, or the one line of a half (:func:`~softridge_cli.nonlinear.graded.graded_point`)."""
     from .nonlinear import error_excess
     from .nonlinear.graded import graded_point
 
-    point = with_order_test(scene, solver, v, graded_point(solver, v, failure))
+    point = with_order_test(scene, solver, v, graded_point(solver, v, failure, lines=lines), lines)
     spent = point.wall_time
     excess = error_excess(point, scene.tolerance) if point.success else 0.0
     while excess > 1.0:
-        largest = max(ln.delta_theta_error for ln in (point.front, point.rear))
+        largest = max(ln.delta_theta_error for ln in point.lines)
         deeper = mesh.deeper()   # where what the first panels could miss is most of the estimate
         tip_bound = (2.0 * point.diagnostics.get("tip_share", 0.0) > largest
                      and deeper.tip_digits <= GRADED_MAX_TIP_DIGITS)
@@ -577,7 +592,7 @@ def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache):
         if fine_failure is not None:
             break
         fine_solver.restart()
-        fine = with_order_test(scene, fine_solver, v, graded_point(fine_solver, v))
+        fine = with_order_test(scene, fine_solver, v, graded_point(fine_solver, v, lines=lines), lines)
         spent += fine.wall_time
         if not fine.success:
             break
@@ -585,7 +600,7 @@ def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache):
         excess = error_excess(point, scene.tolerance)
     point.wall_time = spent
     if excess > 1.0:
-        worst = max((point.front, point.rear), key=lambda ln: ln.delta_theta_error)
+        worst = max(point.lines, key=lambda ln: ln.delta_theta_error)
         point.failed(Status.NOT_CONVERGED,
                      f"error estimate {worst.delta_theta_error:.2g} rad on delta_theta, {excess:.3g} times "
                      f"solver.tolerance = {scene.tolerance:g} (relative), on the graded mesh with "
@@ -640,16 +655,22 @@ def assemble(scene: Scene, tasks: list[Task], records: dict[str, list[TaskRecord
     """The SceneRun of one scene from the records of its tasks (each task may have several records:
     what it did before a failure, and its remainder's)."""
     found: dict[float, PointResult] = {}
+    halves: dict[float, dict[str, PointResult]] = {}   # a graded speed's lines, solved apart
     profiles: dict[float, Profile] = {}
     static: dict = {}
     for task in tasks:
         for rec in follow(task, records)[0]:
             for p in rec.points:
-                found[p.velocity] = p
+                if p.line:
+                    halves.setdefault(p.velocity, {})[p.line] = p
+                else:
+                    found[p.velocity] = p
             for prof in rec.profiles:
                 profiles[prof.velocity] = prof
             if rec.static_theta is not None and task.ladder is not None:
                 static[task.ladder] = rec.static_theta
+    for v, pair in halves.items():
+        found[v] = merge_lines(pair["front"], pair["rear"])
     points = [found[float(v)] for v in scene.velocities]
     if scene.method == "nonlinear":
         ladders = sorted({t.ladder for t in tasks}, key=_coarse_first)

@@ -572,3 +572,33 @@ def test_a_strained_state_that_would_wrinkle_is_no_solution_and_a_failure_says_w
         pushed = z.copy()
         pushed[M:2 * M] *= factor   # the strain's slope, hence ε, scaled up
         assert words in line._inadmissible(pushed)
+
+
+# -- the two lines solved apart (a graded sweep's line tasks) -----------------------------------------
+
+def test_each_line_solved_alone_gives_the_both_lines_point_bit_for_bit():
+    # the lines share only the static state: a chain of one line, then the other's, merged, is the chain
+    # of both lines point by point (the sweep's line tasks rest on this), Δθ_P included (the sum of shares)
+    from dataclasses import astuple
+
+    from softridge_cli.results import merge_lines
+
+    speeds = [0.05, 0.3, 2.0, 20.0]
+    s = strained()
+    s.restart()
+    both = [graded_point(s, v) for v in speeds]
+    halves = {}
+    for line in ("rear", "front"):   # the rear first: the order of the lines' chains does not matter
+        s.restart()
+        halves[line] = [graded_point(s, v, lines=(line,)) for v in speeds]
+    for k, p in enumerate(both):
+        f, r = halves["front"][k], halves["rear"][k]
+        assert p.success and f.success and r.success and (f.line, r.line, p.line) == ("front", "rear", "")
+        assert np.isnan(f.rear.theta) and np.isnan(r.front.theta)   # a half holds its own line only
+        m = merge_lines(f, r)
+        for line in ("front", "rear"):
+            assert np.array_equal(np.array(astuple(getattr(m, line))), np.array(astuple(getattr(p, line))))
+        assert m.diagnostics == p.diagnostics and m.nfev == p.nfev
+        # Δθ_P is the drop's: one dissipation for both lines, the rear's the front's negative
+        assert p.front.delta_theta_p == f.front.delta_theta_p + r.rear.delta_theta_p == -p.rear.delta_theta_p
+        assert p.front.delta_theta_p_error == f.front.delta_theta_p_error + r.rear.delta_theta_p_error

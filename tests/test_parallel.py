@@ -28,6 +28,10 @@ from scenes import scene_toml
 SPEEDS = "values = [-10.0, -1.0, -0.1, 0.0, 0.1, 1.0, 10.0, 100.0]"
 NONLINEAR = scene_toml("chains", velocity=(SPEEDS, "profiles = [0.0, 10.0]"),
                        extra='\n[solver]\nmethod = "nonlinear"\nchain = 2\n')
+# the working asymmetric Shuttleworth scene on the graded mesh, each line of a chain a task of its own
+GRADED = scene_toml("lines", sv="[5.5, 5.5, 10.0]", sl="[5.0, 4.5, 10.0]",
+                    velocity=("values = [-3.0, -0.3, 0.0, 0.1, 1.0, 10.0]", "profiles = [1.0]"),
+                    extra='\n[solver]\nmethod = "nonlinear"\ndiscretisation = "graded"\nchain = 1\n')
 LINEAR = scene_toml("lin", velocity=("range = {min = 1e-3, max = 1e3, num = 40}", "profiles = [1.0]"),
                     extra="\n[output]\nprofile_points = 16\n")
 
@@ -109,6 +113,59 @@ def load_scenes_text(text: str, tmp=Path("/tmp")):
         return load_scenes(str(path))[0]
     finally:
         path.unlink()
+
+
+def test_a_graded_scene_is_line_tasks_in_pairs_with_twice_the_chain():
+    from softridge_cli.sweep import LINE_CHAIN
+
+    scene = load_scenes_text(GRADED)
+    tasks = plan_scene(scene)
+    chains = [t for t in tasks if t.kind == "points"]
+    assert [t.line for t in chains] == ["front", "rear"] * (len(chains) // 2)
+    assert all(a.speeds == b.speeds and a.cost == b.cost for a, b in zip(chains[::2], chains[1::2]))
+    # LINE_CHAIN × chain = 2 moving speeds a chain on average, no rounding to an even count
+    assert LINE_CHAIN == 2 and [t.speeds for t in chains[::2]] == [(0.0, 0.1, 1.0), (10.0,), (-0.3, -3.0)]
+    work = ChainWork.of(scene, chains[0].ladder)
+    assert chains[0].cost == 0.5 * work.cost(chains[0].speeds)   # a line is half a chain's work
+    assert [t.line for t in tasks if t.kind == "profile"] == [""]   # a profile solves both lines
+
+
+def test_a_graded_sweep_gives_identical_files_whatever_the_workers_and_resumes(tmp_path):
+    """Line tasks with any worker count and scheduler, and after resuming from some of them, give the
+    same file; every point is the merge of its two halves."""
+    scene_file = tmp_path / "lines.toml"
+    scene_file.write_text(GRADED)
+    clean = tmp_path / "clean.h5"
+    r = run_cli("sweep", str(scene_file), "-o", str(clean), "-q", "-w", "2", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    for args in (("-w", "1"), ("--scheduler", "serial")):
+        out = tmp_path / f"{args[-1]}.h5"
+        r = run_cli("sweep", str(scene_file), "-o", str(out), "-q", *args, cwd=tmp_path)
+        assert r.returncode == 0, r.stderr
+        assert_same_values(clean, out)
+    _, runs = read_run(clean)
+    assert (runs[0].status == 0).all() and runs[0].profiles is not None
+    # resumed: some line tasks' records first (one line of a chain without the other), the rest after;
+    # in worker processes, whose numerics are single-threaded as the CLI's (this process's may not be)
+    from softridge_cli.executors import ProcessExecutor, execute
+    from softridge_cli.sweep import assemble
+
+    def pool_run(some, records):
+        pool = ProcessExecutor(2)
+        try:
+            return execute(some, pool, records)
+        finally:
+            pool.close()
+
+    scene = load_scenes(str(scene_file))[0]
+    tasks = plan_scene(scene)
+    records = pool_run([t for t in tasks if t.line == "front"][:2] + [t for t in tasks if t.line == "rear"][2:], {})
+    resumed = assemble(scene, tasks, pool_run(tasks, records))
+    whole = assemble(scene, tasks, pool_run(tasks, {}))
+    for a, b in zip(resumed.points, whole.points):
+        assert a.success and a.line == "" and a.diagnostics == b.diagnostics
+        for line in ("front", "rear"):
+            assert np.array_equal(np.array(astuple(getattr(a, line))), np.array(astuple(getattr(b, line))))
 
 
 def test_one_and_two_workers_and_serial_give_identical_files(clean_run, tmp_path):

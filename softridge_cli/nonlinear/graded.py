@@ -34,7 +34,7 @@ import numpy as np
 from scipy.linalg import lu_factor, lu_solve
 from scipy.special import comb, gamma
 
-from ..results import Status
+from ..results import LINES, Status
 from ..surfaces import SurfaceEnergy, neumann_triangle_closes, no_young_angle
 from .continuation import solve_with_retries
 from .periodic import (_sides, balance_coefficients, inadmissible_strain, line_balance, surface_stresses,
@@ -993,34 +993,35 @@ class GradedSolver:
             self._solves[key] = got
         return got
 
-    def solve(self, v: float, tested: bool = False):
-        """(front, rear, solves) at speed v: per line a dict of name → (value, error); or the failed
-        GradedSolve. ``tested``: with the order test on the middle mesh (:func:`order_bound`), where
-        the mesh has one."""
+    def solve(self, v: float, tested: bool = False, lines: tuple[str, ...] = LINES):
+        """({line: dict of name → (value, error)}, solves) at speed v for each of ``lines`` (front,
+        rear or both: their solves are independent); or the failed GradedSolve. ``tested``: with the
+        order test on the middle mesh (:func:`order_bound`), where the mesh has one. A line's
+        "delta_theta_p" is its share of the drop's Δθ_P (:meth:`_delta_theta_p`)."""
         tested = tested and self.prepare_middle()
         meshes = self._meshes(tested)
         got = {}   # (mesh, line) → its solve; the rear line is the front line at −v
-        for line, sv in (("front", v), ("rear", -v)):
+        for line in lines:
+            sv = v if line == "front" else -v
             for k in meshes:
                 sol = self._rest(k) if sv == 0.0 else self._solve_level(k, sv)
                 if not sol.success:
                     sol.message, sol.line = f"{line} line: {sol.message}", line
                     return sol
                 got[(k, line)] = sol
-        solves = {line: [got[(k, line)] for k in range(len(self.lines))] for line in ("front", "rear")}
+        solves = {line: [got[(k, line)] for k in range(len(self.lines))] for line in lines}
         if tested:
-            solves["middle"] = {line: got[("middle", line)] for line in ("front", "rear")}
-        dthp = {k: self._delta_theta_p(v, k, [got[(k, "front")], got[(k, "rear")]]) for k in meshes}
+            solves["middle"] = {line: got[("middle", line)] for line in lines}
         L, finest = len(self.lines), self.mesh.finest_per_decade
-        out = []
-        for line in ("front", "rear"):
+        out = {}
+        for line in lines:
             vals = {}
             for k in meshes:
                 d, st = _line_values(got[(k, line)], line), _line_values(self._rest(k), line)
                 d["delta_theta"] = d["theta"] - st["theta"]
                 d["delta_theta_s"] = d["theta_s"] - st["theta_s"]
                 d["delta_rotation"] = d["rotation"] - st["rotation"]
-                d["delta_theta_p"] = dthp[k] if line == "front" else -dthp[k]
+                d["delta_theta_p"] = self._delta_theta_p(v, k, got[(k, line)])
                 vals[k] = d
             fine, coarse = vals[L - 1], vals[L - 2]
             top = got[(L - 1, line)]
@@ -1036,19 +1037,20 @@ class GradedSolver:
                 else:
                     change = abs(value - coarse[key])
                 est[key] = (value, change + ends)
-            out.append(est)
+            out[line] = est
         self.at = v
         self.last = (v, solves)
-        return out[0], out[1], solves
+        return out, solves
 
-    def _delta_theta_p(self, v: float, k, pair) -> float:
-        """Δθ_P on mesh k: both lines' dissipation over v (sin θ_f(0) + sin θ_r(0)) (MODEL section 6);
-        NaN with constant tensions, whose passive strain (part of P) is not solved here."""
+    def _delta_theta_p(self, v: float, k, sol: GradedSolve) -> float:
+        """One line's share of the drop's Δθ_P on mesh k: its dissipation over v (sin θ_f(0) + sin θ_r(0))
+        (MODEL section 6; the front and rear shares add up to the front line's Δθ_P); NaN with constant
+        tensions, whose passive strain (part of P) is not solved here."""
         if self.surfaces is None:
             return math.nan
         if v == 0.0:
             return 0.0
-        return sum(self._line_of(k).dissipation(sol) for sol in pair) / (2.0 * v * math.sin(self._rest(k).theta))
+        return self._line_of(k).dissipation(sol) / (2.0 * v * math.sin(self._rest(k).theta))
 
     def profile(self, x):
         """φ(x), h(x) (h(0±) = 0) and, with a Shuttleworth effect, ε(x) about each line of the last solve
@@ -1191,14 +1193,17 @@ def critical_speed(solver: GradedSolver, line: str, v_bad: float) -> CriticalSpe
     return CriticalSpeed(line, sign * value, err + abs(value - coarse), why)
 
 
-def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = None, tested: bool = False):
-    """The PointResult of one speed on a graded mesh, from the solver's current states (``tested``:
-    with the order test of :meth:`GradedSolver.solve`). A speed beyond a line's critical speed (found
+def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = None, tested: bool = False,
+                 lines: tuple[str, ...] = LINES):
+    """The PointResult of one speed on a graded mesh, from the solver's current states, for ``lines``:
+    both (the drop's point), or one, that line's half (:func:`~softridge_cli.results.merge_lines`
+    makes the drop's point of two halves solved apart; the lines' solves are independent). ``tested``:
+    with the order test of :meth:`GradedSolver.solve`. A speed beyond a line's critical speed (found
     by :func:`critical_speed` once per chain and sign) is no_solution and says so."""
-    from ..results import LineResult, PointResult
+    from ..results import PointResult, merge_lines
 
     t0 = time.perf_counter()
-    point = PointResult(velocity=float(v))
+    point = PointResult(velocity=float(v), line="" if len(lines) > 1 else lines[0])
     if failure is not None:
         point.failed(failure.status, failure.message)
         return point
@@ -1209,10 +1214,10 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
                       key=lambda c: abs(c.value))
 
     known = beyond()
-    got, retries = (None, 0) if known else solve_with_retries(solver, float(v), tested=tested)
+    got, retries = (None, 0) if known else solve_with_retries(solver, float(v), tested=tested, lines=lines)
     # where does each line stop? (not asked of the order test's extra solve: the plain point has answered)
     if not known and not tested and not isinstance(got, tuple) and getattr(got, "line", ""):
-        for name in ("front", "rear"):
+        for name in lines:
             found = critical_speed(solver, name, float(v))
             if found is not None:
                 solver.critical[(name, sign)] = found
@@ -1230,16 +1235,28 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
         point.failed(got.status, f"{got.message} (v = {v:g} v*)")
         point.wall_time = time.perf_counter() - t0
         return point
-    front, rear, solves = got
-    finest = [solves[name][-1] for name in ("front", "rear")]
-    point.nfev = sum(s.nit for name in ("front", "rear") for s in solves[name])
+    ests, solves = got
+    halves = [_line_half(solver, v, name, ests[name], solves, retries) for name in lines]
+    point = halves[0] if len(halves) == 1 else merge_lines(*halves)
+    point.wall_time = time.perf_counter() - t0
+    return point
+
+
+def _line_half(solver: GradedSolver, v: float, name: str, est: dict, solves: dict, retries: int):
+    """One line's half of a point (``line`` = name) from its estimates and solves; its delta_theta_p
+    is the line's share of the drop's Δθ_P."""
+    from ..results import LineResult, PointResult
+
+    point = PointResult(velocity=float(v), line=name)
+    top = solves[name][-1]
+    point.nfev = sum(s.nit for s in solves[name])
     if "middle" in solves:
-        point.nfev += sum(s.nit for s in solves["middle"].values())
+        point.nfev += solves["middle"][name].nit
     point.diagnostics = {
         "newton_iterations": float(point.nfev),
-        "residual": max(s.residual for s in finest),
-        "mean_traction": max(abs(s.far_stress) for s in finest),
-        "far_phi": max(s.far_phi for s in finest),
+        "residual": top.residual,
+        "mean_traction": abs(top.far_stress),
+        "far_phi": top.far_phi,
         "retries": float(retries),
         "discretisation": 1.0,
         "per_decade": float(solver.mesh.finest_per_decade),
@@ -1248,33 +1265,30 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
     if "middle" in solves:
         point.diagnostics["per_decade_middle"] = float(solver.mesh.middle_per_decade)
     # the part of the estimate that bounds what the first panels could miss (moving and static solves)
-    point.diagnostics["tip_share"] = max(s.tip_share for s in finest) + solver.static[-1].tip_share
+    point.diagnostics["tip_share"] = top.tip_share + solver.static[-1].tip_share
     point.diagnostics["tip_digits"] = float(solver.mesh.tip_digits)
     tensions = {"front": (solver.u_sl, solver.u_sv), "rear": (solver.u_sv, solver.u_sl)}
-    for name, est in (("front", front), ("rear", rear)):
-        strain = {}
-        if solver.surfaces is not None:   # Υ at the strained one-sided limits: SL inside the drop, SV outside
-            plus, minus = _sides(name, *solver.surfaces)
-            em, ep = est["eps_minus"][0], est["eps_plus"][0]
-            strain = dict(eps_minus=em, eps_plus=ep, upsilon_minus=float(minus.stress(em)),
-                          upsilon_plus=float(plus.stress(ep)))
-            tensions[name] = (strain["upsilon_minus"], strain["upsilon_plus"])
-        line = LineResult(
-            theta=est["theta"][0], delta_theta=est["delta_theta"][0],
-            delta_theta_error=est["delta_theta"][1] + 1e-13,
-            theta_s=est["theta_s"][0], delta_theta_s=est["delta_theta_s"][0],
-            theta_s_error=est["theta_s"][1] + 1e-13,
-            rotation=est["rotation"][0], delta_rotation=est["delta_rotation"][0],
-            delta_theta_p=est["delta_theta_p"][0], delta_theta_p_error=est["delta_theta_p"][1] + 1e-13,
-            phi_minus=est["phi_minus"][0], phi_plus=est["phi_plus"][0],
-            upsilon_minus=tensions[name][0], upsilon_plus=tensions[name][1],
-            **{k: strain[k] for k in ("eps_minus", "eps_plus") if k in strain},
-        )
-        setattr(point, name, line)
-        if strain:   # the chemical-potential condition's other roots: an ambiguous branch is not a result
-            from .isolated import ambiguous_branch
+    strain = {}
+    if solver.surfaces is not None:   # Υ at the strained one-sided limits: SL inside the drop, SV outside
+        plus, minus = _sides(name, *solver.surfaces)
+        em, ep = est["eps_minus"][0], est["eps_plus"][0]
+        strain = dict(eps_minus=em, eps_plus=ep, upsilon_minus=float(minus.stress(em)),
+                      upsilon_plus=float(plus.stress(ep)))
+        tensions[name] = (strain["upsilon_minus"], strain["upsilon_plus"])
+    line = LineResult(
+        theta=est["theta"][0], delta_theta=est["delta_theta"][0],
+        delta_theta_error=est["delta_theta"][1] + 1e-13,
+        theta_s=est["theta_s"][0], delta_theta_s=est["delta_theta_s"][0],
+        theta_s_error=est["theta_s"][1] + 1e-13,
+        rotation=est["rotation"][0], delta_rotation=est["delta_rotation"][0],
+        delta_theta_p=est["delta_theta_p"][0], delta_theta_p_error=est["delta_theta_p"][1] + 1e-13,
+        phi_minus=est["phi_minus"][0], phi_plus=est["phi_plus"][0],
+        upsilon_minus=tensions[name][0], upsilon_plus=tensions[name][1],
+        **{k: strain[k] for k in ("eps_minus", "eps_plus") if k in strain},
+    )
+    setattr(point, name, line)
+    if strain:   # the chemical-potential condition's other roots: an ambiguous branch is not a result
+        from .isolated import ambiguous_branch
 
-            if ambiguous_branch(point, name, *solver.surfaces, line, est["eps_plus"][1] + est["eps_minus"][1]):
-                break
-    point.wall_time = time.perf_counter() - t0
+        ambiguous_branch(point, name, *solver.surfaces, line, est["eps_plus"][1] + est["eps_minus"][1])
     return point
