@@ -69,7 +69,8 @@ def sweep(sc, make_executor):
 
 def balance(repeat: int) -> None:
     """The 24-speed sweep of a new user (0 and 23 speeds from 1e-2 to 1e2 v*, working asymmetric
-    scene): 1 against 2 workers for solver.chain = 8 and 4 (4 and 6 chains), medians of interleaved runs."""
+    scene): 1 against 2 workers for solver.chain = 8 and 4 (on the graded mesh each line of a chain a
+    task: 4 and 6 tasks), medians of interleaved runs."""
     import tempfile
 
     v = [0.0] + [float(x) for x in np.logspace(-2, 2, 23)]
@@ -86,7 +87,7 @@ def balance(repeat: int) -> None:
     for c in by_chain:
         one, two = (statistics.median(walls[(c, w)]) for w in (1, 2))
         tasks = [t for t in plan(by_chain[c]) if t.kind == "points"]
-        print(f"  solver.chain = {c} ({len(tasks)} chains): 1 worker {one:6.2f} s, 2 workers {two:6.2f} s, "
+        print(f"  solver.chain = {c} ({len(tasks)} tasks): 1 worker {one:6.2f} s, 2 workers {two:6.2f} s, "
               f"speed-up {one / two:.2f}x")
 
 
