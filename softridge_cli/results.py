@@ -137,16 +137,19 @@ def merge_lines(front: PointResult, rear: PointResult) -> PointResult:
     """The drop's point at one speed from its lines' halves, solved apart (``line`` "front" and
     "rear"). Each half's delta_theta_p is its line's share of the drop's Δθ_P: the point's is their
     sum (front; the rear line has its negative), with the sum of their errors. A failed half fails
-    the point, the front's failure first; the diagnostics are summed or the larger taken."""
+    the point: a no_solution first (no travelling wave of one line is none of the drop), else the
+    front's failure; the diagnostics are summed or the larger taken."""
     point = PointResult(velocity=front.velocity, nfev=front.nfev + rear.nfev,
-                        wall_time=front.wall_time + rear.wall_time)
-    for half in (front, rear):
-        for key, value in half.diagnostics.items():
-            old = point.diagnostics.get(key)
-            point.diagnostics[key] = (value if old is None or math.isnan(old) else old + value
-                                      if key in SUMMED_DIAGNOSTICS else old if math.isnan(value) else max(old, value))
-    failed = next((h for h in (front, rear) if not h.success), None)
-    if failed is not None:
+                        wall_time=front.wall_time + rear.wall_time, diagnostics=dict(front.diagnostics))
+    for key, value in rear.diagnostics.items():
+        mine = point.diagnostics.get(key, math.nan)
+        if math.isnan(mine) or math.isnan(value):   # a number where only one half has it
+            point.diagnostics[key] = value if math.isnan(mine) else mine
+        else:
+            point.diagnostics[key] = mine + value if key in SUMMED_DIAGNOSTICS else max(mine, value)
+    failed = [h for h in (front, rear) if not h.success]
+    if failed:   # a line proven to have no travelling wave has none for the drop: that first
+        failed = min(failed, key=lambda h: h.status != Status.NO_SOLUTION)
         return point.failed(failed.status, failed.message)
     point.front, point.rear = replace(front.front), replace(rear.rear)
     share = (front.front.delta_theta_p, rear.rear.delta_theta_p)

@@ -37,8 +37,11 @@ def test_a_failed_half_fails_the_point_the_front_first():
     assert p.status == Status.NO_SOLUTION and p.message == "rear line: beyond the critical speed"
     assert math.isnan(p.front.theta) and math.isnan(p.front.delta_theta_p)   # no number of a failed point
     assert p.diagnostics["critical_speed_rear"] == 1.5
-    f.failed(Status.NOT_CONVERGED, "front line: Newton stopped")
-    assert merge_lines(f, r).message == "front line: Newton stopped"
+    f.failed(Status.NOT_CONVERGED, "front line: Newton stopped")   # beyond the rear's end the front may fail too:
+    assert merge_lines(f, r).status == Status.NO_SOLUTION          # the drop has no travelling wave all the same
+    r = half("rear", 0.02, 2e-5)
+    r.failed(Status.ERROR, "rear line: the worker died")
+    assert merge_lines(f, r).message == "front line: Newton stopped"   # else the front's failure first
 
 
 def test_the_cli_counts_a_speed_once_both_halves_are_in():
