@@ -997,7 +997,8 @@ class GradedSolver:
         """({line: dict of name → (value, error)}, solves) at speed v for each of ``lines`` (front,
         rear or both: their solves are independent); or the failed GradedSolve. ``tested``: with the
         order test on the middle mesh (:func:`order_bound`), where the mesh has one. A line's
-        "delta_theta_p" is its share of the drop's Δθ_P (:meth:`_delta_theta_p`)."""
+        "delta_theta_p" is its share of the drop's Δθ_P (:meth:`_delta_theta_p`); its "tip_share" the
+        part of each estimate that bounds what the first panels could miss."""
         tested = tested and self.prepare_middle()
         meshes = self._meshes(tested)
         got = {}   # (mesh, line) → its solve; the rear line is the front line at −v
@@ -1025,7 +1026,10 @@ class GradedSolver:
                 vals[k] = d
             fine, coarse = vals[L - 1], vals[L - 2]
             top = got[(L - 1, line)]
-            ends = top.tip_share + top.far_phi + self.static[-1].tip_share + self.static[-1].far_phi
+            # what the mesh's ends could miss, moving and static solves: the first panels' share of the
+            # tip's cusp (the mesh refines deeper where it is most of the estimate) and the far slope
+            tip = top.tip_share + self.static[-1].tip_share
+            ends = tip + top.far_phi + self.static[-1].far_phi
             est = {}
             for key, value in fine.items():
                 if v == 0.0 and key.startswith("delta_"):   # zero by definition at rest
@@ -1037,6 +1041,7 @@ class GradedSolver:
                 else:
                     change = abs(value - coarse[key])
                 est[key] = (value, change + ends)
+            est["tip_share"] = (tip, 0.0)
             out[line] = est
         self.at = v
         self.last = (v, solves)
@@ -1264,8 +1269,7 @@ def _line_half(solver: GradedSolver, v: float, name: str, est: dict, solves: dic
     }
     if "middle" in solves:
         point.diagnostics["per_decade_middle"] = float(solver.mesh.middle_per_decade)
-    # the part of the estimate that bounds what the first panels could miss (moving and static solves)
-    point.diagnostics["tip_share"] = top.tip_share + solver.static[-1].tip_share
+    point.diagnostics["tip_share"] = est["tip_share"][0]   # the part of the estimate the first panels make
     point.diagnostics["tip_digits"] = float(solver.mesh.tip_digits)
     tensions = {"front": (solver.u_sl, solver.u_sv), "rear": (solver.u_sv, solver.u_sl)}
     strain = {}
