@@ -130,11 +130,14 @@ class _Tally:
         self.scenes, self.done, self._halves = scenes, 0, set()
 
     def add(self, key: str, point: PointResult) -> int:
-        """Count a task's point (or half); 1 where it completes a speed, else 0."""
+        """Count a task's point (or half); 1 where it completes a speed, else 0 (also for a task this
+        sweep does not plan: a journal's record of another plan is not reused)."""
+        if key not in self.scenes:
+            return 0
         if point.line:
-            other = (self.scenes.get(key), point.velocity, "rear" if point.line == "front" else "front")
+            other = (self.scenes[key], point.velocity, "rear" if point.line == "front" else "front")
             if other not in self._halves:
-                self._halves.add((self.scenes.get(key), point.velocity, point.line))
+                self._halves.add((self.scenes[key], point.velocity, point.line))
                 return 0
             self._halves.discard(other)
         self.done += 1

@@ -53,6 +53,7 @@ def test_the_cli_counts_a_speed_once_both_halves_are_in():
     assert tally.add("c", half("rear", 0.0, 0.0)) == 0   # the same speed of another scene
     assert tally.add("b", half("rear", 0.0, 0.0)) == 1
     assert tally.add("a", PointResult(velocity=3.0)) == 1   # a whole point
+    assert tally.add("z", PointResult(velocity=4.0)) == 0   # a task this sweep does not plan
     assert tally.done == 2
     records = [TaskRecord("a", points=[half("front", 0.0, 0.0)]), TaskRecord("b", points=[half("rear", 0.0, 0.0)])]
     assert _Tally({"a": 0, "b": 0}).count(records) == 1
