@@ -31,7 +31,7 @@ import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.linalg import lu_factor, lu_solve
+from scipy.linalg import lu_factor, lu_solve, solve_triangular
 from scipy.special import comb, gamma
 
 from ..results import LINES, Status
@@ -107,22 +107,31 @@ def _gmres(A, b, precondition, rtol: float, cap: int) -> np.ndarray | None:
     if not beta > 0.0:
         return np.zeros_like(b) if beta == 0.0 else None
     V = np.empty((cap + 1, b.size))
-    H = np.zeros((cap + 1, cap))
+    R = np.zeros((cap, cap))   # the Hessenberg matrix, turned upper triangular by Givens rotations
+    cs, sn = np.zeros(cap), np.zeros(cap)
+    g = np.zeros(cap + 1)      # βe₁ under the same rotations: |g[k + 1]| is the least-squares residual
+    g[0] = beta
     V[0] = c / beta
     for k in range(cap):
         w = precondition(A @ V[k])
         basis = V[: k + 1]
+        h = np.zeros(k + 1)
         for _ in range(2):   # classical Gram–Schmidt, twice (CGS2: orthogonal to rounding, as MGS2)
-            h = basis @ w
-            H[: k + 1, k] += h
-            w -= h @ basis
-        H[k + 1, k] = np.linalg.norm(w)
-        e1 = np.zeros(k + 2)
-        e1[0] = beta
-        y = np.linalg.lstsq(H[: k + 2, : k + 1], e1, rcond=None)[0]
-        if np.linalg.norm(H[: k + 2, : k + 1] @ y - e1) <= rtol * beta or not H[k + 1, k] > 0.0:
+            d = basis @ w
+            h += d
+            w -= d @ basis
+        below = float(np.linalg.norm(w))
+        for i in range(k):   # the earlier rotations, then a new one that zeroes the subdiagonal
+            h[i], h[i + 1] = cs[i] * h[i] + sn[i] * h[i + 1], cs[i] * h[i + 1] - sn[i] * h[i]
+        r = math.hypot(h[k], below)
+        cs[k], sn[k] = (h[k] / r, below / r) if r > 0.0 else (1.0, 0.0)
+        h[k] = r
+        R[: k + 1, k] = h
+        g[k + 1], g[k] = -sn[k] * g[k], cs[k] * g[k]
+        if abs(g[k + 1]) <= rtol * beta or not below > 0.0:
+            y = solve_triangular(R[: k + 1, : k + 1], g[: k + 1], check_finite=False)
             return V[: k + 1].T @ y
-        V[k + 1] = w / H[k + 1, k]
+        V[k + 1] = w / below
     return None
 
 
