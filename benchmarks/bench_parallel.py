@@ -5,7 +5,10 @@ process pool with 1 and 2 workers, on a Dask LocalCluster with 1 and 2 workers s
 counted: both clusters outlive the sweeps). Reports the median wall time of each over interleaved
 runs (after one untimed run each), the speed-up of 2 workers over 1 and the parallel efficiency, and
 the per-point overhead of the pool and of Dask against the plain loop; then the 24-speed sweep of a
-new user for solver.chain = 8 and 4. Every variant must give the same numbers; the benchmark checks it.
+new user for solver.chain = 8 and 4, and where its time goes: each worker's one-time work before its
+first task, the tasks' time on 1 and on 2 workers (their ratio: what two at once cost each other),
+how far apart the 2 workers end, and the speed-up Amdahl's law allows with these. Every variant must
+give the same numbers; the benchmark checks it.
 
 All timings come from this one run (the machine is shared): compare them with each other only.
 Run with `make bench`, or `python benchmarks/bench_parallel.py [--repeat N]`.
@@ -67,6 +70,38 @@ def sweep(sc, make_executor):
     return wall, np.array([p.front.delta_theta for p in run.points])
 
 
+class Timeline:
+    """A pool executor whose events are timed as they reach the scheduler: per task the time of its
+    first event (the static state ready) and of its end, counted from the executor's start."""
+
+    def __init__(self, workers: int):
+        self.executor, self.t0, self.first, self.done = ProcessExecutor(workers), time.perf_counter(), {}, {}
+        self.workers, self.name = workers, self.executor.name
+
+    def submit(self, task) -> None:
+        self.executor.submit(task)
+
+    def next(self):
+        task, event = self.executor.next()
+        now = time.perf_counter() - self.t0
+        self.first.setdefault(task, now)
+        if event[0] in ("done", "failed"):
+            self.done[task] = now
+        return task, event
+
+    def close(self) -> None:
+        self.executor.close()
+
+    def parts(self) -> tuple[float, float, float]:
+        """(one-time work: the median over workers of their first task's first event; the tasks' time
+        after it, summed; the time between the workers' last ends)."""
+        order = sorted(self.done, key=lambda t: self.first[t])
+        starts = [self.first[t] for t in order[: self.workers]]
+        busy = sum(self.done[t] - self.first[t] for t in order)
+        ends = sorted(self.done.values())
+        return statistics.median(starts), busy, ends[-1] - ends[-self.workers] if len(ends) >= self.workers else 0.0
+
+
 def balance(repeat: int) -> None:
     """The 24-speed sweep of a new user (0 and 23 speeds from 1e-2 to 1e2 v*, working asymmetric
     scene): 1 against 2 workers for solver.chain = 8 and 4 (on the graded mesh each line of a chain a
@@ -80,15 +115,25 @@ def balance(repeat: int) -> None:
             f.write(SCENE.format(values=v).replace("bench-32", "bench-24"))
         by_chain = {c: load_scenes(path, [f"solver.chain={c}"]) for c in (8, 4)}
     walls = {(c, w): [] for c in by_chain for w in (1, 2)}
+    parts = {key: [] for key in walls}
     for _ in range(repeat):
         for (c, w) in walls:
-            walls[(c, w)].append(sweep(by_chain[c], lambda: ProcessExecutor(w))[0])
+            timed = []
+            walls[(c, w)].append(sweep(by_chain[c], lambda: timed.append(Timeline(w)) or timed[0])[0])
+            parts[(c, w)].append(timed[0].parts())
     print(f"\n24-point sweep (0 and 23 speeds 1e-2 ... 1e2 v*), pool, medians of {repeat} interleaved runs")
     for c in by_chain:
         one, two = (statistics.median(walls[(c, w)]) for w in (1, 2))
         tasks = [t for t in plan(by_chain[c]) if t.kind == "points"]
         print(f"  solver.chain = {c} ({len(tasks)} tasks): 1 worker {one:6.2f} s, 2 workers {two:6.2f} s, "
               f"speed-up {one / two:.2f}x")
+        (s1, w1, _), (s2, w2, gap) = ([statistics.median(x[i] for x in parts[(c, w)]) for i in range(3)]
+                                      for w in (1, 2))
+        kappa = w2 / w1
+        print(f"    where the time goes: one-time work before a worker's first task {s1:.2f} s (1 worker), "
+              f"{s2:.2f} s (2 workers); tasks {w1:.2f} s and {w2:.2f} s in all (two at once: {kappa:.2f}x); "
+              f"the 2 workers end {gap:.2f} s apart; Amdahl's bound with these, (S + W)/(S + kW/2): "
+              f"{(s1 + w1) / (s2 + kappa * w1 / 2):.2f}x")
 
 
 def main() -> None:
