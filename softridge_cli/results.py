@@ -137,8 +137,9 @@ def merge_lines(front: PointResult, rear: PointResult) -> PointResult:
     """The drop's point at one speed from its lines' halves, solved apart (``line`` "front" and
     "rear"). Each half's delta_theta_p is its line's share of the drop's Δθ_P: the point's is their
     sum (front; the rear line has its negative), with the sum of their errors. A failed half fails
-    the point: a no_solution first (no travelling wave of one line is none of the drop), else the
-    front's failure; the diagnostics are summed or the larger taken."""
+    the point: a no_solution first (no travelling wave of one line is none of the drop; of two, the
+    rear's only where its critical speed is clearly the smaller), else the front's failure; the
+    diagnostics are summed or the larger taken."""
     point = PointResult(velocity=front.velocity, nfev=front.nfev + rear.nfev,
                         wall_time=front.wall_time + rear.wall_time, diagnostics=dict(front.diagnostics))
     for key, value in rear.diagnostics.items():
@@ -149,14 +150,29 @@ def merge_lines(front: PointResult, rear: PointResult) -> PointResult:
             point.diagnostics[key] = mine + value if key in SUMMED_DIAGNOSTICS else max(mine, value)
     failed = [h for h in (front, rear) if not h.success]
     if failed:   # a line proven to have no travelling wave has none for the drop: that first
-        failed = min(failed, key=lambda h: h.status != Status.NO_SOLUTION)
-        return point.failed(failed.status, failed.message)
+        proven = [h for h in failed if h.status == Status.NO_SOLUTION] or failed
+        first = proven[0]
+        if len(proven) == 2 and _ends_before(proven[1], proven[0]):   # the drop's waves end at the rear's v_c
+            first = proven[1]
+        return point.failed(first.status, first.message)
     point.front, point.rear = replace(front.front), replace(rear.rear)
     share = (front.front.delta_theta_p, rear.rear.delta_theta_p)
     error = front.front.delta_theta_p_error + rear.rear.delta_theta_p_error
     point.front.delta_theta_p, point.rear.delta_theta_p = share[0] + share[1], -(share[0] + share[1])
     point.front.delta_theta_p_error = point.rear.delta_theta_p_error = error
     return point
+
+
+def _ends_before(a: PointResult, b: PointResult) -> bool:
+    """Whether half a's line ends its travelling waves at a critical speed clearly (beyond both errors)
+    smaller in |v| than half b's line."""
+    def end(h):
+        c = h.diagnostics.get(f"critical_speed_{h.line}", math.nan)
+        err = h.diagnostics.get(f"critical_speed_{h.line}_error", 0.0)
+        return (abs(c), err) if math.isfinite(c) else (math.inf, 0.0)
+
+    (ca, ea), (cb, eb) = end(a), end(b)
+    return ca + ea < cb - eb
 
 
 @dataclass

@@ -42,6 +42,14 @@ def test_a_failed_half_fails_the_point_the_front_first():
     r = half("rear", 0.02, 2e-5)
     r.failed(Status.ERROR, "rear line: the worker died")
     assert merge_lines(f, r).message == "front line: Newton stopped"   # else the front's failure first
+    # both lines beyond their critical speeds: the drop's waves end at the smaller |v_c|, the rear's here
+    f, r = half("front", 0.0, 0.0, critical_speed_front=-0.5), half("rear", 0.0, 0.0, critical_speed_rear=-1e-4)
+    f.failed(Status.NO_SOLUTION, "beyond the critical speed of the front line")
+    r.failed(Status.NO_SOLUTION, "beyond the critical speed of the rear line")
+    assert merge_lines(f, r).message == "beyond the critical speed of the rear line"
+    f.diagnostics["critical_speed_front"] = -1e-4 * (1.0 + 1e-9)   # the same end within its error: the front's
+    f.diagnostics["critical_speed_front_error"] = 2e-8
+    assert merge_lines(f, r).message == "beyond the critical speed of the front line"
 
 
 def test_the_cli_counts_a_speed_once_both_halves_are_in():
