@@ -58,7 +58,7 @@ def scenes(tmp: str):
 
 
 def sweep(sc, make_executor):
-    """Wall time of one whole sweep (executor start-up included) and its Δθ values."""
+    """Wall time of one whole sweep (executor start-up included), its Δθ values and the executor."""
     t0 = time.perf_counter()
     executor = make_executor()
     tasks = plan(sc)
@@ -67,7 +67,7 @@ def sweep(sc, make_executor):
     wall = time.perf_counter() - t0
     run = assemble(sc[0], tasks, records)
     assert run.all_converged
-    return wall, np.array([p.front.delta_theta for p in run.points])
+    return wall, np.array([p.front.delta_theta for p in run.points]), executor
 
 
 class Timeline:
@@ -118,9 +118,9 @@ def balance(repeat: int) -> None:
     parts = {key: [] for key in walls}
     for _ in range(repeat):
         for (c, w) in walls:
-            timed = []
-            walls[(c, w)].append(sweep(by_chain[c], lambda: timed.append(Timeline(w)) or timed[0])[0])
-            parts[(c, w)].append(timed[0].parts())
+            wall, _, timeline = sweep(by_chain[c], lambda: Timeline(w))
+            walls[(c, w)].append(wall)
+            parts[(c, w)].append(timeline.parts())
     print(f"\n24-point sweep (0 and 23 speeds 1e-2 ... 1e2 v*), pool, medians of {repeat} interleaved runs")
     for c in by_chain:
         one, two = (statistics.median(walls[(c, w)]) for w in (1, 2))
@@ -175,7 +175,7 @@ def main() -> None:
         sweep(sc, make)
     for _ in range(args.repeat):
         for name, make in variants.items():
-            wall, values = sweep(sc, make)
+            wall, values, _ = sweep(sc, make)
             walls[name].append(wall)
             if ref is None:
                 ref = values

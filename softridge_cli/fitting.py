@@ -203,7 +203,6 @@ class WarmSpeeds:
     def theta(self, scene: Scene, vhat) -> np.ndarray:
         """θ_front (rad) at the speeds vhat (v*); FitError where the solver has no converged result."""
         from .nonlinear import continuation_branches, error_excess, solve_point
-        from .nonlinear.graded import graded_point
         from .sweep import _graded, _ladder_of, _on_graded_mesh, _to_tolerance, with_order_test
 
         cache = _StartedCache(self.static)
@@ -218,7 +217,7 @@ class WarmSpeeds:
                     if failure is None:
                         solver.resume(snap)
                         if _graded(ladder):   # with the mesh's order test where needed, as a sweep's point
-                            point = with_order_test(scene, solver, v, graded_point(solver, v))
+                            point = with_order_test(scene, solver, v)
                         else:
                             point = solve_point(solver, v)
                         if point.success and error_excess(point, scene.tolerance) <= 1.0:

@@ -116,7 +116,7 @@ class PointResult:
         return self.status == Status.CONVERGED
 
     @property
-    def lines(self) -> list[LineResult]:
+    def line_results(self) -> list[LineResult]:
         """The contact lines this point holds: both, or a half's one line."""
         return [self.front, self.rear] if not self.line else [getattr(self, self.line)]
 

@@ -552,14 +552,16 @@ GRADED_MAX_PER_DECADE = 16     # panels per decade on the finest graded mesh a p
 GRADED_MAX_TIP_DIGITS = 12.0   # the deepest first panel a point may move to (n = 0.95: x_min = 1e-240)
 
 
-def with_order_test(scene: Scene, solver, v: float, point: PointResult, lines=LINES) -> PointResult:
-    """``point``, solved plainly on the solver's graded mesh, or where its estimate misses
-    ``scene.tolerance`` the same speed with the mesh's order test (:meth:`GradedSolver.solve`,
-    ``tested``: the levels' solves reused, one more mesh solved), if that converges; the wall time of
+def with_order_test(scene: Scene, solver, v: float, failure=None, lines=LINES) -> PointResult:
+    """The point of ``lines`` at v on the solver's graded mesh
+    (:func:`~softridge_cli.nonlinear.graded.graded_point`), solved plainly or, where that estimate
+    misses ``scene.tolerance``, again with the mesh's order test (:meth:`GradedSolver.solve`,
+    ``tested``: the levels' solves reused, one more mesh solved) if that converges; the wall time of
     both. The order test's static solve is the solver's, once, not the point's."""
     from .nonlinear import error_excess
     from .nonlinear.graded import graded_point
 
+    point = graded_point(solver, v, failure, lines=lines)
     if not (point.success and error_excess(point, scene.tolerance) > 1.0 and solver.prepare_middle()):
         return point
     sharp = graded_point(solver, v, tested=True, lines=lines)
@@ -575,13 +577,12 @@ def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache, l
     else twice the panels per decade (at most GRADED_MAX_PER_DECADE on the finest level). ``lines``:
     both, or the one line of a half (:func:`~softridge_cli.nonlinear.graded.graded_point`)."""
     from .nonlinear import error_excess
-    from .nonlinear.graded import graded_point
 
-    point = with_order_test(scene, solver, v, graded_point(solver, v, failure, lines=lines), lines)
+    point = with_order_test(scene, solver, v, failure, lines)
     spent = point.wall_time
     excess = error_excess(point, scene.tolerance) if point.success else 0.0
     while excess > 1.0:
-        largest = max(ln.delta_theta_error for ln in point.lines)
+        largest = max(ln.delta_theta_error for ln in point.line_results)
         deeper = mesh.deeper()   # where what the first panels could miss is most of the estimate
         tip_bound = (2.0 * point.diagnostics.get("tip_share", 0.0) > largest
                      and deeper.tip_digits <= GRADED_MAX_TIP_DIGITS)
@@ -592,7 +593,7 @@ def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache, l
         if fine_failure is not None:
             break
         fine_solver.restart()
-        fine = with_order_test(scene, fine_solver, v, graded_point(fine_solver, v, lines=lines), lines)
+        fine = with_order_test(scene, fine_solver, v, lines=lines)
         spent += fine.wall_time
         if not fine.success:
             break
@@ -600,7 +601,7 @@ def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache, l
         excess = error_excess(point, scene.tolerance)
     point.wall_time = spent
     if excess > 1.0:
-        worst = max(point.lines, key=lambda ln: ln.delta_theta_error)
+        worst = max(point.line_results, key=lambda ln: ln.delta_theta_error)
         point.failed(Status.NOT_CONVERGED,
                      f"error estimate {worst.delta_theta_error:.2g} rad on delta_theta, {excess:.3g} times "
                      f"solver.tolerance = {scene.tolerance:g} (relative), on the graded mesh with "

@@ -1280,14 +1280,14 @@ def _line_half(solver: GradedSolver, v: float, name: str, est: dict, solves: dic
         point.diagnostics["per_decade_middle"] = float(solver.mesh.middle_per_decade)
     point.diagnostics["tip_share"] = est["tip_share"][0]   # the part of the estimate the first panels make
     point.diagnostics["tip_digits"] = float(solver.mesh.tip_digits)
-    tensions = {"front": (solver.u_sl, solver.u_sv), "rear": (solver.u_sv, solver.u_sl)}
+    tension = (solver.u_sl, solver.u_sv) if name == "front" else (solver.u_sv, solver.u_sl)   # (minus, plus)
     strain = {}
     if solver.surfaces is not None:   # Υ at the strained one-sided limits: SL inside the drop, SV outside
         plus, minus = _sides(name, *solver.surfaces)
         em, ep = est["eps_minus"][0], est["eps_plus"][0]
         strain = dict(eps_minus=em, eps_plus=ep, upsilon_minus=float(minus.stress(em)),
                       upsilon_plus=float(plus.stress(ep)))
-        tensions[name] = (strain["upsilon_minus"], strain["upsilon_plus"])
+        tension = (strain["upsilon_minus"], strain["upsilon_plus"])
     line = LineResult(
         theta=est["theta"][0], delta_theta=est["delta_theta"][0],
         delta_theta_error=est["delta_theta"][1] + 1e-13,
@@ -1296,7 +1296,7 @@ def _line_half(solver: GradedSolver, v: float, name: str, est: dict, solves: dic
         rotation=est["rotation"][0], delta_rotation=est["delta_rotation"][0],
         delta_theta_p=est["delta_theta_p"][0], delta_theta_p_error=est["delta_theta_p"][1] + 1e-13,
         phi_minus=est["phi_minus"][0], phi_plus=est["phi_plus"][0],
-        upsilon_minus=tensions[name][0], upsilon_plus=tensions[name][1],
+        upsilon_minus=tension[0], upsilon_plus=tension[1],
         **{k: strain[k] for k in ("eps_minus", "eps_plus") if k in strain},
     )
     setattr(point, name, line)

@@ -555,7 +555,7 @@ def error_excess(point, tolerance: float) -> float:
     """How far a converged point's error estimates exceed the tolerance: the largest ratio of
     error to max(tolerance × |value|, 1e-7 rad) over Δθ and θ_S of its lines (≤ 1: met)."""
     worst = 0.0
-    for line in point.lines:
+    for line in point.line_results:
         for value, err in ((line.delta_theta, line.delta_theta_error), (line.theta_s, line.theta_s_error)):
             worst = max(worst, err / max(tolerance * abs(value), ABSOLUTE_TOLERANCE))
     return worst
