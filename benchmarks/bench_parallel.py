@@ -7,7 +7,9 @@ runs (after one untimed run each), the speed-up of 2 workers over 1 and the para
 the per-point overhead of the pool and of Dask against the plain loop; then the 24-speed sweep of a
 new user for solver.chain = 8 and 4, and where its time goes: each worker's one-time work before its
 first task, the tasks' time on 1 and on 2 workers (their ratio: what two at once cost each other),
-how far apart the 2 workers end, and the speed-up Amdahl's law allows with these. Every variant must
+how far apart the 2 workers end, and the speed-up Amdahl's law allows with these; last, what this host
+allows any job: two copies at once against one of a compute-bound job in cache and of the finer
+level's preconditioner solve (the sweep's part that streams the most memory). Every variant must
 give the same numbers; the benchmark checks it.
 
 All timings come from this one run (the machine is shared): compare them with each other only.
@@ -136,6 +138,66 @@ def balance(repeat: int) -> None:
               f"{(s1 + w1) / (s2 + kappa * w1 / 2):.2f}x")
 
 
+def _reference_job(kind: str, scene) -> float:
+    """Seconds of a fixed amount of one kind of work: "compute", matrix products of 48² in cache; or
+    "gmres", GMRES's iterations on the scene's finer level at v* (a product with the Jacobian, whose
+    kernel is read once per field, and the single-precision LU solve that preconditions it: the
+    sweep's part that streams the most memory)."""
+    if kind == "compute":
+        rng = np.random.default_rng(0)
+        a, b = rng.random((48, 48)), rng.random((48, 48))
+        t0 = time.perf_counter()
+        for _ in range(100000):
+            a @ b
+        return time.perf_counter() - t0
+    line, jac, precondition = _finer_level(scene)
+    x = np.ones(jac.size)
+    t0 = time.perf_counter()
+    for _ in range(1000):
+        x = precondition(jac @ x)
+        x /= np.abs(x).max()
+    return time.perf_counter() - t0
+
+
+def _finer_level(scene):
+    """The finer level's line at v*, its Jacobian at the static state and the preconditioner of its
+    factors, as a chain's GMRES uses them."""
+    from softridge_cli.nonlinear.graded import GradedSolver
+
+    solver = GradedSolver(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, plan([scene])[0].ladder,
+                          (scene.sv, scene.sl))
+    assert solver.prepare() is None
+    line = solver.lines[-1]
+    line.set_velocity(1.0)
+    jac = line.linearise(solver.static[-1].state, line._unscale)
+    return line, jac, line._preconditioner(line._factor(jac))
+
+
+def host(repeat: int, sc) -> None:
+    """What this host allows any job on 2 workers: the slowdown of two copies of a job at once against
+    one (interleaved, medians), for work in cache and for the finer level's GMRES iterations."""
+    from multiprocessing import get_context
+
+    line, jac, _ = _finer_level(sc[0])
+    factors = jac.size ** 2 * 4 / 2**20
+    kernel = line.A.nbytes / 2**20
+    kinds = {"compute": "a compute-bound job in cache (48x48 matrix products)",
+             "gmres": f"GMRES's iterations on the finer level ({jac.size} unknowns: {factors:.0f} MiB of "
+                      f"single-precision LU factors, a {kernel:.0f} MiB kernel read {len(jac.at)} times)"}
+    slow = {kind: [] for kind in kinds}
+    with get_context("fork").Pool(2) as pool:
+        for _ in range(repeat):
+            for kind in kinds:
+                alone = pool.apply(_reference_job, (kind, sc[0]))
+                pair = max(pool.starmap(_reference_job, [(kind, sc[0])] * 2))
+                slow[kind].append(pair / alone)
+    print(f"\nthis host, two copies of a job at once against one (medians of {repeat} interleaved runs):")
+    for kind, what in kinds.items():
+        print(f"  {what}: {statistics.median(slow[kind]):.2f}x")
+    best = 2.0 / statistics.median(slow["compute"])
+    print(f"  so a job with no serial part and no memory traffic gains at most {best:.2f}x from 2 workers here")
+
+
 def main() -> None:
     import tempfile
 
@@ -200,6 +262,7 @@ def main() -> None:
         cluster.close()
     print("all variants gave identical numbers")
     balance(args.repeat)
+    host(2 * args.repeat + 1, sc)
 
 
 if __name__ == "__main__":
