@@ -24,7 +24,7 @@ import numpy as np  # noqa: E402
 
 from softridge_cli import fftplans  # noqa: E402
 from softridge_cli.executors import ProcessExecutor, execute  # noqa: E402
-from softridge_cli.nonlinear import graded  # noqa: E402
+from softridge_cli.nonlinear.graded import line as graded_line  # noqa: E402
 from softridge_cli.scene import load_scenes  # noqa: E402
 from softridge_cli.sweep import assemble, plan, run_scene  # noqa: E402
 
@@ -37,7 +37,7 @@ SWEEP_SPEEDS = [0.0] + [float(x) for x in np.logspace(-2, 2, 23)]
 
 
 FFT = ((fftplans.RealFFT, "forward"), (fftplans.RealFFT, "backward"))
-DENSE = ((graded, "lu_factor"), (graded, "lu_solve"), (graded, "_gmres"))
+DENSE = ((graded_line, "lu_factor"), (graded_line, "lu_solve"), (graded_line, "_gmres"))
 
 
 class KernelClock:

@@ -1,4 +1,4 @@
-"""The graded mesh's order test (nonlinear/graded.py, `order_bound`) against meshes four times finer.
+"""The graded mesh's order test (nonlinear/graded/orders.py, `order_bound`) against meshes four times finer.
 
 For constant and strain-dependent tensions from Υ = 0.6γ to 1e4γ and n = 0.05 to 0.9, each line is
 solved on 2, 3, 4, 6, 8 and 16 panels per decade (the 16 the reference; 8 at n = 0.9) at 0.01 … 100

@@ -1,4 +1,4 @@
-"""The graded real-space mesh (nonlinear/graded.py): against the linear theory's quadrature, the
+"""The graded real-space mesh (nonlinear/graded/): against the linear theory's quadrature, the
 periodic FFT path where both are accurate, its own convergence order, the exact Neumann balance, the
 mirror symmetry of the two lines, and the sweep's choice of discretisation."""
 

@@ -5,8 +5,9 @@
 - ``estimates``: the powers of Δ and 1/R in that grid's errors and the fits that remove them;
 - ``isolated``: isolated-line limits from ladders of line pairs (tail correction, R → ∞, Δ → 0);
 - ``continuation``: the order of a sweep's speeds and the retries of a failed speed, for both;
-- ``graded``: an isolated line solved directly in real space on a mesh graded geometrically towards
-  the line, with product integration of the travelling-wave kernel: no tail model, no drop ladder.
+- ``graded`` (a package, a module per concept): an isolated line solved directly in real space on a
+  mesh graded geometrically towards the line, with product integration of the travelling-wave
+  kernel: no tail model, no drop ladder.
 """
 
 from .continuation import *  # noqa: F401,F403

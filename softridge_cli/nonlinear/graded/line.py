@@ -1,0 +1,560 @@
+"""One front line on one graded mesh level: the kernel's product integration, the residual, its
+Jacobian and Newton's method with kept factors."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg import lu_factor, lu_solve
+from scipy.special import comb, gamma
+
+from ...results import Status
+from .krylov import _gmres
+from .mesh import GradedMesh
+from .orders import NEWTON_ATOL
+
+
+def _moment_log(j: int, w, e):
+    """∫₀^u s^j ln|s| ds / e^j at u = e·w (scaled so that tiny panels neither underflow nor lose digits)."""
+    aw = np.abs(w)
+    safe = np.where(aw > 0.0, aw, 1.0)
+    val = e * w ** (j + 1) * ((np.log(e) + np.log(safe)) / (j + 1) - 1.0 / (j + 1) ** 2)
+    return np.where(aw > 0.0, val, 0.0)
+
+
+def _side(u, positive: bool):
+    """1 where u lies on the given side of 0 (u > 0, or u ≤ 0), else 0."""
+    return ((u > 0.0) == positive).astype(float)
+
+
+def _moment_power(j: int, w, e, n: float, positive: bool):
+    """∫₀^u s^j |s|^{−n} ds / e^j at u = e·w, where u lies on the given side of 0 (else 0)."""
+    return _side(w, positive) * e ** (1.0 - n) * np.sign(w) ** (j + 1) * np.abs(w) ** (j + 1 - n) / (j + 1 - n)
+
+
+NEAR = 4.0     # a source panel is near a node closer than NEAR half-widths to its centre: exact moments
+FAR_NODES = 12  # Gauss points of a far panel's integral
+KRYLOV_RTOL = 1e-4          # forcing term of the inexact Newton steps on kept factors
+KRYLOV_PER_ITERATION = 40   # one factorisation costs n/22 … n/42 GMRES iterations (n = 458 … 3594; benchmarks/bench_graded.py)
+ASSEMBLY_CHUNK = 2**21   # kernel values evaluated at once while assembling (16 MiB)
+EQUILIBRATE_ROWS = 64    # rows of the Jacobian formed at once for its factors (~1 MiB of double: in cache)
+
+
+@dataclass
+class GradedSolve:
+    """One solve of a :class:`GradedLine` at one speed."""
+
+    velocity: float
+    success: bool
+    status: Status
+    message: str
+    theta: float = math.nan
+    phi_minus: float = math.nan
+    phi_plus: float = math.nan
+    far_stress: float = math.nan     # c: the uniform stress the truncated far field leaves
+    far_phi: float = math.nan        # largest |φ| on the outermost panels (domain-size check)
+    tip_share: float = math.nan      # what the first panels could miss of the tip's cusp (see solve)
+    nit: int = 0
+    residual: float = math.nan
+    state: np.ndarray | None = field(default=None, repr=False)
+    line: str = ""                   # of a GradedSolver's failure: the line that failed
+    eps_minus: float = math.nan      # the strain's one-sided limits (a Shuttleworth line; else undefined)
+    eps_plus: float = math.nan
+    far_tangential: float = math.nan  # c_x: the uniform tangential stress the truncated far field leaves
+
+
+class Linearisation:
+    """The Jacobian of a line's residual at one iterate, its columns scaled: F fields of node unknowns
+    (φ′, and ε′ with a Shuttleworth effect), whose balance r responds to field c through C (the
+    integral: ``through[r][c]`` δf), at the node (``at[r][c]`` δf′) and, for r = c, by the kernel
+    (2A δf′) and subtracts the constant ``constant[r]`` of the tail (θ and the constants); the line's
+    conditions are ``border`` (against the node unknowns) and ``corner`` (against the tail). Its
+    products take one matrix-vector product with A per field and O(nodes) more (GMRES's iterations
+    read A, not the Jacobian, F² times its size); the dense matrix is formed only where it is factored."""
+
+    def __init__(self, line: "GradedLine", through, at, border, corner, constant, scale=None):
+        self.line, self.through, self.at = line, through, at
+        self.border, self.corner, self.constant = border, corner, constant
+        self.scale = scale
+
+    def __matmul__(self, x) -> np.ndarray:
+        line, F = self.line, len(self.at)
+        M = line.size
+        u = x if self.scale is None else x * self.scale
+        U = u[:F * M].reshape(F, M)
+        CU = line.integrate(U)
+        y = np.empty_like(u)
+        for r in range(F):   # a matrix-vector product per field: BLAS's product with F columns is 2–3× slower
+            yr = y[r * M:(r + 1) * M]
+            np.matmul(line.A, U[r], out=yr)
+            yr *= 2.0
+            yr -= u[F * M + self.constant[r]]
+            for c in range(F):
+                yr += self.through[r][c] * CU[c] + self.at[r][c] * U[c]
+        y[F * M:] = self.border @ u[:F * M] + self.corner @ u[F * M:]
+        return y
+
+    @property
+    def size(self) -> int:
+        """Unknowns: the fields' node values, then the tail."""
+        return len(self.at) * self.line.size + self.corner.shape[0]
+
+    def dense(self) -> np.ndarray:
+        """The Jacobian as a matrix."""
+        out = np.empty((self.size, self.size))
+        for lo, hi in self._blocks():
+            self._rows(lo, hi, out[lo:hi])
+        return out
+
+    def equilibrated(self, dtype=np.float64) -> tuple[np.ndarray, np.ndarray]:
+        """The matrix with each row scaled to a largest entry of 1, in ``dtype``, and those scales. Formed
+        a block of rows at a time in double precision (the unscaled columns span the panels' weights,
+        beyond single precision's range on deep meshes, 1e-80), each block scaled and cast into the
+        result while it is in cache: no matrix of double the result's size is formed (column-major, as
+        LAPACK factors it in place)."""
+        out = np.empty((self.size, self.size), dtype, order="F")   # LAPACK's order: factored in place
+        rows, buf = np.empty(self.size), np.empty((EQUILIBRATE_ROWS, self.size))
+        for lo, hi in self._blocks():
+            block = self._rows(lo, hi, buf[: hi - lo])
+            rows[lo:hi] = 1.0 / np.maximum(block.max(axis=1), -block.min(axis=1))
+            np.multiply(block, rows[lo:hi, None], out=out[lo:hi], casting="same_kind")
+        return out, rows
+
+    def _blocks(self):
+        """(lo, hi) of the blocks of rows the matrix is formed in, none across a field's rows."""
+        M, F = self.line.size, len(self.at)
+        edges = sorted({*range(0, F * M, EQUILIBRATE_ROWS), *(r * M for r in range(F + 1)), self.size})
+        return list(zip(edges[:-1], edges[1:]))
+
+    def _rows(self, lo: int, hi: int, out) -> np.ndarray:
+        """Rows lo … hi − 1 of the Jacobian, in ``out`` (within one field's rows, or the line's conditions)."""
+        line, F = self.line, len(self.at)
+        M = line.size
+        if lo >= F * M:
+            out[:, :F * M] = self.border[lo - F * M:hi - F * M]
+            out[:, F * M:] = self.corner[lo - F * M:hi - F * M]
+        else:
+            r, i = divmod(lo, M)
+            local = np.arange(i, i + hi - lo)
+            for c in range(F):
+                block = out[:, c * M:(c + 1) * M]
+                np.multiply(line.C[i:i + hi - lo], self.through[r][c][i:i + hi - lo, None], out=block)
+                if r == c:
+                    block += line.A[i:i + hi - lo]
+                    block += line.A[i:i + hi - lo]
+                block[np.arange(hi - lo), local] += self.at[r][c][local]
+            out[:, F * M:] = 0.0
+            out[:, F * M + self.constant[r]] = -1.0
+        if self.scale is not None:
+            out *= self.scale[None, :]
+        return out
+
+
+class GradedLine:
+    """A front line (liquid at x < 0, tension ``upsilon_liquid`` there, ``upsilon_vapour`` at x > 0)
+    on one :class:`GradedMesh` level; kernels are assembled once per sign of v."""
+
+    MAX_NEWTON = 40
+    FIELDS = 1   # slope fields of the state (φ′), before its tail (θ, c)
+
+    def __init__(self, n: float, upsilon_liquid: float, upsilon_vapour: float, mesh: GradedMesh,
+                 per_decade: int | None = None):
+        if not 0.0 < n < 1.0:
+            raise ValueError(f"n = {n} must lie in (0, 1)")
+        self.n, self.ul, self.uv, self.mesh = n, float(upsilon_liquid), float(upsilon_vapour), mesh
+        pd = per_decade or mesh.per_decade
+        x_max = mesh.x_max(max(self.ul, self.uv))
+        x_min = mesh.x_min(n)
+        k = int(math.ceil(pd * math.log10(x_max / x_min)))
+        self.ratio = (x_max / x_min) ** (1.0 / k)   # of neighbouring panels' widths beyond the first
+        right = np.concatenate([[0.0], x_min * self.ratio ** np.arange(k + 1.0)])
+        self.edges = np.concatenate([-right[::-1], right[1:]])
+        p = mesh.nodes
+        self.centre = 0.5 * (self.edges[1:] + self.edges[:-1])
+        self.half = 0.5 * (self.edges[1:] - self.edges[:-1])
+        self.panels = self.centre.size
+        t, wt = np.polynomial.legendre.leggauss(p)
+        self.x = (self.centre[:, None] + self.half[:, None] * t[None, :]).ravel()
+        self.size = self.x.size
+        self.left = self.x < 0.0
+        self.upsilon = np.where(self.left, self.ul, self.uv)
+        self._vinv = np.linalg.inv(np.vander(t, p, increasing=True))   # node values → monomials in t
+        self._partial = self._primitives(t) @ self._vinv   # ∫_{−1}^{t_i} L_k
+        self._t, self._wt = t, wt
+        self.weights = np.repeat(self.half, p) * np.tile(wt, self.panels)   # ∫ L_k over its panel
+        self.C = self._integration()
+        self._panel_left = self.centre < 0.0
+        self._unscale = np.concatenate([1.0 / self.weights, [1.0, 1.0]])   # scaled unknowns → (g, θ, c)
+        self.row_minus = np.where(self.left, self.weights, 0.0)     # φ⁻ = ∫_{x<0} g
+        self.row_plus = np.where(~self.left, -self.weights, 0.0)    # φ⁺ = −∫_{x>0} g
+        self._elastic = -(1.0 / math.pi) * self._assemble(_moment_log, lambda u: np.log(np.abs(u)))
+        self._viscous: dict[bool, np.ndarray] = {}   # the viscous kernel's parts from x − s > 0 and < 0
+        self._kernels: dict[bool, np.ndarray] = {}   # per sign of v: weight 1 ahead of the line, cos nπ behind
+        self.forget_factors()
+        self.v = 0.0
+        self.A = self._elastic
+
+    def _integration(self) -> np.ndarray:
+        """C with φ(x_i) = (C g)_i: the integral of g from the far end of x_i's side."""
+        p, P, W, partial = self.mesh.nodes, self.panels, self.weights, self._partial
+        C = np.zeros((self.size, self.size))
+        full = np.tile(self._wt, (p, 1))
+        for i in range(P):
+            rows = slice(i * p, (i + 1) * p)
+            if self.centre[i] < 0.0:
+                C[rows, : i * p] = W[None, : i * p]
+                C[rows, rows] = self.half[i] * partial
+            else:
+                C[rows, (i + 1) * p:] = -W[None, (i + 1) * p:]
+                C[rows, rows] = -self.half[i] * (full - partial)
+        return C
+
+    def integrate(self, g) -> np.ndarray:
+        """C g for g of shape (…, nodes): φ from φ′ (ε from ε′), the integral from the far end of each
+        node's side; the panels' integrals summed along each side, in O(nodes) instead of C's dense
+        product."""
+        G = self._panels(g)
+        whole = self._panel_integrals(G)
+        part = G @ self._partial.T * self.half[:, None]     # from each panel's left end to its nodes
+        before = np.cumsum(whole, axis=-1) - whole           # the panels to the left (x < 0: all of them)
+        after = np.cumsum(whole[..., ::-1], axis=-1)[..., ::-1] - whole
+        out = np.where(self._panel_left[:, None], before[..., None] + part,
+                       -(after[..., None] + whole[..., None] - part))
+        return out.reshape(g.shape)
+
+    def _panels(self, g) -> np.ndarray:
+        """Node values g of shape (…, nodes) as (…, panels, nodes per panel)."""
+        return g.reshape(*g.shape[:-1], self.panels, self.mesh.nodes)
+
+    def _panel_integrals(self, G) -> np.ndarray:
+        """Each panel's integral of the polynomial through its node values G (…, panels, nodes)."""
+        return (G @ self._wt) * self.half
+
+    def _locate(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """The panel of each point x and the point's place in it, t ∈ [−1, 1]."""
+        i = np.clip(np.searchsorted(self.edges, x) - 1, 0, self.panels - 1)
+        return i, (x - self.centre[i]) / self.half[i]
+
+    def _primitives(self, t) -> np.ndarray:
+        """∫_{−1}^{t} τᵏ dτ at the points t (points, nodes per panel): the panel polynomials' integrals
+        from the panel's left end, from their monomial coefficients."""
+        k = np.arange(self.mesh.nodes)
+        return (t[:, None] ** (k + 1) - (-1.0) ** (k + 1)) / (k + 1)
+
+    def _monomials(self, g) -> np.ndarray:
+        """Each panel's polynomial through the node values g, as coefficients of tᵏ (panels, nodes)."""
+        return self._panels(g) @ self._vinv.T
+
+    def _integrals(self, x, centre, half, moment, kernel) -> np.ndarray:
+        """out[i, b, k] = ∫ K(x_i − s) L_k(s) ds over the panels b of centres ``centre`` and half-widths
+        ``half`` (L_k: the Lagrange polynomial of node k of the panel): Gauss quadrature where the
+        panel is far from x_i, the kernel's exact moments where it is near."""
+        p = self.mesh.nodes
+        d = x[:, None] - centre[None, :]
+        eta = np.broadcast_to(half[None, :], d.shape)
+        tq, wq = np.polynomial.legendre.leggauss(FAR_NODES)
+        basis_q = np.vander(tq, p, increasing=True) @ self._vinv
+        out = np.empty((x.size, centre.size, p))
+        rows = max(1, ASSEMBLY_CHUNK // (centre.size * FAR_NODES))   # a block of rows at a time
+        for i in range(0, x.size, rows):
+            u = d[i:i + rows, :, None] - eta[i:i + rows, :, None] * tq
+            out[i:i + rows] = (kernel(u) * (wq * eta[i:i + rows, :, None])) @ basis_q
+        ii, jj = np.nonzero(np.abs(d) < NEAR * eta)
+        en = half[jj]
+        r = d[ii, jj] / en   # the node's offset from the panel centre, in half-widths
+        mono = np.zeros((ii.size, p))   # ∫_{−1}^{1} K(d − η t) tᵏ η dt from the moments of K (t = r − u/η)
+        moments = [moment(j, r + 1.0, en) - moment(j, r - 1.0, en) for j in range(p)]
+        for k in range(p):
+            mono[:, k] = sum(comb(k, j) * r ** (k - j) * (-1.0) ** j * moments[j] for j in range(k + 1))
+        out[ii, jj, :] = mono @ self._vinv
+        return out
+
+    def _assemble(self, moment, kernel, power: float | None = None) -> np.ndarray:
+        """A[i, k] = ∫ (K(x_i − s) − K(x_i)) L_k(s) ds: the response at node i to the basis function k
+        together with the jump it implies at the line (∫ g + J = 0). K is homogeneous, K(S u) =
+        S^(−power) K(u) (``power`` = n), or logarithmic, K(S u) = K(u) + ln S (``power`` None), and the
+        panels beyond the first ones are geometric on each side, S·[1, q] with S = x_min·q^(j−1); so
+        an entry between two of them is a power of the node's scale times the entry between a
+        reference panel of its side, [1, q] or [−q, −1], and the source panel scaled to the same index
+        offset (the logarithm's ln S cancels in K(x_i − s) − K(x_i)). Only the rows and columns of the
+        first panels, at the line, are integrated directly."""
+        p, P, M = self.mesh.nodes, self.panels, self.size
+        k = P // 2 - 1                     # geometric panels per side
+        first = np.array([k, k + 1])       # the panels at the line, [−x_min, 0] and [0, x_min]
+        first_rows = np.arange(k * p, (k + 2) * p)
+        first_cols = first_rows            # (the basis functions of those panels)
+        out = np.empty((M, P, p))
+        out[first_rows] = self._integrals(self.x[first_rows], self.centre, self.half, moment, kernel)
+        out[:, first] = self._integrals(self.x, self.centre[first], self.half[first], moment, kernel)
+        A = out.reshape(M, M)
+        A[first_rows] -= kernel(self.x[first_rows])[:, None] * self.weights[None, :]
+        rest = np.setdiff1d(np.arange(M), first_rows)
+        A[rest[:, None], first_cols[None, :]] -= kernel(self.x[rest])[:, None] * self.weights[None, first_cols]
+        if k == 0:
+            return A
+        q, t, wt = self.ratio, self._t, self._wt
+        c_ref, h_ref = 0.5 * (q + 1.0), 0.5 * (q - 1.0)
+        scales = q ** np.arange(-(k - 1), k, dtype=float)      # the offsets −(k − 1) … k − 1
+        ref_c = np.concatenate([-c_ref * scales, c_ref * scales])   # source side: left, then right
+        ref_h = np.concatenate([h_ref * scales, h_ref * scales])
+        weights = (ref_h[:, None] * wt[None, :]).ravel()           # ∫ L_k over each reference panel
+        ref = []
+        for side in (-1.0, 1.0):                                   # the reference node panel's side
+            x = side * c_ref + h_ref * t
+            raw = self._integrals(x, ref_c, ref_h, moment, kernel).reshape(p, -1)
+            ref.append(raw - kernel(x)[:, None] * weights[None, :])
+        ref = np.stack(ref).reshape(2, p, 2, 2 * k - 1, p)     # [node side, node, source side, offset, basis]
+        geo = np.concatenate([np.arange(k), np.arange(k + 2, P)])  # every geometric panel:
+        side = (geo > k).astype(int)                               # its side (0 left, 1 right),
+        j = np.where(side == 1, geo - k - 1, k - geo)              # its index (scale x_min·q^(j−1))
+        factor = (self.edges[k + 2] * q ** (j - 1.0)) ** (1.0 if power is None else 1.0 - power)
+        nodes = np.arange(p)
+        per = max(1, ASSEMBLY_CHUNK // (geo.size * p * p))        # row panels at a time
+        for a0 in range(0, geo.size, per):
+            a = np.arange(a0, min(a0 + per, geo.size))
+            offset = j[None, :] - j[a, None] + (k - 1)              # [row panel, source panel]
+            block = ref[side[a, None, None], nodes[None, :, None], side[None, None, :], offset[:, None, :]]
+            block *= factor[a, None, None, None]                    # [row panel, node, source panel, basis]
+            rows = (geo[a, None] * p + nodes[None, :]).ravel()
+            out[rows[:, None], geo[None, :]] = block.reshape(rows.size, geo.size, p)
+        return A
+
+    def set_velocity(self, v: float) -> None:
+        """The kernel of speed v: elastic plus |v|ⁿ times the viscous part of the sign of v."""
+        self.v = float(v)
+        if v == 0.0:
+            self.A = self._elastic
+            return
+        n, key = self.n, v > 0.0
+        if not self._viscous:   # the kernel's two sides, assembled once; each sign of v weights them
+            for side in (True, False):   # the part from x − s > 0, then from x − s < 0
+                self._viscous[side] = (gamma(n) / math.pi) * self._assemble(
+                    lambda j, w, e: _moment_power(j, w, e, n, side), lambda u: _side(u, side) * np.abs(u) ** (-n), n)
+        if key not in self._kernels:
+            c = math.cos(math.pi * n)
+            ahead, behind = (self._viscous[True], self._viscous[False])[:: 1 if key else -1]
+            self._kernels[key] = ahead + c * behind
+        self.A = self._elastic + abs(v) ** n * self._kernels[key]
+
+    def unpack(self, z):
+        """(g, θ, c) of a state vector."""
+        return z[: self.size], z[self.size], z[self.size + 1]
+
+    def residual(self, z) -> np.ndarray:
+        """Normal balance at every node, then the Neumann balance (x, y) at the line."""
+        g, theta, c = self.unpack(z)
+        phi = self.integrate(g)
+        pm, pp = self.row_minus @ g, self.row_plus @ g
+        out = np.empty(self.size + 2)
+        out[: self.size] = 2.0 * (self.A @ g) + self.upsilon * np.cos(phi) ** 2 * g - c
+        out[self.size] = self.uv * math.cos(pp) - self.ul * math.cos(pm) - math.cos(theta)
+        out[self.size + 1] = self.uv * math.sin(pp) - self.ul * math.sin(pm) + math.sin(theta)
+        return out
+
+    def linearise(self, z, scale=None) -> "Linearisation":
+        """The exact Jacobian of :meth:`residual` at z (``scale``: its columns multiplied by it)."""
+        g, theta, _ = self.unpack(z)
+        phi = self.integrate(g)
+        pm, pp = self.row_minus @ g, self.row_plus @ g
+        border = np.stack([-self.uv * math.sin(pp) * self.row_plus + self.ul * math.sin(pm) * self.row_minus,
+                           self.uv * math.cos(pp) * self.row_plus - self.ul * math.cos(pm) * self.row_minus])
+        corner = np.array([[math.sin(theta), 0.0], [math.cos(theta), 0.0]])
+        return Linearisation(self, [[-self.upsilon * np.sin(2.0 * phi) * g]], [[self.upsilon * np.cos(phi) ** 2]],
+                             border, corner, (1,), scale)
+
+    def jacobian(self, z, scale=None) -> np.ndarray:
+        """The exact Jacobian of :meth:`residual` as a dense matrix (``scale``: its columns multiplied by it)."""
+        return self.linearise(z, scale).dense()
+
+    def forget_factors(self) -> None:
+        """Drop the kept Jacobian factors, so that the next solves depend on their own states alone."""
+        self._factors: dict[int, tuple] = {}
+
+    def _factor(self, jac: Linearisation, dtype=np.float32) -> tuple:
+        """LU factors of the column-scaled Jacobian with its rows equilibrated, kept for v's sign. In
+        single precision by default: they serve only as GMRES's preconditioner, the equilibrated
+        Jacobian's condition number is ~1e4 (so one or two iterations reach KRYLOV_RTOL), and they
+        take half the time and memory of double ones (less traffic when workers share a cache)."""
+        matrix, rows = jac.equilibrated(dtype)
+        factors = (lu_factor(matrix, overwrite_a=True, check_finite=False), rows)
+        self._factors[int(np.sign(self.v))] = factors
+        return factors
+
+    @staticmethod
+    def _preconditioner(factors):
+        """x ↦ P⁻¹x for kept factors (in their precision, the result in double)."""
+        lu, rows = factors
+        dtype = lu[0].dtype
+        return lambda x: lu_solve(lu, (rows * x).astype(dtype, copy=False), check_finite=False).astype(float)
+
+    def _krylov_cap(self) -> int:
+        """GMRES iterations worth one factorisation (n³/3 against ~n² work an iteration; measured
+        break-even on this mesh's sizes): beyond them the Jacobian is factored afresh."""
+        return int(np.clip(self._unscale.size // KRYLOV_PER_ITERATION, 4, 100))
+
+    def _newton_step(self, jac: Linearisation, F, fresh: list) -> np.ndarray | None:
+        """−J⁻¹F for the column-scaled Jacobian ``jac`` by GMRES preconditioned with the kept factors,
+        refactoring where GMRES needs more than :meth:`_krylov_cap` iterations (``fresh[0]``: the kept
+        factors are jac's own), in double precision and directly where even fresh single-precision
+        factors do not reach the forcing term; None where it is not finite. The Newton steps are
+        inexact to KRYLOV_RTOL (:func:`_gmres`), which keeps the convergence superlinear (Dembo,
+        Eisenstat and Steihaug) while a factorisation serves several iterates and speeds."""
+        if not np.all(np.isfinite(F)):
+            return None
+        factors = self._factors.get(int(np.sign(self.v)))
+        step = None
+        if factors is not None:
+            step = _gmres(jac, -F, self._preconditioner(factors), KRYLOV_RTOL, self._krylov_cap())
+        if step is None and not fresh[0]:
+            factors = self._factor(jac)
+            fresh[0] = True
+            step = _gmres(jac, -F, self._preconditioner(factors), KRYLOV_RTOL, self._krylov_cap())
+        if step is None:   # kept as GMRES's preconditioner from here on
+            step = self._preconditioner(self._factor(jac, np.float64))(-F)
+        step = step * self._unscale
+        return step if np.all(np.isfinite(step)) else None
+
+    def _change(self, step) -> float:
+        """The largest change of φ (at the nodes) and θ that a step makes, in rad."""
+        return float(max(np.max(np.abs(self.integrate(step[: self.size]))), abs(step[self.size])))
+
+    def initial_state(self) -> np.ndarray:
+        """Flat surface, θ = 90°."""
+        z = np.zeros(self.size + 2)
+        z[self.size] = 0.5 * math.pi
+        return z
+
+    def solve_from(self, v: float, starts) -> GradedSolve:
+        """:meth:`solve` from the first of ``starts`` (Newton starts; None: flat) that converges; the
+        last failure where none does."""
+        for z in starts:
+            got = self.solve(v, z)
+            if got.success:
+                break
+        return got
+
+    def solve(self, v: float, guess: np.ndarray | None = None, atol: float = NEWTON_ATOL) -> GradedSolve:
+        """Newton's method with a backtracking line search from ``guess`` (default: flat), until a
+        full step changes φ and θ by less than ``atol`` rad (quadratic convergence: the error left is
+        far smaller)."""
+        self.set_velocity(v)
+        z = self.initial_state() if guess is None else np.array(guess, dtype=float)
+        F = self.residual(z)
+        it, change = 0, math.inf
+        while it < self.MAX_NEWTON:
+            it += 1
+            jac = self.linearise(z, self._unscale)   # in the scaled unknowns: what φ′ adds to φ
+            fresh = [False]   # whether the kept factors are this iterate's Jacobian's
+            try:
+                step = self._newton_step(jac, F, fresh)
+            except (ValueError, np.linalg.LinAlgError) as exc:
+                return GradedSolve(v, False, Status.NOT_CONVERGED, f"singular Jacobian ({exc})", nit=it)
+            if step is None:
+                return GradedSolve(v, False, Status.NOT_CONVERGED, f"Newton step not finite after {it} iterations",
+                                   nit=it)
+            # the change of φ and θ a full step makes: Newton's error once it converges quadratically
+            change = self._change(step)
+            if change < atol:
+                z = z + step
+                break
+            # natural monotonicity (Deuflhard): the next step, with this Jacobian, must be shorter
+            lam = 1.0
+            while True:
+                trial = z + lam * step
+                Ft = self.residual(trial)
+                try:
+                    probe = self._newton_step(jac, Ft, fresh)
+                except (ValueError, np.linalg.LinAlgError) as exc:
+                    return GradedSolve(v, False, Status.NOT_CONVERGED, f"singular Jacobian ({exc})", nit=it)
+                nxt = math.inf if probe is None else self._change(probe)
+                if nxt <= (1.0 - 0.25 * lam) * change:
+                    break
+                lam *= 0.5
+                if lam < 1e-6:
+                    return GradedSolve(v, False, Status.NOT_CONVERGED,
+                                       f"no Newton step shortens the next one (steps of {change:.3g} rad) after "
+                                       f"{it} iterations{self._hint(z)}", nit=it, residual=change)
+            z, F = trial, Ft
+            if lam == 1.0 and nxt < atol:   # the simplified correction is Newton's error now (Deuflhard's NLEQ-ERR)
+                z, change = z + probe, nxt
+                break
+        else:
+            return GradedSolve(v, False, Status.NOT_CONVERGED,
+                               f"Newton stopped after {it} iterations with steps of {change:.3g} rad{self._hint(z)}",
+                               nit=it, residual=change)
+        out = self._solved(v, z, it, change)
+        theta = out.theta
+        tip = max(abs(out.phi_minus), abs(out.phi_plus))
+        if (why := self._inadmissible(z)) is not None:
+            out.success, out.status, out.message = False, Status.NO_SOLUTION, why
+        elif not 0.0 < theta < math.pi:
+            out.success, out.status = False, Status.NO_SOLUTION
+            out.message = f"no travelling wave: the liquid angle is {math.degrees(theta):.4g} deg, outside (0, 180)"
+        elif tip >= 0.5 * math.pi:
+            out.success, out.status = False, Status.NO_SOLUTION
+            out.message = (f"no travelling wave: the solid surface at the line would turn past vertical (|phi| = "
+                           f"{math.degrees(tip):.4g} deg), where the normal balance loses its capillary term "
+                           "(docs/model.md)")
+        return out
+
+    def _hint(self, z) -> str:
+        """What a failed solve's last iterate says about why (appended to its message)."""
+        return ""
+
+    def _inadmissible(self, z) -> str | None:
+        """Why a converged state is no solution of the model, or None."""
+        return None
+
+    def _solved(self, v: float, z, it: int, change: float) -> GradedSolve:
+        """The converged solve's outputs: the line's angles, the far field's stress and slope, what
+        the mesh ends could miss."""
+        g, theta, c = self.unpack(z)
+        return GradedSolve(v, True, Status.CONVERGED, "converged", float(theta), float(self.row_minus @ g),
+                           float(self.row_plus @ g), float(c), self._far(g), self._tip_share(g), it, change, z)
+
+    def _far(self, g) -> float:
+        """The largest |φ| (of g = φ′; ε of ε′) on the outermost panels: what the mesh's ends leave."""
+        p = self.mesh.nodes
+        phi = self.integrate(g)
+        return float(max(np.abs(phi[:p]).max(), np.abs(phi[-p:]).max()))
+
+    def _tip_share(self, g) -> float:
+        """What the panels at the line could miss, both sides: the first panel's integral of φ′ and
+        what a pure cusp c|x|^{−n} fitted to the second panel's integral I₂ puts below x_min,
+        I₂/(r^{1−n} − 1) with r the panels' ratio (n → 1: the cusp's content below x_min grows)."""
+        mid = self.panels // 2   # panels mid − 1 and mid touch the line
+        panel = self._panel_integrals(self._panels(g))
+        below = (abs(panel[mid - 2]) + abs(panel[mid + 1])) / (self.ratio ** (1.0 - self.n) - 1.0)
+        return float(abs(panel[mid - 1]) + abs(panel[mid]) + below)
+
+    def transfer(self, other: "GradedLine", z) -> np.ndarray:
+        """A state of ``other`` (the same line on another mesh of the same ends) as a state of this
+        mesh: its slope fields' panel polynomials at this mesh's nodes, the tail as it is. A start for
+        Newton on this mesh as close as the two meshes' discretisations (a coarser level solved at the
+        same speed is far closer than this level's last speed)."""
+        F, M = self.FIELDS, other.size
+        i, t = other._locate(self.x)
+        powers = t[:, None] ** np.arange(self.mesh.nodes)[None, :]
+        out = np.empty(F * self.size + z.size - F * M)
+        for f in range(F):
+            coef = other._monomials(z[f * M:(f + 1) * M])[i]   # of the panel each node lies in
+            out[f * self.size:(f + 1) * self.size] = np.einsum("ij,ij->i", coef, powers)
+        out[F * self.size:] = z[F * M:]
+        return out
+
+    def phi_at(self, z, x) -> np.ndarray:
+        """φ at arbitrary points x ≠ 0 (exact integral of the panels' polynomials)."""
+        return self._integral_at(self.unpack(z)[0], x)
+
+    def _integral_at(self, g, x) -> np.ndarray:
+        """The field whose slope is g (from the far end of each side) at points x ≠ 0."""
+        x = np.asarray(x, dtype=float)
+        coef = self._monomials(g)
+        i, t = self._locate(x)
+        part = (self._primitives(t) * coef[i]).sum(axis=1) * self.half[i]
+        cum = np.concatenate([[0.0], np.cumsum(self._panel_integrals(self._panels(g)))])
+        left = x < 0.0
+        # left: ∫ from −∞ to x; right: −∫ from x to ∞
+        return np.where(left, cum[i] + part, -(cum[-1] - cum[i] - part))

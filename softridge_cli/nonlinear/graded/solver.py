@@ -1,0 +1,291 @@
+"""Both lines of a drop on the levels of a graded mesh: static states, continuation, estimates."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...results import LINES, Status
+from ...surfaces import neumann_triangle_closes, no_young_angle
+from .line import GradedLine, GradedSolve
+from .mesh import GradedMesh
+from .orders import order_bound
+from .strain import GradedStrainLine
+
+
+def _line_values(sol: GradedSolve, line: str) -> dict:
+    """Line outputs of a front-line solve; ``line = "rear"`` reads it as the mirror image of the rear
+    line (x → −x, v → −v: φ∓ → −φ±, ε∓ → ε±, the same θ, θ_S and rotation)."""
+    pm, pp = (sol.phi_minus, sol.phi_plus) if line == "front" else (-sol.phi_plus, -sol.phi_minus)
+    em, ep = (sol.eps_minus, sol.eps_plus) if line == "front" else (sol.eps_plus, sol.eps_minus)
+    rotation = -0.5 * (pm + pp) if line == "front" else 0.5 * (pm + pp)
+    out = dict(theta=sol.theta, phi_minus=pm, phi_plus=pp, theta_s=math.pi - (pm - pp), rotation=rotation)
+    if math.isfinite(em):
+        out.update(eps_minus=em, eps_plus=ep)
+    return out
+
+
+class GradedSolver:
+    """Isolated front and rear lines on ``mesh.levels`` graded meshes (panels per decade doubled each
+    level), with constant tensions Υ_SV, Υ_SL or, given ``surfaces = (sv, sl)`` with a Shuttleworth
+    effect, strain-dependent ones (:class:`GradedStrainLine`). The finest level is the result; the error
+    estimate is its change from the next coarser level (an over-estimate once the order is reached: the
+    error falls by 2⁵–2⁸ per doubling, docs/method.md) plus what the mesh ends could miss, the tip
+    panels' share of ∫φ′ (and ∫ε′) and the slope (strain) left at x_max. ``solve(v, tested=True)``
+    also solves a third mesh between the two finest and, where the three meshes show the order, bounds
+    the error by the order's tail instead (:func:`order_bound`). Rear lines are solved as mirrored
+    front lines at −v."""
+
+    def __init__(self, n: float, upsilon_sv: float, upsilon_sl: float, mesh: GradedMesh, surfaces=None):
+        self.n, self.mesh = n, mesh
+        self.u_sv, self.u_sl = float(upsilon_sv), float(upsilon_sl)
+        self.surfaces = surfaces if surfaces is not None and any(x.has_shuttleworth for x in surfaces) else None
+        self.lines = [self._line(mesh.per_decade * 2**k) for k in range(mesh.levels)]
+        self.middle: GradedLine | None = None     # the order test's mesh, built and solved at rest when first used
+        self.static: list[GradedSolve] = []
+        self.middle_static: GradedSolve | None = None
+        self._states: dict = {}
+        self._solves: dict = {}   # (level, sign of v) → its last converged solve (reused at the same speed)
+        self.at = 0.0
+        self.critical: dict = {}   # (line, sign of v) → CriticalSpeed found in this chain
+
+    def _line(self, per_decade: int) -> GradedLine:
+        """The line of one mesh level."""
+        if self.surfaces is None:
+            return GradedLine(self.n, self.u_sl, self.u_sv, self.mesh, per_decade)
+        sv, sl = self.surfaces
+        return GradedStrainLine(self.n, sl, sv, self.mesh, per_decade)
+
+    @property
+    def unknowns(self) -> int:
+        """Unknowns of the finest level."""
+        return self.lines[-1]._unscale.size
+
+    def prepare(self, start=None) -> GradedSolve | None:
+        """Static solves of every level; returns the first failure, if any. ``start``: static states of
+        the same mesh at nearby parameters, the Newton starts (a fit's next evaluation)."""
+        self.static, self.middle_static = [], None
+        for line in self.lines:
+            line.forget_factors()
+        if self.surfaces is not None:   # strained tensions: the zero-strain energies' Young angle must exist
+            why = no_young_angle(self.surfaces[0].g0 - self.surfaces[1].g0)
+            if why is not None:
+                return GradedSolve(0.0, False, Status.NO_SOLUTION, why)
+        elif not neumann_triangle_closes(self.u_sv, self.u_sl, 1.0):
+            return GradedSolve(0.0, False, Status.NO_SOLUTION,
+                               f"no Neumann triangle: the solid tensions Upsilon_SV = {self.u_sv:.4g}, Upsilon_SL = "
+                               f"{self.u_sl:.4g} gamma and gamma cannot balance at the line (MODEL.md section 9)")
+        why = None if self.surfaces is not None else no_young_angle(self.u_sv - self.u_sl)   # constant: Υ = γ⁰
+        if why is not None:
+            return GradedSolve(0.0, False, Status.NO_SOLUTION, why)
+        for k, line in enumerate(self.lines):
+            if start is not None:   # the nearby parameters' static state
+                starts = [start[k], None]
+            else:   # the coarser level's static state carried here (two iterates instead of four)
+                starts = [None] if k == 0 else [self._carry(k, self.static[k - 1]), None]
+            got = line.solve_from(0.0, starts)   # flat where that fails
+            if not got.success:
+                got.message = f"static state: {got.message}"
+                return got
+            self.static.append(got)
+        self.restart()
+        return None
+
+    def prepare_middle(self) -> bool:
+        """Whether the order test's mesh is there with its static state (built and solved at the first
+        call, like a level's in :meth:`prepare`; False where the mesh has no middle level or its static
+        solve fails)."""
+        if self.middle_static is None:
+            pd = self.mesh.middle_per_decade
+            if pd is None or len(self.static) < len(self.lines):
+                return False
+            if self.middle is None:
+                self.middle = self._line(pd)
+            got = self.middle.solve_from(0.0, [self._carry("middle", self.static[-1]), None])
+            if not got.success:
+                return False
+            self.middle_static = got
+        return True
+
+    @property
+    def static_theta(self) -> tuple[float, float] | None:
+        """(θ_f, θ_r) of the static solve on the finest mesh; None until prepare() succeeded."""
+        if len(self.static) < len(self.lines):
+            return None
+        return (self.static[-1].theta, self.static[-1].theta)
+
+    def restart(self) -> None:
+        """Start the next continuation from the static solutions (and forget the critical speeds
+        found on the way, so that a chain's numbers depend on the chain alone)."""
+        meshes = self._meshes(self.middle_static is not None)
+        self._states = {(k, s): self._rest(k).state for k in meshes for s in (1.0, -1.0)}
+        self._solves = {}
+        for k in self._meshes(self.middle is not None):
+            self._line_of(k).forget_factors()
+        self.at = 0.0
+        self.critical: dict = {}
+
+    def snapshot(self):
+        """The continuation states and their speed."""
+        return dict(self._states), self.at
+
+    def resume(self, snap) -> None:
+        """Continue from a snapshot (of this solver, or of one at nearby parameters: a fit's next
+        evaluation); its states are Newton starts, so no solve is reused."""
+        self._states, self.at, self._solves = dict(snap[0]), snap[1], {}
+
+    def _meshes(self, middle: bool) -> list:
+        """The keys of the meshes: the levels 0 … L−1, and "middle" (the order test's) if asked."""
+        return list(range(len(self.lines))) + (["middle"] if middle else [])
+
+    def _line_of(self, k) -> GradedLine:
+        """The line of mesh k (a level, or "middle")."""
+        return self.middle if k == "middle" else self.lines[k]
+
+    def _rest(self, k) -> GradedSolve:
+        """The static solve of mesh k (a level, or "middle")."""
+        return self.middle_static if k == "middle" else self.static[k]
+
+    def _source(self, k):
+        """The mesh whose solve at the same speed starts mesh k's Newton: level k − 1, the finest level
+        for the middle mesh (None for level 0)."""
+        if k == "middle":
+            return len(self.lines) - 1
+        return k - 1 if k > 0 else None
+
+    def _carry(self, k, sol: GradedSolve) -> np.ndarray:
+        """A solve on mesh k's source mesh (:meth:`_source`) carried to mesh k, a Newton start."""
+        return self._line_of(k).transfer(self._line_of(self._source(k)), sol.state)
+
+    def _solve_level(self, k, v: float) -> GradedSolve:
+        """Level k's (or the middle mesh's, k = "middle") front line at v ≠ 0, from the next coarser
+        mesh's solve at v (level k − 1; the finest level for the middle mesh) where there is one, else
+        (or where that start fails) from this mesh's last state of v's sign; a mesh solved at v already
+        gives that solve."""
+        sign = 1.0 if v > 0.0 else -1.0
+        key = (k, sign)
+        done = self._solves.get(key)
+        if done is not None and done.velocity == v:
+            return done
+        start = self._states.get(key)   # None: the middle mesh, first used in this chain (from rest)
+        starts = [self._rest(k).state if start is None else start]
+        coarser = self._solves.get((self._source(k), sign))
+        if coarser is not None and coarser.velocity == v:
+            starts.insert(0, self._carry(k, coarser))
+        got = self._line_of(k).solve_from(v, starts)
+        if got.success:
+            self._states[key] = got.state
+            self._solves[key] = got
+        return got
+
+    def solve(self, v: float, tested: bool = False, lines: tuple[str, ...] = LINES):
+        """({line: dict of name → (value, error)}, solves) at speed v for each of ``lines`` (front,
+        rear or both: their solves are independent); or the failed GradedSolve. ``tested``: with the
+        order test on the middle mesh (:func:`order_bound`), where the mesh has one. A line's
+        "delta_theta_p" is its share of the drop's Δθ_P (:meth:`_delta_theta_p`); its "tip_share" the
+        part of each estimate that bounds what the first panels could miss."""
+        tested = tested and self.prepare_middle()
+        meshes = self._meshes(tested)
+        got = {}   # (mesh, line) → its solve; the rear line is the front line at −v
+        for line in lines:
+            sv = v if line == "front" else -v
+            for k in meshes:
+                sol = self._rest(k) if sv == 0.0 else self._solve_level(k, sv)
+                if not sol.success:
+                    sol.message, sol.line = f"{line} line: {sol.message}", line
+                    return sol
+                got[(k, line)] = sol
+        solves = {line: [got[(k, line)] for k in range(len(self.lines))] for line in lines}
+        if tested:
+            solves["middle"] = {line: got[("middle", line)] for line in lines}
+        L, finest = len(self.lines), self.mesh.finest_per_decade
+        out = {}
+        for line in lines:
+            vals = {}
+            for k in meshes:
+                d, st = _line_values(got[(k, line)], line), _line_values(self._rest(k), line)
+                d["delta_theta"] = d["theta"] - st["theta"]
+                d["delta_theta_s"] = d["theta_s"] - st["theta_s"]
+                d["delta_rotation"] = d["rotation"] - st["rotation"]
+                d["delta_theta_p"] = self._delta_theta_p(v, k, got[(k, line)])
+                vals[k] = d
+            fine, coarse = vals[L - 1], vals[L - 2]
+            top = got[(L - 1, line)]
+            # what the mesh's ends could miss, moving and static solves: the first panels' share of the
+            # tip's cusp (the mesh refines deeper where it is most of the estimate) and the far slope
+            tip = top.tip_share + self.static[-1].tip_share
+            ends = tip + top.far_phi + self.static[-1].far_phi
+            est = {}
+            for key, value in fine.items():
+                if v == 0.0 and key.startswith("delta_"):   # zero by definition at rest
+                    est[key] = (value, 0.0)
+                    continue
+                if tested:
+                    change = order_bound(coarse[key], vals["middle"][key], value,
+                                         (finest // 2, self.mesh.middle_per_decade, finest), self.mesh.nodes)
+                else:
+                    change = abs(value - coarse[key])
+                est[key] = (value, change + ends)
+            est["tip_share"] = (tip, 0.0)
+            out[line] = est
+        self.at = v
+        self.last = (v, solves)
+        return out, solves
+
+    def _delta_theta_p(self, v: float, k, sol: GradedSolve) -> float:
+        """One line's share of the drop's Δθ_P on mesh k: its dissipation over v (sin θ_f(0) + sin θ_r(0))
+        (MODEL section 6; the front and rear shares add up to the front line's Δθ_P); NaN with constant
+        tensions, whose passive strain (part of P) is not solved here."""
+        if self.surfaces is None:
+            return math.nan
+        if v == 0.0:
+            return 0.0
+        return self._line_of(k).dissipation(sol) / (2.0 * v * math.sin(self._rest(k).theta))
+
+    def profile(self, x):
+        """φ(x), h(x) (h(0±) = 0) and, with a Shuttleworth effect, ε(x) about each line of the last solve
+        at the points x ≠ 0 (measured from the line, liquid at x < 0), on the finest mesh, their errors
+        the change from the next coarser mesh; with constant tensions ε is NaN (their passive strain is
+        not solved on this mesh)."""
+        from ...results import Profile
+
+        v, solves = self.last
+        x = np.asarray(x, dtype=float)
+        out = {}
+        for line, sign in (("front", 1.0), ("rear", -1.0)):   # the rear line is the mirrored front line
+            fields_ = []
+            for k in (-1, -2):
+                phi = sign * self.lines[k].phi_at(solves[line][k].state, sign * x)
+                eps = (self.lines[k].eps_at(solves[line][k].state, sign * x) if self.surfaces is not None
+                       else np.full_like(x, np.nan))   # ε is even under the mirror, φ odd
+                fields_.append((phi, _height(x, phi), eps))
+            (phi, h, eps), (phi_c, h_c, eps_c) = fields_
+            out[line] = dict(x=x, phi=phi, h=h, eps=eps, phi_error=np.abs(phi - phi_c),
+                             h_error=np.abs(h - h_c), eps_error=np.abs(eps - eps_c))
+        f = out["front"]
+        fs = solves["front"][-1]
+        prof = Profile(float(v), f["x"], f["phi"], f["h"], f["eps"], f["phi_error"], f["h_error"],
+                       phi_minus=fs.phi_minus, phi_plus=fs.phi_plus)
+        prof.extra = {"rear": out["rear"], "front_eps_error": f["eps_error"],
+                      "attrs": {"discretisation": "graded",
+                                "per_decade": self.mesh.finest_per_decade}}
+        return prof
+
+
+def _height(x, phi) -> np.ndarray:
+    """h(x) = ∫ tan φ dx from the line (h(0±) = 0 on each side: the tip height has no isolated-line
+    limit, MODEL.md section 3), by the trapezoidal rule on the profile's own points."""
+    t = np.tan(phi)
+    h = np.zeros_like(x)
+    right = x > 0.0
+    for side in (right, ~right):
+        xs, ts = x[side], t[side]
+        order = np.argsort(np.abs(xs))
+        xo, to = xs[order], ts[order]
+        cum = np.concatenate([[0.0], np.cumsum(0.5 * (to[1:] + to[:-1]) * np.diff(xo))])
+        cum += to[0] * xo[0]
+        hs = np.empty_like(cum)
+        hs[order] = cum
+        h[side] = hs
+    return h
