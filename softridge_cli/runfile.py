@@ -143,10 +143,8 @@ def _write_scene(root: h5py.File, run: SceneRun) -> None:
             elif name in ("eps_minus", "eps_plus") and not scene.has_shuttleworth:
                 ds.attrs["undefined"] = EPS_UNDEFINED_CONSTANT
             elif (name in ("delta_theta_p", "delta_theta_p_error") and not scene.has_shuttleworth
-                  and any(p.diagnostics.get("discretisation") == 1.0 for p in run.points)):
-                ds.attrs["undefined"] = ("NaN at the points solved on the graded mesh (diagnostic discretisation = 1): "
-                                         "it does not solve the passive strain of constant tensions, whose "
-                                         "dissipation is part of P")
+                  and not scene.passive_strain and any(p.diagnostics.get("discretisation") == 1.0 for p in run.points)):
+                ds.attrs["undefined"] = PASSIVE_OFF + ": NaN at the points solved on the graded mesh (discretisation = 1)"
             if name == "theta_s_error" and scene.method == "linear":
                 ds.attrs["note"] = "closed form in the linear theory: exact up to rounding"
         if scene.method == "nonlinear":
@@ -159,6 +157,10 @@ def _write_scene(root: h5py.File, run: SceneRun) -> None:
             _data(dg, name, np.asarray(values, dtype=float), [v], units, meaning)
     if run.profiles:
         _write_profiles(g, run)
+
+
+PASSIVE_OFF = ("output.passive_strain = false: the graded mesh did not solve the passive strain of constant "
+               "tensions, whose dissipation is part of P")
 
 
 def _critical_speed(lg: h5py.Group, found) -> None:
@@ -204,11 +206,8 @@ def _write_profiles(g: h5py.Group, run: SceneRun) -> None:
         if graded:
             pg.attrs["note"] = ("nonlinear profiles of the isolated line on the finest graded mesh; phi_error and "
                                 "h_error are the change from the next coarser mesh")
-            if not run.scene.has_shuttleworth:
-                eps.attrs["undefined"] = ("the graded mesh does not solve the passive strain of constant tensions "
-                                          "(discretisation = \"periodic\" does)")
-                pg.attrs["eps_undefined"] = ("the graded mesh does not solve the passive strain\nof constant "
-                                             "tensions (discretisation = \"periodic\" does)")
+            if not run.scene.has_shuttleworth and not run.scene.passive_strain:
+                eps.attrs["undefined"] = pg.attrs["eps_undefined"] = PASSIVE_OFF
         else:
             pg.attrs["note"] = ("nonlinear profiles are those of the largest drop of the ladder, without the "
                                 "tail correction; phi_error includes the rotation the grid cannot carry")

@@ -76,6 +76,12 @@ def _choice(*options):
     return check
 
 
+def _boolean(x) -> bool:
+    if not isinstance(x, bool):
+        raise ValueError
+    return x
+
+
 def _string(x) -> str:
     if not isinstance(x, str) or not x.strip():
         raise ValueError
@@ -227,6 +233,8 @@ SCHEMA: dict[str, Any] = {
         "profile_window": Spec(_window, '"auto" or a positive half-width in units of gamma/G', default="auto"),
         "profile_points": Spec(_int_at_least(8, MAX_PROFILE_POINTS), f"an integer from 8 to {MAX_PROFILE_POINTS}",
                                default=400),
+        "passive_strain": Spec(_boolean, "true or false (solve the passive strain of constant tensions on the graded "
+                               "mesh, for eps(x) and its share of delta_theta_p)", default=True),
     },
 }
 
@@ -263,6 +271,8 @@ class Scene:
     upsilon: float = math.nan    # solid tension of the linear theory, units of γ
     profile_window: float | None = None  # half-width, units of γ/G (None: automatic)
     profile_points: int = 400
+    passive_strain: bool = True  # constant tensions on the graded mesh: their passive strain, ε(x) and its share of Δθ_P
+    #                              (a dense solve a level, line and speed: about twice a constant-tension sweep's time)
     description: str = ""
     source: str = ""             # the scene file's path
     settings: dict = field(default_factory=dict, compare=False)  # the merged table, as given
@@ -311,7 +321,7 @@ class Scene:
         order-one ones, docs/accuracy.md) and for constant tensions where the periodic grid's tail model
         of the tip is not to be trusted (large slopes, min Υ < GRADED_BELOW γ, or n > GRADED_ABOVE_N,
         where its share is capped); the periodic FFT grid otherwise (constant tensions at small slopes
-        and moderate n, where it also gives their passive strain and Δθ_P, n → 1, layers, and every
+        and moderate n, n → 1, layers, and every
         tabulated gel: the graded kernel is the power law's closed form)."""
         if self.discretisation != "auto":
             return self.discretisation
@@ -593,6 +603,7 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
         thickness=t["substrate"]["thickness"], velocities=velocities, profile_velocities=profiles,
         method=method, rtol=t["solver"]["rtol"], theta_eq=theta_eq, upsilon=upsilon,
         profile_window=t["output"]["profile_window"], profile_points=t["output"]["profile_points"],
+        passive_strain=t["output"]["passive_strain"],
         description=t["description"] or "", source=source, settings=merged, fft=t["solver"]["fft"],
         chain=t["solver"]["chain"], tolerance=t["solver"]["tolerance"],
         discretisation=t["solver"]["discretisation"], gel=gel,

@@ -357,9 +357,89 @@ def test_a_point_whose_estimate_is_the_tip_bound_moves_to_a_deeper_first_panel(t
     assert abs(p.front.delta_theta - 0.513258451342) < 1e-9   # the default mesh's value (tested above)
 
 
+def test_passive_strain_is_the_limit_of_a_vanishing_shuttleworth_effect():
+    """Constant tensions' passive strain (a c_x unknown and no net ε′ on the first panels) against the
+    Shuttleworth line, whose chemical-potential condition closes the strain instead: with γ² = 3e-3
+    and 1e-3 (γ¹ = 0) its Δθ_P approaches the passive one (measured 5.0e-7 and 2.0e-7 apart), and
+    their extrapolation to γ² = 0 lands on it, well within its estimate (measured 4e-8)."""
+    U, v = 10.0, 1.0
+    p = graded_point(solved(U, v_max=v), v).front
+    near = []
+    for g2 in (3e-3, 1e-3):
+        s = GradedSolver(0.5, U, U, GradedMesh(v_max=v), (SurfaceEnergy(U, 0.0, g2), SurfaceEnergy(U, 0.0, g2)))
+        assert s.prepare() is None
+        near.append(graded_point(s, v).front.delta_theta_p)
+    gaps = [abs(x - p.delta_theta_p) for x in near]
+    assert gaps[0] > 2.0 * gaps[1]
+    limit = near[1] + (near[1] - near[0]) / 2.0   # linear in γ²
+    assert abs(limit - p.delta_theta_p) < 0.5 * p.delta_theta_p_error
+    assert 0.0 < p.delta_theta_p - p.delta_theta < 1e-3 * p.delta_theta   # the strain's dissipation adds to the slope's
+
+
+def test_passive_strain_solves_the_tangential_balance_and_its_estimate_bounds_a_finer_mesh():
+    """At order-one slopes (Υ = γ, n = 0.3, v*): the passive strain satisfies 2K ⋆ ε′ = Υ φ′ sin φ cos φ +
+    c_x at every node off the first panels, with c_x → 0; Δθ_P's estimate bounds its change to a mesh
+    4× finer with a first panel 4 digits deeper reaching 100× farther (measured: 4e-8 against 3e-6),
+    and ε(x) is the same there."""
+    from dataclasses import replace
+
+    v = 1.0
+    base = GradedMesh(v_max=v)
+    runs = {}
+    for name, mesh in (("base", base), ("fine", replace(base, per_decade=8, tip_digits=12.0, decades_far=12.0))):
+        s = GradedSolver(0.3, 1.0, 1.0, mesh)
+        assert s.prepare() is None
+        runs[name] = (s, graded_point(s, v))
+    s, p = runs["base"]
+    line, sol = s.lines[-1], s.last[1]["front"][-1]
+    line.set_velocity(v)
+    g, h = sol.state[: line.size], sol.strain
+    phi = line.integrate(g)
+    balance = 2.0 * (line.A @ h) - line.upsilon * g * np.sin(phi) * np.cos(phi) - sol.far_tangential
+    off = np.setdiff1d(np.arange(line.size), line._first_nodes)
+    scale = line.upsilon[off] * np.abs(g[off]) + np.abs(2.0 * line.A[off]) @ np.abs(h)   # the terms it balances
+    assert np.max(np.abs(balance[off]) / scale) < 1e-7   # rounding (measured ≤ 8e-9, at the far nodes)
+    assert abs(sol.far_tangential) < 1e-9
+    fine = runs["fine"][1]
+    for a, b in ((p.front, fine.front), (p.rear, fine.rear)):
+        assert abs(a.delta_theta_p - b.delta_theta_p) <= a.delta_theta_p_error
+    x = np.array([-3.0, -0.1, -1e-4, 1e-4, 0.1, 3.0])
+    ea, eb = runs["base"][0].profile(x), runs["fine"][0].profile(x)
+    assert np.all(np.isfinite(ea.eps)) and np.all(np.abs(ea.eps - eb.eps) <= ea.extra["front_eps_error"] + 1e-9)
+
+
+def test_without_the_passive_strain_the_file_says_why_its_numbers_are_missing(tmp_path):
+    """output.passive_strain = false: the same Δθ, bit for bit, and Δθ_P and the profiles' ε NaN, with the
+    reason in the file; with it (the default), finite numbers and no such attribute."""
+    import h5py
+
+    from softridge_cli.runfile import write_run
+
+    runs = {}
+    for on in ("true", "false"):
+        run, _ = graded_sweep(tmp_path, f"tolerance = 1e-3\n[output]\npassive_strain = {on}\n", sv="[1.0, 0.0, 0.0]",
+                              velocity=("values = [0.0, 1.0]", "profiles = [1.0]"))
+        write_run(tmp_path / f"{on}.h5", [run])
+        runs[on] = run
+    on, off = runs["true"].points[1].front, runs["false"].points[1].front
+    assert on.delta_theta == off.delta_theta and on.delta_theta_error == off.delta_theta_error
+    assert math.isfinite(on.delta_theta_p) and math.isnan(off.delta_theta_p)
+    with h5py.File(tmp_path / "false.h5") as f, h5py.File(tmp_path / "true.h5") as t:
+        (name,) = f.keys()
+        assert "passive_strain = false" in f[name]["front/delta_theta_p"].attrs["undefined"]
+        assert "passive_strain = false" in f[name]["profiles/eps"].attrs["undefined"]
+        assert np.isnan(f[name]["profiles/eps"][()]).all()
+        assert "undefined" not in t[name]["front/delta_theta_p"].attrs
+        assert "undefined" not in t[name]["profiles/eps"].attrs and np.isfinite(t[name]["profiles/eps"][()]).all()
+
+
 def test_sweep_picks_the_graded_mesh_for_large_slopes(tmp_path):
     _, p = graded_sweep(tmp_path, "tolerance = 1e-4\n", sv="[1.0, 0.0, 0.0]", velocity=("values = [0.0, 10.0]",))
     assert p.front.delta_theta_error <= 1e-4 * p.front.delta_theta
+    # with its passive strain's dissipation: Δθ_P is a number with an estimate (off Δθ by percents here)
+    assert 0.0 < p.front.delta_theta_p_error <= 1e-4 * p.front.delta_theta_p
+    assert 0.0 < p.front.delta_theta_p - p.front.delta_theta < 0.3 * p.front.delta_theta
+    assert math.isnan(p.front.eps_minus)   # no one-sided limits (MODEL section 5)
 
 
 def test_critical_speed_against_the_crossing_of_the_tip_angle():

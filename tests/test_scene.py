@@ -210,7 +210,7 @@ def test_unknown_nested_key_beside_a_valid_one():
 
 def test_unknown_key_without_close_match_lists_allowed():
     msg = refused(scene_text(append="[output]\nzzz = 1\n"), "output.zzz", "unknown key",
-                  "allowed: profile_points, profile_window")
+                  "allowed: passive_strain, profile_points, profile_window")
     assert "did you mean" not in msg
 
 
@@ -223,6 +223,14 @@ def test_unknown_key_without_close_match_lists_allowed():
 ])
 def test_wrong_type_for_a_number(old, new, key, shown, allowed):
     refused(scene_text({old: new}), f"{key}: {shown} is not allowed", allowed)
+
+
+@pytest.mark.parametrize("value, shown", [("1", "1"), ('"true"', '"true"'), ("0", "0")])
+def test_passive_strain_is_a_boolean(value, shown):
+    refused(scene_text(), f"output.passive_strain (from --set): {shown} is not allowed", "allowed: true or false",
+            overrides=[f"output.passive_strain={value}"])
+    assert one(scene_text()).passive_strain is True
+    assert one(scene_text(), ["output.passive_strain=false"]).passive_strain is False
 
 
 def test_list_of_two_for_sv():

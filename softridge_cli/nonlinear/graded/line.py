@@ -63,6 +63,8 @@ class GradedSolve:
     eps_minus: float = math.nan      # the strain's one-sided limits (a Shuttleworth line; else undefined)
     eps_plus: float = math.nan
     far_tangential: float = math.nan  # c_x: the uniform tangential stress the truncated far field leaves
+    strain: np.ndarray | None = field(default=None, repr=False)   # ε′ at the nodes: constant tensions' passive strain
+    strain_tip: float = 0.0          # the first panels' share of the passive strain's dissipation (see passive_strain)
 
 
 class Linearisation:
@@ -528,6 +530,61 @@ class GradedLine:
         panel = self._panel_integrals(self._panels(g))
         below = (abs(panel[mid - 2]) + abs(panel[mid + 1])) / (self.ratio ** (1.0 - self.n) - 1.0)
         return float(abs(panel[mid - 1]) + abs(panel[mid]) + below)
+
+    def passive_strain(self, z) -> tuple[np.ndarray, float]:
+        """(ε′ at the nodes, c_x) of constant tensions at state z and the line's speed: their strain is
+        passive (MODEL section 5), the tangential balance 2 K ⋆ ε′ − Υ φ′ sin φ cos φ = c_x with the
+        kernel of the normal one. That system alone is singular to rounding on every mesh: a mode of ε′
+        inside the first panels, which no node outside them sees, pairs with a uniform stress at the far
+        ends. So c_x is an unknown, as c is in the normal balance, and ε′ carries no net integral over
+        the first panels, below the resolved scales (ε has no one-sided limits at the line). Solved
+        directly in double precision, its rows equilibrated: ε falls like 1/x far out, and a Krylov
+        solve to a normwise tolerance leaves the far nodes' few digits to rounding, which the
+        dissipation then integrates over decades (docs/method.md)."""
+        M, p, k = self.size, self.mesh.nodes, self.panels // 2 - 1
+        g = z[:M]
+        phi = self.integrate(g)
+        scale = self._unscale[:M]
+        matrix = np.empty((M + 1, M + 1), order="F")
+        np.multiply(self.A, 2.0 * scale[None, :], out=matrix[:M, :M])
+        matrix[:M, M] = -1.0
+        matrix[M] = 0.0
+        matrix[M, k * p:(k + 2) * p] = 1.0
+        rows = 1.0 / np.abs(matrix).max(axis=1)
+        matrix *= rows[:, None]
+        b = np.append(self.upsilon * g * np.sin(phi) * np.cos(phi), 0.0) * rows
+        y = lu_solve(lu_factor(matrix, overwrite_a=True, check_finite=False), b, check_finite=False)
+        return y[:M] * scale, float(y[M])
+
+    def strain_of(self, sol: GradedSolve) -> np.ndarray | None:
+        """ε′ at the nodes of a solve: the passive strain of constant tensions (None where not solved)."""
+        return sol.strain
+
+    def dissipation(self, sol: GradedSolve) -> tuple[float, float]:
+        """(P, its passive strain's share on the first panels). P = ∫ σ·u̇ dx with u̇ = −v (ε, φ) (MODEL
+        section 7), the power the solid dissipates at this line in a converged solve: per field f (φ and
+        ε, one kernel serving both), 2v|v|ⁿ ∫ f (K_v ⋆ f′_tot) dx, the viscous part of the kernel's
+        response at the nodes against f by the panels' Gauss weights (the elastic part stores,
+        dissipating nothing). The first panels' share bounds what the passive strain's unresolved tip
+        could add (see :meth:`passive_strain`); with a Shuttleworth effect the strain is resolved
+        there and the share is 0."""
+        v = sol.velocity
+        if v == 0.0:
+            return 0.0, 0.0
+        viscous, rate = self._kernels[v > 0.0], 2.0 * v * abs(v) ** self.n
+        fields = (sol.state[: self.size], self.strain_of(sol))
+        total = float(sum(rate * (self.weights * self.integrate(f)) @ (viscous @ f) for f in fields))
+        tip = 0.0
+        if sol.strain is not None:
+            first, h = self._first_nodes, sol.strain
+            tip = float(rate * (self.weights * self.integrate(h))[first] @ (viscous @ h)[first])
+        return total, tip
+
+    @property
+    def _first_nodes(self) -> np.ndarray:
+        """The nodes of the two panels at the line."""
+        p, k = self.mesh.nodes, self.panels // 2 - 1
+        return np.arange(k * p, (k + 2) * p)
 
     def transfer(self, other: "GradedLine", z) -> np.ndarray:
         """A state of ``other`` (the same line on another mesh of the same ends) as a state of this

@@ -37,8 +37,10 @@ class GradedSolver:
     the error by the order's tail instead (:func:`order_bound`). Rear lines are solved as mirrored
     front lines at −v."""
 
-    def __init__(self, n: float, upsilon_sv: float, upsilon_sl: float, mesh: GradedMesh, surfaces=None):
+    def __init__(self, n: float, upsilon_sv: float, upsilon_sl: float, mesh: GradedMesh, surfaces=None,
+                 passive_strain: bool = True):
         self.n, self.mesh = n, mesh
+        self.passive_strain = passive_strain   # constant tensions: solve their passive strain (ε, its share of P)
         self.u_sv, self.u_sl = float(upsilon_sv), float(upsilon_sl)
         self.surfaces = surfaces if surfaces is not None and any(x.has_shuttleworth for x in surfaces) else None
         self.lines = [self._line(mesh.per_decade * 2**k) for k in range(mesh.levels)]
@@ -84,7 +86,7 @@ class GradedSolver:
                 starts = [start[k], None]
             else:   # the coarser level's static state carried here (two iterates instead of four)
                 starts = [None] if k == 0 else [self._carry(k, self.static[k - 1]), None]
-            got = line.solve_from(0.0, starts)   # flat where that fails
+            got = self._with_strain(line, line.solve_from(0.0, starts))   # flat where that fails
             if not got.success:
                 got.message = f"static state: {got.message}"
                 return got
@@ -102,7 +104,8 @@ class GradedSolver:
                 return False
             if self.middle is None:
                 self.middle = self._line(pd)
-            got = self.middle.solve_from(0.0, [self._carry("middle", self.static[-1]), None])
+            start = [self._carry("middle", self.static[-1]), None]
+            got = self._with_strain(self.middle, self.middle.solve_from(0.0, start))
             if not got.success:
                 return False
             self.middle_static = got
@@ -158,6 +161,13 @@ class GradedSolver:
         """A solve on mesh k's source mesh (:meth:`_source`) carried to mesh k, a Newton start."""
         return self._line_of(k).transfer(self._line_of(self._source(k)), sol.state)
 
+    def _with_strain(self, line: GradedLine, got: GradedSolve) -> GradedSolve:
+        """A converged solve of constant tensions with its passive strain (:meth:`GradedLine.passive_strain`,
+        at the speed the line was just solved at); any other solve as it is."""
+        if got.success and self.surfaces is None and self.passive_strain:
+            got.strain, got.far_tangential = line.passive_strain(got.state)
+        return got
+
     def _solve_level(self, k, v: float) -> GradedSolve:
         """Level k's (or the middle mesh's, k = "middle") front line at v ≠ 0, from the next coarser
         mesh's solve at v (level k − 1; the finest level for the middle mesh) where there is one, else
@@ -173,7 +183,7 @@ class GradedSolver:
         coarser = self._solves.get((self._source(k), sign))
         if coarser is not None and coarser.velocity == v:
             starts.insert(0, self._carry(k, coarser))
-        got = self._line_of(k).solve_from(v, starts)
+        got = self._with_strain(self._line_of(k), self._line_of(k).solve_from(v, starts))
         if got.success:
             self._states[key] = got.state
             self._solves[key] = got
@@ -227,6 +237,8 @@ class GradedSolver:
                 else:
                     change = abs(value - coarse[key])
                 est[key] = (value, change + ends)
+            if v != 0.0:   # and what the passive strain's first panels could add to the dissipation (0: resolved)
+                est["delta_theta_p"] = (est["delta_theta_p"][0], est["delta_theta_p"][1] + abs(top.strain_tip))
             est["tip_share"] = (tip, 0.0)
             out[line] = est
         self.at = v
@@ -235,19 +247,22 @@ class GradedSolver:
 
     def _delta_theta_p(self, v: float, k, sol: GradedSolve) -> float:
         """One line's share of the drop's Δθ_P on mesh k: its dissipation over v (sin θ_f(0) + sin θ_r(0))
-        (MODEL section 6; the front and rear shares add up to the front line's Δθ_P); NaN with constant
-        tensions, whose passive strain (part of P) is not solved here."""
-        if self.surfaces is None:
-            return math.nan
+        (MODEL section 6; the front and rear shares add up to the front line's Δθ_P), with constant
+        tensions their passive strain's included; the first panels' share of that (sol.strain_tip, in
+        the same units) is kept for the estimate."""
+        if self.surfaces is None and not self.passive_strain:
+            return math.nan   # (not asked: P without the strain's share would be no Δθ_P)
         if v == 0.0:
             return 0.0
-        return self._line_of(k).dissipation(sol) / (2.0 * v * math.sin(self._rest(k).theta))
+        scale = 2.0 * v * math.sin(self._rest(k).theta)
+        power, tip = self._line_of(k).dissipation(sol)
+        sol.strain_tip = tip / scale
+        return power / scale
 
     def profile(self, x):
-        """φ(x), h(x) (h(0±) = 0) and, with a Shuttleworth effect, ε(x) about each line of the last solve
-        at the points x ≠ 0 (measured from the line, liquid at x < 0), on the finest mesh, their errors
-        the change from the next coarser mesh; with constant tensions ε is NaN (their passive strain is
-        not solved on this mesh)."""
+        """φ(x), h(x) (h(0±) = 0) and ε(x) (with constant tensions their passive strain) about each line
+        of the last solve at the points x ≠ 0 (measured from the line, liquid at x < 0), on the finest
+        mesh, their errors the change from the next coarser mesh."""
         from ...results import Profile
 
         v, solves = self.last
@@ -257,8 +272,9 @@ class GradedSolver:
             fields_ = []
             for k in (-1, -2):
                 phi = sign * self.lines[k].phi_at(solves[line][k].state, sign * x)
-                eps = (self.lines[k].eps_at(solves[line][k].state, sign * x) if self.surfaces is not None
-                       else np.full_like(x, np.nan))   # ε is even under the mirror, φ odd
+                mesh_line, sol = self.lines[k], solves[line][k]   # ε is even under the mirror, φ odd
+                strain = mesh_line.strain_of(sol)
+                eps = np.full_like(x, np.nan) if strain is None else mesh_line._integral_at(strain, sign * x)
                 fields_.append((phi, _height(x, phi), eps))
             (phi, h, eps), (phi_c, h_c, eps_c) = fields_
             out[line] = dict(x=x, phi=phi, h=h, eps=eps, phi_error=np.abs(phi - phi_c),

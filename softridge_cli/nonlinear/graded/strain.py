@@ -111,18 +111,9 @@ class GradedStrainLine(GradedLine):
                            max(self._far(g), self._far(h)), self._tip_share(g) + self._tip_share(h), it, change, z,
                            eps_minus=em, eps_plus=ep, far_tangential=float(cx))
 
-    def dissipation(self, sol: GradedSolve) -> float:
-        """P = ∫ σ·u̇ dx with u̇ = −v (ε, φ) (MODEL section 7), the power the solid dissipates at this
-        line in a converged solve: per field f (φ and ε, one kernel serving both), 2v|v|ⁿ ∫ f (K_v ⋆
-        f′_tot) dx, the viscous part of the kernel's response at the nodes against f by the panels' Gauss
-        weights (the elastic part stores, dissipating nothing)."""
-        v = sol.velocity
-        if v == 0.0:
-            return 0.0
-        viscous = self._kernels[v > 0.0]
-        g, h, *_ = self.unpack_all(sol.state)
-        return float(sum(2.0 * v * abs(v) ** self.n * (self.weights * self.integrate(f)) @ (viscous @ f)
-                         for f in (g, h)))
+    def strain_of(self, sol: GradedSolve) -> np.ndarray:
+        """ε′ at the nodes: part of the solve's state."""
+        return self.unpack_all(sol.state)[1]
 
     def _strains(self, z):
         """Each surface with its strains at the nodes and at the line (for the checks of the periodic path)."""
@@ -137,7 +128,3 @@ class GradedStrainLine(GradedLine):
     def _inadmissible(self, z) -> str | None:
         """1 + ε ≤ 0 anywhere or a surface that wrinkles: no smooth ridge, as on the periodic path."""
         return inadmissible_strain(self._strains(z))
-
-    def eps_at(self, z, x) -> np.ndarray:
-        """ε at arbitrary points x ≠ 0 (exact integral of the panels' polynomials of ε′)."""
-        return self._integral_at(self.unpack_all(z)[1], x)
