@@ -142,9 +142,10 @@ def _write_scene(root: h5py.File, run: SceneRun) -> None:
                 ds.attrs["undefined"] = EPS_UNDEFINED
             elif name in ("eps_minus", "eps_plus") and not scene.has_shuttleworth:
                 ds.attrs["undefined"] = EPS_UNDEFINED_CONSTANT
-            elif (name in ("delta_theta_p", "delta_theta_p_error") and not scene.has_shuttleworth
-                  and not scene.passive_strain and any(p.diagnostics.get("discretisation") == 1.0 for p in run.points)):
-                ds.attrs["undefined"] = PASSIVE_OFF + ": NaN at the points solved on the graded mesh (discretisation = 1)"
+            elif (name in ("delta_theta_p", "delta_theta_p_error") and _no_passive_strain(scene)
+                  and any(p.diagnostics.get("discretisation") == 1.0 for p in run.points)):
+                ds.attrs["undefined"] = (_no_passive_strain(scene)
+                                         + ": NaN at the points solved on the graded mesh (discretisation = 1)")
             if name == "theta_s_error" and scene.method == "linear":
                 ds.attrs["note"] = "closed form in the linear theory: exact up to rounding"
         if scene.method == "nonlinear":
@@ -159,8 +160,19 @@ def _write_scene(root: h5py.File, run: SceneRun) -> None:
         _write_profiles(g, run)
 
 
-PASSIVE_OFF = ("output.passive_strain = false: the graded mesh did not solve the passive strain of constant "
-               "tensions, whose dissipation is part of P")
+def _no_passive_strain(scene) -> str:
+    """Why the graded mesh did not solve a constant-tension scene's passive strain (whose dissipation is
+    part of P), or "" where it did or the scene has a Shuttleworth effect."""
+    from .nonlinear.graded.solver import PASSIVE_N_MAX
+
+    if scene.has_shuttleworth:
+        return ""
+    if not scene.passive_strain:
+        return "output.passive_strain = false: the graded mesh did not solve the passive strain of constant tensions"
+    if scene.n > PASSIVE_N_MAX:
+        return (f"the graded mesh solves the passive strain of constant tensions for n <= {PASSIVE_N_MAX} only (its "
+                "closure is singular on some meshes beyond, docs/method.md)")
+    return ""
 
 
 def _critical_speed(lg: h5py.Group, found) -> None:
@@ -206,8 +218,8 @@ def _write_profiles(g: h5py.Group, run: SceneRun) -> None:
         if graded:
             pg.attrs["note"] = ("nonlinear profiles of the isolated line on the finest graded mesh; phi_error and "
                                 "h_error are the change from the next coarser mesh")
-            if not run.scene.has_shuttleworth and not run.scene.passive_strain:
-                eps.attrs["undefined"] = pg.attrs["eps_undefined"] = PASSIVE_OFF
+            if _no_passive_strain(run.scene):
+                eps.attrs["undefined"] = pg.attrs["eps_undefined"] = _no_passive_strain(run.scene)
         else:
             pg.attrs["note"] = ("nonlinear profiles are those of the largest drop of the ladder, without the "
                                 "tail correction; phi_error includes the rotation the grid cannot carry")

@@ -376,6 +376,25 @@ def test_passive_strain_is_the_limit_of_a_vanishing_shuttleworth_effect():
     assert 0.0 < p.delta_theta_p - p.delta_theta < 1e-3 * p.delta_theta   # the strain's dissipation adds to the slope's
 
 
+@pytest.mark.parametrize("n", [0.05, 0.5, 0.9])
+def test_passive_strain_closure_is_nonsingular_where_it_is_solved(n):
+    """The kernel alone is singular to rounding on every mesh (one singular value ~1e-16 of the largest,
+    the next ≥ 5e-6 of it); bordered with c_x and the first panels' gauge it is not, up to n = 0.9
+    (PASSIVE_N_MAX; at 0.95 the coarser level's bordered matrix is singular again, docs/method.md)."""
+    from softridge_cli.nonlinear.graded.solver import PASSIVE_N_MAX
+
+    assert n <= PASSIVE_N_MAX
+    for v in (0.0, 1.0):
+        line = GradedLine(n, 10.0, 10.0, GradedMesh(v_max=1.0))
+        line.set_velocity(v)
+        bordered = np.linalg.svd(line.strain_system()[0], compute_uv=False)
+        alone = 2.0 * line.A * line._unscale[None, : line.size]
+        alone = np.linalg.svd(alone / np.abs(alone).max(axis=1)[:, None], compute_uv=False)
+        assert alone[-1] < 1e-12 * alone[0] and alone[-2] > 1e-6 * alone[0]
+        assert bordered[-1] > 1e-6 * bordered[0]   # (the scan of docs/method.md: ≥ 5.5e-6)
+    assert not GradedSolver(0.95, 10.0, 10.0, GradedMesh(v_max=1.0)).passive_strain
+
+
 def test_passive_strain_solves_the_tangential_balance_and_its_estimate_bounds_a_finer_mesh():
     """At order-one slopes (Υ = γ, n = 0.3, v*): the passive strain satisfies 2K ⋆ ε′ = Υ φ′ sin φ cos φ +
     c_x at every node off the first panels, with c_x → 0; Δθ_P's estimate bounds its change to a mesh

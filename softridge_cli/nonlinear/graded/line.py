@@ -541,20 +541,27 @@ class GradedLine:
         directly in double precision, its rows equilibrated: ε falls like 1/x far out, and a Krylov
         solve to a normwise tolerance leaves the far nodes' few digits to rounding, which the
         dissipation then integrates over decades (docs/method.md)."""
-        M, p, k = self.size, self.mesh.nodes, self.panels // 2 - 1
+        M = self.size
         g = z[:M]
         phi = self.integrate(g)
-        scale = self._unscale[:M]
+        matrix, rows = self.strain_system()
+        b = np.append(self.upsilon * g * np.sin(phi) * np.cos(phi), 0.0) * rows
+        y = lu_solve(lu_factor(matrix, overwrite_a=True, check_finite=False), b, check_finite=False)
+        return y[:M] * self._unscale[:M], float(y[M])
+
+    def strain_system(self) -> tuple[np.ndarray, np.ndarray]:
+        """The passive strain's bordered matrix at the line's speed (:meth:`passive_strain`), in the scaled
+        unknowns (weight × ε′ at the nodes, then c_x), each row scaled to a largest entry of 1
+        (column-major, as LAPACK factors it), and those row scales."""
+        M, p, k = self.size, self.mesh.nodes, self.panels // 2 - 1
         matrix = np.empty((M + 1, M + 1), order="F")
-        np.multiply(self.A, 2.0 * scale[None, :], out=matrix[:M, :M])
+        np.multiply(self.A, 2.0 * self._unscale[None, :M], out=matrix[:M, :M])
         matrix[:M, M] = -1.0
         matrix[M] = 0.0
         matrix[M, k * p:(k + 2) * p] = 1.0
         rows = 1.0 / np.abs(matrix).max(axis=1)
         matrix *= rows[:, None]
-        b = np.append(self.upsilon * g * np.sin(phi) * np.cos(phi), 0.0) * rows
-        y = lu_solve(lu_factor(matrix, overwrite_a=True, check_finite=False), b, check_finite=False)
-        return y[:M] * scale, float(y[M])
+        return matrix, rows
 
     def strain_of(self, sol: GradedSolve) -> np.ndarray | None:
         """ε′ at the nodes of a solve: the passive strain of constant tensions (None where not solved)."""

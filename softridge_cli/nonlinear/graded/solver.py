@@ -26,6 +26,10 @@ def _line_values(sol: GradedSolve, line: str) -> dict:
     return out
 
 
+PASSIVE_N_MAX = 0.9   # the passive strain's bordered system is nonsingular on every mesh scanned up to here; at
+#                      n = 0.95 one of the coarser level's is singular (docs/method.md)
+
+
 class GradedSolver:
     """Isolated front and rear lines on ``mesh.levels`` graded meshes (panels per decade doubled each
     level), with constant tensions Υ_SV, Υ_SL or, given ``surfaces = (sv, sl)`` with a Shuttleworth
@@ -40,9 +44,10 @@ class GradedSolver:
     def __init__(self, n: float, upsilon_sv: float, upsilon_sl: float, mesh: GradedMesh, surfaces=None,
                  passive_strain: bool = True):
         self.n, self.mesh = n, mesh
-        self.passive_strain = passive_strain   # constant tensions: solve their passive strain (ε, its share of P)
         self.u_sv, self.u_sl = float(upsilon_sv), float(upsilon_sl)
         self.surfaces = surfaces if surfaces is not None and any(x.has_shuttleworth for x in surfaces) else None
+        # constant tensions: solve their passive strain (ε, its share of P), where its closure is checked
+        self.passive_strain = passive_strain and self.surfaces is None and n <= PASSIVE_N_MAX
         self.lines = [self._line(mesh.per_decade * 2**k) for k in range(mesh.levels)]
         self.middle: GradedLine | None = None     # the order test's mesh, built and solved at rest when first used
         self.static: list[GradedSolve] = []
@@ -164,7 +169,7 @@ class GradedSolver:
     def _with_strain(self, line: GradedLine, got: GradedSolve) -> GradedSolve:
         """A converged solve of constant tensions with its passive strain (:meth:`GradedLine.passive_strain`,
         at the speed the line was just solved at); any other solve as it is."""
-        if got.success and self.surfaces is None and self.passive_strain:
+        if got.success and self.passive_strain:
             got.strain, got.far_tangential = line.passive_strain(got.state)
         return got
 
