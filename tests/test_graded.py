@@ -395,6 +395,41 @@ def test_passive_strain_closure_is_nonsingular_where_it_is_solved(n):
     assert not GradedSolver(0.95, 10.0, 10.0, GradedMesh(v_max=1.0)).passive_strain
 
 
+def test_passive_strain_dissipation_against_a_spectral_sum_on_a_fine_grid():
+    """A route without the graded closure: the graded φ sampled on a periodic grid of spacing Δ (L = 2000),
+    ε from the half-space multiplier −2i sgn(q) μ(−qv) in Fourier space (no jump modelled), P_ε by the
+    spectral sum of MODEL section 7; its Δ → 0 limit from Δ = 2.5e-3 … 3.1e-4 fitted with Δ^(1/2)
+    (1, ln Δ, ln² Δ) (the increments fall by 0.78 a halving, not 2^(−1/2): ε ~ ln|x| at the tip).
+    Measured: 3.21983e-5 against the graded 3.21980e-5; the slope's share the same way agrees to 1e-5.
+    The periodic path's strain share, 3.11e-5, is 3.5 % below (docs/accuracy.md)."""
+    U, v, n = 10.0, 1.0, 0.5
+    s = solved(U, v_max=v)
+    graded_point(s, v)
+    line, sol = s.lines[-1], s.last[1]["front"][-1]
+    line.set_velocity(v)
+    g, h = sol.state[: line.size], sol.strain
+    graded = float(2.0 * v**(1 + n) * (line.weights * line.integrate(h)) @ (line._kernels[True] @ h))
+    coef = line._monomials(g)
+
+    def spectral(L, d):
+        N = int(round(L / d))
+        x = (np.arange(N) - N / 2 + 0.5) * d
+        i, t = line._locate(x)
+        gx = np.sum(coef[i] * t[:, None] ** np.arange(line.mesh.nodes), axis=1)
+        phi = line.phi_at(sol.state, x)
+        q = 2.0 * np.pi * np.fft.rfftfreq(N, d)[1:]
+        eps_hat = -d * np.fft.rfft(U * gx * np.sin(phi) * np.cos(phi))[1:] / (-2j * (1.0 + (-1j * q * v) ** n))
+        weight = np.where(np.arange(q.size) == q.size - 1, 1.0, 2.0)   # ±q; Nyquist once
+        return 2.0 * v * np.sum(weight * math.sin(0.5 * math.pi * n) * (q * v) ** n * np.abs(eps_hat) ** 2) / L
+
+    D = np.array([2.5e-3, 1.25e-3, 6.25e-4, 3.125e-4])
+    P = np.array([spectral(2000.0, d) for d in D])
+    root = np.sqrt(D)
+    fit = np.linalg.solve(np.stack([np.ones(4), root, root * np.log(D), root * np.log(D) ** 2], axis=1), P)
+    assert abs(fit[0] / graded - 1.0) < 1e-3
+    assert abs(P[-1] / graded - 1.0) > 3e-2   # (the finest grid alone is 4 % short: the limit is what agrees)
+
+
 def test_passive_strain_solves_the_tangential_balance_and_its_estimate_bounds_a_finer_mesh():
     """At order-one slopes (Υ = γ, n = 0.3, v*): the passive strain satisfies 2K ⋆ ε′ = Υ φ′ sin φ cos φ +
     c_x at every node off the first panels, with c_x → 0; Δθ_P's estimate bounds its change to a mesh
