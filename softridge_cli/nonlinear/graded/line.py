@@ -553,12 +553,12 @@ class GradedLine:
         """The passive strain's bordered matrix at the line's speed (:meth:`passive_strain`), in the scaled
         unknowns (weight × ε′ at the nodes, then c_x), each row scaled to a largest entry of 1
         (column-major, as LAPACK factors it), and those row scales."""
-        M, p, k = self.size, self.mesh.nodes, self.panels // 2 - 1
+        M = self.size
         matrix = np.empty((M + 1, M + 1), order="F")
         np.multiply(self.A, 2.0 * self._unscale[None, :M], out=matrix[:M, :M])
         matrix[:M, M] = -1.0
         matrix[M] = 0.0
-        matrix[M, k * p:(k + 2) * p] = 1.0
+        matrix[M, self._first_nodes] = 1.0
         rows = 1.0 / np.abs(matrix).max(axis=1)
         matrix *= rows[:, None]
         return matrix, rows
