@@ -130,6 +130,8 @@ def _write_scene(root: h5py.File, run: SceneRun) -> None:
     if scene.method == "nonlinear":
         law.attrs["note"] = ("the linear theory's law with Upsilon = mean zero-strain stress and theta = "
                              "the static angle of the largest drop: a reference, not a limit of this solver")
+    no_strain = _no_passive_strain(scene)   # why Δθ_P is NaN at the graded points, or ""
+    graded_points = any(p.diagnostics.get("discretisation") == 1.0 for p in run.points)
     for line in ("front", "rear"):
         lg = g.create_group(line)
         lg["velocity"] = v  # the same dimension scale, so the group opens labelled on its own
@@ -142,10 +144,8 @@ def _write_scene(root: h5py.File, run: SceneRun) -> None:
                 ds.attrs["undefined"] = EPS_UNDEFINED
             elif name in ("eps_minus", "eps_plus") and not scene.has_shuttleworth:
                 ds.attrs["undefined"] = EPS_UNDEFINED_CONSTANT
-            elif (name in ("delta_theta_p", "delta_theta_p_error") and _no_passive_strain(scene)
-                  and any(p.diagnostics.get("discretisation") == 1.0 for p in run.points)):
-                ds.attrs["undefined"] = (_no_passive_strain(scene)
-                                         + ": NaN at the points solved on the graded mesh (discretisation = 1)")
+            elif name in ("delta_theta_p", "delta_theta_p_error") and no_strain and graded_points:
+                ds.attrs["undefined"] = no_strain + ": NaN at the points solved on the graded mesh (discretisation = 1)"
             if name == "theta_s_error" and scene.method == "linear":
                 ds.attrs["note"] = "closed form in the linear theory: exact up to rounding"
         if scene.method == "nonlinear":
@@ -218,8 +218,8 @@ def _write_profiles(g: h5py.Group, run: SceneRun) -> None:
         if graded:
             pg.attrs["note"] = ("nonlinear profiles of the isolated line on the finest graded mesh; phi_error and "
                                 "h_error are the change from the next coarser mesh")
-            if _no_passive_strain(run.scene):
-                eps.attrs["undefined"] = pg.attrs["eps_undefined"] = _no_passive_strain(run.scene)
+            if no_strain := _no_passive_strain(run.scene):
+                eps.attrs["undefined"] = pg.attrs["eps_undefined"] = no_strain
         else:
             pg.attrs["note"] = ("nonlinear profiles are those of the largest drop of the ladder, without the "
                                 "tail correction; phi_error includes the rotation the grid cannot carry")

@@ -64,7 +64,6 @@ class GradedSolve:
     eps_plus: float = math.nan
     far_tangential: float = math.nan  # c_x: the uniform tangential stress the truncated far field leaves
     strain: np.ndarray | None = field(default=None, repr=False)   # ε′ at the nodes: constant tensions' passive strain
-    strain_tip: float = 0.0          # the first panels' share of the passive strain's dissipation (see passive_strain)
 
 
 class Linearisation:
@@ -285,7 +284,7 @@ class GradedLine:
         p, P, M = self.mesh.nodes, self.panels, self.size
         k = P // 2 - 1                     # geometric panels per side
         first = np.array([k, k + 1])       # the panels at the line, [−x_min, 0] and [0, x_min]
-        first_rows = np.arange(k * p, (k + 2) * p)
+        first_rows = self._first_nodes
         first_cols = first_rows            # (the basis functions of those panels)
         out = np.empty((M, P, p))
         out[first_rows] = self._integrals(self.x[first_rows], self.centre, self.half, moment, kernel)
@@ -579,12 +578,14 @@ class GradedLine:
         if v == 0.0:
             return 0.0, 0.0
         viscous, rate = self._kernels[v > 0.0], 2.0 * v * abs(v) ** self.n
-        fields = (sol.state[: self.size], self.strain_of(sol))
-        total = float(sum(rate * (self.weights * self.integrate(f)) @ (viscous @ f) for f in fields))
+        # per field: f against its viscous response at the nodes, by the panels' weights
+        parts = [(rate * (self.weights * self.integrate(f)), viscous @ f)
+                 for f in (sol.state[: self.size], self.strain_of(sol))]
+        total = float(sum(a @ b for a, b in parts))
         tip = 0.0
         if sol.strain is not None:
-            first, h = self._first_nodes, sol.strain
-            tip = float(rate * (self.weights * self.integrate(h))[first] @ (viscous @ h)[first])
+            a, b = parts[1]
+            tip = float(a[self._first_nodes] @ b[self._first_nodes])
         return total, tip
 
     @property

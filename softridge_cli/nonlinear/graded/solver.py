@@ -217,13 +217,13 @@ class GradedSolver:
         L, finest = len(self.lines), self.mesh.finest_per_decade
         out = {}
         for line in lines:
-            vals = {}
+            vals, strain_tip = {}, {}
             for k in meshes:
                 d, st = _line_values(got[(k, line)], line), _line_values(self._rest(k), line)
                 d["delta_theta"] = d["theta"] - st["theta"]
                 d["delta_theta_s"] = d["theta_s"] - st["theta_s"]
                 d["delta_rotation"] = d["rotation"] - st["rotation"]
-                d["delta_theta_p"] = self._delta_theta_p(v, k, got[(k, line)])
+                d["delta_theta_p"], strain_tip[k] = self._delta_theta_p(v, k, got[(k, line)])
                 vals[k] = d
             fine, coarse = vals[L - 1], vals[L - 2]
             top = got[(L - 1, line)]
@@ -243,26 +243,25 @@ class GradedSolver:
                     change = abs(value - coarse[key])
                 est[key] = (value, change + ends)
             if v != 0.0:   # and what the passive strain's first panels could add to the dissipation (0: resolved)
-                est["delta_theta_p"] = (est["delta_theta_p"][0], est["delta_theta_p"][1] + abs(top.strain_tip))
+                est["delta_theta_p"] = (est["delta_theta_p"][0], est["delta_theta_p"][1] + abs(strain_tip[L - 1]))
             est["tip_share"] = (tip, 0.0)
             out[line] = est
         self.at = v
         self.last = (v, solves)
         return out, solves
 
-    def _delta_theta_p(self, v: float, k, sol: GradedSolve) -> float:
+    def _delta_theta_p(self, v: float, k, sol: GradedSolve) -> tuple[float, float]:
         """One line's share of the drop's Δθ_P on mesh k: its dissipation over v (sin θ_f(0) + sin θ_r(0))
         (MODEL section 6; the front and rear shares add up to the front line's Δθ_P), with constant
-        tensions their passive strain's included; the first panels' share of that (sol.strain_tip, in
-        the same units) is kept for the estimate."""
+        tensions their passive strain's included; and, in the same units, the first panels' share of
+        that strain's dissipation (for the estimate)."""
         if self.surfaces is None and not self.passive_strain:
-            return math.nan   # (not asked: P without the strain's share would be no Δθ_P)
+            return math.nan, 0.0   # (not asked: P without the strain's share would be no Δθ_P)
         if v == 0.0:
-            return 0.0
+            return 0.0, 0.0
         scale = 2.0 * v * math.sin(self._rest(k).theta)
         power, tip = self._line_of(k).dissipation(sol)
-        sol.strain_tip = tip / scale
-        return power / scale
+        return power / scale, tip / scale
 
     def profile(self, x):
         """φ(x), h(x) (h(0±) = 0) and ε(x) (with constant tensions their passive strain) about each line
