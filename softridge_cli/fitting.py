@@ -203,7 +203,7 @@ class WarmSpeeds:
     def theta(self, scene: Scene, vhat) -> np.ndarray:
         """θ_front (rad) at the speeds vhat (v*); FitError where the solver has no converged result."""
         from .nonlinear import continuation_branches, error_excess, solve_point
-        from .sweep import _graded, _ladder_of, _on_graded_mesh, _to_tolerance, with_order_test
+        from .sweep import _graded, _ladder_of, _to_tolerance, with_order_test
 
         cache = _StartedCache(self.static)
         got: dict[float, float] = {}
@@ -233,13 +233,9 @@ class WarmSpeeds:
                             solver.restart()
                     point, ladder, solver = _to_tolerance(scene, v, ladder, solver, failure, cache)
                     self.cold += 1
-                    if point.status == Status.NOT_CONVERGED and scene.graded_fallback:
-                        point = _on_graded_mesh(scene, v, point, cache)   # solved afresh each time
-                        solver = None
                 if not point.success:
                     raise FitError(f"the nonlinear solver has no result at v = {v:g} v*: {point.message}")
-                if solver is not None:
-                    self.memo[v] = (ladder, solver.snapshot())
+                self.memo[v] = (ladder, solver.snapshot())
                 got[v] = point.front.theta
         return np.array([got[float(w)] for w in vhat])
 

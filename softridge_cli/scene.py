@@ -246,8 +246,6 @@ _ALTERNATIVES = {"velocity.values": "velocity.range", "velocity.range": "velocit
 # the resolved scene
 # ---------------------------------------------------------------------------
 
-GRADED_BELOW = 4.0   # γ: constant solid tensions below this go to the graded mesh with "auto" (docs/method.md)
-GRADED_ABOVE_N = 0.75   # and, at any tension, n above this (the tail model's share is capped there)
 GRADED_N_MAX = 0.95     # up to this n: the mesh must reach x_min = 10^(−8/(1−n)), 1e-160 at 0.95
 
 
@@ -316,29 +314,16 @@ class Scene:
     @property
     def nonlinear_discretisation(self) -> str:
         """The nonlinear solver's discretisation: as set, or with "auto" the graded real-space mesh on a
-        half-space of the power-law gel with n ≤ GRADED_N_MAX, for every Shuttleworth scene (its strain
-        and Δθ_P solved there, checked against the periodic path at small slopes and brute force at
-        order-one ones, docs/accuracy.md) and for constant tensions where the periodic grid's tail model
-        of the tip is not to be trusted (large slopes, min Υ < GRADED_BELOW γ, or n > GRADED_ABOVE_N,
-        where its share is capped); the periodic FFT grid otherwise (constant tensions at small slopes
-        and moderate n, n → 1, layers, and every
-        tabulated gel: the graded kernel is the power law's closed form)."""
+        half-space of the power-law gel with n ≤ GRADED_N_MAX, which resolves the tip at every slope
+        (checked against the linear theory, the periodic path and brute force, docs/accuracy.md); the
+        periodic FFT grid otherwise (n → 1, layers, and every tabulated gel: the graded kernel is the
+        power law's closed form). The periodic grid does not resolve the strain at the tip, nor, at
+        1e3 v*, its own error (docs/method.md, "Choice")."""
         if self.discretisation != "auto":
             return self.discretisation
         if self.gel is not None or not math.isinf(self.thickness) or self.n > GRADED_N_MAX:
             return "periodic"
-        weak_tail = min(self.upsilon_sv0, self.upsilon_sl0) < GRADED_BELOW or self.n > GRADED_ABOVE_N
-        return "graded" if self.has_shuttleworth or weak_tail else "periodic"
-
-    @property
-    def graded_fallback(self) -> bool:
-        """Whether a periodic point that misses its tolerance is solved again on the graded mesh: with
-        "auto", for constant tensions and n ≤ GRADED_N_MAX (the graded mesh can, and the periodic grid
-        was chosen only because the slopes are small)."""
-        constant = (not (self.sv.has_shuttleworth or self.sl.has_shuttleworth) and self.gel is None
-                    and math.isinf(self.thickness))
-        return (self.discretisation == "auto" and self.nonlinear_discretisation == "periodic" and constant
-                and self.n <= GRADED_N_MAX)
+        return "graded"
 
     @property
     def neumann_closes(self) -> bool:

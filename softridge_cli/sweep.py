@@ -440,8 +440,6 @@ def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
         for v in task.speeds:
             yield ("start", v)
             point, ladder, solver = _to_tolerance(scene, v, ladder, solver, failure, cache, lines)
-            if point.status == Status.NOT_CONVERGED and scene.graded_fallback:
-                point = _on_graded_mesh(scene, v, point, cache)
             yield ("point", point)
         return
     v = task.speeds[0]
@@ -530,23 +528,6 @@ def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache, lines=
                      f"solver.tolerance = {scene.tolerance:g} (relative), at spacing {ladder.spacing:.3g} "
                      f"gamma/G: {why}; raise solver.tolerance to accept it (v = {v:g} v*)")
     return point, ladder, solver
-
-
-def _on_graded_mesh(scene: Scene, v: float, missed: PointResult, cache) -> PointResult:
-    """A periodic point that missed (a constant-tension scene at small slopes, "auto") solved again on
-    the graded mesh from its static state: the speed picks the discretisation that reaches the
-    tolerance. Its diagnostics record the mesh; if it misses there too, the first miss stands, with
-    both reasons."""
-    mesh = _ladder_of(replace(scene, discretisation="graded"), v)
-    solver, failure = cache.get(scene, mesh)
-    if failure is None:
-        solver.restart()
-    got, mesh, _ = _graded_to_tolerance(scene, v, mesh, solver, failure, cache)
-    got.wall_time += missed.wall_time
-    if got.success or got.status == Status.NO_SOLUTION:
-        return got
-    missed.message = f"{missed.message}; on the graded mesh too: {got.message}"
-    return missed
 
 
 GRADED_MAX_PER_DECADE = 16     # panels per decade on the finest graded mesh a point may refine to

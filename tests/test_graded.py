@@ -527,10 +527,10 @@ def test_critical_speed_against_the_crossing_of_the_tip_angle():
     assert abs(rear.value - vc) <= rear.error + err
 
 
-def test_a_periodic_point_that_misses_is_solved_on_the_graded_mesh(tmp_path):
-    # linear check (Υ = 10γ, "auto": periodic) at 1e-4: 1e3 v* misses on the periodic grid (its far
-    # field needs drops beyond the grid cap) and is solved on the graded mesh, which the point records;
-    # 100 v* stays periodic. Both against the linear theory and its small-slope gap (0.2 %)
+def test_auto_puts_constant_tensions_at_small_slopes_on_the_graded_mesh(tmp_path):
+    # linear check (Υ = 10γ) at 1e-4 with "auto": the graded mesh, at 100 and 1e3 v* (where the periodic
+    # grid's far field needs drops beyond its cap, and its estimate at 1e-2 is 1.8× short,
+    # docs/method.md), both against the linear theory and its small-slope gap (0.2 %); layers stay periodic
     from softridge_cli.scene import load_scenes
     from softridge_cli.sweep import run_scene
     from tests.scenes import scene_toml
@@ -539,13 +539,15 @@ def test_a_periodic_point_that_misses_is_solved_on_the_graded_mesh(tmp_path):
     f.write_text(scene_toml("lc", velocity=("values = [0.0, 100.0, 1000.0]",),
                             extra='[solver]\nmethod = "nonlinear"\ntolerance = 1e-4\n'))
     scene = load_scenes(f)[0]
-    assert scene.nonlinear_discretisation == "periodic" and scene.graded_fallback
+    assert scene.nonlinear_discretisation == "graded"
     run = run_scene(scene)
-    assert [p.diagnostics["discretisation"] for p in run.points[1:]] == [0.0, 1.0]
+    assert [p.diagnostics["discretisation"] for p in run.points[1:]] == [1.0, 1.0]
     for p in run.points[1:]:
         assert p.success and p.front.delta_theta_error <= 1e-4 * p.front.delta_theta
         lin = LinearTheory(LinearProblem(0.5, 10.0, 0.5 * math.pi, rtol=1e-12)).delta_theta(p.velocity).value
         assert 0.0 < p.front.delta_theta / lin - 1.0 < 3e-3
+    from dataclasses import replace
+    assert replace(scene, thickness=5.0).nonlinear_discretisation == "periodic"
 
 
 # -- the Shuttleworth effect on the graded mesh (GradedStrainLine) ------------------------------------

@@ -13,6 +13,7 @@ from softridge_cli.linear import LinearProblem, LinearTheory
 from softridge_cli.nonlinear import (IsolatedLineSolver, Ladder, NonlinearProblem, NonlinearSolver,
                                      auto_ladder, extrapolate_in_r, far_field_exponents, resolution_correction, resolution_orders,
                                      resolution_third, solve_points)
+from softridge_cli.nonlinear.estimates import STRAIN_UNRESOLVED, strain_resolution_correction
 from softridge_cli.results import Status
 from softridge_cli.surfaces import SurfaceEnergy
 
@@ -255,6 +256,43 @@ def test_dissipation_angle_agrees_with_delta_theta_in_the_linear_limit():
     assert gaps[0] > 10.0 * gaps[1] > 100.0 * gaps[2]
     f = p.front
     assert abs(f.delta_theta_p - f.delta_theta) <= f.delta_theta_error + f.delta_theta_p_error
+
+
+def test_strain_resolution_correction_fits_the_logarithmic_tail():
+    """The passive strain's share of Δθ_P converges like Δ^(1−n) (a + b ln Δ): three spacings recover such a
+    sequence exactly, whatever the scale of Δ, and the error (the change against Δ^(1−n) alone) bounds a
+    term beyond the fit; two spacings take Δ^(1−n) alone, with its step as the error."""
+    for n in (0.3, 0.5, 0.7):
+        h = 0.05 * 2.0 ** -np.arange(3.0)
+        q = 3e-5 - 2e-5 * h ** (1 - n) * (1.0 - 0.2 * np.log(h))
+        corr, err = strain_resolution_correction(q, n)
+        assert q[0] + corr == pytest.approx(3e-5, rel=1e-10) and err > 0.0
+        for c in (-5e-6, 2e-5):
+            q2 = q + c * h ** (2 * (1 - n))
+            corr, err = strain_resolution_correction(q2, n)
+            assert 0.0 < abs(q2[0] + corr - 3e-5) <= err
+    corr, err = strain_resolution_correction([1.0, 1.5], 0.5)
+    assert corr == pytest.approx(0.5 + 0.5 / (2**0.5 - 1.0)) and err == pytest.approx(0.5 / (2**0.5 - 1.0))
+
+
+@pytest.mark.parametrize("n", [0.5, 0.7])
+def test_periodic_delta_theta_p_of_constant_tensions_against_the_graded_mesh(n):
+    """The periodic grid does not resolve the passive strain at the tip: its share of Δθ_P is extrapolated
+    on its own with the ln Δ term, and STRAIN_UNRESOLVED of it is added to the estimate. Against the
+    graded mesh (Υ = 10γ, v*; its passive strain checked by spectral sums in test_graded.py) the periodic
+    value lies within a small part of that estimate (measured 0.06 and 0.10 of it); before the split it was
+    1.3e-6 (1.8 estimates) low at n = ½ and 5.9e-5 (14) at n = 0.7."""
+    from softridge_cli.nonlinear.graded import GradedMesh, GradedSolver, graded_point
+
+    U, v = 10.0, 1.0
+    p = solve_points(IsolatedLineSolver(n, SurfaceEnergy(U), SurfaceEnergy(U), auto_ladder(n, U, U, v)), [0.0, v])[1]
+    g = GradedSolver(n, U, U, GradedMesh(v_max=v))
+    assert g.prepare() is None
+    ref = graded_point(g, v)
+    for a, b in ((p.front, ref.front), (p.rear, ref.rear)):
+        assert abs(a.delta_theta_p - b.delta_theta_p) <= 0.3 * a.delta_theta_p_error
+        assert b.delta_theta_p_error < 0.1 * a.delta_theta_p_error
+    assert p.front.delta_theta_p_error > STRAIN_UNRESOLVED * 1e-5 * (1.0 if n == 0.5 else 5.0)   # the strain's share
 
 
 def test_error_estimate_is_honest_against_a_finer_solve():

@@ -26,8 +26,9 @@ from scenes import scene_toml
 
 # Upsilon = 10 gamma, constant tensions: ~0.3 s per nonlinear point; chains of two speeds
 SPEEDS = "values = [-10.0, -1.0, -0.1, 0.0, 0.1, 1.0, 10.0, 100.0]"
+# constant tensions on the periodic grid: chains of line pairs from a shared ladder's static tasks
 NONLINEAR = scene_toml("chains", velocity=(SPEEDS, "profiles = [0.0, 10.0]"),
-                       extra='\n[solver]\nmethod = "nonlinear"\nchain = 2\n')
+                       extra='\n[solver]\nmethod = "nonlinear"\ndiscretisation = "periodic"\nchain = 2\n')
 # the working asymmetric Shuttleworth scene on the graded mesh, each line of a chain a task of its own
 GRADED = scene_toml("lines", sv="[5.5, 5.5, 10.0]", sl="[5.0, 4.5, 10.0]",
                     velocity=("values = [-3.0, -0.3, 0.0, 0.1, 1.0, 10.0]", "profiles = [1.0]"),

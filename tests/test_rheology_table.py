@@ -114,7 +114,8 @@ def test_linear_theory_of_a_two_mode_gel_against_a_quadrature_written_here():
 def test_the_nonlinear_solver_on_a_sampled_power_law_matches_the_power_law_scene(tmp_path):
     write_csv(tmp_path / "gel.csv", *power_law_table(4))
     (table,) = load_scenes(scene_file(tmp_path, 'table = "gel.csv"'))
-    (power,) = load_scenes(scene_file(tmp_path, f"G = {G}\ntau = {TAU}\nn = {N}"))
+    # the power law on the grid the table takes (the periodic one): the same solver, the gel alone differs
+    (power,) = load_scenes(scene_file(tmp_path, f"G = {G}\ntau = {TAU}\nn = {N}", extra='discretisation = "periodic"'))
     assert table.gel is not None and table.nonlinear_discretisation == "periodic"
     assert table.v_star == pytest.approx(power.v_star, rel=1e-9)
     a, b = run_scene(table), run_scene(power)

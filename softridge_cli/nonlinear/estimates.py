@@ -105,6 +105,28 @@ def resolution_correction(values, orders, exact: bool = False,
     return q[-1] - q[0], max(abs(d1), abs(d2))
 
 
+STRAIN_UNRESOLVED = 0.5   # share of itself the strain's dissipation may still miss on the grid (docs/accuracy.md)
+
+
+def strain_resolution_correction(values, n: float) -> tuple[float, float]:
+    """Correction Q* − Q(Δ) and its error for the passive strain's share of Δθ_P of constant tensions,
+    from Q(Δ), Q(Δ/2)[, Q(Δ/4), …]. The strain diverges like ln|x| at the line and its right-hand side
+    is sampled there, so the truncated, aliased spectral sum converges like Δ^{1−n} (a + b ln Δ): solved
+    exactly on the finest three, the error is the change against Δ^{1−n} alone on the finest two (on
+    two spacings that fit and its own step). That the grid resolves this at all is not assumed: the
+    caller adds STRAIN_UNRESOLVED of the value."""
+    q = [float(x) for x in values]
+    if len(q) < 2:
+        return 0.0, 0.0
+    p = 1.0 - n
+    one = q[-1] + (q[-1] - q[-2]) / (2.0**p - 1.0)
+    if len(q) == 2:
+        return one - q[0], abs(one - q[-1])
+    sc = 2.0 ** -np.arange(3.0)   # Δ_j / Δ of the finest three (a scale of Δ goes into a)
+    c = np.linalg.solve(np.column_stack([np.ones(3), sc**p, sc**p * np.log(sc)]), q[-3:])
+    return float(c[0]) - q[0], abs(float(c[0]) - one)
+
+
 def correction_at_large_r(corr: float, err: float, d_small: float, d_large: float,
                           power: float) -> tuple[float, float]:
     """The resolution correction C(R₀) carried to R → ∞: C(2R₀) = C(R₀)·D(2R₀)/D(R₀) from the first

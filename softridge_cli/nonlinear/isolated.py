@@ -12,9 +12,9 @@ import numpy as np
 from ..results import Status
 from ..substrate import HalfSpace
 from ..surfaces import SurfaceEnergy, neumann_triangle_closes, no_young_angle
-from .estimates import (REGIME_FLOOR, LineEstimate, correction_at_large_r, extrapolate_in_r, far_field_exponents,
-                        regime_issue, resolution_correction, resolution_orders, resolution_separable,
-                        resolution_third)
+from .estimates import (REGIME_FLOOR, STRAIN_UNRESOLVED, LineEstimate, correction_at_large_r, extrapolate_in_r,
+                        far_field_exponents, regime_issue, resolution_correction, resolution_orders,
+                        resolution_separable, resolution_third, strain_resolution_correction)
 from .continuation import continuation_branches, solve_with_retries
 from .periodic import (NonlinearProblem, NonlinearResult, NonlinearSolver, ShuttleworthSolver, _sides,
                        line_balance, static_by_continuation)
@@ -282,7 +282,8 @@ class IsolatedLineSolver:
         # strain: the mean of ε± shifts like φ's (front −t, rear +t); nothing to shift without coupling
         s_f = self._tail(v, bf, wf, qn) if self.shuttleworth else 0.0
         s_r = self._tail(-v, br, wr, qn) if self.shuttleworth else 0.0
-        dthp = solver.dissipation_angle(res.state, st.state) + 0.5 * (t_f - t_r)
+        slope_p, strain_p = solver.dissipation_angles(res.state, st.state)
+        dthp = slope_p + 0.5 * (t_f - t_r) + (strain_p if self.shuttleworth else 0.0)
         lines = {}
         for name, phis, epss, t, sh, theta, sgn, ups_line in (
                 ("front", res.phi_f, res.eps_f, t_f, s_f, res.theta_f, -1.0, ups_f),
@@ -304,6 +305,8 @@ class IsolatedLineSolver:
                                theta_s=math.pi + J, rotation=rotation,
                                upsilon_minus=ups_line[0], upsilon_plus=ups_line[1], tail=t)
         front = dict(delta_theta_p=dthp, **lines["front"])
+        if not self.shuttleworth:   # the passive strain's share, extrapolated on its own (_extrapolate)
+            front["delta_theta_p_strain"], lines["rear"]["delta_theta_p_strain"] = strain_p, -strain_p
         front.update(delta_theta=front["theta"] - st.theta_f, delta_rotation=front["rotation"] - st.rotation_f,
                      delta_theta_s=front["theta_s"] - st.theta_s_f)
         rear = dict(delta_theta_p=-dthp, **lines["rear"])
@@ -405,7 +408,10 @@ class IsolatedLineSolver:
                 ext = extrapolate_in_r([g[0] for g in self.grids[:nR]], series, self.n)
                 if self.refined_levels:
                     fine = [series[0]] + [getattr(levels[k], line)[key] for k in self.refined_levels]
-                    corr, err = resolution_correction(fine, orders, exact, third)
+                    if key == "delta_theta_p_strain":
+                        corr, err = strain_resolution_correction(fine, self.n)
+                    else:
+                        corr, err = resolution_correction(fine, orders, exact, third)
                     if self.cross_level is not None:
                         d_large = getattr(levels[self.cross_level], line)[key] - series[1]
                         corr, err = correction_at_large_r(corr, err, fine[1] - fine[0], d_large, p_far)
@@ -451,6 +457,11 @@ class IsolatedLineSolver:
                 spread = abs(ref[line][key].value - alt[line][key].value)
                 if math.isfinite(spread):
                     lines[line][key] = LineEstimate(est.value, est.error + spread)
+        if not self.shuttleworth:   # Δθ_P: the slope's share and the passive strain's, and what the grid misses of it
+            for e in lines.values():
+                slope, strain = e["delta_theta_p"], e.pop("delta_theta_p_strain")
+                e["delta_theta_p"] = LineEstimate(slope.value + strain.value, slope.error + strain.error
+                                                  + STRAIN_UNRESOLVED * abs(strain.value))
         if self.shuttleworth:
             # extrapolation is linear, the line conditions are not: re-impose them on the limits
             for name, sgn in (("front", -1.0), ("rear", 1.0)):

@@ -575,12 +575,15 @@ class NonlinearSolver:
         """Fourier coefficients of the passive strain."""
         return self.fft.forward(self.strain(u)[0]).copy() * (self.L / self.problem.points)
 
-    def dissipation_angle(self, u, static_u) -> float:
+    def dissipation_angles(self, u, static_u) -> tuple[float, float]:
         """Δθ_P = P / (γ v (sin θ_f(0) + sin θ_r(0))), P = 2v ∫ dq/2π sgn(q) G''(qv) (|ε̃|² + |φ̃|²) per
-        period, from the solver's own representation (exact jump coefficients, truncated at Nyquist)."""
+        period, from the solver's own representation (exact jump coefficients, truncated at Nyquist), as
+        (slope's share, strain's share): the slope's is the form with ε̃ = 0, the strain's the rest. They
+        converge differently in Δ (the strain's like Δ^{1−n} ln Δ, docs/method.md), so they are
+        extrapolated apart."""
         v = self.velocity
         if not v:
-            return 0.0
+            return 0.0, 0.0
         phic, Jf, Jr, _, _ = self.unpack(u)
         q, L = self.q, self.L
         phi_hat = self._hat(phic, Jf, Jr)
@@ -592,14 +595,15 @@ class NonlinearSolver:
         weight = np.full(q.shape, 2.0)  # ±q halves of the spectrum
         weight[0] = weight[-1] = 0.0
         if self.layer is None:
-            form = np.abs(phi_hat) ** 2 + np.abs(eps_hat) ** 2
+            slope, strain = np.abs(phi_hat) ** 2, np.abs(eps_hat) ** 2
         else:   # w^H 𝒦⁻¹ w, w = (ε̃, φ̃): the layer's stored-energy form
             kxx, kyy, kc = self._kxx, self._kyy, self._kc
-            form = (kyy * np.abs(eps_hat) ** 2 + kxx * np.abs(phi_hat) ** 2
-                    + 2.0 * kc * np.imag(np.conj(eps_hat) * phi_hat)) / (kxx * kyy - kc * kc)
-        power = 2.0 * v * np.sum(weight * loss * form) / L
+            det = kxx * kyy - kc * kc
+            slope = kxx * np.abs(phi_hat) ** 2 / det
+            strain = (kyy * np.abs(eps_hat) ** 2 + 2.0 * kc * np.imag(np.conj(eps_hat) * phi_hat)) / det
         _, _, _, th0f, th0r = self.unpack(static_u)
-        return float(power / (v * (math.sin(th0f) + math.sin(th0r))))
+        scale = 2.0 / (self.L * (math.sin(th0f) + math.sin(th0r)))   # P / v, per angle
+        return (float(scale * np.sum(weight * loss * slope)), float(scale * np.sum(weight * loss * strain)))
 
     def residual_scale(self, u) -> float:
         """Size of the terms that the normal force balance equates (for a relative tolerance)."""
