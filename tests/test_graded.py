@@ -297,6 +297,42 @@ def test_kept_factors_give_newtons_values_with_fewer_factorisations(monkeypatch)
     assert n_kept < n_exact / 3
 
 
+@pytest.mark.parametrize("surfaces", [None, "working"])
+def test_the_static_solve_of_a_finer_level_takes_the_coarser_levels_factors(surfaces, monkeypatch):
+    """At rest a finer level is preconditioned by a two-grid cycle on the coarser level's factors and
+    factors nothing of its own; its prolongation is the levels' transfer of a state, and its static
+    state is the one its own factors give, to Newton's tolerance (the moving speeds the same to rounding)."""
+    from softridge_cli.nonlinear.graded import TwoGrid
+
+    factored = []
+    factor = GradedLine._factor
+    monkeypatch.setattr(GradedLine, "_factor", lambda self, jac, dtype=np.float32: (
+        factored.append(self), factor(self, jac, dtype))[1])
+
+    def build(two_grid):
+        factored.clear()
+        if surfaces is None:
+            s = GradedSolver(0.5, 1.3, 0.9, GradedMesh(v_max=10.0))
+        else:
+            sv, sl = WORKING
+            s = GradedSolver(0.5, float(sv.stress(0.0)), float(sl.stress(0.0)), GradedMesh(v_max=10.0), WORKING)
+        if not two_grid:
+            s.lines[1].coarser = None
+        assert s.prepare() is None
+        return s, [s.lines.index(line) for line in factored]
+
+    (a, levels_a), (b, levels_b) = build(True), build(False)
+    coarse, fine = a.lines
+    assert 0 in levels_a and 1 not in levels_a and 1 in levels_b
+    z = a.static[0].state
+    prolonged = TwoGrid(fine, coarse).prolong @ (z / coarse._unscale) * fine._unscale
+    assert np.allclose(prolonged, fine.transfer(coarse, z), rtol=1e-12, atol=1e-12 * np.abs(z).max())
+    assert np.max(np.abs(a.static[1].state - b.static[1].state) / fine._unscale) < 10.0 * NEWTON_ATOL
+    for v in (1.0, -3.0):
+        pa, pb = graded_point(a, v), graded_point(b, v)
+        assert abs(pa.front.delta_theta - pb.front.delta_theta) < 1e-12 and abs(pa.rear.theta_s - pb.rear.theta_s) < 1e-12
+
+
 def test_a_restarted_solver_forgets_what_it_solved_before():
     # kept factors steer only GMRES, but their bits would carry one chain's history into the next: a kept
     # solver restarted (as the sweep's solver cache does between tasks) gives a new solver's bits

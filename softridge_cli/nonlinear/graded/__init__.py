@@ -30,6 +30,8 @@ One module per concept:
   Jacobian (:class:`Linearisation`) and Newton's method with kept factors (:class:`GradedLine`);
 - ``strain``: the same with strain-dependent tensions (:class:`GradedStrainLine`);
 - ``krylov``: GMRES on the left-preconditioned system;
+- ``twogrid``: the coarser level's factors and block Jacobi as a level's preconditioner at rest
+  (:class:`TwoGrid`);
 - ``orders``: the error from the levels, or from three meshes' order (:func:`order_bound`);
 - ``solver``: both lines of a drop on every level, static states, continuation and the estimates
   (:class:`GradedSolver`);
@@ -46,8 +48,9 @@ from .orders import NEWTON_ATOL, ORDER_TEST_SAFETY, order_bound, order_ratio
 from .point import graded_point
 from .solver import GradedSolver, _line_values
 from .strain import GradedStrainLine
+from .twogrid import TWO_GRID_CAP, TwoGrid
 
 __all__ = ["ASSEMBLY_CHUNK", "CRITICAL_HALVINGS", "CRITICAL_MARCH", "CRITICAL_RTOL", "EQUILIBRATE_ROWS", "FAR_NODES",
            "KRYLOV_PER_ITERATION", "KRYLOV_RTOL", "NEAR", "NEWTON_ATOL", "ORDER_TEST_SAFETY", "TIP_DEEPER",
-           "CriticalSpeed", "GradedLine", "GradedMesh", "GradedSolve", "GradedSolver", "GradedStrainLine",
-           "Linearisation", "_gmres", "_line_values", "critical_speed", "graded_point", "order_bound", "order_ratio"]
+           "TWO_GRID_CAP", "CriticalSpeed", "GradedLine", "GradedMesh", "GradedSolve", "GradedSolver", "GradedStrainLine",
+           "Linearisation", "TwoGrid", "_gmres", "_line_values", "critical_speed", "graded_point", "order_bound", "order_ratio"]

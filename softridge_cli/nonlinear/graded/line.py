@@ -14,6 +14,7 @@ from ...results import Status
 from .krylov import _gmres
 from .mesh import GradedMesh
 from .orders import NEWTON_ATOL
+from .twogrid import TWO_GRID_CAP, TwoGrid
 
 
 def _moment_log(j: int, w, e):
@@ -79,6 +80,7 @@ class Linearisation:
         self.line, self.through, self.at = line, through, at
         self.border, self.corner, self.constant = border, corner, constant
         self.scale = scale
+        self._smoother = None
 
     def __matmul__(self, x) -> np.ndarray:
         line, F = self.line, len(self.at)
@@ -96,6 +98,36 @@ class Linearisation:
                 yr += self.through[r][c] * CU[c] + self.at[r][c] * U[c]
         y[F * M:] = self.border @ u[:F * M] + self.corner @ u[F * M:]
         return y
+
+    def panel_smoother(self):
+        """x ↦ the node unknowns' solution of each panel's own block (its nodes, every field; the
+        line's unknowns left at 0): the block-Jacobi sweep of a two-grid cycle, formed once."""
+        if self._smoother is None:
+            line, F = self.line, len(self.at)
+            M, p = line.size, line.mesh.nodes
+            nodes = np.arange(M).reshape(-1, p)
+            pairs = (nodes[:, :, None], nodes[:, None, :])
+            C, A = line.C[pairs], line.A[pairs]
+            blocks = np.empty((nodes.shape[0], F * p, F * p))
+            diagonal = np.arange(p)
+            for r in range(F):
+                for c in range(F):
+                    b = C * self.through[r][c][nodes][:, :, None]
+                    if r == c:
+                        b += 2.0 * A
+                    b[:, diagonal, diagonal] += self.at[r][c][nodes]
+                    if self.scale is not None:
+                        b *= self.scale[c * M + nodes][:, None, :]
+                    blocks[:, r * p:(r + 1) * p, c * p:(c + 1) * p] = b
+            inverse = np.linalg.inv(blocks)
+            index = np.concatenate([nodes + f * M for f in range(F)], axis=1)
+
+            def smooth(r):
+                x = np.zeros_like(r)
+                x[index] = np.einsum("bij,bj->bi", inverse, r[index])
+                return x
+            self._smoother = smooth
+        return self._smoother
 
     @property
     def size(self) -> int:
@@ -165,6 +197,8 @@ class GradedLine:
         if not 0.0 < n < 1.0:
             raise ValueError(f"n = {n} must lie in (0, 1)")
         self.n, self.ul, self.uv, self.mesh = n, float(upsilon_liquid), float(upsilon_vapour), mesh
+        self.coarser: GradedLine | None = None   # the next coarser level: its factors serve the static solve (TwoGrid)
+        self._two_grid: TwoGrid | None = None
         pd = per_decade or mesh.per_decade
         x_max = mesh.x_max(max(self.ul, self.uv))
         x_min = mesh.x_min(n)
@@ -401,12 +435,19 @@ class GradedLine:
         factors are jac's own), in double precision and directly where even fresh single-precision
         factors do not reach the forcing term; None where it is not finite. The Newton steps are
         inexact to KRYLOV_RTOL (:func:`_gmres`), which keeps the convergence superlinear (Dembo,
-        Eisenstat and Steihaug) while a factorisation serves several iterates and speeds."""
+        Eisenstat and Steihaug) while a factorisation serves several iterates and speeds. At rest, with
+        no factors of its own, a level takes the coarser level's in a two-grid cycle (:class:`TwoGrid`)
+        first: its static solve starts from the coarser one's and ends in a few iterates, which would
+        not repay a factorisation no moving speed reuses."""
         if not np.all(np.isfinite(F)):
             return None
         factors = self._factors.get(int(np.sign(self.v)))
         step = None
-        if factors is not None:
+        if factors is None and self.v == 0.0 and self.coarser is not None and 0 in self.coarser._factors:
+            if self._two_grid is None:   # at rest: the coarser level's factors, no factorisation of this level's
+                self._two_grid = TwoGrid(self, self.coarser)
+            step = _gmres(jac, -F, self._two_grid.cycle(jac, self.coarser._factors[0]), KRYLOV_RTOL, TWO_GRID_CAP)
+        if step is None and factors is not None:
             step = _gmres(jac, -F, self._preconditioner(factors), KRYLOV_RTOL, self._krylov_cap())
         if step is None and not fresh[0]:
             factors = self._factor(jac)

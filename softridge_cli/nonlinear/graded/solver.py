@@ -49,6 +49,8 @@ class GradedSolver:
         # constant tensions: solve their passive strain (ε, its share of P), where its closure is checked
         self.passive_strain = passive_strain and self.surfaces is None and n <= PASSIVE_N_MAX
         self.lines = [self._line(mesh.per_decade * 2**k) for k in range(mesh.levels)]
+        for coarse, fine in zip(self.lines, self.lines[1:]):
+            fine.coarser = coarse
         self.middle: GradedLine | None = None     # the order test's mesh, built and solved at rest when first used
         self.static: list[GradedSolve] = []
         self.middle_static: GradedSolve | None = None
