@@ -16,7 +16,6 @@ from scipy.optimize import least_squares
 
 from .linear import LinearTheory
 from .measurements import Measurements
-from .results import Status
 from .scene import Scene, SceneError, scenes_from_text
 
 SCALAR_KEYS = ("linear.upsilon", "linear.theta_eq", "rheology.n", "rheology.tau", "rheology.G")

@@ -585,7 +585,7 @@ class NonlinearSolver:
         if not v:
             return 0.0, 0.0
         phic, Jf, Jr, _, _ = self.unpack(u)
-        q, L = self.q, self.L
+        q = self.q
         phi_hat = self._hat(phic, Jf, Jr)
         eps_hat = self.eps_hat(u)
         if self.problem.gel is None:
