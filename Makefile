@@ -21,7 +21,7 @@ $(STAMP): pyproject.toml
 venv: $(STAMP)
 
 sweep: $(STAMP)
-	$(BIN)/softridge sweep $(SCENE) -o $(RUN)
+	$(BIN)/softridge sweep $(SCENE) -o $(RUN) --overwrite
 	$(BIN)/softridge plot $(RUN)
 
 # the seed paper's nonlinear scenes over 1e-4 ... 1e3 v* and their overview figure (several minutes)
