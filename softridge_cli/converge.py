@@ -9,9 +9,17 @@ automatic spacing), by three methods that share the solves:
 - ``isolated``: the full isolated-line solve (tail, four drops extrapolated R → ∞, resolution
   correction), with its own error estimate.
 
-The reference of the actual errors is the finest ``isolated`` level. For ``truncated`` and ``tail``
-the error estimate is the change from the next coarser level scaled by the expected order,
-|Q_k − Q_{k−1}|/(2^p − 1) with p = 1 − n (what a user of plain truncation would estimate).
+- ``graded``: where the graded mesh applies (a half-space of the power-law gel, n ≤ 0.95: what
+  "auto" sweeps there), the isolated line on graded meshes of GRADED_PER_DECADE[k] panels per decade
+  (its finest level twice that), with its own error estimate.
+
+The reference of the actual errors is the finest level of the same discretisation: the finest
+``isolated`` level for the periodic methods, the finest ``graded`` one for the graded mesh. That cannot
+see a bias every level of one discretisation shares, so each row also carries its independent error:
+its distance from the *other* discretisation's finest level (NaN where there is no graded mesh). For
+``truncated`` and ``tail`` the error estimate is the change from the next coarser level scaled by the
+expected order, |Q_k − Q_{k−1}|/(2^p − 1) with p = 1 − n (what a user of plain truncation would
+estimate).
 """
 
 from __future__ import annotations
@@ -23,9 +31,10 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .nonlinear import IsolatedLineSolver, Ladder
-from .scene import Scene
+from .scene import GRADED_N_MAX, Scene
 
-METHODS = ("truncated", "tail", "isolated")
+METHODS = ("truncated", "tail", "isolated")   # on the periodic grid's ladder
+GRADED_PER_DECADE = (1, 2, 3, 4)   # the graded method's meshes by level (panels per decade of the coarser of two levels)
 ROUNDING = 1e-13   # rad: the floor a sweep adds to every estimate (sums of O(1) angles)
 
 
@@ -47,6 +56,8 @@ class ConvergeRow:
     actual_error: float = math.nan            # |delta_theta − reference|; NaN on the reference itself
     theta_s_actual_error: float = math.nan
     order: float = math.nan                   # observed order from three successive levels
+    independent_error: float = math.nan       # |delta_theta − the other discretisation's finest level|
+    theta_s_independent_error: float = math.nan
 
 
 @dataclass
@@ -56,6 +67,11 @@ class ConvergeStudy:
     scene: Scene
     rows: list[ConvergeRow] = field(default_factory=list)
     failures: list[tuple[float, int, str]] = field(default_factory=list)
+
+    @property
+    def methods(self) -> tuple[str, ...]:
+        """The methods of the study's rows, in their order."""
+        return tuple(dict.fromkeys(r.method for r in self.rows))
 
     @property
     def expected_order(self) -> float:
@@ -94,6 +110,32 @@ def _solve_level(scene: Scene, v: float, ladder: Ladder):
     return out
 
 
+def _solve_graded(scene: Scene, v: float, per_decade: int):
+    """(rows of the graded method for both lines, or a failure message) on the mesh a sweep of v would
+    use, with ``per_decade`` panels per decade."""
+    from .nonlinear.graded import GradedMesh, GradedSolver, graded_point
+
+    mesh = GradedMesh(v_max=abs(v), per_decade=per_decade)
+    t0 = time.perf_counter()
+    solver = GradedSolver(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, mesh, (scene.sv, scene.sl),
+                          passive_strain=False)
+    failure = solver.prepare()
+    if failure is not None:
+        return failure.message
+    point = graded_point(solver, v)
+    if not point.success:
+        return point.message
+    total = time.perf_counter() - t0
+    return {("graded", line): (total, solver.unknowns, est.delta_theta, est.theta_s,
+                               est.delta_theta_error + ROUNDING, est.theta_s_error + ROUNDING)
+            for line, est in (("front", point.front), ("rear", point.rear))}, math.nan   # (no spacing: panels per decade)
+
+
+def graded_applies(scene: Scene) -> bool:
+    """Whether the scene has the graded mesh (what "auto" chooses for it there)."""
+    return scene.gel is None and math.isinf(scene.thickness) and scene.n <= GRADED_N_MAX
+
+
 def converge_scene(scene: Scene, speeds, levels: int = 4, progress=None) -> ConvergeStudy:
     """Solve each speed at ``levels`` spacings by every method and measure the errors."""
     study = ConvergeStudy(scene)
@@ -109,24 +151,40 @@ def converge_scene(scene: Scene, speeds, levels: int = 4, progress=None) -> Conv
             if isinstance(got, str):
                 study.failures.append((v, k, got))
             else:
-                found[k] = (ladder, got)
+                found[k] = (ladder.spacing, ladder.largest_points, got)
             if progress is not None:
                 progress(v, k)
-        ref_levels = sorted(found)
-        if not ref_levels:
-            continue
-        ref = found[ref_levels[-1]][1]
-        for method in METHODS:
+        graded: dict = {}
+        if graded_applies(scene):
+            for k in range(min(levels, len(GRADED_PER_DECADE))):
+                got = _solve_graded(scene, v, GRADED_PER_DECADE[k])
+                if isinstance(got, str):
+                    study.failures.append((v, k, f"graded: {got}"))
+                else:
+                    graded[k] = (got[1], None, got[0])
+        finest = {}   # method family → its finest level's values by line
+        if found:
+            finest["periodic"] = found[max(found)][2]
+        if graded:
+            finest["graded"] = graded[max(graded)][2]
+        for method in METHODS + ("graded",):
+            family, own = ("graded", "graded") if method == "graded" else ("periodic", "isolated")
+            other = finest.get("periodic" if family == "graded" else "graded")
+            levels_of = graded if method == "graded" else found
             for line in ("front", "rear"):
                 series = []
-                for k in ref_levels:
-                    ladder, got = found[k]
-                    t, n_pts, dth, ts, e_dth, e_ts = got[(method, line)]
-                    row = ConvergeRow(v, method, k, line, ladder.spacing, n_pts, t, dth, ts, e_dth, e_ts)
-                    if k != ref_levels[-1] or method != "isolated":
-                        r = ref[("isolated", line)]
+                for k in sorted(levels_of):
+                    spacing, n_pts, got = levels_of[k]
+                    t, size, dth, ts, e_dth, e_ts = got[(method, line)]
+                    row = ConvergeRow(v, method, k, line, spacing, size if n_pts is None else n_pts, t, dth, ts,
+                                      e_dth, e_ts)
+                    if k != max(levels_of) or method != own:
+                        r = finest[family][(own, line)]
                         row.actual_error, row.theta_s_actual_error = abs(dth - r[2]), abs(ts - r[3])
-                    if method != "isolated" and series and series[-1].level == k - 1:
+                    if other is not None:
+                        r = other[("graded" if family == "periodic" else "isolated", line)]
+                        row.independent_error, row.theta_s_independent_error = abs(dth - r[2]), abs(ts - r[3])
+                    if method not in ("isolated", "graded") and series and series[-1].level == k - 1:
                         row.error_estimate = abs(dth - series[-1].delta_theta) / (2.0**p - 1.0)
                         row.theta_s_error_estimate = abs(ts - series[-1].theta_s) / (2.0**p - 1.0)
                     if len(series) >= 2 and series[-1].level == k - 1 and series[-2].level == k - 2:
@@ -142,15 +200,17 @@ def converge_scene(scene: Scene, speeds, levels: int = 4, progress=None) -> Conv
 def table(study: ConvergeStudy) -> str:
     """The study as a text table (front line)."""
     head = (f"{'v/v*':>9} {'method':>9} {'lvl':>3} {'spacing':>9} {'points':>7} {'time/s':>7} "
-            f"{'dtheta':>13} {'estimate':>9} {'actual':>9} {'order':>6}")
-    lines = [f"scene {study.scene.name}: error against run time (front line; reference: the finest "
-             f"isolated level; expected order of plain truncation 1 - n = {study.expected_order:g})", head]
+            f"{'dtheta':>13} {'estimate':>9} {'actual':>9} {'other':>9} {'order':>6}")
+    lines = [f"scene {study.scene.name}: error against run time (front line; actual: against the finest level "
+             f"of the same discretisation, other: against the other one's finest; expected order of plain "
+             f"truncation 1 - n = {study.expected_order:g}; graded level k: {', '.join(map(str, GRADED_PER_DECADE))} "
+             f"panels per decade)", head]
     for r in study.rows:
         if r.line != "front":
             continue
         lines.append(f"{r.velocity:>9.3g} {r.method:>9} {r.level:>3} {r.spacing:>9.3g} {r.grid_points:>7} "
                      f"{r.run_time:>7.2f} {r.delta_theta:>13.6e} {r.error_estimate:>9.1e} "
-                     f"{r.actual_error:>9.1e} {r.order:>6.2f}")
+                     f"{r.actual_error:>9.1e} {r.independent_error:>9.1e} {r.order:>6.2f}")
     for v, k, msg in study.failures:
         lines.append(f"{v:>9.3g} level {k}: failed: {msg}")
     return "\n".join(lines).replace(" nan", "   -")

@@ -293,7 +293,8 @@ def plot_run(root: dict, scenes: list[SceneData], outdir: str | Path) -> list[Pa
     return paths
 
 
-_METHOD_STYLE = {"truncated": ("#7f7f7f", "s"), "tail": ("#e08214", "^"), "isolated": ("#2166ac", "o")}
+_METHOD_STYLE = {"truncated": ("#7f7f7f", "s"), "tail": ("#e08214", "^"), "isolated": ("#2166ac", "o"),
+                 "graded": ("#1b7837", "D")}
 
 
 def plot_converge(name: str, study: dict, path: Path) -> Path:
@@ -321,7 +322,7 @@ def plot_converge(name: str, study: dict, path: Path) -> Path:
     from matplotlib.ticker import NullFormatter
 
     ax.xaxis.set_minor_formatter(NullFormatter())
-    bx.set_ylim(-1.0, 3.0)
+    bx.set_ylim(-1.0, 6.0)   # (the graded mesh converges at 3 … 5)
     ax.set_xlabel("run time per point (s)")
     ax.set_ylabel(r"actual error of $\Delta\theta$ (rad)")
     ax.set_title(f"{name}: work–precision", fontsize=10)

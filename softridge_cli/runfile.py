@@ -431,19 +431,23 @@ CONVERGE_FORMAT = "softridge-converge"
 # column -> (units, meaning)
 CONVERGE_COLUMNS: dict[str, tuple[str, str]] = {
     "velocity": ("v*", "contact-line speed v/v*"),
-    "method": ("", "truncated (one drop, no tail), tail (one drop, tail-corrected), isolated (R -> inf)"),
-    "level": ("1", "resolution level k: spacing = automatic spacing x 2^(2-k)"),
+    "method": ("", "truncated (one drop, no tail), tail (one drop, tail-corrected), isolated (R -> inf), "
+                   "graded (the isolated line on the graded mesh)"),
+    "level": ("1", "resolution level k: spacing = automatic spacing x 2^(2-k); graded: panels per decade 1, 2, 3, 4"),
     "line": ("", "front or rear"),
-    "spacing": ("gamma/G", "grid spacing"),
-    "grid_points": ("1", "grid points of the largest drop"),
+    "spacing": ("gamma/G", "grid spacing (NaN for graded: its level k has 1, 2, 3, 4 panels per decade)"),
+    "grid_points": ("1", "grid points of the largest drop (graded: unknowns of the finer mesh)"),
     "run_time": ("s", "wall time of the method at this level (static solve included)"),
     "delta_theta": ("rad", "theta(v) - theta(0)"),
     "theta_s": ("rad", "solid opening angle"),
     "error_estimate": ("rad", "the method's error estimate of delta_theta"),
     "theta_s_error_estimate": ("rad", "the method's error estimate of theta_s"),
-    "actual_error": ("rad", "|delta_theta - finest isolated level| (NaN on that reference)"),
-    "theta_s_actual_error": ("rad", "|theta_s - finest isolated level|"),
+    "actual_error": ("rad", "|delta_theta - finest level of the same discretisation| (isolated for the periodic "
+                            "methods, graded for graded; NaN on that reference)"),
+    "theta_s_actual_error": ("rad", "|theta_s - finest level of the same discretisation|"),
     "order": ("1", "observed order log2(|Q_{k-1} - Q_{k-2}| / |Q_k - Q_{k-1}|)"),
+    "independent_error": ("rad", "|delta_theta - finest level of the other discretisation| (NaN without a graded mesh)"),
+    "theta_s_independent_error": ("rad", "|theta_s - finest level of the other discretisation|"),
 }
 
 
@@ -462,7 +466,8 @@ def write_converge(path: str | Path, studies, *, command_line: str = "", scene_f
             c = g.create_group("converge")
             c.attrs["expected_order"] = study.expected_order
             c.attrs["expected_order_note"] = "plain spectral truncation at the tip: 1 - n (MODEL.md section 7)"
-            c.attrs["reference"] = "the finest converged isolated level of each speed"
+            c.attrs["reference"] = ("actual_error: the finest converged level of each speed in the same "
+                                    "discretisation; independent_error: the other discretisation's finest")
             cols = as_columns(study)
             row = _scale(c, "row", np.arange(len(study.rows)), "1", "row: speed x method x level x line")
             for name, (units, meaning) in CONVERGE_COLUMNS.items():

@@ -41,7 +41,9 @@ def _rows(study, method, line="front"):
 
 def test_every_level_converged(study):
     assert not study.failures
-    assert len(study.rows) == len({r.velocity for r in study.rows}) * 3 * 4 * 2
+    graded = 0 if math.isfinite(study.scene.thickness) else 4   # the graded mesh has no layers
+    assert len(study.rows) == len({r.velocity for r in study.rows}) * (3 * 4 + graded) * 2
+    assert study.methods == ("truncated", "tail", "isolated") + (("graded",) if graded else ())
 
 
 def test_the_estimate_is_honest_against_finer_solves(study):
@@ -64,6 +66,26 @@ def test_the_estimate_is_honest_against_finer_solves(study):
                     assert actual <= 3.0 * est, (study.scene.name, v, line, r.level, actual, est)
                     if actual > ref_est:
                         assert est <= 100.0 * actual, (study.scene.name, v, line, r.level, actual, est)
+
+
+def test_the_graded_estimate_is_honest_against_finer_meshes_and_the_periodic_grid(study):
+    """The graded mesh from a sweep's (level 1: 2 panels per decade, the finer of its two levels 4) on:
+    the actual error (against the finest graded level) ≤ the estimate; and, a route that shares none of
+    its discretisation, the finest graded and finest isolated levels lie within their two estimates
+    (measured: 0.05 … 0.66 of them at v*, 0.07 at 100 v*)."""
+    if math.isfinite(study.scene.thickness):
+        pytest.skip("layers: no graded mesh")
+    for line in ("front", "rear"):
+        for v in {r.velocity for r in study.rows}:
+            graded = sorted((r for r in _rows(study, "graded", line) if r.velocity == v), key=lambda r: r.level)
+            iso = max((r for r in _rows(study, "isolated", line) if r.velocity == v), key=lambda r: r.level)
+            for r in graded[1:-1]:
+                assert r.actual_error <= r.error_estimate, (study.scene.name, v, line, r.level)
+                assert r.theta_s_actual_error <= r.theta_s_error_estimate
+            top = graded[-1]
+            assert top.independent_error == iso.independent_error
+            assert top.independent_error <= top.error_estimate + iso.error_estimate, (study.scene.name, v, line)
+            assert top.theta_s_independent_error <= top.theta_s_error_estimate + iso.theta_s_error_estimate
 
 
 def test_plain_truncation_converges_with_order_one_minus_n(study):
@@ -101,8 +123,9 @@ def test_converge_command_writes_the_study_and_plot_draws_it(tmp_path):
         c = f["linear-check-nonlinear/converge"]
         for key in ("velocity", "method", "level", "run_time", "delta_theta", "theta_s", "error_estimate",
                     "actual_error", "line", "order"):
-            assert c[key].shape == (3 * 3 * 2,), key
-        assert set(c["method"].asstr()[()]) == {"truncated", "tail", "isolated"}
+            assert c[key].shape == ((3 * 3 + 3) * 2,), key
+        assert set(c["method"].asstr()[()]) == {"truncated", "tail", "isolated", "graded"}
+        assert np.isfinite(c["independent_error"][()]).all()
         assert c.attrs["expected_order"] == 0.5 and c["run_time"].attrs["units"] == "s"
         assert np.all(c["run_time"][()] > 0)
     r = subprocess.run([sys.executable, "-m", "softridge_cli.cli", "plot", str(out), "-o", str(tmp_path / "fig")],
