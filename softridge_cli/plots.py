@@ -306,10 +306,13 @@ def plot_converge(name: str, study: dict, path: Path) -> Path:
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4))
     speeds = sorted(set(cols["velocity"][front]))
     dashes = ["-", "--", ":", "-."]
+    graded = bool(np.any(cols["method"] == "graded"))
     for i, v in enumerate(speeds):
         for method, (color, marker) in _METHOD_STYLE.items():
             m = front & (cols["velocity"] == v) & (cols["method"] == method)
-            t, err = cols["run_time"][m], cols["actual_error"][m]
+            # the periodic methods against the finest graded mesh where there is one (an independent route)
+            other = graded and method != "graded" and bool(np.isfinite(cols["independent_error"][m]).any())
+            t, err = cols["run_time"][m], cols["independent_error" if other else "actual_error"][m]
             ok = np.isfinite(err) & (err > 0)
             if ok.any():
                 ax.loglog(t[ok], err[ok], dashes[i % 4], color=color, marker=marker, ms=4,
@@ -324,7 +327,8 @@ def plot_converge(name: str, study: dict, path: Path) -> Path:
     ax.xaxis.set_minor_formatter(NullFormatter())
     bx.set_ylim(-1.0, 6.0)   # (the graded mesh converges at 3 … 5)
     ax.set_xlabel("run time per point (s)")
-    ax.set_ylabel(r"actual error of $\Delta\theta$ (rad)")
+    ax.set_ylabel(r"error of $\Delta\theta$ against the finest graded mesh (rad)" if graded
+                  else r"actual error of $\Delta\theta$ (rad)")
     ax.set_title(f"{name}: work–precision", fontsize=10)
     ax.legend(fontsize=7)
     bx.axhline(attrs["expected_order"], color="0.3", lw=1, ls="--", label=f"1 − n = {attrs['expected_order']:g}")

@@ -488,7 +488,9 @@ def read_converge(path: str | Path) -> tuple[dict, dict[str, dict]]:
         out = {}
         for name in [_attr(s) for s in f.attrs["scenes"]]:
             c = f[name]["converge"]
-            cols = {k: (c[k].asstr()[()] if c[k].dtype.kind == "O" else c[k][()]) for k in CONVERGE_COLUMNS}
+            rows = c["row"].shape[0]   # (a study written before a column existed reads it as NaN)
+            cols = {k: (c[k].asstr()[()] if c[k].dtype.kind == "O" else c[k][()]) if k in c else np.full(rows, np.nan)
+                    for k in CONVERGE_COLUMNS}
             out[name] = {"columns": cols, "attrs": {k: _attr(v) for k, v in c.attrs.items()},
                          "scene": {k: _attr(v) for k, v in f[name].attrs.items()}}
     return root, out

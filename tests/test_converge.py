@@ -133,6 +133,19 @@ def test_converge_command_writes_the_study_and_plot_draws_it(tmp_path):
     assert r.returncode == 0, r.stderr
     png = tmp_path / "fig" / "linear-check-nonlinear-work-precision.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # a study written before the graded mesh's columns: read with them NaN, and drawn
+    from softridge_cli.runfile import read_converge
+
+    with h5py.File(out, "r+") as f:
+        for key in ("independent_error", "theta_s_independent_error"):
+            del f["linear-check-nonlinear/converge"][key]
+    cols = read_converge(out)[1]["linear-check-nonlinear"]["columns"]
+    assert np.isnan(cols["independent_error"]).all() and cols["independent_error"].shape == (24,)
+    png.unlink()
+    r = subprocess.run([sys.executable, "-m", "softridge_cli.cli", "plot", str(out), "-o", str(tmp_path / "fig")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.mark.parametrize("args, message", [
