@@ -31,7 +31,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .nonlinear import IsolatedLineSolver, Ladder
-from .scene import GRADED_N_MAX, Scene
+from .scene import Scene
 
 METHODS = ("truncated", "tail", "isolated")   # on the periodic grid's ladder
 GRADED_PER_DECADE = (1, 2, 3, 4)   # the graded method's meshes by level (panels per decade of the coarser of two levels)
@@ -128,12 +128,7 @@ def _solve_graded(scene: Scene, v: float, per_decade: int):
     total = time.perf_counter() - t0
     return {("graded", line): (total, solver.unknowns, est.delta_theta, est.theta_s,
                                est.delta_theta_error + ROUNDING, est.theta_s_error + ROUNDING)
-            for line, est in (("front", point.front), ("rear", point.rear))}, math.nan   # (no spacing: panels per decade)
-
-
-def graded_applies(scene: Scene) -> bool:
-    """Whether the scene has the graded mesh (what "auto" chooses for it there)."""
-    return scene.gel is None and math.isinf(scene.thickness) and scene.n <= GRADED_N_MAX
+            for line, est in (("front", point.front), ("rear", point.rear))}
 
 
 def converge_scene(scene: Scene, speeds, levels: int = 4, progress=None) -> ConvergeStudy:
@@ -151,22 +146,22 @@ def converge_scene(scene: Scene, speeds, levels: int = 4, progress=None) -> Conv
             if isinstance(got, str):
                 study.failures.append((v, k, got))
             else:
-                found[k] = (ladder.spacing, ladder.largest_points, got)
+                found[k] = (ladder.spacing, got)
             if progress is not None:
                 progress(v, k)
         graded: dict = {}
-        if graded_applies(scene):
+        if scene.graded_mesh_applies:
             for k in range(min(levels, len(GRADED_PER_DECADE))):
                 got = _solve_graded(scene, v, GRADED_PER_DECADE[k])
                 if isinstance(got, str):
                     study.failures.append((v, k, f"graded: {got}"))
                 else:
-                    graded[k] = (got[1], None, got[0])
+                    graded[k] = (math.nan, got)   # (no spacing: panels per decade)
         finest = {}   # method family → its finest level's values by line
         if found:
-            finest["periodic"] = found[max(found)][2]
+            finest["periodic"] = found[max(found)][1]
         if graded:
-            finest["graded"] = graded[max(graded)][2]
+            finest["graded"] = graded[max(graded)][1]
         for method in METHODS + ("graded",):
             family, own = ("graded", "graded") if method == "graded" else ("periodic", "isolated")
             other = finest.get("periodic" if family == "graded" else "graded")
@@ -174,10 +169,9 @@ def converge_scene(scene: Scene, speeds, levels: int = 4, progress=None) -> Conv
             for line in ("front", "rear"):
                 series = []
                 for k in sorted(levels_of):
-                    spacing, n_pts, got = levels_of[k]
+                    spacing, got = levels_of[k]
                     t, size, dth, ts, e_dth, e_ts = got[(method, line)]
-                    row = ConvergeRow(v, method, k, line, spacing, size if n_pts is None else n_pts, t, dth, ts,
-                                      e_dth, e_ts)
+                    row = ConvergeRow(v, method, k, line, spacing, size, t, dth, ts, e_dth, e_ts)
                     if k != max(levels_of) or method != own:
                         r = finest[family][(own, line)]
                         row.actual_error, row.theta_s_actual_error = abs(dth - r[2]), abs(ts - r[3])

@@ -321,9 +321,12 @@ class Scene:
         1e3 v*, its own error (docs/method.md, "Choice")."""
         if self.discretisation != "auto":
             return self.discretisation
-        if self.gel is not None or not math.isinf(self.thickness) or self.n > GRADED_N_MAX:
-            return "periodic"
-        return "graded"
+        return "graded" if self.graded_mesh_applies else "periodic"
+
+    @property
+    def graded_mesh_applies(self) -> bool:
+        """Whether the graded mesh can solve the scene: a half-space of the power-law gel, n ≤ GRADED_N_MAX."""
+        return self.gel is None and math.isinf(self.thickness) and self.n <= GRADED_N_MAX
 
     @property
     def neumann_closes(self) -> bool:

@@ -443,10 +443,12 @@ class GradedLine:
             return None
         factors = self._factors.get(int(np.sign(self.v)))
         step = None
-        if factors is None and self.v == 0.0 and self.coarser is not None and 0 in self.coarser._factors:
-            if self._two_grid is None:   # at rest: the coarser level's factors, no factorisation of this level's
+        at_rest = factors is None and self.v == 0.0 and self.coarser is not None
+        coarse = self.coarser._factors.get(0) if at_rest else None
+        if coarse is not None:   # at rest: the coarser level's factors, no factorisation of this level's
+            if self._two_grid is None:
                 self._two_grid = TwoGrid(self, self.coarser)
-            step = _gmres(jac, -F, self._two_grid.cycle(jac, self.coarser._factors[0]), KRYLOV_RTOL, TWO_GRID_CAP)
+            step = _gmres(jac, -F, self._two_grid.cycle(jac, coarse), KRYLOV_RTOL, TWO_GRID_CAP)
         if step is None and factors is not None:
             step = _gmres(jac, -F, self._preconditioner(factors), KRYLOV_RTOL, self._krylov_cap())
         if step is None and not fresh[0]:

@@ -34,7 +34,7 @@ class TwoGrid:
     interpolation the other way: each row is a collocated balance)."""
 
     def __init__(self, fine: "GradedLine", coarse: "GradedLine"):
-        self.fine, self.coarse = fine, coarse
+        self.coarse = coarse
         F = fine.FIELDS
         tail = sp.identity(fine._unscale.size - F * fine.size)
         up, down = _interpolation(fine, coarse), _interpolation(coarse, fine)
