@@ -227,6 +227,7 @@ class GradedLine:
         self._elastic = -(1.0 / math.pi) * self._assemble(_moment_log, lambda u: np.log(np.abs(u)))
         self._viscous: dict[bool, np.ndarray] = {}   # the viscous kernel's parts from x − s > 0 and < 0
         self._kernels: dict[bool, np.ndarray] = {}   # per sign of v: weight 1 ahead of the line, cos nπ behind
+        self._moving: np.ndarray | None = None       # A at the line's speed v ≠ 0
         self.forget_factors()
         self.v = 0.0
         self.A = self._elastic
@@ -341,24 +342,28 @@ class GradedLine:
             raw = self._integrals(x, ref_c, ref_h, moment, kernel).reshape(p, -1)
             ref.append(raw - kernel(x)[:, None] * weights[None, :])
         ref = np.stack(ref).reshape(2, p, 2, 2 * k - 1, p)     # [node side, node, source side, offset, basis]
+        # a row panel of index j_a on side s_a meets the source panels of side s_b at the offsets
+        # j_b − j_a + k − 1: a run of k consecutive offsets of the reference, reversed for the left
+        # side's sources (their index falls from k to 1 along the mesh)
+        sources = (ref[:, :, 0, ::-1], ref[:, :, 1])   # [node side, node, offset run, basis]
+        spans = (slice(0, k), slice(k + 2, P))         # the two sides' source panels
         geo = np.concatenate([np.arange(k), np.arange(k + 2, P)])  # every geometric panel:
         side = (geo > k).astype(int)                               # its side (0 left, 1 right),
         j = np.where(side == 1, geo - k - 1, k - geo)              # its index (scale x_min·q^(j−1))
         factor = (self.edges[k + 2] * q ** (j - 1.0)) ** (1.0 if power is None else 1.0 - power)
-        nodes = np.arange(p)
-        per = max(1, ASSEMBLY_CHUNK // (geo.size * p * p))        # row panels at a time
-        for a0 in range(0, geo.size, per):
-            a = np.arange(a0, min(a0 + per, geo.size))
-            offset = j[None, :] - j[a, None] + (k - 1)              # [row panel, source panel]
-            block = ref[side[a, None, None], nodes[None, :, None], side[None, None, :], offset[:, None, :]]
-            block *= factor[a, None, None, None]                    # [row panel, node, source panel, basis]
-            rows = (geo[a, None] * p + nodes[None, :]).ravel()
-            out[rows[:, None], geo[None, :]] = block.reshape(rows.size, geo.size, p)
+        for g, s_a, j_a, f in zip(geo.tolist(), side.tolist(), j.tolist(), factor):   # each row panel
+            rows = out[g * p:(g + 1) * p]
+            np.multiply(sources[0][s_a, :, j_a - 1:j_a - 1 + k], f, out=rows[:, spans[0]])
+            np.multiply(sources[1][s_a, :, k - j_a:2 * k - j_a], f, out=rows[:, spans[1]])
         return A
 
     def set_velocity(self, v: float) -> None:
-        """The kernel of speed v: elastic plus |v|ⁿ times the viscous part of the sign of v."""
-        self.v = float(v)
+        """The kernel of speed v: elastic plus |v|ⁿ times the viscous part of the sign of v (formed in
+        one kept array, once per change of speed)."""
+        v = float(v)
+        if v == self.v:
+            return
+        self.v = v
         if v == 0.0:
             self.A = self._elastic
             return
@@ -371,7 +376,11 @@ class GradedLine:
             c = math.cos(math.pi * n)
             ahead, behind = (self._viscous[True], self._viscous[False])[:: 1 if key else -1]
             self._kernels[key] = ahead + c * behind
-        self.A = self._elastic + abs(v) ** n * self._kernels[key]
+        if self._moving is None:
+            self._moving = np.empty_like(self._elastic)
+        np.multiply(self._kernels[key], abs(v) ** n, out=self._moving)
+        self._moving += self._elastic
+        self.A = self._moving
 
     def unpack(self, z):
         """(g, θ, c) of a state vector."""
