@@ -532,6 +532,7 @@ def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache, lines=
 
 GRADED_MAX_PER_DECADE = 16     # panels per decade on the finest graded mesh a point may refine to
 GRADED_MAX_TIP_DIGITS = 12.0   # the deepest first panel a point may move to (n = 0.95: x_min = 1e-240)
+GRADED_MAX_BYTES = 4 * 2**30   # the most memory a refined mesh's solver may take (a worker keeps two solvers)
 
 
 def with_order_test(scene: Scene, solver, v: float, failure=None, lines=LINES) -> PointResult:
@@ -563,6 +564,8 @@ def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache, l
     point = with_order_test(scene, solver, v, failure, lines)
     spent = point.wall_time
     excess = error_excess(point, scene.tolerance) if point.success else 0.0
+    limit = (f"on the graded mesh with {mesh.finest_per_decade} panels per decade (the finest allowed: "
+             f"{GRADED_MAX_PER_DECADE})")
     while excess > 1.0:
         largest = max(ln.delta_theta_error for ln in point.line_results)
         deeper = mesh.deeper()   # where what the first panels could miss is most of the estimate
@@ -570,6 +573,11 @@ def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache, l
                      and deeper.tip_digits <= GRADED_MAX_TIP_DIGITS)
         nxt = deeper if tip_bound else mesh.finer()
         if nxt.finest_per_decade > GRADED_MAX_PER_DECADE:
+            break
+        need = nxt.solver_bytes(scene.n, max(scene.upsilon_sv0, scene.upsilon_sl0), solver.surfaces is not None)
+        if need > GRADED_MAX_BYTES:
+            limit = (f"on the graded mesh with {mesh.finest_per_decade} panels per decade: the next one would "
+                     f"take {need / 2**30:.1f} GiB, beyond the {GRADED_MAX_BYTES / 2**30:g} GiB a solver may")
             break
         fine_solver, fine_failure = cache.get(scene, nxt)
         if fine_failure is not None:
@@ -581,14 +589,15 @@ def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache, l
             break
         point, mesh, solver = fine, nxt, fine_solver
         excess = error_excess(point, scene.tolerance)
+        limit = (f"on the graded mesh with {mesh.finest_per_decade} panels per decade (the finest allowed: "
+                 f"{GRADED_MAX_PER_DECADE})")
     point.wall_time = spent
     if excess > 1.0:
         worst = max(point.line_results, key=lambda ln: ln.delta_theta_error)
         point.failed(Status.NOT_CONVERGED,
                      f"error estimate {worst.delta_theta_error:.2g} rad on delta_theta, {excess:.3g} times "
-                     f"solver.tolerance = {scene.tolerance:g} (relative), on the graded mesh with "
-                     f"{mesh.finest_per_decade} panels per decade (the finest allowed: "
-                     f"{GRADED_MAX_PER_DECADE}); raise solver.tolerance to accept it (v = {v:g} v*)")
+                     f"solver.tolerance = {scene.tolerance:g} (relative), {limit}; raise solver.tolerance "
+                     f"to accept it (v = {v:g} v*)")
     return point, mesh, solver
 
 

@@ -774,3 +774,59 @@ def test_each_line_solved_alone_gives_the_both_lines_point_bit_for_bit():
         # Δθ_P is the drop's: one dissipation for both lines, the rear's the front's negative
         assert p.front.delta_theta_p == f.front.delta_theta_p + r.rear.delta_theta_p == -p.rear.delta_theta_p
         assert p.front.delta_theta_p_error == f.front.delta_theta_p_error + r.rear.delta_theta_p_error
+
+
+@pytest.mark.parametrize("shuttleworth", [False, True])
+def test_the_memory_a_graded_solver_holds_is_bounded_by_its_estimate(shuttleworth):
+    """GradedMesh.solver_bytes, which caps the meshes a point may refine to, against the arrays a solver
+    actually holds after solving both signs of v with the order test's mesh (every kept kernel,
+    integration matrix and factor counted once): the estimate bounds them and is not more than twice."""
+    from softridge_cli.surfaces import SurfaceEnergy
+
+    surfaces = (SurfaceEnergy(5.5, 5.5, 10.0), SurfaceEnergy(5.0, 4.5, 10.0)) if shuttleworth else None
+    mesh = GradedMesh(v_max=1.0)
+    s = GradedSolver(0.5, 5.5, 5.0, mesh, surfaces)
+    assert s.prepare() is None
+    for v in (1.0, -1.0):
+        s.restart()
+        assert isinstance(s.solve(v, tested=True), tuple)
+
+    def held(obj, seen):
+        if id(obj) in seen:
+            return 0
+        seen.add(id(obj))
+        if isinstance(obj, np.ndarray):
+            return obj.nbytes if obj.base is None else 0
+        if isinstance(obj, dict):
+            return sum(held(x, seen) for x in obj.values())
+        if isinstance(obj, (list, tuple)):
+            return sum(held(x, seen) for x in obj)
+        if hasattr(obj, "__dict__") and not isinstance(obj, type):
+            return sum(held(x, seen) for k, x in vars(obj).items() if k != "coarser")
+        return 0
+
+    seen: set = set()
+    actual = sum(held(line, seen) for line in s.lines + [s.middle])
+    estimate = mesh.solver_bytes(0.5, 5.5, strain=shuttleworth)
+    assert actual <= estimate <= 2.0 * actual
+
+
+def test_a_point_is_not_refined_to_a_mesh_beyond_the_memory_cap(tmp_path, monkeypatch):
+    """At a tolerance the default mesh cannot meet, the next mesh is built only within GRADED_MAX_BYTES
+    (a solver at n = 0.9 and 16 panels per decade would take ~18 GiB): beyond it the point is
+    not_converged, the message naming the memory the next mesh would take."""
+    from softridge_cli import sweep
+
+    monkeypatch.setattr(sweep, "GRADED_MAX_BYTES", 2**20)   # below the first refinement's
+    from softridge_cli.scene import load_scenes
+    from tests.scenes import scene_toml
+
+    f = tmp_path / "s.toml"
+    f.write_text(scene_toml("capped", sv="[1.0, 0.0, 0.0]", velocity=("values = [0.0, 1.0]",),   # pd 8 at 1e-6
+                            extra='[solver]\nmethod = "nonlinear"\ntolerance = 1e-6\n'))
+    p = sweep.run_scene(load_scenes(f)[0]).points[1]
+    assert p.status.name == "NOT_CONVERGED"
+    assert "the next one would take 0.4 GiB, beyond the 0.000976562 GiB a solver may" in p.message
+    assert "raise solver.tolerance" in p.message
+    big = GradedMesh(per_decade=8, v_max=100.0)   # finest 16 panels per decade
+    assert big.solver_bytes(0.9, 10.0) > 16 * 2**30

@@ -4,6 +4,7 @@ linear limit, the convergence order of spectral truncation, and honest error est
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -293,6 +294,74 @@ def test_periodic_delta_theta_p_of_constant_tensions_against_the_graded_mesh(n):
         assert abs(a.delta_theta_p - b.delta_theta_p) <= 0.3 * a.delta_theta_p_error
         assert b.delta_theta_p_error < 0.1 * a.delta_theta_p_error
     assert p.front.delta_theta_p_error > STRAIN_UNRESOLVED * 1e-5 * (1.0 if n == 0.5 else 5.0)   # the strain's share
+
+
+def test_crossover_excess_says_where_the_automatic_spacing_resolves_the_dynamic_crossover():
+    """auto_ladder halves the static spacing until it is 0.2/q_c, q_c = (2vⁿ/Υ)^{1/(1−n)} (crossover_excess
+    ≤ 0), unless the largest drop would pass its point cap; then the crossover stays unresolved (> 0)."""
+    from softridge_cli.nonlinear.isolated import crossover_excess
+
+    n, U = 0.5, 10.0
+    for v in (0.01, 1.0, 100.0, 1000.0):
+        qc = (2.0 * v**n / U) ** (1.0 / (1.0 - n))
+        lad = auto_ladder(n, U, U, v, max_points=2**30)   # no cap
+        assert crossover_excess(n, U, v, lad.spacing) <= 0.0
+        assert crossover_excess(n, U, v, 0.2 / qc) == pytest.approx(0.0, abs=1e-12)
+    assert crossover_excess(n, U, 1000.0, auto_ladder(n, U, U, 1000.0).spacing) > 2.0   # the cap: 0.025 for 0.005
+    assert crossover_excess(n, U, 0.0, 1.0) == -math.inf
+
+
+@pytest.mark.parametrize("n, v", [(0.5, 1000.0), (0.7, 100.0)])
+def test_periodic_points_where_the_dynamic_crossover_is_unresolved(n, v, tmp_path):
+    """Where the grid cap leaves the dynamic crossover unresolved (Υ = 10γ; 0.2/q_c = 0.005 against a
+    spacing of 0.025 at n = ½, 1e3 v*; 9e-4 at n = 0.7, 100 v*), the tail correction carries the dynamic
+    ridge. Against the graded mesh (a route with no tail model, its estimate thousands of times
+    smaller) the plain estimates (resolution and R fits) were exceeded 1.85 and 1.81 times. Now:
+    - the R₀ levels' differences, growing or changing sign, flag the point (not in the asymptotic
+      regime) at any slope;
+    - the sweep refines it: at n = ½ the refined point converges, its estimate with the tail's first
+      neglected order (φ_max² of it) covering the graded value (measured 0.19 of it; 1.21 without);
+      at n = 0.7 its differences still do not converge, and it stays not_converged."""
+    from softridge_cli.nonlinear import isolated
+    from softridge_cli.nonlinear.graded import GradedMesh, GradedSolver, graded_point
+    from softridge_cli.scene import load_scenes
+    from softridge_cli.sweep import run_scene
+
+    from scenes import scene_toml
+
+    U = 10.0
+    lad = auto_ladder(n, U, U, v)
+    assert isolated.crossover_excess(n, U, v, lad.spacing) > 0.0
+    first = solve_points(IsolatedLineSolver(n, SurfaceEnergy(U), SurfaceEnergy(U), lad), [0.0, v])[1]
+    assert first.status == Status.NOT_CONVERGED and "not in the asymptotic regime" in first.message
+    path = tmp_path / "unresolved.toml"
+    path.write_text(scene_toml("unresolved", velocity=(f"units = \"v*\"\nvalues = [0.0, {v}]",),
+                               extra='[solver]\nmethod = "nonlinear"\ndiscretisation = "periodic"\n')
+                    .replace("n = 0.5", f"n = {n}"))
+    point = run_scene(load_scenes(path)[0]).points[1]
+    if n == 0.7:
+        assert point.status == Status.NOT_CONVERGED and "not in the asymptotic regime" in point.message
+        return
+    assert point.success and point.diagnostics["spacing"] < lad.spacing
+    g = GradedSolver(n, U, U, GradedMesh(v_max=v))
+    assert g.prepare() is None
+    ref = graded_point(g, v)
+    for a, b in ((point.front, ref.front), (point.rear, ref.rear)):
+        assert abs(a.delta_theta - b.delta_theta) <= 0.5 * a.delta_theta_error
+        assert b.delta_theta_error < 0.01 * a.delta_theta_error
+    # the premise: the refined point's estimate without the bound misses the graded value
+    refined = replace(lad, spacing=point.diagnostics["spacing"], refine=int(point.diagnostics["refined_spacings"]))
+    saved = isolated.IsolatedLineSolver._bound_unresolved_ridge
+    isolated.IsolatedLineSolver._bound_unresolved_ridge = lambda self, v, levels, lines: None
+    try:
+        s = IsolatedLineSolver(n, SurfaceEnergy(U), SurfaceEnergy(U), refined)
+        assert s.prepare() is None
+        s.restart()
+        plain = isolated.solve_point(s, v, regime_check=False)
+    finally:
+        isolated.IsolatedLineSolver._bound_unresolved_ridge = saved
+    assert plain.front.delta_theta == point.front.delta_theta
+    assert abs(plain.front.delta_theta - ref.front.delta_theta) > plain.front.delta_theta_error
 
 
 def test_error_estimate_is_honest_against_a_finer_solve():

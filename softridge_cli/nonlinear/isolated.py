@@ -89,6 +89,19 @@ def thinnest_layer(upsilon: float, max_points: int = 2**17) -> float:
     return hi
 
 
+CROSSOVER_RESOLUTION = 0.2   # the spacing that resolves the dynamic crossover, in units of 1/q_c
+
+
+def crossover_excess(n: float, upsilon: float, v: float, spacing: float) -> float:
+    """log₂ of the spacing over the one that resolves the dynamic crossover at speed v, 0.2/q_c with
+    q_c = (2|v|ⁿ/Υ)^{1/(1−n)} (in logs: n → 1): above 0 the crossover lies beyond the grid's Nyquist
+    wavenumber, so the tail correction carries the dynamic ridge itself; −inf at rest."""
+    if v == 0.0:
+        return -math.inf
+    log2_qc = (1.0 + n * math.log2(abs(v)) - math.log2(upsilon)) / (1.0 - n)
+    return math.log2(spacing / CROSSOVER_RESOLUTION) + log2_qc
+
+
 def auto_ladder(n: float, upsilon_sv: float, upsilon_sl: float, v_max: float, max_points: int = 2**17,
                 thickness: float = math.inf) -> Ladder:
     """A ladder that resolves the static ridge and, within ``max_points`` on the largest drop, the
@@ -107,9 +120,8 @@ def auto_ladder(n: float, upsilon_sv: float, upsilon_sl: float, v_max: float, ma
         while base > thickness / LAYER_RESOLUTION:
             base *= 0.5
     spacing = base
-    if v_max > 0.0:   # the dynamic crossover wavenumber q_c = (2vⁿ/Υ)^{1/(1−n)}, in logs (n → 1)
-        log2_qc = (1.0 + n * math.log2(v_max) - math.log2(U)) / (1.0 - n)
-        log2_ratio = math.log2(base / 0.2) + log2_qc   # log₂(base / needed spacing 0.2/q_c)
+    if v_max > 0.0:   # resolve the dynamic crossover (crossover_excess)
+        log2_ratio = crossover_excess(n, U, v_max, base)
         if log2_ratio > 0.0:
             spacing = base / 2.0 ** min(math.ceil(log2_ratio), 60)
     ladder = Ladder(R0, spacing, levels=LAYER_LEVELS if math.isfinite(thickness) else 4)
@@ -258,9 +270,10 @@ class IsolatedLineSolver:
                                f"condition has no root (mu = {mu:.4g} gamma from eps- = {em:.4g})")
                 return
 
-    def _post(self, k: int, v: float, res: NonlinearResult, model: str) -> LevelSolve:
+    def _post(self, k: int, v: float, res: NonlinearResult, model: str, tail_scale=(1.0, 1.0)) -> LevelSolve:
         """Tail-corrected line quantities of one raw solve; `model` is "weighted" (each cusp by its
-        share of the jump's singular stress) or "mean" (the two sides alike), for the model spread."""
+        share of the jump's singular stress) or "mean" (the two sides alike), for the model spread;
+        ``tail_scale``: the (front, rear) tails multiplied by these (the tail's nonlinear bound)."""
         solver = self.solvers[k]
         qn = solver.q[-1]
         st = self.static[k]
@@ -277,11 +290,11 @@ class IsolatedLineSolver:
         kf, kr = res.eps_f[1] - res.eps_f[0], res.eps_r[1] - res.eps_r[0]
         af, uf, bf, wf = self._tip_amplitudes(v, model, res.phi_f, (res.eps_f, de_f), ups_f, jf, kf)
         ar, ur, br, wr = self._tip_amplitudes(v, model, res.phi_r, (res.eps_r, de_r), ups_r, jr, kr)
-        t_f = self._tail(v, af, uf, qn)
-        t_r = self._tail(-v, ar, ur, qn)
+        t_f = self._tail(v, af, uf, qn) * tail_scale[0]
+        t_r = self._tail(-v, ar, ur, qn) * tail_scale[1]
         # strain: the mean of ε± shifts like φ's (front −t, rear +t); nothing to shift without coupling
-        s_f = self._tail(v, bf, wf, qn) if self.shuttleworth else 0.0
-        s_r = self._tail(-v, br, wr, qn) if self.shuttleworth else 0.0
+        s_f = self._tail(v, bf, wf, qn) * tail_scale[0] if self.shuttleworth else 0.0
+        s_r = self._tail(-v, br, wr, qn) * tail_scale[1] if self.shuttleworth else 0.0
         slope_p, strain_p = solver.dissipation_angles(res.state, st.state)
         dthp = slope_p + 0.5 * (t_f - t_r) + (strain_p if self.shuttleworth else 0.0)
         lines = {}
@@ -462,6 +475,8 @@ class IsolatedLineSolver:
                 slope, strain = e["delta_theta_p"], e.pop("delta_theta_p_strain")
                 e["delta_theta_p"] = LineEstimate(slope.value + strain.value, slope.error + strain.error
                                                   + STRAIN_UNRESOLVED * abs(strain.value))
+        if crossover_excess(self.n, max(self.u_sv, self.u_sl), v, self.ladder.spacing) > 0.0:
+            self._bound_unresolved_ridge(v, levels, lines)
         if self.shuttleworth:
             # extrapolation is linear, the line conditions are not: re-impose them on the limits
             for name, sgn in (("front", -1.0), ("rear", 1.0)):
@@ -489,6 +504,28 @@ class IsolatedLineSolver:
         self.last = (v, levels)
         self.at = v
         return lines["front"], lines["rear"], levels
+
+    def _bound_unresolved_ridge(self, v: float, levels, lines) -> None:
+        """Where the spacing at R₀ leaves the dynamic crossover unresolved (:func:`crossover_excess`),
+        the tail correction carries the dynamic ridge itself, and the expansion in Δ that extrapolates
+        it away does not hold yet (the R₀ levels' differences grow). Its error is then bounded by
+        its first neglected order: the tail is the linear theory of the tip, whose slopes φ± the
+        nonlinear balance carries through cos φ and sin φ, so each line's tail on the finest grid at
+        R₀ is taken 1 + φ_max² times larger (φ± with the tail's rotation) and every output's change
+        is added to its estimate
+        (docs/method.md, "Honesty of the periodic path")."""
+        k = self.refined_levels[-1] if self.refined_levels else 0   # the finest grid at R₀
+        lv = levels[k]
+        # the slopes at the line with the tail's rotation in them (the raw grid's miss it)
+        scale = tuple(1.0 + max(abs(d["phi_minus"]), abs(d["phi_plus"])) ** 2 for d in (lv.front, lv.rear))
+        bound = self._post(k, v, lv.result, "weighted", tail_scale=scale)
+        for name in ("front", "rear"):
+            base, wider = getattr(lv, name), getattr(bound, name)
+            for key, est in lines[name].items():
+                if key in wider and key != "tail":
+                    change = abs(wider[key] - base[key])
+                    if math.isfinite(change):
+                        lines[name][key] = LineEstimate(est.value, est.error + change)
 
     def profile(self, max_period_points: int = 2048):
         """Profiles of the last solve: windows of ±5 ridge sizes around each line at full resolution on
@@ -713,8 +750,10 @@ def regime_problem(solver: IsolatedLineSolver, point) -> str | None:
     if not (point.success and solver.refined_levels):
         return None
     st = solver.static[0]
-    if max(abs(st.phi_f[1] - st.phi_f[0]), abs(st.phi_r[1] - st.phi_r[0])) < LARGE_SLOPE_JUMP:
-        return None   # small slopes: the tail model holds (the estimates there are checked in the tests)
+    large = max(abs(st.phi_f[1] - st.phi_f[0]), abs(st.phi_r[1] - st.phi_r[0])) >= LARGE_SLOPE_JUMP
+    unresolved = crossover_excess(solver.n, max(solver.u_sv, solver.u_sl), point.velocity, solver.ladder.spacing) > 0.0
+    if not (large or unresolved):
+        return None   # small slopes, the crossover resolved: the tail model holds (its estimates are tested)
     ks = [0] + list(solver.refined_levels)
     static, levels = solver._static_posts["weighted"], solver.last[1]
     for name, line in (("front", point.front), ("rear", point.rear)):
@@ -727,7 +766,7 @@ def regime_problem(solver: IsolatedLineSolver, point) -> str | None:
                 return (f"not in the asymptotic regime: {what} over the spacings Δ, Δ/2, … at R0 is not converging "
                         f"as the tail-corrected expansion in Δ must: {why}")
         tail, err = point.diagnostics[f"tail_{name}"], line.delta_theta_error
-        if abs(tail) > max(TAIL_LIMIT_ESTIMATES * err, REGIME_FLOOR):
+        if large and abs(tail) > max(TAIL_LIMIT_ESTIMATES * err, REGIME_FLOOR):
             return (f"not in the asymptotic regime: the {name} line's tail correction extrapolated to Δ → 0 is "
                     f"{tail:.3g} rad, more than {TAIL_LIMIT_ESTIMATES:g} error estimates ({err:.2g}) of delta_theta (it must "
                     "vanish): the tail model of the tip does not hold (large slopes; discretisation = \"graded\" "

@@ -35,12 +35,27 @@ class GradedMesh:
         """Panels per decade of the finest level, the one whose values are stored."""
         return self.per_decade * 2 ** (self.levels - 1)
 
+    def node_count(self, per_decade: int, n: float, upsilon: float) -> int:
+        """Nodes of a level with ``per_decade`` panels per decade (both sides of the line)."""
+        return 2 * self.nodes * (1 + math.ceil(per_decade * math.log10(self.x_max(upsilon) / self.x_min(n))))
+
     def unknowns(self, n: float, upsilon: float, strain: bool = False) -> int:
         """Unknowns of the finest level (both sides of the line): φ′ at the nodes, θ and c; with
         ``strain`` (a Shuttleworth effect) ε′ at the nodes and c_x too."""
-        pd = self.finest_per_decade
-        nodes = 2 * self.nodes * (1 + math.ceil(pd * math.log10(self.x_max(upsilon) / self.x_min(n))))
+        nodes = self.node_count(self.finest_per_decade, n, upsilon)
         return 2 * nodes + 3 if strain else nodes + 2
+
+    def solver_bytes(self, n: float, upsilon: float, strain: bool = False) -> float:
+        """The most memory a solver on this mesh holds, every level and the order test's mesh: per line
+        of M nodes and F fields (2 with ``strain``), seven dense M × M doubles (the kernels, A at the
+        speed, the integration matrix), single-precision Jacobian factors for each sign of v and one
+        being formed (12 F² M² bytes), and with F = 1 the passive strain's double LU (8 M²)."""
+        per_decades = [self.per_decade * 2**k for k in range(self.levels)]
+        if self.middle_per_decade is not None:
+            per_decades.append(self.middle_per_decade)
+        fields = 2 if strain else 1
+        per_node_pair = 56 + 12 * fields**2 + (8 if fields == 1 else 0)
+        return float(sum(per_node_pair * self.node_count(pd, n, upsilon) ** 2 for pd in per_decades))
 
     @property
     def middle_per_decade(self) -> int | None:
