@@ -50,8 +50,9 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_scenes.py
 
 # every stiff and extreme scene of configs/stress/ in full, then their table, then the
-# graded mesh's order test against meshes four times finer, then the long statistical tests (marked
-# stress: the nonlinear fit's coverage over noise draws) (about an hour and a quarter)
+# graded mesh's order test against meshes four times finer, then the periodic grid's estimates against
+# the graded mesh, then the long statistical tests (marked stress: the nonlinear fit's coverage over
+# noise draws) (about an hour and a half)
 STRESS := $(basename $(notdir $(wildcard configs/stress/*.toml)))
 stress: $(STAMP)
 	mkdir -p runs/stress
@@ -59,6 +60,7 @@ stress: $(STAMP)
 	$(BIN)/softridge sweep configs/stress/n-1.0.toml -o runs/stress/n-1.0.h5 || true
 	$(BIN)/python benchmarks/stress_table.py $(foreach s,$(filter-out n-1.0,$(STRESS)),runs/stress/$(s).h5)
 	$(BIN)/python benchmarks/graded_order.py
+	$(BIN)/python benchmarks/periodic_against_graded.py
 	$(BIN)/python -m pytest -q -s -m stress
 
 # the example fit: synthetic angles of water on PDMS (linear theory, Upsilon_s = 27 mN/m, 0.3 deg noise)

@@ -364,6 +364,39 @@ def test_periodic_points_where_the_dynamic_crossover_is_unresolved(n, v, tmp_pat
     assert abs(plain.front.delta_theta - ref.front.delta_theta) > plain.front.delta_theta_error
 
 
+def test_periodic_points_whose_spacing_series_is_not_converging_at_small_slopes(tmp_path):
+    """n = 0.7, Υ = 10γ (static jump 0.1 rad, the crossover resolved): at 0.1 and 10 v* the R₀ levels'
+    Δθ over Δ, Δ/2, Δ/4 change by −1.6e-7, then −1.8e-7 (growing) at 0.1 v*, and the resolution fit
+    with the powers 0.3, 0.6 left the stored values 2.1 and 4.9 estimates from the graded mesh. The
+    differences check now applies at any slope: the auto-ladder points are flagged, the sweep refines
+    them, and the refined values lie within their estimates of the graded mesh (measured 0.52, 0.02)."""
+    from softridge_cli.nonlinear.graded import GradedMesh, GradedSolver, graded_point
+    from softridge_cli.scene import load_scenes
+    from softridge_cli.sweep import run_scene
+
+    from scenes import scene_toml
+
+    n, U, speeds = 0.7, 10.0, [0.1, 10.0]
+    lad = auto_ladder(n, U, U, max(speeds))
+    first = solve_points(IsolatedLineSolver(n, SurfaceEnergy(U), SurfaceEnergy(U), lad), [0.0, 0.1])[1]
+    assert first.status == Status.NOT_CONVERGED and "not in the asymptotic regime" in first.message
+    path = tmp_path / "n07.toml"
+    path.write_text(scene_toml("n07", velocity=(f"units = \"v*\"\nvalues = {[0.0] + speeds}",),
+                               extra='[solver]\nmethod = "nonlinear"\ndiscretisation = "periodic"\n')
+                    .replace("n = 0.5", f"n = {n}"))
+    points = run_scene(load_scenes(path)[0]).points[1:]
+    g = GradedSolver(n, U, U, GradedMesh(v_max=max(speeds)))
+    assert g.prepare() is None
+    for v, point in zip(speeds, points):
+        refined = point.diagnostics["refined_spacings"] > lad.refine or point.diagnostics["spacing"] < lad.spacing
+        assert point.success and refined
+        g.restart()
+        ref = graded_point(g, v)
+        for a, b in ((point.front, ref.front), (point.rear, ref.rear)):
+            assert abs(a.delta_theta - b.delta_theta) <= 0.8 * a.delta_theta_error
+            assert b.delta_theta_error < 0.2 * a.delta_theta_error
+
+
 def test_error_estimate_is_honest_against_a_finer_solve():
     U, v = 10.0, 1.0
     base = auto_ladder(0.5, U, U, v)

@@ -736,24 +736,23 @@ def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult |
     return point
 
 
-LARGE_SLOPE_JUMP = 0.25      # rad: static jumps of φ from here on are order-one slopes (Υ ≲ 4γ), where it is checked
+LARGE_SLOPE_JUMP = 0.25      # rad: static jumps of φ from here on are order-one slopes (Υ ≲ 4γ): the tail limit is checked
 TAIL_LIMIT_ESTIMATES = 3.0   # a tail limit within this many estimates of Δθ is no evidence (Υ = 10γ, v*: 1.3, honest)
 
 
 def regime_problem(solver: IsolatedLineSolver, point) -> str | None:
     """Why the estimates of ``point``, the solver's last solve, cannot be trusted, or None (also for a
-    point without results): the tail-corrected Δθ or θ_S over the
-    spacings at R₀ not in their asymptotic regime (:func:`regime_issue`; the static and dynamic parts
-    apart, as they are extrapolated), or the tail correction not vanishing as Δ → 0 (its extrapolated
-    limit larger than three error estimates of Δθ: the tail model then adds rotation the grid is not
-    missing). At order-one slopes both happen: the tail model of the tip is the linear theory's."""
+    point without results): the tail-corrected Δθ or θ_S over the spacings at R₀ not in their
+    asymptotic regime (:func:`regime_issue`; the static and dynamic parts apart, as they are
+    extrapolated), at any slope; or, at order-one slopes, the tail correction not vanishing as Δ → 0
+    (its extrapolated limit larger than three error estimates of Δθ: the tail model then adds
+    rotation the grid is not missing; the tip's tail model is the linear theory's). Found at small
+    slopes: n = 0.7, Υ = 10γ, 0.1 and 10 v* (2.1 and 4.9 estimates off) and where the crossover is
+    unresolved (docs/method.md)."""
     if not (point.success and solver.refined_levels):
         return None
     st = solver.static[0]
     large = max(abs(st.phi_f[1] - st.phi_f[0]), abs(st.phi_r[1] - st.phi_r[0])) >= LARGE_SLOPE_JUMP
-    unresolved = crossover_excess(solver.n, max(solver.u_sv, solver.u_sl), point.velocity, solver.ladder.spacing) > 0.0
-    if not (large or unresolved):
-        return None   # small slopes, the crossover resolved: the tail model holds (its estimates are tested)
     ks = [0] + list(solver.refined_levels)
     static, levels = solver._static_posts["weighted"], solver.last[1]
     for name, line in (("front", point.front), ("rear", point.rear)):
