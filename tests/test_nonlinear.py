@@ -158,6 +158,42 @@ def test_far_field_extrapolation_recovers_a_synthetic_limit():
     assert 0.0 < abs(est4.value - 0.3) <= est4.error
 
 
+@pytest.mark.parametrize("coefficients", [(0.7, -0.5, 0.2, -2.0), (1.0, 0.5, 0.25, 1.0)])
+def test_far_field_cluster_at_small_n_is_fitted_with_its_logarithm(coefficients):
+    """n = 0.05: the wake's R^−1.05, R^−1.1, R^−1.15 beside the dipoles' R^−2 on drops 100 … 800. Folded
+    into R^−1.05 alone (the fit before) the limit misses by 4–6 times its own estimate; as
+    R^−1.05 (a + b ln R) the estimate bounds the miss."""
+    from softridge_cli.nonlinear.estimates import far_field_terms
+
+    n = 0.05
+    assert far_field_terms(n) == ((1.05, False), (1.05, True), (2.0, False))
+    assert far_field_terms(0.5) == ((1.5, False), (2.0, False), (2.5, False))   # no cluster there
+    a, b, c, d = coefficients
+    R = 100.0 * 2.0 ** np.arange(4)
+    Q = 0.3 + a * R ** -(1 + n) + b * R ** -(1 + 2 * n) + c * R ** -(1 + 3 * n) + d * R ** -2.0
+    est = extrapolate_in_r(R, Q, n)
+    assert abs(est.value - 0.3) <= est.error
+    folded = np.linalg.solve(np.column_stack([np.ones(4)] + [(R / R[0]) ** -p for p in (1.05, 2.0, 3.0)]), Q)[0]
+    folded_lower = np.linalg.solve(np.column_stack([np.ones(3)] + [(R[1:] / R[1]) ** -p for p in (1.05, 2.0)]), Q[1:])[0]
+    assert abs(folded - 0.3) > 3.0 * abs(folded - folded_lower)
+
+
+def test_periodic_far_field_at_small_n_against_the_graded_mesh():
+    """n = 0.05, Υ = 10γ, v*: the periodic grid's R → ∞ fit with the wake's cluster as R^−1.05 (a + b ln R)
+    lies within its estimate of the graded mesh (which has no far-field fit: its mesh reaches 1e10;
+    measured 0.07 of the estimate); folded into R^−1.05 alone it was 5.4 estimates off."""
+    from softridge_cli.nonlinear.graded import GradedMesh, GradedSolver, graded_point
+
+    n, U, v = 0.05, 10.0, 1.0
+    p = solve_points(IsolatedLineSolver(n, SurfaceEnergy(U), SurfaceEnergy(U), auto_ladder(n, U, U, v)), [0.0, v])[1]
+    g = GradedSolver(n, U, U, GradedMesh(v_max=v))
+    assert g.prepare() is None
+    ref = graded_point(g, v)
+    for a, b in ((p.front, ref.front), (p.rear, ref.rear)):
+        assert abs(a.delta_theta - b.delta_theta) <= 0.5 * a.delta_theta_error
+        assert b.delta_theta_error < a.delta_theta_error
+
+
 def test_resolution_correction_with_the_known_powers():
     n = 0.5
     p = resolution_orders(n)

@@ -151,21 +151,35 @@ def far_field_exponents(n: float) -> tuple[float, ...]:
     return tuple(out)
 
 
+def far_field_terms(n: float) -> tuple[tuple[float, bool], ...]:
+    """The far field's terms as (power of 1/R, with ln R): :func:`far_field_exponents`, except where
+    the wake's next power 1 + 2n lies within a quarter of its first 1 + n (n < ¼): there R^{−(1+n)},
+    R^{−(1+2n)}, … (= R^{−(1+n)} e^{−kn ln R}) are one cluster that drops a factor 2 apart cannot
+    tell apart, and it acts as R^{−(1+n)}(a + b ln R), the next power at least a quarter above
+    following (n = 0.05: R^{−1.05}, R^{−1.05} ln R, R^{−2}; folded into R^{−1.05} alone, the limit
+    fell short by 5 estimates, docs/method.md)."""
+    exps = far_field_exponents(n)
+    if 1.0 + 2.0 * n >= exps[0] + 0.25:
+        return tuple((p, False) for p in exps)
+    return ((exps[0], False), (exps[0], True)) + tuple((p, False) for p in exps[1:2])
+
+
 def extrapolate_in_r(radii, values, n: float) -> LineEstimate:
-    """Q(R) = Q∞ + Σ c_k R^{−p_k}: fit on all levels; the error is the change against the fit with one
-    power fewer on the largest drops."""
+    """Q(R) = Q∞ + Σ c_k R^{−p_k} (ln R)^{0|1} (:func:`far_field_terms`): fit on all levels; the error is
+    the change against the fit with one term fewer on the largest drops."""
     R = np.asarray(radii, dtype=float)
     Q = np.asarray(values, dtype=float)
-    exps = far_field_exponents(n)
+    terms = far_field_terms(n)
 
-    def fit(r, q, powers):
-        A = np.column_stack([np.ones_like(r)] + [(r / r[0]) ** -p for p in powers])
+    def fit(r, q, terms):
+        cols = [(r / r[0]) ** -p * (np.log(r / R[0]) if log else 1.0) for p, log in terms]
+        A = np.column_stack([np.ones_like(r)] + cols)
         return float(np.linalg.solve(A, q)[0]) if A.shape[0] == A.shape[1] else float(
             np.linalg.lstsq(A, q, rcond=None)[0][0])
 
-    m = min(len(R) - 1, len(exps))
-    best = fit(R, Q, exps[:m])
-    lower = fit(R[1:], Q[1:], exps[: m - 1]) if m >= 2 else Q[-1]
+    m = min(len(R) - 1, len(terms))
+    best = fit(R, Q, terms[:m])
+    lower = fit(R[1:], Q[1:], terms[: m - 1]) if m >= 2 else Q[-1]
     return LineEstimate(best, abs(best - lower))
 
 
