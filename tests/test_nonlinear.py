@@ -178,17 +178,23 @@ def test_far_field_cluster_at_small_n_is_fitted_with_its_logarithm(coefficients)
     assert abs(folded - 0.3) > 3.0 * abs(folded - folded_lower)
 
 
+def _periodic_and_graded(n: float, U: float, v: float):
+    """The point at v of constant tensions Υ = U on both sides, on the automatic periodic ladder (with
+    its regime checks) and on the default graded mesh: a route that shares none of the periodic
+    grid's tail model and far-field fit."""
+    from softridge_cli.nonlinear.graded import GradedMesh, GradedSolver, graded_point
+
+    p = solve_points(IsolatedLineSolver(n, SurfaceEnergy(U), SurfaceEnergy(U), auto_ladder(n, U, U, v)), [0.0, v])[1]
+    g = GradedSolver(n, U, U, GradedMesh(v_max=v))
+    assert g.prepare() is None
+    return p, graded_point(g, v)
+
+
 def test_periodic_far_field_at_small_n_against_the_graded_mesh():
     """n = 0.05, Υ = 10γ, v*: the periodic grid's R → ∞ fit with the wake's cluster as R^−1.05 (a + b ln R)
     lies within its estimate of the graded mesh (which has no far-field fit: its mesh reaches 1e10;
     measured 0.07 of the estimate); folded into R^−1.05 alone it was 5.4 estimates off."""
-    from softridge_cli.nonlinear.graded import GradedMesh, GradedSolver, graded_point
-
-    n, U, v = 0.05, 10.0, 1.0
-    p = solve_points(IsolatedLineSolver(n, SurfaceEnergy(U), SurfaceEnergy(U), auto_ladder(n, U, U, v)), [0.0, v])[1]
-    g = GradedSolver(n, U, U, GradedMesh(v_max=v))
-    assert g.prepare() is None
-    ref = graded_point(g, v)
+    p, ref = _periodic_and_graded(0.05, 10.0, 1.0)
     for a, b in ((p.front, ref.front), (p.rear, ref.rear)):
         assert abs(a.delta_theta - b.delta_theta) <= 0.5 * a.delta_theta_error
         assert b.delta_theta_error < a.delta_theta_error
@@ -319,13 +325,7 @@ def test_periodic_delta_theta_p_of_constant_tensions_against_the_graded_mesh(n):
     graded mesh (Υ = 10γ, v*; its passive strain checked by spectral sums in test_graded.py) the periodic
     value lies within a small part of that estimate (measured 0.06 and 0.10 of it); before the split it was
     1.3e-6 (1.8 estimates) low at n = ½ and 5.9e-5 (14) at n = 0.7."""
-    from softridge_cli.nonlinear.graded import GradedMesh, GradedSolver, graded_point
-
-    U, v = 10.0, 1.0
-    p = solve_points(IsolatedLineSolver(n, SurfaceEnergy(U), SurfaceEnergy(U), auto_ladder(n, U, U, v)), [0.0, v])[1]
-    g = GradedSolver(n, U, U, GradedMesh(v_max=v))
-    assert g.prepare() is None
-    ref = graded_point(g, v)
+    p, ref = _periodic_and_graded(n, 10.0, 1.0)
     for a, b in ((p.front, ref.front), (p.rear, ref.rear)):
         assert abs(a.delta_theta_p - b.delta_theta_p) <= 0.3 * a.delta_theta_p_error
         assert b.delta_theta_p_error < 0.1 * a.delta_theta_p_error
