@@ -557,15 +557,15 @@ def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache, l
     """Solve v on a graded mesh until the error estimates meet ``scene.tolerance``: on each mesh first
     its two levels, then the order test on a third (:func:`with_order_test`), then the next mesh: a
     deeper first panel where what it could miss is most of the estimate (up to GRADED_MAX_TIP_DIGITS),
-    else twice the panels per decade (at most GRADED_MAX_PER_DECADE on the finest level). ``lines``:
-    both, or the one line of a half (:func:`~softridge_cli.nonlinear.graded.graded_point`)."""
+    else twice the panels per decade (at most GRADED_MAX_PER_DECADE on the finest level, and none whose
+    solver would take more than GRADED_MAX_BYTES: :meth:`GradedMesh.solver_bytes`). ``lines``: both, or
+    the one line of a half (:func:`~softridge_cli.nonlinear.graded.graded_point`)."""
     from .nonlinear import error_excess
 
     point = with_order_test(scene, solver, v, failure, lines)
     spent = point.wall_time
     excess = error_excess(point, scene.tolerance) if point.success else 0.0
-    limit = (f"on the graded mesh with {mesh.finest_per_decade} panels per decade (the finest allowed: "
-             f"{GRADED_MAX_PER_DECADE})")
+    memory = ""   # why the next mesh was not built, where its memory stopped it
     while excess > 1.0:
         largest = max(ln.delta_theta_error for ln in point.line_results)
         deeper = mesh.deeper()   # where what the first panels could miss is most of the estimate
@@ -576,8 +576,7 @@ def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache, l
             break
         need = nxt.solver_bytes(scene.n, max(scene.upsilon_sv0, scene.upsilon_sl0), solver.surfaces is not None)
         if need > GRADED_MAX_BYTES:
-            limit = (f"on the graded mesh with {mesh.finest_per_decade} panels per decade: the next one would "
-                     f"take {need / 2**30:.1f} GiB, beyond the {GRADED_MAX_BYTES / 2**30:g} GiB a solver may")
+            memory = f"the next one would take {need / 2**30:.1f} GiB, beyond the {GRADED_MAX_BYTES / 2**30:g} GiB a solver may"
             break
         fine_solver, fine_failure = cache.get(scene, nxt)
         if fine_failure is not None:
@@ -589,10 +588,11 @@ def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache, l
             break
         point, mesh, solver = fine, nxt, fine_solver
         excess = error_excess(point, scene.tolerance)
-        limit = (f"on the graded mesh with {mesh.finest_per_decade} panels per decade (the finest allowed: "
-                 f"{GRADED_MAX_PER_DECADE})")
     point.wall_time = spent
     if excess > 1.0:
+        limit = (f"on the graded mesh with {mesh.finest_per_decade} panels per decade: {memory}" if memory else
+                 f"on the graded mesh with {mesh.finest_per_decade} panels per decade (the finest allowed: "
+                 f"{GRADED_MAX_PER_DECADE})")
         worst = max(point.line_results, key=lambda ln: ln.delta_theta_error)
         point.failed(Status.NOT_CONVERGED,
                      f"error estimate {worst.delta_theta_error:.2g} rad on delta_theta, {excess:.3g} times "
