@@ -10,8 +10,8 @@ ratio over all converged points.
 The periodic grid is the only route for layers, tabulated gels and n > 0.95; on the half-space its
 estimates can be checked, and this is that check (docs/method.md, "Honesty of the periodic path").
 Run with `make stress`, or `python benchmarks/periodic_against_graded.py [--n 0.3,0.5,0.7]
-[--upsilon 2,10,100] [--tolerances 1e-2,1e-4] [--speeds 0.01,1,100,1000]` (about ten minutes for the
-default table).
+[--upsilon 2,10,100] [--tolerances 1e-2,1e-4] [--speeds 0.01,1,100,1000] [--scene FILE]` (about ten
+minutes for the default table; ``--scene`` keeps a scene file's surfaces, a Shuttleworth effect say).
 """
 
 from __future__ import annotations
@@ -33,12 +33,14 @@ SPEEDS = [0.0, 0.01, 1.0, 100.0, 1000.0]
 QUANTITIES = ("delta_theta", "theta_s", "delta_theta_p")
 
 
-def sweep(n: float, upsilon: float, discretisation: str, tolerance: float, speeds=SPEEDS) -> dict:
-    """{speed: point} of the scene at these parameters."""
-    sets = [f"rheology.n={n}", f"surface.SV=[{upsilon}, 0.0, 0.0]", f"surface.SL=[{upsilon}, 0.0, 0.0]",
-            f"velocity.values={speeds}", "velocity.profiles=[]", f'solver.discretisation="{discretisation}"',
-            f"solver.tolerance={tolerance}"]
-    return {p.velocity: p for p in run_scene(load_scenes(SCENE, sets)[0]).points}
+def sweep(n: float, upsilon: float | None, discretisation: str, tolerance: float, speeds=SPEEDS,
+          scene: Path = SCENE) -> dict:
+    """{speed: point} of the scene at these parameters (``upsilon`` None: the scene file's surfaces)."""
+    sets = [f"rheology.n={n}", f"velocity.values={speeds}", "velocity.profiles=[]",
+            f'solver.discretisation="{discretisation}"', f"solver.tolerance={tolerance}"]
+    if upsilon is not None:
+        sets += [f"surface.SV=[{upsilon}, 0.0, 0.0]", f"surface.SL=[{upsilon}, 0.0, 0.0]"]
+    return {p.velocity: p for p in run_scene(load_scenes(scene, sets)[0]).points}
 
 
 def main() -> None:
@@ -47,16 +49,21 @@ def main() -> None:
     ap.add_argument("--upsilon", default="2,10,100")
     ap.add_argument("--tolerances", default="1e-2,1e-4")
     ap.add_argument("--speeds", default=",".join(f"{v:g}" for v in SPEEDS[1:]), help="in v*")
+    ap.add_argument("--scene", type=Path, default=None,
+                    help="a nonlinear scene file whose surfaces to keep (--upsilon is then ignored)")
     args = ap.parse_args()
     speeds = [0.0] + [float(v) for v in args.speeds.split(",")]
+    scene = args.scene or SCENE
+    upsilons = [None] if args.scene else [float(x) for x in args.upsilon.split(",")]
     worst = 0.0
-    for n, upsilon in itertools.product(*([float(x) for x in a.split(",")] for a in (args.n, args.upsilon))):
-        graded = sweep(n, upsilon, "graded", 1e-7, speeds)
+    for n, upsilon in itertools.product([float(x) for x in args.n.split(",")], upsilons):
+        graded = sweep(n, upsilon, "graded", 1e-7, speeds, scene)
         for tol in (float(t) for t in args.tolerances.split(",")):
-            periodic = sweep(n, upsilon, "periodic", tol, speeds)
+            periodic = sweep(n, upsilon, "periodic", tol, speeds, scene)
             for v in speeds[1:]:
                 p, g = periodic[v], graded[v]
-                where = f"n = {n:g}, Upsilon = {upsilon:g} gamma, tolerance {tol:g}, {v:g} v*"
+                what = scene.stem if upsilon is None else f"Upsilon = {upsilon:g} gamma"
+                where = f"n = {n:g}, {what}, tolerance {tol:g}, {v:g} v*"
                 if not (p.success and g.success):
                     print(f"{where}: periodic {p.status.name.lower()}, graded {g.status.name.lower()}: {p.message[:100]}")
                     continue
