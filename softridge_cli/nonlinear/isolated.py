@@ -756,7 +756,7 @@ def regime_problem(solver: IsolatedLineSolver, point) -> str | None:
     ks = [0] + list(solver.refined_levels)
     static, levels = solver._static_posts["weighted"], solver.last[1]
     for name, line in (("front", point.front), ("rear", point.rear)):
-        for key, part in (("delta_theta", None), ("delta_theta_s", None), ("theta_s", "static")):
+        for key, part in (("delta_theta", None), ("delta_theta_s", None), ("delta_theta_p", None), ("theta_s", "static")):
             src = static if part else levels
             seq = [getattr(src[k], name)[key] for k in ks]
             why = regime_issue(seq)
