@@ -366,3 +366,34 @@ def test_a_failed_solve_whose_chemical_potential_has_no_root_says_so():
     s._explain(res)
     assert res.status == Status.NOT_CONVERGED
     assert "the front line's chemical-potential condition has no root (mu = -0.24 gamma from eps- = -0.6)" in res.message
+
+
+def test_periodic_delta_theta_p_of_a_shuttleworth_line_is_checked_for_its_regime():
+    """The symmetric seed surfaces (γ = 5 + 5ε + 10ε²/2 on both sides) at n = 0.7, v*: on the automatic
+    ladder the R₀ levels' Δθ_P change by −3.6e-7, then −3.9e-7 (growing), and the stored Δθ_P lay 4.5
+    estimates from the graded mesh's. Δθ_P is in the differences check: the point is flagged, the sweep
+    refines it, and the refined Δθ_P lies within its estimate of the graded mesh (both lines). The
+    refined Δθ does not quite: 5.45e-7 from the graded value against 5.19e-7 + 1.9e-8 (1.01 of the two
+    estimates together), a limit of the periodic grid at n = 0.7 with a Shuttleworth effect that
+    docs/method.md states ("Honesty of the periodic path")."""
+    from softridge_cli.nonlinear import auto_ladder, solve_points
+    from softridge_cli.scene import load_scenes
+    from softridge_cli.sweep import run_scene
+
+    from conftest import CONFIGS
+
+    path = CONFIGS / "seed-symmetric-shuttleworth-nonlinear.toml"
+    n, v = 0.7, 1.0
+    sc = load_scenes(path, [f"rheology.n={n}"])[0]
+    first = solve_points(IsolatedLineSolver(n, sc.sv, sc.sl, auto_ladder(n, sc.upsilon_sv0, sc.upsilon_sl0, v)), [0.0, v])[1]
+    assert first.status == Status.NOT_CONVERGED and "delta_theta_p" in first.message
+    points = {}
+    for disc, tol in (("periodic", 1e-2), ("graded", 1e-7)):
+        sets = [f"rheology.n={n}", f"velocity.values=[0.0, {v}]", "velocity.profiles=[]",
+                f'solver.discretisation="{disc}"', f"solver.tolerance={tol}"]
+        points[disc] = run_scene(load_scenes(path, sets)[0]).points[1]
+    p, g = points["periodic"], points["graded"]
+    assert p.success and g.success
+    for a, b in ((p.front, g.front), (p.rear, g.rear)):
+        assert abs(a.delta_theta_p - b.delta_theta_p) <= a.delta_theta_p_error + b.delta_theta_p_error
+        assert b.delta_theta_p_error < 0.1 * a.delta_theta_p_error
