@@ -347,6 +347,21 @@ def test_crossover_excess_says_where_the_automatic_spacing_resolves_the_dynamic_
     assert crossover_excess(n, U, 0.0, 1.0) == -math.inf
 
 
+def _periodic_sweep(tmp_path, n: float, speeds) -> list:
+    """The moving points of a sweep (after v = 0) of the Υ = 10γ scene of tests.scenes at exponent n on the
+    periodic grid, as the CLI runs it: regime checks and the tolerance loop's refinements included."""
+    from softridge_cli.scene import load_scenes
+    from softridge_cli.sweep import run_scene
+
+    from scenes import scene_toml
+
+    path = tmp_path / "periodic.toml"
+    path.write_text(scene_toml("periodic", velocity=(f"units = \"v*\"\nvalues = {[0.0] + list(speeds)}",),
+                               extra='[solver]\nmethod = "nonlinear"\ndiscretisation = "periodic"\n')
+                    .replace("n = 0.5", f"n = {n}"))
+    return run_scene(load_scenes(path)[0]).points[1:]
+
+
 @pytest.mark.parametrize("n, v", [(0.5, 1000.0), (0.7, 100.0)])
 def test_periodic_points_where_the_dynamic_crossover_is_unresolved(n, v, tmp_path):
     """Where the grid cap leaves the dynamic crossover unresolved (Υ = 10γ; 0.2/q_c = 0.005 against a
@@ -360,21 +375,12 @@ def test_periodic_points_where_the_dynamic_crossover_is_unresolved(n, v, tmp_pat
       at n = 0.7 its differences still do not converge, and it stays not_converged."""
     from softridge_cli.nonlinear import isolated
     from softridge_cli.nonlinear.graded import GradedMesh, GradedSolver, graded_point
-    from softridge_cli.scene import load_scenes
-    from softridge_cli.sweep import run_scene
-
-    from scenes import scene_toml
-
     U = 10.0
     lad = auto_ladder(n, U, U, v)
     assert isolated.crossover_excess(n, U, v, lad.spacing) > 0.0
     first = solve_points(IsolatedLineSolver(n, SurfaceEnergy(U), SurfaceEnergy(U), lad), [0.0, v])[1]
     assert first.status == Status.NOT_CONVERGED and "not in the asymptotic regime" in first.message
-    path = tmp_path / "unresolved.toml"
-    path.write_text(scene_toml("unresolved", velocity=(f"units = \"v*\"\nvalues = [0.0, {v}]",),
-                               extra='[solver]\nmethod = "nonlinear"\ndiscretisation = "periodic"\n')
-                    .replace("n = 0.5", f"n = {n}"))
-    point = run_scene(load_scenes(path)[0]).points[1]
+    point = _periodic_sweep(tmp_path, n, [v])[0]
     if n == 0.7:
         assert point.status == Status.NOT_CONVERGED and "not in the asymptotic regime" in point.message
         return
@@ -407,20 +413,11 @@ def test_periodic_points_whose_spacing_series_is_not_converging_at_small_slopes(
     differences check now applies at any slope: the auto-ladder points are flagged, the sweep refines
     them, and the refined values lie within their estimates of the graded mesh (measured 0.52, 0.02)."""
     from softridge_cli.nonlinear.graded import GradedMesh, GradedSolver, graded_point
-    from softridge_cli.scene import load_scenes
-    from softridge_cli.sweep import run_scene
-
-    from scenes import scene_toml
-
     n, U, speeds = 0.7, 10.0, [0.1, 10.0]
     lad = auto_ladder(n, U, U, max(speeds))
     first = solve_points(IsolatedLineSolver(n, SurfaceEnergy(U), SurfaceEnergy(U), lad), [0.0, 0.1])[1]
     assert first.status == Status.NOT_CONVERGED and "not in the asymptotic regime" in first.message
-    path = tmp_path / "n07.toml"
-    path.write_text(scene_toml("n07", velocity=(f"units = \"v*\"\nvalues = {[0.0] + speeds}",),
-                               extra='[solver]\nmethod = "nonlinear"\ndiscretisation = "periodic"\n')
-                    .replace("n = 0.5", f"n = {n}"))
-    points = run_scene(load_scenes(path)[0]).points[1:]
+    points = _periodic_sweep(tmp_path, n, speeds)
     g = GradedSolver(n, U, U, GradedMesh(v_max=max(speeds)))
     assert g.prepare() is None
     for v, point in zip(speeds, points):

@@ -31,9 +31,14 @@ class GradedMesh:
         return 10.0**self.decades_far * max(1.0, upsilon, self.v_max)
 
     @property
+    def level_per_decades(self) -> list[int]:
+        """Panels per decade of each level, coarsest first (doubled from level to level)."""
+        return [self.per_decade * 2**k for k in range(self.levels)]
+
+    @property
     def finest_per_decade(self) -> int:
         """Panels per decade of the finest level, the one whose values are stored."""
-        return self.per_decade * 2 ** (self.levels - 1)
+        return self.level_per_decades[-1]
 
     def node_count(self, per_decade: int, n: float, upsilon: float) -> int:
         """Nodes of a level with ``per_decade`` panels per decade (both sides of the line)."""
@@ -50,9 +55,7 @@ class GradedMesh:
         of M nodes and F fields (2 with ``strain``), seven dense M × M doubles (the kernels, A at the
         speed, the integration matrix), single-precision Jacobian factors for each sign of v and one
         being formed (12 F² M² bytes), and with F = 1 the passive strain's double LU (8 M²)."""
-        per_decades = [self.per_decade * 2**k for k in range(self.levels)]
-        if self.middle_per_decade is not None:
-            per_decades.append(self.middle_per_decade)
+        per_decades = self.level_per_decades + [pd for pd in (self.middle_per_decade,) if pd is not None]
         fields = 2 if strain else 1
         per_node_pair = 56 + 12 * fields**2 + (8 if fields == 1 else 0)
         return float(sum(per_node_pair * self.node_count(pd, n, upsilon) ** 2 for pd in per_decades))

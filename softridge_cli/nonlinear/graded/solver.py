@@ -48,7 +48,7 @@ class GradedSolver:
         self.surfaces = surfaces if surfaces is not None and any(x.has_shuttleworth for x in surfaces) else None
         # constant tensions: solve their passive strain (ε, its share of P), where its closure is checked
         self.passive_strain = passive_strain and self.surfaces is None and n <= PASSIVE_N_MAX
-        self.lines = [self._line(mesh.per_decade * 2**k) for k in range(mesh.levels)]
+        self.lines = [self._line(pd) for pd in mesh.level_per_decades]
         for coarse, fine in zip(self.lines, self.lines[1:]):
             fine.coarser = coarse
         self.middle: GradedLine | None = None     # the order test's mesh, built and solved at rest when first used
