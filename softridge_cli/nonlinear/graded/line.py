@@ -3,6 +3,7 @@ Jacobian and Newton's method with kept factors."""
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass, field
 
@@ -10,6 +11,7 @@ import numpy as np
 from scipy.linalg import lu_factor, lu_solve
 from scipy.special import comb, gamma
 
+from ...floatenv import flush_subnormals
 from ...results import Status
 from .krylov import _gmres
 from .mesh import GradedMesh
@@ -420,9 +422,13 @@ class GradedLine:
         """LU factors of the column-scaled Jacobian with its rows equilibrated, kept for v's sign. In
         single precision by default: they serve only as GMRES's preconditioner, the equilibrated
         Jacobian's condition number is ~1e4 (so one or two iterations reach KRYLOV_RTOL), and they
-        take half the time and memory of double ones (less traffic when workers share a cache)."""
+        take half the time and memory of double ones (less traffic when workers share a cache). Their
+        subnormal numbers are flushed to zero as they form (:mod:`softridge_cli.floatenv`: half the time
+        on the finer levels, the same preconditioner to 1e-29)."""
         matrix, rows = jac.equilibrated(dtype)
-        factors = (lu_factor(matrix, overwrite_a=True, check_finite=False), rows)
+        with flush_subnormals() if matrix.dtype == np.float32 else contextlib.nullcontext():
+            lu = lu_factor(matrix, overwrite_a=True, check_finite=False)
+        factors = (lu, rows)
         self._factors[int(np.sign(self.v))] = factors
         return factors
 
