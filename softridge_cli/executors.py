@@ -468,13 +468,13 @@ def _failed_record(task: Task, events: list, failure: Failure) -> TaskRecord:
     record = record_task(task, events)
     if task.kind != "points":
         return record
-    started = [v for kind, v in events if kind == "start"]
-    finished = {p.velocity for p in record.points}
-    in_flight = [v for v in started if v not in finished]
-    targets = in_flight or ([] if started else list(task.speeds))   # before any speed: the static solve
+    started = task.views[:sum(kind == "start" for kind, _ in events)]   # a start event per view, in order
+    finished = {(p.velocity, p.line) for p in record.points}
+    in_flight = [view for view in started if view not in finished]
+    targets = in_flight or ([] if started else list(task.views))   # before any speed: the static solve
     why = failure.message if in_flight else f"{failure.message} (in the static solve)"
-    for v in targets:
-        record.points.append(PointResult(velocity=v, line=task.line).failed(failure.status, f"{why} (v = {v:g} v*)"))
+    for v, line in targets:
+        record.points.append(PointResult(velocity=v, line=line).failed(failure.status, f"{why} (v = {v:g} v*)"))
     return record
 
 
@@ -548,7 +548,7 @@ def execute(tasks: list[Task], executor, records: dict[str, list[TaskRecord]],
         records.setdefault(task.key, []).append(record)
         if on_record is not None:
             on_record(task, record)
-        rest = task.remainder({p.velocity for p in record.points})
+        rest = task.remainder({(p.velocity, p.line) for p in record.points})
         if rest is not None:
             submit(rest)
     return records

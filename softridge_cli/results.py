@@ -191,3 +191,19 @@ class Profile:
     status: Status = Status.CONVERGED
     message: str = "converged"
     extra: dict = field(default_factory=dict)  # further named arrays (rear line, whole period), by group
+    line: str = ""   # "": the drop's profile; "front" or "rear": one line's half, solved apart (merge_profiles)
+
+
+def merge_profiles(front: Profile, rear: Profile) -> Profile:
+    """The drop's profile at one speed from its lines' halves, solved apart (``line`` "front" and
+    "rear", each with its fields about its own line): the front half's fields and one-sided limits,
+    the rear half's fields under ``extra["rear"]``, the finer of the two meshes in the attributes."""
+    attrs = dict(front.extra.get("attrs", {}))
+    for key, value in rear.extra.get("attrs", {}).items():
+        attrs[key] = max(attrs[key], value) if key == "per_decade" and key in attrs else attrs.get(key, value)
+    r = rear
+    extra = {"rear": dict(x=r.x, phi=r.phi, h=r.h, eps=r.eps, phi_error=r.phi_error, h_error=r.h_error,
+                          eps_error=r.extra["eps_error"]),
+             "front_eps_error": front.extra["eps_error"], "attrs": attrs}
+    return Profile(front.velocity, front.x, front.phi, front.h, front.eps, front.phi_error, front.h_error,
+                   phi_minus=front.phi_minus, phi_plus=front.phi_plus, extra=extra)

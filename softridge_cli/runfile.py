@@ -213,8 +213,8 @@ def _write_profiles(g: h5py.Group, run: SceneRun) -> None:
             eps.attrs["long_name"] = "passive surface strain of constant tensions (no one-sided limits at the line)"
         _data(pg, "eps_error", np.vstack([p.extra["front_eps_error"] for p in run.profiles]), dims, "1",
               "change of eps from the next coarser mesh" if graded else "change of eps from the next smaller drop")
-        for key, value in extra["attrs"].items():
-            pg.attrs[key] = value
+        for key, value in extra["attrs"].items():   # per_decade: the finest mesh any profile's line is from
+            pg.attrs[key] = max(p.extra["attrs"][key] for p in run.profiles) if key == "per_decade" else value
         if graded:
             pg.attrs["note"] = ("nonlinear profiles of the isolated line on the finest graded mesh; phi_error and "
                                 "h_error are the change from the next coarser mesh")

@@ -17,7 +17,7 @@ from typing import Callable, Iterator
 import numpy as np
 
 from .linear import LinearProblem, LinearTheory
-from .results import LINES, PointResult, Profile, Status, merge_lines
+from .results import LINES, PointResult, Profile, Status, merge_lines, merge_profiles
 from .scene import Scene
 from .substrate import HalfSpace, Layer
 
@@ -115,7 +115,26 @@ class Task:
     # the static outcomes of every level of the ladder, solved by its static tasks (not part of the
     # task's identity: the same bits as solving them here); None: solved where the task runs
     statics: object = field(default=None, repr=False)
-    line: str = ""   # a graded chain's one line ("front" or "rear", each solved on its own); "": both
+    # a graded chain's line of each speed ("front" or "rear", each a half solved on its own, in order:
+    # the front line at v and the rear line at −v are one front-line solve); (): both lines of each
+    lines: tuple[str, ...] = ()
+    profiles: tuple[float, ...] = ()   # a graded chain's speeds whose halves also give their profile's half
+
+    @property
+    def views(self) -> tuple[tuple[float, str], ...]:
+        """(speed, line) of each point or half the task solves, in order ("": both lines)."""
+        return tuple(zip(self.speeds, self.lines or ("",) * len(self.speeds)))
+
+    @property
+    def line_speeds(self) -> tuple[float, ...]:
+        """The front-line solves of a graded chain, in order, each once: v for a front half, −v for a
+        rear one."""
+        out: list[float] = []
+        for v, line in self.views:
+            s = v if line != "rear" else (-v if v != 0.0 else 0.0)
+            if s not in out:
+                out.append(s)
+        return tuple(out)
 
     @functools.cached_property
     def key(self) -> str:
@@ -124,8 +143,10 @@ class Task:
         text = f"{self.scene.fingerprint()}|{self.kind}|{lad}|{[float.hex(v) for v in self.speeds]}"
         if self.kind == "static":
             text += f"|{list(self.levels)}"
-        if self.line:
-            text += f"|{self.line}"
+        if self.lines:
+            text += f"|{','.join(self.lines)}"
+        if self.profiles:
+            text += f"|profiles {[float.hex(v) for v in self.profiles]}"
         return hashlib.sha256(text.encode()).hexdigest()[:32]
 
     @property
@@ -136,16 +157,18 @@ class Task:
         if self.kind == "static":   # grid points, as a chain's speed costs
             grids = self.ladder.grids()
             return float(sum(self.ladder.points(*grids[k]) for k in self.levels))
-        return ChainWork.of(self.scene, self.ladder).cost(self.speeds) * (0.5 if self.line else 1.0)
+        if self.lines:   # a front-line solve is half a point's work, whichever halves it gives
+            return ChainWork.of(self.scene, self.ladder).cost(self.line_speeds) * 0.5
+        return ChainWork.of(self.scene, self.ladder).cost(self.speeds)
 
     def remainder(self, done) -> "Task | None":
-        """The task of this chain's speeds not in ``done`` (a record always holds at least one), solved
-        afresh from the static state: what is left when a worker died, hung or raised during it.
-        None when nothing is left; a profile or static task has no remainder."""
-        rest = tuple(v for v in self.speeds if v not in done)
+        """The task of this chain's (speed, line) views not in ``done`` (a record always holds at least
+        one), solved afresh from the static state: what is left when a worker died, hung or raised
+        during it. None when nothing is left; a profile or static task has no remainder."""
+        rest = [view for view in self.views if view not in done]
         if self.kind != "points" or not rest:
             return None
-        return replace(self, speeds=rest)
+        return replace(self, speeds=tuple(v for v, _ in rest), lines=tuple(ln for _, ln in rest) if self.lines else ())
 
 
 @dataclass
@@ -253,14 +276,17 @@ class ChainWork:
         return (sum(self.speed(v) for v in moving) + self.start * bool(moving) + 0.01) * self.unit
 
 
-def chain_cut(branch: list[float], chain: int, work: ChainWork, even: bool = True) -> list[list[float]]:
+def chain_cut(branch: list[float], chain: int, work: ChainWork, even: bool = True,
+              count: int | None = None) -> list[list[float]]:
     """A continuation branch cut into chains of neighbouring moving speeds of about equal cost (the
     largest as small as a cut allows), ``chain`` moving speeds a chain on average: with ``even``
     their count is rounded up to an even number (one chain stays one). v = 0, the static state,
     costs nothing and rides with the first. Two workers then share a branch evenly, a chain start is
     paid only where a chain is needed, and the cut depends on the speeds alone (docs/method.md)."""
     rest = [v for v in branch if v != 0.0]
-    count = math.ceil(len(rest) / chain)
+    if not rest:
+        return [list(branch)]
+    count = min(count, len(rest)) if count is not None else math.ceil(len(rest) / chain)
     if even:
         count = min(count + count % 2, len(rest)) if count > 1 else 1
     chains = _balanced([work.speed(v) for v in rest], work.start, count)
@@ -340,23 +366,51 @@ def plan_scene(scene: Scene, index: int = 0) -> list[Task]:
         return tasks
     from .nonlinear import continuation_branches
 
+    profiles = [float(p) for p in scene.profile_velocities]
     groups: dict = {}
     for v in scene.velocities:
         groups.setdefault(_ladder_of(scene, float(v)), []).append(float(v))
     for ladder in sorted(groups, key=_coarse_first):
         work = ChainWork.of(scene, ladder)
+        if work.graded:   # a profile at a speed of the sweep: from that speed's solves
+            tasks += _line_chains(scene, index, groups[ladder], ladder, work, set(profiles) & set(groups[ladder]))
+            continue
         for branch in continuation_branches(groups[ladder]):
-            if work.graded:
-                for speeds in chain_cut(branch, LINE_CHAIN * scene.chain, work, even=False):
-                    tasks += [Task(scene, index, "points", tuple(speeds), ladder, line=line) for line in LINES]
-            else:
-                tasks += [Task(scene, index, "points", tuple(speeds), ladder)
-                          for speeds in chain_cut(branch, scene.chain, work)]
-    tasks += [Task(scene, index, "profile", (float(p),), _ladder_of(scene, float(p)))
-              for p in scene.profile_velocities]
+            tasks += [Task(scene, index, "points", tuple(speeds), ladder)
+                      for speeds in chain_cut(branch, scene.chain, work)]
+    in_chains = {p for t in tasks for p in t.profiles}
+    tasks += [Task(scene, index, "profile", (p,), _ladder_of(scene, p)) for p in profiles if p not in in_chains]
     users = Counter(t.ladder for t in tasks)
     shared = [lad for lad, count in users.items() if count > 1 and not _graded(lad)]
     return [t for lad in shared for t in static_parts(scene, index, lad)] + tasks
+
+
+def _line_chains(scene: Scene, index: int, speeds: list[float], ladder, work: "ChainWork",
+                 profiles=()) -> list[Task]:
+    """The graded mesh's chains: each line of the drop is a front-line solve (the rear line at v is
+    the front line at −v, mirrored), so the halves a sweep needs are front-line solves at v (front)
+    and −v (rear); a speed and its opposite share theirs. Along each sign of the solves' speeds they
+    form chains of about LINE_CHAIN × solver.chain halves (:func:`chain_cut` on the solves' costs),
+    each half in order after the solve it reads. Without opposite speeds these are the lines' own
+    chains, a front and a rear task of the same speeds. A half at a speed of ``profiles`` also gives
+    its line's half of that profile, from the same solve."""
+    from .nonlinear import continuation_branches
+
+    halves: dict[float, list[tuple[float, str]]] = {}
+    for line in LINES:
+        for v in speeds:
+            s = v if line == "front" or v == 0.0 else -v
+            halves.setdefault(s, []).append((v, line))
+    out = []
+    for branch in continuation_branches(list(halves)):
+        moving = sum(len(halves[s]) for s in branch if s != 0.0)
+        count = math.ceil(moving / (LINE_CHAIN * scene.chain))
+        for chain in chain_cut(branch, LINE_CHAIN * scene.chain, work, even=False, count=count):
+            views = [view for s in chain for view in halves[s]]
+            speeds_ = tuple(v for v, _ in views)
+            out.append(Task(scene, index, "points", speeds_, ladder, lines=tuple(line for _, line in views),
+                            profiles=tuple(sorted({v for v in speeds_ if v in profiles}))))
+    return out
 
 
 def plan(scenes: list[Scene]) -> list[Task]:
@@ -436,11 +490,14 @@ def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
     if task.kind == "points":   # one continuation chain from the static state
         if failure is None:
             solver.restart()
-        ladder, lines = task.ladder, ((task.line,) if task.line else LINES)
-        for v in task.speeds:
+        ladder = task.ladder
+        for v, line in task.views:
             yield ("start", v)
-            point, ladder, solver = _to_tolerance(scene, v, ladder, solver, failure, cache, lines)
+            point, ladder, solver = _to_tolerance(scene, v, ladder, solver, failure, cache,
+                                                  (line,) if line else LINES)
             yield ("point", point)
+            if v in task.profiles and point.success:   # its line's half of the profile, from the point's solve
+                yield ("profile", solver.profile(_graded_profile_grid(scene), (line,)))
         return
     v = task.speeds[0]
     yield ("start", v)
@@ -449,11 +506,13 @@ def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
     solver.restart()
     got = solver.solve(v)
     if isinstance(got, tuple):
-        if _graded(task.ladder):   # on the linear theory's window and points
-            width = scene.profile_window or 6.0 * max(0.5 * max(scene.upsilon_sv0, scene.upsilon_sl0), 0.5)
-            yield ("profile", solver.profile(profile_grid(width, scene.profile_points)))
-        else:
-            yield ("profile", solver.profile())
+        yield ("profile", solver.profile(_graded_profile_grid(scene)) if _graded(task.ladder) else solver.profile())
+
+
+def _graded_profile_grid(scene: Scene) -> np.ndarray:
+    """The points a graded profile is evaluated at: the linear theory's window and points."""
+    width = scene.profile_window or 6.0 * max(0.5 * max(scene.upsilon_sv0, scene.upsilon_sl0), 0.5)
+    return profile_grid(width, scene.profile_points)
 
 
 def _to_tolerance(scene: Scene, v: float, ladder, solver, failure, cache, lines=LINES):
@@ -639,7 +698,7 @@ def follow(task: Task, records: dict[str, list[TaskRecord]]) -> tuple[list[TaskR
         if not recs:
             return found, task
         found += recs
-        task = task.remainder({p.velocity for r in recs for p in r.points})
+        task = task.remainder({(p.velocity, p.line) for r in recs for p in r.points})
     return found, None
 
 
@@ -649,6 +708,7 @@ def assemble(scene: Scene, tasks: list[Task], records: dict[str, list[TaskRecord
     found: dict[float, PointResult] = {}
     halves: dict[float, dict[str, PointResult]] = {}   # a graded speed's lines, solved apart
     profiles: dict[float, Profile] = {}
+    profile_halves: dict[float, dict[str, Profile]] = {}   # a graded profile's lines, from their chains
     static: dict = {}
     for task in tasks:
         for rec in follow(task, records)[0]:
@@ -658,11 +718,17 @@ def assemble(scene: Scene, tasks: list[Task], records: dict[str, list[TaskRecord
                 else:
                     found[p.velocity] = p
             for prof in rec.profiles:
-                profiles[prof.velocity] = prof
+                if prof.line:
+                    profile_halves.setdefault(prof.velocity, {})[prof.line] = prof
+                else:
+                    profiles[prof.velocity] = prof
             if rec.static_theta is not None and task.ladder is not None:
                 static[task.ladder] = rec.static_theta
     for v, pair in halves.items():
         found[v] = merge_lines(pair["front"], pair["rear"])
+    for v, pair in profile_halves.items():
+        if len(pair) == 2:   # a half alone is no drop's profile (the other line's point failed)
+            profiles[v] = merge_profiles(pair["front"], pair["rear"])
     points = [found[float(v)] for v in scene.velocities]
     if scene.method == "nonlinear":
         ladders = sorted({t.ladder for t in tasks}, key=_coarse_first)

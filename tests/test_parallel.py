@@ -116,19 +116,82 @@ def load_scenes_text(text: str, tmp=Path("/tmp")):
         path.unlink()
 
 
-def test_a_graded_scene_is_line_tasks_in_pairs_with_twice_the_chain():
+def test_a_graded_scene_is_front_line_solves_each_once_with_the_halves_they_give():
+    """Each line is a front-line solve (the rear line at v is the front line at −v): every half a sweep
+    needs is in one task, after the one solve it reads, and no solve is in two tasks; a speed and its
+    opposite share their solves; a profile at a swept speed comes from its halves' chains."""
     from softridge_cli.sweep import LINE_CHAIN
 
-    scene = load_scenes_text(GRADED)
+    text = GRADED.replace("values = [-3.0, -0.3, 0.0, 0.1, 1.0, 10.0]", "values = [-1.0, -0.1, 0.0, 0.1, 1.0, 10.0]")
+    scene = load_scenes_text(text)
     tasks = plan_scene(scene)
     chains = [t for t in tasks if t.kind == "points"]
-    assert [t.line for t in chains] == ["front", "rear"] * (len(chains) // 2)
-    assert all(a.speeds == b.speeds and a.cost == b.cost for a, b in zip(chains[::2], chains[1::2]))
-    # LINE_CHAIN × chain = 2 moving speeds a chain on average, no rounding to an even count
-    assert LINE_CHAIN == 2 and [t.speeds for t in chains[::2]] == [(0.0, 0.1, 1.0), (10.0,), (-0.3, -3.0)]
-    work = ChainWork.of(scene, chains[0].ladder)
-    assert chains[0].cost == 0.5 * work.cost(chains[0].speeds)   # a line is half a chain's work
-    assert [t.line for t in tasks if t.kind == "profile"] == [""]   # a profile solves both lines
+    halves = [view for t in chains for view in t.views]
+    wanted = [(v, line) for v in (-1.0, -0.1, 0.0, 0.1, 1.0, 10.0) for line in ("front", "rear")]
+    assert sorted(halves) == sorted(wanted)   # each half once
+    solves = [s for t in chains for s in t.line_speeds]
+    assert len(solves) == len(set(solves)) == 7   # 0, ±0.1, ±1 (both lines), ±10 (one each): each once
+    for t in chains:
+        assert len({s > 0 for s in t.line_speeds if s != 0.0}) == 1   # one sign of the solves a chain
+        order = [v if line == "front" or v == 0.0 else -v for v, line in t.views]   # the solve each half reads
+        assert order == sorted(order, key=abs)   # in continuation order, a solve's halves together
+        work = ChainWork.of(scene, t.ladder)
+        assert t.cost == 0.5 * work.cost(t.line_speeds)   # a front-line solve is half a point's work
+    # 0.1 and −0.1: one solve gives the front at 0.1 and the rear at −0.1
+    shared = next(t for t in chains if (0.1, "front") in t.views)
+    assert (-0.1, "rear") in shared.views
+    # LINE_CHAIN × chain = 2 halves a chain on average: 5 moving halves of positive solves → 3 chains
+    assert LINE_CHAIN == 2 and len([t for t in chains if max(t.line_speeds) > 0.0]) == 3
+    # the profile at 1 v*: no task of its own; the chains with its two halves give them
+    assert not [t for t in tasks if t.kind == "profile"]
+    assert sorted(line for t in chains if 1.0 in t.profiles for v, line in t.views if v == 1.0) == ["front", "rear"]
+
+
+def test_the_halves_of_shared_solves_are_those_of_each_lines_own_chain():
+    """A chain of front-line solves that gives the front line at s and the rear line at −s gives bit
+    for bit the halves of each line's own chain of those solves; its profile halves, merged, are the
+    profile task's to Newton's tolerance."""
+    from softridge_cli.results import LineResult, merge_profiles
+    from softridge_cli.sweep import SolverCache, Task, run_task
+
+    text = GRADED.replace("values = [-3.0, -0.3, 0.0, 0.1, 1.0, 10.0]", "values = [-1.0, -0.3, 0.0, 0.3, 1.0]")
+    scene = load_scenes_text(text)
+    tasks = plan_scene(scene)
+    shared = [t for t in tasks if t.kind == "points" and len(set(t.lines)) == 2 and 0.0 not in t.speeds]
+    assert shared
+
+    def points(task):
+        events = list(run_task(task, SolverCache()))
+        return ({(p.velocity, p.line): p for kind, p in events if kind == "point"},
+                {p.line: p for kind, p in events if kind == "profile"})
+
+    for t in shared:
+        both, _ = points(t)
+        for line in ("front", "rear"):
+            alone = Task(scene, 0, "points", tuple(v for v, ln in t.views if ln == line), t.ladder,
+                         lines=(line,) * sum(ln == line for _, ln in t.views))
+            own, _ = points(alone)
+            assert own.keys() <= both.keys() and own
+            for key, p in own.items():
+                q = both[key]
+                assert p.success and q.success and p.diagnostics.keys() == q.diagnostics.keys()
+                for name in LineResult.names():
+                    a, b = getattr(getattr(p, line), name), getattr(getattr(q, line), name)
+                    assert a == b or (math.isnan(a) and math.isnan(b)), (key, name)
+    # the profile at 1 v*: its halves come from two chains (the front at 1, the rear at 1 = the solve at −1)
+    halves = {}
+    for t in tasks:
+        if 1.0 in t.profiles:
+            halves.update(points(t)[1])
+    merged = merge_profiles(halves["front"], halves["rear"])
+    ladder = next(t.ladder for t in tasks if t.kind == "points")
+    task_profile = next(p for kind, p in run_task(Task(scene, 0, "profile", (1.0,), ladder), SolverCache())
+                        if kind == "profile")
+    for a, b in ((merged.phi, task_profile.phi), (merged.extra["rear"]["phi"], task_profile.extra["rear"]["phi"]),
+                 (merged.eps, task_profile.eps)):
+        assert np.nanmax(np.abs(a - b)) < 1e-9   # two Newton solves of one problem (1e-11 rad each)
+    assert merged.extra["attrs"] == task_profile.extra["attrs"]
+    assert np.array_equal(merged.phi_error > 0, task_profile.phi_error > 0)
 
 
 def test_a_graded_sweep_gives_identical_files_whatever_the_workers_and_resumes(tmp_path):
@@ -160,7 +223,8 @@ def test_a_graded_sweep_gives_identical_files_whatever_the_workers_and_resumes(t
 
     scene = load_scenes(str(scene_file))[0]
     tasks = plan_scene(scene)
-    records = pool_run([t for t in tasks if t.line == "front"][:2] + [t for t in tasks if t.line == "rear"][2:], {})
+    chains = [t for t in tasks if t.kind == "points"]
+    records = pool_run(chains[:2] + chains[3:], {})
     resumed = assemble(scene, tasks, pool_run(tasks, records))
     whole = assemble(scene, tasks, pool_run(tasks, {}))
     for a, b in zip(resumed.points, whole.points):

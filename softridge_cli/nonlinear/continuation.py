@@ -38,19 +38,21 @@ def solve_with_retries(solver, v: float, **options):
     continuation in v from the last converged speed, before giving up. Returns (outcome, the number
     of retries used); after a failure the solver continues from the last converged state. Works with
     any solver whose solve(v, **options) returns a tuple on success and a failed result otherwise, with
-    snapshot(), resume(), restart() (the periodic ladder and the graded mesh alike)."""
+    snapshot(), resume(), restart() and reached(v, **options), the speed it continues from (the
+    periodic ladder and the graded mesh alike)."""
     snap = solver.snapshot()
+    start = solver.reached(v, **options)
     got = _attempt(solver, v, options)
     if isinstance(got, tuple):
         return got, 0
     first = got
-    if snap[1] != 0.0:
+    if start != 0.0:
         solver.restart()
         got = _attempt(solver, v, options)
         if isinstance(got, tuple):
             return got, 1
     solver.resume(snap)
-    for step in continuation_speeds(snap[1], v):
+    for step in continuation_speeds(start, v):
         if not isinstance(_attempt(solver, step, options), tuple):
             break
     else:
@@ -59,5 +61,5 @@ def solve_with_retries(solver, v: float, **options):
             return got, 2
     solver.resume(snap)
     first.message = (f"{first.message}; also failed from the static state and by continuation from "
-                     f"v = {snap[1]:g} v* in {CONTINUATION_STEPS} steps")
+                     f"v = {start:g} v* in {CONTINUATION_STEPS} steps")
     return first, 2

@@ -406,6 +406,10 @@ class IsolatedLineSolver:
         """Continue from a snapshot."""
         self._states, self.at = list(snap[0]), snap[1]
 
+    def reached(self, v: float, **options) -> float:
+        """The speed of the converged states the next solve continues from (0: rest)."""
+        return self.at
+
     def _extrapolate(self, levels, exact: bool = False) -> dict:
         """R → ∞ fit over the ladder's drops at Δ, plus the resolution correction measured at R₀ and
         carried to R → ∞ with the solve at 2R₀ (:func:`correction_at_large_r`); ``exact``: the

@@ -79,11 +79,11 @@ def _bracket(mesh_line: GradedLine, s_line: float, lo: float, z, v_bad: float):
 
 def critical_speed(solver: GradedSolver, line: str, v_bad: float) -> CriticalSpeed | None:
     """Where ``line`` stops having a travelling wave between the solver's last converged speed
-    (solver.at, or rest) and ``v_bad``, where it has none, on each mesh level (:func:`_bracket`);
+    (:meth:`GradedSolver.reached`, or rest) and ``v_bad``, where it has none, on each mesh level (:func:`_bracket`);
     the error adds the change from the coarser level. None where no level proves an end."""
     sign = 1.0 if v_bad > 0.0 else -1.0
     s_line = sign if line == "front" else -sign   # the speed of the front-line solve (rear: mirrored)
-    start = abs(solver.at) if solver.at * sign > 0.0 else 0.0
+    start = abs(solver.reached(v_bad, lines=(line,)))
     found = []
     for k, mesh_line in enumerate(solver.lines):
         lo, z = start, (solver._states[(k, s_line)] if start > 0.0 else solver.static[k].state)

@@ -57,6 +57,7 @@ class GradedSolver:
         self._states: dict = {}
         self._solves: dict = {}   # (level, sign of v) → its last converged solve (reused at the same speed)
         self.at = 0.0
+        self._reached: dict[float, float] = {}   # sign of a front-line solve's speed → |its last converged one|
         self.critical: dict = {}   # (line, sign of v) → CriticalSpeed found in this chain
 
     def _line(self, per_decade: int) -> GradedLine:
@@ -134,16 +135,30 @@ class GradedSolver:
         for k in self._meshes(self.middle is not None):
             self._line_of(k).forget_factors()
         self.at = 0.0
+        self._reached = {}
         self.critical: dict = {}
 
     def snapshot(self):
-        """The continuation states and their speed."""
-        return dict(self._states), self.at
+        """The continuation states and their speed (and how far each sign's front-line solves reached)."""
+        return dict(self._states), self.at, dict(self._reached)
 
     def resume(self, snap) -> None:
         """Continue from a snapshot (of this solver, or of one at nearby parameters: a fit's next
         evaluation); its states are Newton starts, so no solve is reused."""
         self._states, self.at, self._solves = dict(snap[0]), snap[1], {}
+        self._reached = dict(snap[2])
+
+    def reached(self, v: float, tested: bool = False, lines: tuple[str, ...] = LINES) -> float:
+        """The drop speed of the converged states a solve of ``lines`` at v continues from (0: rest):
+        with both lines the last speed solved; with one, the last front-line solve of that line's sign
+        (the rear line at v is the front-line solve at −v), read as a speed of that line. A chain that
+        solves both lines' halves of mirrored speeds (the front at s, the rear at −s: one front-line
+        solve) continues each from its own sign's last solve."""
+        if len(lines) > 1:
+            return self.at
+        sign = 1.0 if v > 0.0 else -1.0
+        s_line = sign if lines[0] == "front" else -sign
+        return sign * self._reached.get(s_line, 0.0)
 
     def _meshes(self, middle: bool) -> list:
         """The keys of the meshes: the levels 0 … L−1, and "middle" (the order test's) if asked."""
@@ -249,6 +264,10 @@ class GradedSolver:
             est["tip_share"] = (tip, 0.0)
             out[line] = est
         self.at = v
+        for line in lines:   # how far each sign's front-line solves reached (the rear line at v solves −v)
+            sv = v if line == "front" else -v
+            if sv != 0.0:
+                self._reached[1.0 if sv > 0.0 else -1.0] = abs(sv)
         self.last = (v, solves)
         return out, solves
 
@@ -265,16 +284,19 @@ class GradedSolver:
         power, tip = self._line_of(k).dissipation(sol)
         return power / scale, tip / scale
 
-    def profile(self, x):
+    def profile(self, x, lines: tuple[str, ...] = LINES):
         """φ(x), h(x) (h(0±) = 0) and ε(x) (with constant tensions their passive strain) about each line
         of the last solve at the points x ≠ 0 (measured from the line, liquid at x < 0), on the finest
-        mesh, their errors the change from the next coarser mesh."""
+        mesh, their errors the change from the next coarser mesh. With one of ``lines``, that line's
+        half (:func:`~softridge_cli.results.merge_profiles` joins two), from a solve of that line."""
         from ...results import Profile
 
         v, solves = self.last
         x = np.asarray(x, dtype=float)
         out = {}
         for line, sign in (("front", 1.0), ("rear", -1.0)):   # the rear line is the mirrored front line
+            if line not in lines:
+                continue
             fields_ = []
             for k in (-1, -2):
                 phi = sign * self.lines[k].phi_at(solves[line][k].state, sign * x)
@@ -285,13 +307,19 @@ class GradedSolver:
             (phi, h, eps), (phi_c, h_c, eps_c) = fields_
             out[line] = dict(x=x, phi=phi, h=h, eps=eps, phi_error=np.abs(phi - phi_c),
                              h_error=np.abs(h - h_c), eps_error=np.abs(eps - eps_c))
+        attrs = {"discretisation": "graded", "per_decade": self.mesh.finest_per_decade}
+        if len(lines) == 1:
+            (line,) = lines
+            d, sol = out[line], solves[line][-1]
+            limits = (sol.phi_minus, sol.phi_plus) if line == "front" else (-sol.phi_plus, -sol.phi_minus)
+            return Profile(float(v), d["x"], d["phi"], d["h"], d["eps"], d["phi_error"], d["h_error"],
+                           phi_minus=limits[0], phi_plus=limits[1], line=line,
+                           extra={"eps_error": d["eps_error"], "attrs": attrs})
         f = out["front"]
         fs = solves["front"][-1]
         prof = Profile(float(v), f["x"], f["phi"], f["h"], f["eps"], f["phi_error"], f["h_error"],
                        phi_minus=fs.phi_minus, phi_plus=fs.phi_plus)
-        prof.extra = {"rear": out["rear"], "front_eps_error": f["eps_error"],
-                      "attrs": {"discretisation": "graded",
-                                "per_decade": self.mesh.finest_per_decade}}
+        prof.extra = {"rear": out["rear"], "front_eps_error": f["eps_error"], "attrs": attrs}
         return prof
 
 
