@@ -2,8 +2,8 @@
 1e-6 (median over 0.01, 1 and 100 v*, the refinements a point needs included, the static solves not),
 the share of the method's kernel in the run (FFTs on the periodic grid; dense linear algebra on the
 graded mesh: LU factorisations and solves, GMRES), and the wall time of a 24-speed sweep (0 and 23
-speeds from 1e-2 to 1e2 v*, the scene's own tolerance) on 1 and 2 workers of the process pool,
-medians of interleaved runs.
+speeds from 1e-2 to 1e2 v*, the scene's own tolerance) and of the scene file's own sweep (its speeds,
+both signs, and its profiles) on 1 and 2 workers of the process pool, medians of interleaved runs.
 
 All timings come from this one run (the machine is shared): compare them with each other only.
 Run with `make bench`, or `python benchmarks/bench_scenes.py [--repeat N] [--scenes a,b]`.
@@ -112,7 +112,8 @@ def main() -> None:
           f"{len(POINT_SPEEDS)}), kernel share; 24-speed sweep (0, 1e-2 ... 1e2 v*) on 1 and 2 workers, "
           f"medians of {args.repeat} interleaved runs")
     print(f"{'scene':>24} {'method':>8} {'1e-4 s/pt':>9} {'kernel':>6} {'1e-6 s/pt':>9} {'kernel':>6}"
-          f" {'1 worker':>8} {'2 workers':>9} {'speed-up':>8} {'points':>7}")
+          f" {'1 worker':>8} {'2 workers':>9} {'speed-up':>8} {'points':>7} {'own: 1 worker':>13} {'2 workers':>9}"
+          f" {'speed-up':>8}")
     for name in args.scenes.split(","):
         name, _, forced = name.partition(":")
         sets = [f"solver.discretisation={forced}"] if forced else []
@@ -120,19 +121,25 @@ def main() -> None:
         t4, k4, ok4, method = per_point(path, 1e-4, sets)
         t6, k6, ok6, _ = per_point(path, 1e-6, sets) if ok4 else (0.0, 0.0, 0, method)
         scenes = load_scenes(path, ["velocity.profiles=[]", f"velocity.values={SWEEP_SPEEDS}", *sets])
+        own = load_scenes(path, sets)   # the scene file's own speeds and profiles
         walls: dict[int, list[float]] = {1: [], 2: []}
+        own_walls: dict[int, list[float]] = {1: [], 2: []}
         converged = 0
         for _ in range(args.repeat):
             for w in walls:
                 wall, converged, why = sweep(scenes, w)
                 walls[w].append(wall)
+                own_walls[w].append(sweep(own, w)[0])
         one, two = (statistics.median(walls[w]) for w in (1, 2))
+        own_one, own_two = (statistics.median(own_walls[w]) for w in (1, 2))
         if not converged:   # nothing to time: every point is refused (no solution), as the run file says why
             print(f"{name:>24} {method:>8}  no point converges ({why}): nothing to time", flush=True)
             continue
         print(f"{name:>24} {method:>8} {t4:>6.2f} ({ok4}) {k4:>6.0%} {t6:>6.2f} ({ok6}) {k6:>6.0%}"
               f" {one:>7.2f}s {two:>8.2f}s {one / two:>7.2f}x {converged:>3}/{len(SWEEP_SPEEDS)}"
-              f"   (2 workers: {' '.join(f'{w:.2f}' for w in walls[2])})", flush=True)
+              f" {own_one:>12.2f}s {own_two:>8.2f}s {own_one / own_two:>7.2f}x"
+              f"   (2 workers: {' '.join(f'{w:.2f}' for w in walls[2])}; own {' '.join(f'{w:.2f}' for w in own_walls[2])})",
+              flush=True)
 
 
 if __name__ == "__main__":
