@@ -276,7 +276,7 @@ class Scene:
     settings: dict = field(default_factory=dict, compare=False)  # the merged table, as given
     fft: str = "pyfftw"          # FFT backend of the nonlinear solver
     chain: int = 4               # moving speeds per continuation chain, on average (the nonlinear solver's unit of
-    #                              work; on the graded mesh a chain of one line, twice as long: sweep.LINE_CHAIN)
+    #                              work; on the graded mesh a chain of front-line solves, twice as long: sweep.LINE_CHAIN)
     tolerance: float = 1e-2      # relative error the nonlinear solver must reach on Δθ and θ_S
     discretisation: str = "auto"  # the nonlinear solver's: "graded", "periodic", or chosen by the scene
     gel: Any = None              # rheology.TabulatedGel from rheology.table (G, tau, n are then its own); None: power law

@@ -331,7 +331,7 @@ def _balanced(weights: list[float], start: float, count: int) -> list[tuple[int,
     return runs
 
 
-LINE_CHAIN = 2   # a graded line's chain has this many times solver.chain speeds: each is half a point's work
+LINE_CHAIN = 2   # a graded chain has this many times solver.chain halves: each line solve is half a point's work
 
 STATIC_PARTS = 2   # static tasks per shared ladder: its levels in parts of about equal size
 
@@ -354,9 +354,10 @@ def plan_scene(scene: Scene, index: int = 0) -> list[Task]:
     sign of v they form continuation chains of ``scene.chain`` neighbouring speeds on average
     (:func:`chain_cut`), each started from the static solution; a periodic ladder that several tasks
     use has its static solves as tasks of their own (:func:`static_parts`). On the graded mesh the
-    two lines' solves are independent, so each line of a chain is a task of its own, and its chains
-    are twice as long (LINE_CHAIN): as many tasks, half the chain starts. Linear: chunks of
-    independent speeds. One task per profile."""
+    two lines' solves are independent front-line solves, a speed and its opposite sharing theirs:
+    chains of them, each giving the halves it serves (:func:`_line_chains`), twice as long
+    (LINE_CHAIN), and a profile at a swept speed from its halves' chains. Linear: chunks of
+    independent speeds. One task per other profile."""
     tasks = []
     if scene.method != "nonlinear":
         v = [float(x) for x in scene.velocities]
