@@ -29,9 +29,11 @@ SPEEDS = "values = [-10.0, -1.0, -0.1, 0.0, 0.1, 1.0, 10.0, 100.0]"
 # constant tensions on the periodic grid: chains of line pairs from a shared ladder's static tasks
 NONLINEAR = scene_toml("chains", velocity=(SPEEDS, "profiles = [0.0, 10.0]"),
                        extra='\n[solver]\nmethod = "nonlinear"\ndiscretisation = "periodic"\nchain = 2\n')
-# the working asymmetric Shuttleworth scene on the graded mesh, each line of a chain a task of its own
+# the working asymmetric Shuttleworth scene on the graded mesh: chains of front-line solves, ±1 v* sharing
+# theirs (and giving the profile's halves), the other speeds each line's own
+GRADED_SPEEDS = "values = [-3.0, -1.0, -0.3, 0.0, 0.1, 1.0, 10.0]"
 GRADED = scene_toml("lines", sv="[5.5, 5.5, 10.0]", sl="[5.0, 4.5, 10.0]",
-                    velocity=("values = [-3.0, -0.3, 0.0, 0.1, 1.0, 10.0]", "profiles = [1.0]"),
+                    velocity=(GRADED_SPEEDS, "profiles = [1.0]"),
                     extra='\n[solver]\nmethod = "nonlinear"\ndiscretisation = "graded"\nchain = 1\n')
 LINEAR = scene_toml("lin", velocity=("range = {min = 1e-3, max = 1e3, num = 40}", "profiles = [1.0]"),
                     extra="\n[output]\nprofile_points = 16\n")
@@ -122,7 +124,7 @@ def test_a_graded_scene_is_front_line_solves_each_once_with_the_halves_they_give
     opposite share their solves; a profile at a swept speed comes from its halves' chains."""
     from softridge_cli.sweep import LINE_CHAIN
 
-    text = GRADED.replace("values = [-3.0, -0.3, 0.0, 0.1, 1.0, 10.0]", "values = [-1.0, -0.1, 0.0, 0.1, 1.0, 10.0]")
+    text = GRADED.replace(GRADED_SPEEDS, "values = [-1.0, -0.1, 0.0, 0.1, 1.0, 10.0]")
     scene = load_scenes_text(text)
     tasks = plan_scene(scene)
     chains = [t for t in tasks if t.kind == "points"]
@@ -154,7 +156,7 @@ def test_the_halves_of_shared_solves_are_those_of_each_lines_own_chain():
     from softridge_cli.results import LineResult, merge_profiles
     from softridge_cli.sweep import SolverCache, Task, run_task
 
-    text = GRADED.replace("values = [-3.0, -0.3, 0.0, 0.1, 1.0, 10.0]", "values = [-1.0, -0.3, 0.0, 0.3, 1.0]")
+    text = GRADED.replace(GRADED_SPEEDS, "values = [-1.0, -0.3, 0.0, 0.3, 1.0]")
     scene = load_scenes_text(text)
     tasks = plan_scene(scene)
     shared = [t for t in tasks if t.kind == "points" and len(set(t.lines)) == 2 and 0.0 not in t.speeds]
