@@ -236,16 +236,18 @@ def kernel_substrate(scene: Scene) -> HalfSpace | Layer:
     return Layer(h) if math.isfinite(h) else HalfSpace()
 
 
-GRADED_START_UNKNOWNS = 1100.0   # unknowns at which a chain's start on the graded mesh costs one more speed
+GRADED_START_UNKNOWNS = 1500.0   # unknowns at which a chain's start on the graded mesh costs one more speed
 
 
 @dataclass(frozen=True)
 class ChainWork:
     """The rough relative cost of continuation chains on one domain: a continued speed costs
     ``speed(v)``, the start from the static state ``start`` more, in units of ``unit``. Graded mesh:
-    ~1 + 0.2 log₁₀(|v|/v*) (clipped to [0.3, 2]), the start (n/1100)² for n unknowns (fresh
-    factorisations of each level and sign against a speed's few GMRES iterations: measured 2.7 at
-    n = 1813 on the working scene, 0.6 at n = 906 on large-deformation), a unit ~n². Periodic ladder:
+    ~1 + 0.2 log₁₀(|v|/v*) (clipped to [0.3, 2]), the start (n/1500)² for n unknowns (fresh
+    factorisations of each level and sign against a speed's few GMRES iterations: measured 1.5 at
+    n = 1811 on the working scene, 0.25 … 0.32 at n = 906, the subnormals flushed), a unit ~n². With
+    the number of chains fixed, the start moves no cut (each chain pays it once); it orders the
+    tasks. Periodic ladder:
     ~1 + 0.1 log₁₀(1 + |v|/v*), the start 0.25, a unit ~grid points (measured on the working scene,
     1e-2 … 1e2 v*)."""
 
