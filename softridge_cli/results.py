@@ -197,7 +197,8 @@ class Profile:
 def merge_profiles(front: Profile, rear: Profile) -> Profile:
     """The drop's profile at one speed from its lines' halves, solved apart (``line`` "front" and
     "rear", each with its fields about its own line): the front half's fields and one-sided limits,
-    the rear half's fields under ``extra["rear"]``, the finer of the two meshes in the attributes."""
+    the rear half's fields under ``extra["rear"]``, the finer of the two meshes in the attributes;
+    a half whose point is not a result gives the profile its status and message (the front's first)."""
     attrs = dict(front.extra.get("attrs", {}))
     for key, value in rear.extra.get("attrs", {}).items():
         attrs[key] = max(attrs[key], value) if key == "per_decade" and key in attrs else attrs.get(key, value)
@@ -205,5 +206,8 @@ def merge_profiles(front: Profile, rear: Profile) -> Profile:
     extra = {"rear": dict(x=r.x, phi=r.phi, h=r.h, eps=r.eps, phi_error=r.phi_error, h_error=r.h_error,
                           eps_error=r.extra["eps_error"]),
              "front_eps_error": front.extra["eps_error"], "attrs": attrs}
+    failed = [h for h in (front, rear) if h.status != Status.CONVERGED]
     return Profile(front.velocity, front.x, front.phi, front.h, front.eps, front.phi_error, front.h_error,
-                   phi_minus=front.phi_minus, phi_plus=front.phi_plus, extra=extra)
+                   phi_minus=front.phi_minus, phi_plus=front.phi_plus, extra=extra,
+                   status=failed[0].status if failed else Status.CONVERGED,
+                   message=failed[0].message if failed else "converged")

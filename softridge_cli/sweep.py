@@ -499,8 +499,14 @@ def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
             point, ladder, solver = _to_tolerance(scene, v, ladder, solver, failure, cache,
                                                   (line,) if line else LINES)
             yield ("point", point)
-            if v in task.profiles and point.success:   # its line's half of the profile, from the point's solve
-                yield ("profile", solver.profile(_graded_profile_grid(scene), (line,)))
+            last = getattr(solver, "last", None)
+            if v in task.profiles and last is not None and last[0] == v and line in last[1]:
+                # its line's half of the profile, from the point's solve; a point that is not a result
+                # (its estimate above the tolerance) gives its status and message to the profile
+                half = solver.profile(_graded_profile_grid(scene), (line,))
+                if not point.success:
+                    half.status, half.message = point.status, point.message
+                yield ("profile", half)
         return
     v = task.speeds[0]
     yield ("start", v)

@@ -811,6 +811,34 @@ def test_the_memory_a_graded_solver_holds_is_bounded_by_its_estimate(shuttlewort
     assert actual <= estimate <= 2.0 * actual
 
 
+def test_a_profile_at_a_point_that_misses_the_tolerance_is_drawn_with_its_status(tmp_path, monkeypatch):
+    """A profile at a swept speed comes from that speed's solves (its lines' chains): where the point
+    is not a result because its estimate stays above the tolerance, the profile is still there, from
+    the same solve, with the point's status and message; the converged speed's profile is not."""
+    from softridge_cli import sweep
+    from softridge_cli.results import Status
+    from softridge_cli.scene import load_scenes
+    from tests.scenes import scene_toml
+
+    monkeypatch.setattr(sweep, "GRADED_MAX_BYTES", 2**20)   # no refinement: 1 v* misses 1e-6 (as above)
+    f = tmp_path / "s.toml"
+    f.write_text(scene_toml("capped", sv="[1.0, 0.0, 0.0]", velocity=("values = [0.0, 1.0]", "profiles = [0.0, 1.0]"),
+                            extra='[solver]\nmethod = "nonlinear"\ntolerance = 1e-6\n'))
+    scene = load_scenes(f)[0]
+    assert not [t for t in sweep.plan_scene(scene) if t.kind == "profile"]   # both from the chains
+    run = sweep.run_scene(scene)
+    point = run.points[1]
+    assert point.status == Status.NOT_CONVERGED
+    rest, moving = run.profiles
+    assert rest.status == Status.CONVERGED and (moving.status, moving.message) == (point.status, point.message)
+    assert np.all(np.isfinite(moving.phi)) and np.all(np.isfinite(moving.extra["rear"]["phi"]))
+    # the same solve as the profile task's, which solves the speed from rest on the default mesh
+    ladder = next(t.ladder for t in sweep.plan_scene(scene) if t.kind == "points")
+    task = sweep.Task(scene, 0, "profile", (1.0,), ladder)
+    alone = next(p for kind, p in sweep.run_task(task, sweep.SolverCache()) if kind == "profile")
+    assert np.max(np.abs(moving.phi - alone.phi)) < 1e-9
+
+
 def test_a_point_is_not_refined_to_a_mesh_beyond_the_memory_cap(tmp_path, monkeypatch):
     """At a tolerance the default mesh cannot meet, the next mesh is built only within GRADED_MAX_BYTES
     (a solver at n = 0.9 and 16 panels per decade would take ~18 GiB): beyond it the point is
