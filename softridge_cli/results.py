@@ -32,6 +32,12 @@ class Status(IntEnum):
 LINES = ("front", "rear")   # a drop's contact lines
 
 
+def line_speed(v: float, line: str) -> float:
+    """The speed of the front-line problem that ``line`` poses at drop speed v: the rear line at v
+    is the front line at −v, mirrored (0.0 at rest)."""
+    return v if line == "front" or v == 0.0 else -v
+
+
 @dataclass
 class LineResult:
     """Outputs of one contact line (angles in rad, tensions in units of γ, lengths in γ/G)."""
@@ -199,9 +205,9 @@ def merge_profiles(front: Profile, rear: Profile) -> Profile:
     "rear", each with its fields about its own line): the front half's fields and one-sided limits,
     the rear half's fields under ``extra["rear"]``, the finer of the two meshes in the attributes;
     a half whose point is not a result gives the profile its status and message (the front's first)."""
-    attrs = dict(front.extra.get("attrs", {}))
-    for key, value in rear.extra.get("attrs", {}).items():
-        attrs[key] = max(attrs[key], value) if key == "per_decade" and key in attrs else attrs.get(key, value)
+    attrs = {**rear.extra.get("attrs", {}), **front.extra.get("attrs", {})}
+    if "per_decade" in attrs:   # the finer mesh of the two
+        attrs["per_decade"] = max(h.extra["attrs"].get("per_decade", 0) for h in (front, rear))
     r = rear
     extra = {"rear": dict(x=r.x, phi=r.phi, h=r.h, eps=r.eps, phi_error=r.phi_error, h_error=r.h_error,
                           eps_error=r.extra["eps_error"]),

@@ -17,7 +17,7 @@ from typing import Callable, Iterator
 import numpy as np
 
 from .linear import LinearProblem, LinearTheory
-from .results import LINES, PointResult, Profile, Status, merge_lines, merge_profiles
+from .results import LINES, PointResult, Profile, Status, line_speed, merge_lines, merge_profiles
 from .scene import Scene
 from .substrate import HalfSpace, Layer
 
@@ -129,12 +129,7 @@ class Task:
     def line_speeds(self) -> tuple[float, ...]:
         """The front-line solves of a graded chain, in order, each once: v for a front half, −v for a
         rear one."""
-        out: list[float] = []
-        for v, line in self.views:
-            s = v if line != "rear" else (-v if v != 0.0 else 0.0)
-            if s not in out:
-                out.append(s)
-        return tuple(out)
+        return tuple(dict.fromkeys(line_speed(v, line) for v, line in self.views))
 
     @functools.cached_property
     def key(self) -> str:
@@ -282,7 +277,8 @@ def chain_cut(branch: list[float], chain: int, work: ChainWork, even: bool = Tru
               count: int | None = None) -> list[list[float]]:
     """A continuation branch cut into chains of neighbouring moving speeds of about equal cost (the
     largest as small as a cut allows), ``chain`` moving speeds a chain on average: with ``even``
-    their count is rounded up to an even number (one chain stays one). v = 0, the static state,
+    their count is rounded up to an even number (one chain stays one); ``count`` sets it instead.
+    v = 0, the static state,
     costs nothing and rides with the first. Two workers then share a branch evenly, a chain start is
     paid only where a chain is needed, and the cut depends on the speeds alone (docs/method.md)."""
     rest = [v for v in branch if v != 0.0]
@@ -402,8 +398,7 @@ def _line_chains(scene: Scene, index: int, speeds: list[float], ladder, work: "C
     halves: dict[float, list[tuple[float, str]]] = {}
     for line in LINES:
         for v in speeds:
-            s = v if line == "front" or v == 0.0 else -v
-            halves.setdefault(s, []).append((v, line))
+            halves.setdefault(line_speed(v, line), []).append((v, line))
     out = []
     for branch in continuation_branches(list(halves)):
         moving = sum(len(halves[s]) for s in branch if s != 0.0)
@@ -499,8 +494,7 @@ def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
             point, ladder, solver = _to_tolerance(scene, v, ladder, solver, failure, cache,
                                                   (line,) if line else LINES)
             yield ("point", point)
-            last = getattr(solver, "last", None)
-            if v in task.profiles and last is not None and last[0] == v and line in last[1]:
+            if v in task.profiles and solver.solved(v, line):
                 # its line's half of the profile, from the point's solve; a point that is not a result
                 # (its estimate above the tolerance) gives its status and message to the profile
                 half = solver.profile(_graded_profile_grid(scene), (line,))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ...results import Status
+from ...results import Status, line_speed
 from .line import GradedLine, GradedSolve
 from .solver import GradedSolver
 
@@ -82,7 +82,7 @@ def critical_speed(solver: GradedSolver, line: str, v_bad: float) -> CriticalSpe
     (:meth:`GradedSolver.reached`, or rest) and ``v_bad``, where it has none, on each mesh level (:func:`_bracket`);
     the error adds the change from the coarser level. None where no level proves an end."""
     sign = 1.0 if v_bad > 0.0 else -1.0
-    s_line = sign if line == "front" else -sign   # the speed of the front-line solve (rear: mirrored)
+    s_line = line_speed(sign, line)   # the sign of the front-line solve (rear: mirrored)
     start = abs(solver.reached(v_bad, lines=(line,)))
     found = []
     for k, mesh_line in enumerate(solver.lines):

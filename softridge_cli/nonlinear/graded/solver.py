@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ...results import LINES, Status
+from ...results import LINES, Status, line_speed
 from ...surfaces import neumann_triangle_closes, no_young_angle
 from .line import GradedLine, GradedSolve
 from .mesh import GradedMesh
@@ -58,6 +58,7 @@ class GradedSolver:
         self._solves: dict = {}   # (level, sign of v) → its last converged solve (reused at the same speed)
         self.at = 0.0
         self._reached: dict[float, float] = {}   # sign of a front-line solve's speed → |its last converged one|
+        self.last = None   # (v, solves) of the last converged solve (profile() reads it)
         self.critical: dict = {}   # (line, sign of v) → CriticalSpeed found in this chain
 
     def _line(self, per_decade: int) -> GradedLine:
@@ -157,8 +158,11 @@ class GradedSolver:
         if len(lines) > 1:
             return self.at
         sign = 1.0 if v > 0.0 else -1.0
-        s_line = sign if lines[0] == "front" else -sign
-        return sign * self._reached.get(s_line, 0.0)
+        return sign * self._reached.get(line_speed(sign, lines[0]), 0.0)
+
+    def solved(self, v: float, line: str) -> bool:
+        """Whether the last converged solve is ``line``'s at v (what :meth:`profile` then draws)."""
+        return self.last is not None and self.last[0] == v and line in self.last[1]
 
     def _meshes(self, middle: bool) -> list:
         """The keys of the meshes: the levels 0 … L−1, and "middle" (the order test's) if asked."""
@@ -221,7 +225,7 @@ class GradedSolver:
         meshes = self._meshes(tested)
         got = {}   # (mesh, line) → its solve; the rear line is the front line at −v
         for line in lines:
-            sv = v if line == "front" else -v
+            sv = line_speed(v, line)
             for k in meshes:
                 sol = self._rest(k) if sv == 0.0 else self._solve_level(k, sv)
                 if not sol.success:
@@ -264,8 +268,8 @@ class GradedSolver:
             est["tip_share"] = (tip, 0.0)
             out[line] = est
         self.at = v
-        for line in lines:   # how far each sign's front-line solves reached (the rear line at v solves −v)
-            sv = v if line == "front" else -v
+        for line in lines:   # how far each sign's front-line solves reached
+            sv = line_speed(v, line)
             if sv != 0.0:
                 self._reached[1.0 if sv > 0.0 else -1.0] = abs(sv)
         self.last = (v, solves)
@@ -310,10 +314,9 @@ class GradedSolver:
         attrs = {"discretisation": "graded", "per_decade": self.mesh.finest_per_decade}
         if len(lines) == 1:
             (line,) = lines
-            d, sol = out[line], solves[line][-1]
-            limits = (sol.phi_minus, sol.phi_plus) if line == "front" else (-sol.phi_plus, -sol.phi_minus)
+            d, limits = out[line], _line_values(solves[line][-1], line)
             return Profile(float(v), d["x"], d["phi"], d["h"], d["eps"], d["phi_error"], d["h_error"],
-                           phi_minus=limits[0], phi_plus=limits[1], line=line,
+                           phi_minus=limits["phi_minus"], phi_plus=limits["phi_plus"], line=line,
                            extra={"eps_error": d["eps_error"], "attrs": attrs})
         f = out["front"]
         fs = solves["front"][-1]
