@@ -466,6 +466,89 @@ def test_passive_strain_dissipation_against_a_spectral_sum_on_a_fine_grid():
     assert abs(P[-1] / graded - 1.0) > 3e-2   # (the finest grid alone is 4 % short: the limit is what agrees)
 
 
+def _extended_solve(matrix, b, x):
+    """x refined against residuals in extended precision (x86's 80-bit long double, else double) with
+    double-precision factors: a reference that shares no step of refined_solve's."""
+    from scipy.linalg import lu_factor, lu_solve
+
+    lu = lu_factor(matrix, check_finite=False)
+    wide, rhs = matrix.astype(np.longdouble), b.astype(np.longdouble)
+    x = x.astype(np.longdouble)
+    for _ in range(8):
+        x = x + lu_solve(lu, (rhs - wide @ x).astype(float), check_finite=False)
+    return x
+
+
+@pytest.mark.parametrize("v", [0.0, 1e-2, 1.0, 100.0])
+def test_refined_strain_solve_meets_an_extended_precision_reference(v):
+    """The passive strain's bordered system (Υ = 10γ, n = ½) solved by refined_solve (single-precision
+    factors, double residuals) against the same system refined in extended precision: normwise within
+    1e-13 of its largest entry, its outermost nodes (ε ~ 1/x there) within 1e-8 of themselves, and the
+    dissipation it gives within 1e-14 (measured: 3e-15 … 2.5e-14, 1e-12 … 5e-10 and ≤ 2e-16; a plain
+    double-precision LU solve was 2e-13 … 1.3e-4 normwise and up to 1.0 on the outermost nodes)."""
+    from types import SimpleNamespace
+
+    from softridge_cli.nonlinear.graded.krylov import refined_solve
+
+    if np.finfo(np.longdouble).eps >= np.finfo(float).eps:
+        pytest.skip("no extended precision on this platform")
+    s = GradedSolver(0.5, 10.0, 10.0, GradedMesh(v_max=100.0))
+    assert s.prepare() is None
+    s.restart()
+    if v != 0.0:
+        graded_point(s, v)
+    sol = s.static[-1] if v == 0.0 else s.last[1]["front"][-1]
+    line = s.lines[-1]
+    line.set_velocity(v)
+    M = line.size
+    g = sol.state[:M]
+    phi = line.integrate(g)
+    matrix, rows = line.strain_system()
+    b = np.append(line.upsilon * g * np.sin(phi) * np.cos(phi), 0.0) * rows
+    before = matrix.copy()
+    x = refined_solve(matrix, b)
+    assert np.array_equal(matrix, before)   # (not changed)
+    ref = _extended_solve(matrix, b, x)
+    scale = float(np.max(np.abs(ref)))
+    assert float(np.max(np.abs(x - ref))) <= 1e-13 * scale
+    far = np.r_[0:M // 20, M - M // 20:M]
+    assert float(np.max(np.abs(x[far] - ref[far]) / np.abs(ref[far]))) <= 1e-8
+    if v != 0.0:
+        def power(y):
+            return line.dissipation(SimpleNamespace(velocity=v, state=sol.state, strain=y[:M] * line._unscale[:M]))[0]
+        assert abs(power(x) - power(np.array(ref, dtype=float))) <= 1e-14 * abs(power(x))
+
+
+def test_refined_solve_falls_back_to_double_factors_where_single_ones_cannot_refine():
+    """A matrix of condition number ~1e10 (graded singular values, rows equilibrated): single-precision
+    factors cannot refine it (κ × 6e-8 ≫ 1), so refined_solve refines double ones instead and meets the
+    exact solution to κ × rounding; on a well-conditioned one it keeps the single ones (same answer)."""
+    from softridge_cli.nonlinear.graded import krylov
+
+    rng = np.random.default_rng(3)
+    n = 200
+    q1, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    q2, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    for cond, expect in ((1e10, [np.float32, np.float64]), (1e2, [np.float32])):
+        matrix = (q1 * np.logspace(0.0, -math.log10(cond), n)) @ q2
+        matrix /= np.abs(matrix).max(axis=1)[:, None]
+        x_true = rng.standard_normal(n)
+        b = matrix @ x_true
+        used = []
+        factor = krylov.lu_factor
+
+        def spy(a, **kw):
+            used.append(a.dtype.type)
+            return factor(a, **kw)
+        krylov.lu_factor = spy
+        try:
+            x = krylov.refined_solve(np.ascontiguousarray(matrix), b)
+        finally:
+            krylov.lu_factor = factor
+        assert used == expect
+        assert np.max(np.abs(x - x_true)) <= 100.0 * cond * 2.0**-53 * np.max(np.abs(x_true))
+
+
 def test_passive_strain_solves_the_tangential_balance_and_its_estimate_bounds_a_finer_mesh():
     """At order-one slopes (Υ = γ, n = 0.3, v*): the passive strain satisfies 2K ⋆ ε′ = Υ φ′ sin φ cos φ +
     c_x at every node off the first panels, with c_x → 0; Δθ_P's estimate bounds its change to a mesh

@@ -1,11 +1,18 @@
-"""GMRES for the graded mesh's Newton steps, left-preconditioned by kept LU factors."""
+"""The graded mesh's linear solvers: GMRES for Newton's steps, left-preconditioned by kept LU
+factors; and a direct solve to double precision from single-precision factors, refined."""
 
 from __future__ import annotations
 
+import contextlib
 import math
 
 import numpy as np
-from scipy.linalg import solve_triangular
+from scipy.linalg import lu_factor, lu_solve, solve_triangular
+
+from ...floatenv import flush_subnormals
+
+REFINE_MAX = 30        # refinement steps of :func:`refined_solve` before it gives up on its single-precision factors
+REFINE_RTOL = 1e-10    # the largest last correction (of the solution's largest entry) it accepts from them: below any estimate
 
 
 def _gmres(A, b, precondition, rtol: float, cap: int) -> np.ndarray | None:
@@ -44,3 +51,48 @@ def _gmres(A, b, precondition, rtol: float, cap: int) -> np.ndarray | None:
             return V[: k + 1].T @ y
         V[k + 1] = w / below
     return None
+
+
+def refined_solve(matrix: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x with matrix @ x = b to double precision, ``matrix`` in double precision (its rows
+    equilibrated; it is not changed): LU factors in single precision (1.7× as fast as double ones,
+    their subnormals flushed), then iterative refinement with residuals in double precision until a
+    correction, or the next one at its contraction, falls below rounding, or it no longer halves
+    (its size then the residual's rounding).
+    Each correction solves the residual scaled to a largest entry of 1, so that single precision
+    neither underflows nor overflows. The refined solution's residual is double precision's
+    rounding, componentwise as well as normwise (Skeel): on the passive strain's systems it is
+    closer to a solution refined in extended precision than a plain double-precision LU solve
+    (docs/method.md). Where the factors are too coarse for that (the matrix's condition number
+    ≳ 1e7: a last correction above REFINE_RTOL of the solution), double-precision factors, refined
+    the same way. A row-major matrix is factored as its transpose (no copy to column-major)."""
+    rowwise = matrix.flags.c_contiguous and not matrix.flags.f_contiguous
+    for dtype in (np.float32, np.float64):
+        lapack = matrix.astype(dtype, order="C" if rowwise else "F")
+        with flush_subnormals() if dtype == np.float32 else contextlib.nullcontext():
+            lu = lu_factor(lapack.T if rowwise else lapack, overwrite_a=True, check_finite=False)
+        x, last = _corrected(lu, b, rowwise), math.inf
+        for _ in range(REFINE_MAX):
+            d = _corrected(lu, b - matrix @ x, rowwise)
+            size = float(np.max(np.abs(d)))
+            x += d
+            # done: below rounding, or the next one would be (at this one's contraction), or no longer halving
+            if min(size, size * size / last if last < math.inf else size) <= 2.0**-53 * float(np.max(np.abs(x))) or size > 0.5 * last:
+                break
+            last = size
+        if size <= REFINE_RTOL * float(np.max(np.abs(x))) and np.all(np.isfinite(x)):
+            return x
+    return x
+
+
+def _corrected(lu, r: np.ndarray, transposed: bool) -> np.ndarray:
+    """The factors' solve for r (of their matrix's transpose where ``transposed``): r scaled to a
+    largest entry of 1 and solved in the factors' precision, the result in double and scaled back
+    (0 where r is 0)."""
+    scale = float(np.max(np.abs(r)))
+    if not scale > 0.0:
+        return np.zeros_like(r)
+    dtype = lu[0].dtype
+    with flush_subnormals() if dtype == np.float32 else contextlib.nullcontext():
+        d = lu_solve(lu, (r / scale).astype(dtype), trans=int(transposed), check_finite=False)
+    return d.astype(float) * scale

@@ -13,7 +13,7 @@ from scipy.special import comb, gamma
 
 from ...floatenv import flush_subnormals
 from ...results import Status
-from .krylov import _gmres
+from .krylov import _gmres, refined_solve
 from .mesh import GradedMesh
 from .orders import NEWTON_ATOL
 from .twogrid import TWO_GRID_CAP, TwoGrid
@@ -595,28 +595,29 @@ class GradedLine:
         inside the first panels, which no node outside them sees, pairs with a uniform stress at the far
         ends. So c_x is an unknown, as c is in the normal balance, and ε′ carries no net integral over
         the first panels, below the resolved scales (ε has no one-sided limits at the line). Solved
-        directly in double precision, its rows equilibrated: ε falls like 1/x far out, and a Krylov
-        solve to a normwise tolerance leaves the far nodes' few digits to rounding, which the
-        dissipation then integrates over decades (docs/method.md)."""
+        directly to double precision (:func:`~.krylov.refined_solve`), its rows equilibrated: ε falls
+        like 1/x far out, and a Krylov solve to a normwise tolerance leaves the far nodes' few digits
+        to rounding, which the dissipation then integrates over decades (docs/method.md)."""
         M = self.size
         g = z[:M]
         phi = self.integrate(g)
         matrix, rows = self.strain_system()
         b = np.append(self.upsilon * g * np.sin(phi) * np.cos(phi), 0.0) * rows
-        y = lu_solve(lu_factor(matrix, overwrite_a=True, check_finite=False), b, check_finite=False)
+        y = refined_solve(matrix, b)
         return y[:M] * self._unscale[:M], float(y[M])
 
     def strain_system(self) -> tuple[np.ndarray, np.ndarray]:
         """The passive strain's bordered matrix at the line's speed (:meth:`passive_strain`), in the scaled
-        unknowns (weight × ε′ at the nodes, then c_x), each row scaled to a largest entry of 1
-        (column-major, as LAPACK factors it), and those row scales."""
+        unknowns (weight × ε′ at the nodes, then c_x), each row scaled to a largest entry of 1 (in
+        A's row-major order: formed in one pass, its transpose what LAPACK factors), and those row
+        scales."""
         M = self.size
-        matrix = np.empty((M + 1, M + 1), order="F")
+        matrix = np.empty((M + 1, M + 1))
         np.multiply(self.A, 2.0 * self._unscale[None, :M], out=matrix[:M, :M])
         matrix[:M, M] = -1.0
         matrix[M] = 0.0
         matrix[M, self._first_nodes] = 1.0
-        rows = 1.0 / np.abs(matrix).max(axis=1)
+        rows = 1.0 / np.maximum(matrix.max(axis=1), -matrix.min(axis=1))
         matrix *= rows[:, None]
         return matrix, rows
 
