@@ -298,6 +298,47 @@ def test_kept_factors_give_newtons_values_with_fewer_factorisations(monkeypatch)
 
 
 @pytest.mark.parametrize("surfaces", [None, "working"])
+def test_the_chord_steps_give_newtons_values_with_fewer_solves(surfaces, monkeypatch):
+    """Newton keeping its Jacobian where the simplified correction contracts (the chord method) against
+    Newton forming one every iterate (CHORD_CONTRACTION = 0): the static states and a chain of speeds the
+    same to Newton's tolerance (their θ, Δθ and θ_S within 1e-12 rad), with fewer GMRES solves (measured
+    on the working scene's chains: three a speed on the finer level instead of four)."""
+    from softridge_cli.nonlinear.graded import line as graded_line
+
+    speeds = [0.01, 0.1, 1.0, 10.0]
+
+    def chain():
+        solves = [0]
+        gmres = graded_line._gmres
+
+        def counted(*args):
+            solves[0] += 1
+            return gmres(*args)
+        monkeypatch.setattr(graded_line, "_gmres", counted)
+        if surfaces is None:
+            s = GradedSolver(0.5, 1.3, 0.9, GradedMesh(v_max=10.0))
+        else:
+            sv, sl = WORKING
+            s = GradedSolver(0.5, float(sv.stress(0.0)), float(sl.stress(0.0)), GradedMesh(v_max=10.0), WORKING)
+        assert s.prepare() is None
+        s.restart()
+        points = [graded_point(s, v) for v in speeds]
+        monkeypatch.setattr(graded_line, "_gmres", gmres)
+        return s, points, solves[0]
+
+    s_chord, chord, n_chord = chain()
+    monkeypatch.setattr(graded_line, "CHORD_CONTRACTION", 0.0)
+    s_newton, newton, n_newton = chain()
+    for a, b in zip(s_chord.static, s_newton.static):
+        assert abs(a.theta - b.theta) < 1e-12
+    for a, b in zip(chord, newton):
+        for la, lb in ((a.front, b.front), (a.rear, b.rear)):
+            assert abs(la.delta_theta - lb.delta_theta) < 1e-12
+            assert abs(la.theta_s - lb.theta_s) < 1e-12
+    assert n_chord < 0.85 * n_newton
+
+
+@pytest.mark.parametrize("surfaces", [None, "working"])
 def test_the_static_solve_of_a_finer_level_takes_the_coarser_levels_factors(surfaces, monkeypatch):
     """At rest a finer level is preconditioned by a two-grid cycle on the coarser level's factors and
     factors nothing of its own; its prolongation is the levels' transfer of a state, and its static

@@ -40,6 +40,7 @@ def _moment_power(j: int, w, e, n: float, positive: bool):
 NEAR = 4.0     # a source panel is near a node closer than NEAR half-widths to its centre: exact moments
 FAR_NODES = 12  # Gauss points of a far panel's integral
 KRYLOV_RTOL = 1e-4          # forcing term of the inexact Newton steps on kept factors
+CHORD_CONTRACTION = 1e-2    # the weakest contraction at which Newton keeps its Jacobian (the chord method, GradedLine.solve)
 KRYLOV_PER_ITERATION = 40   # one factorisation costs n/22 … n/42 GMRES iterations (n = 458 … 3594; benchmarks/bench_graded.py)
 ASSEMBLY_CHUNK = 2**21   # kernel values evaluated at once while assembling (16 MiB)
 EQUILIBRATE_ROWS = 64    # rows of the Jacobian formed at once for its factors (~1 MiB of double: in cache)
@@ -497,27 +498,34 @@ class GradedLine:
     def solve(self, v: float, guess: np.ndarray | None = None, atol: float = NEWTON_ATOL) -> GradedSolve:
         """Newton's method with a backtracking line search from ``guess`` (default: flat), until a
         full step changes φ and θ by less than ``atol`` rad (quadratic convergence: the error left is
-        far smaller)."""
+        far smaller). Where a full step's simplified correction contracted it by CHORD_CONTRACTION or
+        more, and enough that at that rate two more would fall below ``atol``, the Jacobian is kept
+        and that correction is the next step (the chord method: one solve an iteration instead of
+        two, converging at that rate; the error left then below CHORD_CONTRACTION × atol)."""
         self.set_velocity(v)
         z = self.initial_state() if guess is None else np.array(guess, dtype=float)
         F = self.residual(z)
         it, change = 0, math.inf
+        chord = None   # (the last simplified correction, its change): the next step, on the kept Jacobian
         while it < self.MAX_NEWTON:
             it += 1
-            jac = self.linearise(z, self._unscale)   # in the scaled unknowns: what φ′ adds to φ
-            fresh = [False]   # whether the kept factors are this iterate's Jacobian's
-            try:
-                step = self._newton_step(jac, F, fresh)
-            except (ValueError, np.linalg.LinAlgError) as exc:
-                return GradedSolve(v, False, Status.NOT_CONVERGED, f"singular Jacobian ({exc})", nit=it)
-            if step is None:
-                return GradedSolve(v, False, Status.NOT_CONVERGED, f"Newton step not finite after {it} iterations",
-                                   nit=it)
-            # the change of φ and θ a full step makes: Newton's error once it converges quadratically
-            change = self._change(step)
-            if change < atol:
-                z = z + step
-                break
+            if chord is None:
+                jac = self.linearise(z, self._unscale)   # in the scaled unknowns: what φ′ adds to φ
+                fresh = [False]   # whether the kept factors are this iterate's Jacobian's
+                try:
+                    step = self._newton_step(jac, F, fresh)
+                except (ValueError, np.linalg.LinAlgError) as exc:
+                    return GradedSolve(v, False, Status.NOT_CONVERGED, f"singular Jacobian ({exc})", nit=it)
+                if step is None:
+                    return GradedSolve(v, False, Status.NOT_CONVERGED, f"Newton step not finite after {it} iterations",
+                                       nit=it)
+                # the change of φ and θ a full step makes: Newton's error once it converges quadratically
+                change = self._change(step)
+                if change < atol:
+                    z = z + step
+                    break
+            else:
+                step, change = chord
             # natural monotonicity (Deuflhard): the next step, with this Jacobian, must be shorter
             lam = 1.0
             while True:
@@ -528,17 +536,24 @@ class GradedLine:
                 except (ValueError, np.linalg.LinAlgError) as exc:
                     return GradedSolve(v, False, Status.NOT_CONVERGED, f"singular Jacobian ({exc})", nit=it)
                 nxt = math.inf if probe is None else self._change(probe)
-                if nxt <= (1.0 - 0.25 * lam) * change:
+                if nxt <= (1.0 - 0.25 * lam) * change or chord is not None:
                     break
                 lam *= 0.5
                 if lam < 1e-6:
                     return GradedSolve(v, False, Status.NOT_CONVERGED,
                                        f"no Newton step shortens the next one (steps of {change:.3g} rad) after "
                                        f"{it} iterations{self._hint(z)}", nit=it, residual=change)
+            if chord is not None and not nxt <= 0.75 * change:   # the kept Jacobian no longer contracts:
+                chord = None                                       # this iterate again, with its own
+                continue
             z, F = trial, Ft
             if lam == 1.0 and nxt < atol:   # the simplified correction is Newton's error now (Deuflhard's NLEQ-ERR)
                 z, change = z + probe, nxt
                 break
+            # keep this Jacobian where, at the contraction just measured, the simplified corrections
+            # reach atol within two more solves (what one Newton iteration costs)
+            theta = nxt / change
+            chord = (probe, nxt) if lam == 1.0 and theta <= CHORD_CONTRACTION and nxt * theta * theta < atol else None
         else:
             return GradedSolve(v, False, Status.NOT_CONVERGED,
                                f"Newton stopped after {it} iterations with steps of {change:.3g} rad{self._hint(z)}",
