@@ -37,14 +37,15 @@ SWEEP_SPEEDS = [0.0] + [float(x) for x in np.logspace(-2, 2, 23)]
 
 
 FFT = ((fftplans.RealFFT, "forward"), (fftplans.RealFFT, "backward"))
-DENSE = ((graded_line, "lu_factor"), (graded_line, "lu_solve"), (graded_line, "_gmres"))
+DENSE = ((graded_line, "lu_factor"), (graded_line, "lu_solve"), (graded_line, "_gmres"), (graded_line, "refined_solve"))
 
 
 class KernelClock:
     """Adds up the time spent in the methods' kernels (``targets``: (owner, name) of the functions):
     RealFFT.forward/backward (periodic grid); the dense linear algebra of the graded mesh, LU
-    factorisations and solves and GMRES on the dense Jacobian (its products and preconditioner
-    solves). A kernel called inside another counts once."""
+    factorisations and solves, GMRES on the dense Jacobian (its products and preconditioner
+    solves) and the passive strain's refined solve (its factors, products and solves). A kernel
+    called inside another counts once."""
 
     def __init__(self, targets=FFT + DENSE):
         self.seconds = 0.0
