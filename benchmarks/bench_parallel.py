@@ -7,10 +7,12 @@ runs (after one untimed run each), the speed-up of 2 workers over 1 and the para
 the per-point overhead of the pool and of Dask against the plain loop; then the 24-speed sweep of a
 new user for solver.chain = 8 and 4, and where its time goes: each worker's one-time work before its
 first task, the tasks' time on 1 and on 2 workers (their ratio: what two at once cost each other),
-how far apart the 2 workers end, and the speed-up Amdahl's law allows with these; last, what this host
-allows any job: two copies at once against one of a compute-bound job in cache and of the finer
-level's preconditioner solve (the sweep's part that streams the most memory). Every variant must
-give the same numbers; the benchmark checks it.
+how far apart the 2 workers end, and the speed-up Amdahl's law allows with these; then, per graded
+seed scene (its own sweep and the 24-speed one), the speed-up the pool's schedule allows 2 workers
+with the tasks' costs measured in this process; last, what this host allows any job: two copies at
+once against one of a compute-bound job in cache and of the finer level's preconditioner solve (the
+sweep's part that streams the most memory). Every variant must give the same numbers; the benchmark
+checks it.
 
 All timings come from this one run (the machine is shared): compare them with each other only.
 Run with `make bench`, or `python benchmarks/bench_parallel.py [--repeat N]`.
@@ -138,6 +140,58 @@ def balance(repeat: int) -> None:
               f"{(s1 + w1) / (s2 + kappa * w1 / 2):.2f}x")
 
 
+GRADED_SEED = ("linear-check", "large-deformation", "symmetric-shuttleworth", "asymmetric-working")
+
+
+def _task_costs(scenes) -> tuple[float, list, list[float]]:
+    """(S: a worker's one-time work before its first task's first event, the tasks in the order the
+    pool takes them, their seconds after that) of a sweep run task by task in this process, the best
+    total of three runs, each in a fresh cache (as a worker: later tasks reuse the static state)."""
+    from softridge_cli.sweep import SolverCache, run_task
+
+    tasks = sorted(plan(scenes), key=lambda t: (t.kind != "static", -t.cost))   # as execute() submits them
+    best = None
+    for _ in range(3):
+        cache, costs, first = SolverCache(), [], None
+        for task in tasks:
+            t0 = time.perf_counter()
+            for _event in run_task(task, cache):
+                if first is None:
+                    first = time.perf_counter() - t0
+            costs.append(time.perf_counter() - t0 - (first if not costs else 0.0))
+        if best is None or first + sum(costs) < best[0] + sum(best[1]):
+            best = (first, costs)
+    return best[0], tasks, best[1]
+
+
+def _list_schedule(costs: list[float], start: list[float], kappa: float) -> float:
+    """When the last of the workers (free at ``start``) ends, each taking the next task as it frees
+    (the pool's order), every task κ times as long as alone."""
+    free = list(start)
+    for c in costs:
+        k = free.index(min(free))
+        free[k] += kappa * c
+    return max(free)
+
+
+def schedules(kappa: float = 1.04) -> None:
+    """The speed-up of 2 workers over 1 that the pool's schedule allows each graded seed scene's own
+    sweep and its 24-speed sweep: both workers pay S, then take the tasks in order (κ: what two at
+    once cost each other), against one worker's S + W; and with the tasks perfectly balanced."""
+    from pathlib import Path
+
+    configs = Path(__file__).resolve().parent.parent / "configs"
+    speeds = [0.0] + [float(x) for x in np.logspace(-2, 2, 23)]
+    print(f"\nwhat the schedule allows 2 workers, the tasks' costs measured in this process (two at once: {kappa}x)")
+    for name in GRADED_SEED:
+        for label, sets in (("own sweep", []), ("24 speeds", ["velocity.profiles=[]", f"velocity.values={speeds}"])):
+            S, tasks, costs = _task_costs(load_scenes(configs / f"seed-{name}-nonlinear.toml", sets))
+            W = sum(costs)
+            two = _list_schedule(costs, [S, S], kappa)
+            print(f"  {name:>22} {label}: S {S * 1e3:3.0f} ms, W {W:5.2f} s in {len(tasks)} tasks: "
+                  f"{(S + W) / two:.2f}x ({(S + W) / (S + kappa * W / 2):.2f}x balanced)")
+
+
 def _reference_job(kind: str, scene) -> float:
     """Seconds of a fixed amount of one kind of work: "compute", matrix products of 48² in cache; or
     "gmres", GMRES's iterations on the scene's finer level at v* (a product with the Jacobian, whose
@@ -262,6 +316,7 @@ def main() -> None:
         cluster.close()
     print("all variants gave identical numbers")
     balance(args.repeat)
+    schedules()
     host(2 * args.repeat + 1, sc)
 
 
