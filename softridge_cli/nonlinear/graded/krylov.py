@@ -58,8 +58,7 @@ def refined_solve(matrix: np.ndarray, b: np.ndarray) -> np.ndarray:
     equilibrated; it is not changed): LU factors in single precision (1.7× as fast as double ones,
     their subnormals flushed), then iterative refinement with residuals in double precision until a
     correction, or the next one at its contraction, falls below rounding, or it no longer halves
-    (its size then the residual's rounding).
-    Each correction solves the residual scaled to a largest entry of 1, so that single precision
+    (its size then the residual's rounding). Each correction solves the residual scaled to a largest entry of 1, so that single precision
     neither underflows nor overflows. The refined solution's residual is double precision's
     rounding, componentwise as well as normwise (Skeel): on the passive strain's systems it is
     closer to a solution refined in extended precision than a plain double-precision LU solve
@@ -76,8 +75,8 @@ def refined_solve(matrix: np.ndarray, b: np.ndarray) -> np.ndarray:
             d = _corrected(lu, b - matrix @ x, rowwise)
             size = float(np.max(np.abs(d)))
             x += d
-            # done: below rounding, or the next one would be (at this one's contraction), or no longer halving
-            if min(size, size * size / last if last < math.inf else size) <= 2.0**-53 * float(np.max(np.abs(x))) or size > 0.5 * last:
+            nxt = size if last == math.inf else min(size, size * size / last)   # or the next at this contraction
+            if nxt <= 2.0**-53 * float(np.max(np.abs(x))) or size > 0.5 * last:   # rounding, or no longer halving
                 break
             last = size
         if size <= REFINE_RTOL * float(np.max(np.abs(x))) and np.all(np.isfinite(x)):

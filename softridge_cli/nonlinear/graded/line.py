@@ -536,7 +536,7 @@ class GradedLine:
                 except (ValueError, np.linalg.LinAlgError) as exc:
                     return GradedSolve(v, False, Status.NOT_CONVERGED, f"singular Jacobian ({exc})", nit=it)
                 nxt = math.inf if probe is None else self._change(probe)
-                if nxt <= (1.0 - 0.25 * lam) * change or chord is not None:
+                if nxt <= (1.0 - 0.25 * lam) * change or chord is not None:   # (a chord step: full length only)
                     break
                 lam *= 0.5
                 if lam < 1e-6:
