@@ -35,6 +35,8 @@ from softridge_cli.executors import ProcessExecutor, SerialExecutor, available_c
 from softridge_cli.scene import load_scenes  # noqa: E402
 from softridge_cli.sweep import assemble, plan  # noqa: E402
 
+from bench_scenes import CONFIGS, SWEEP_SPEEDS  # noqa: E402  (the seed scenes and the new user's 24 speeds)
+
 SCENE = """
 name = "bench-32"
 [liquid]
@@ -112,11 +114,10 @@ def balance(repeat: int) -> None:
     task: 4 and 6 tasks), medians of interleaved runs."""
     import tempfile
 
-    v = [0.0] + [float(x) for x in np.logspace(-2, 2, 23)]
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "bench-24.toml")
         with open(path, "w") as f:
-            f.write(SCENE.format(values=v).replace("bench-32", "bench-24"))
+            f.write(SCENE.format(values=SWEEP_SPEEDS).replace("bench-32", "bench-24"))
         by_chain = {c: load_scenes(path, [f"solver.chain={c}"]) for c in (8, 4)}
     walls = {(c, w): [] for c in by_chain for w in (1, 2)}
     parts = {key: [] for key in walls}
@@ -178,14 +179,10 @@ def schedules(kappa: float = 1.04) -> None:
     """The speed-up of 2 workers over 1 that the pool's schedule allows each graded seed scene's own
     sweep and its 24-speed sweep: both workers pay S, then take the tasks in order (κ: what two at
     once cost each other), against one worker's S + W; and with the tasks perfectly balanced."""
-    from pathlib import Path
-
-    configs = Path(__file__).resolve().parent.parent / "configs"
-    speeds = [0.0] + [float(x) for x in np.logspace(-2, 2, 23)]
     print(f"\nwhat the schedule allows 2 workers, the tasks' costs measured in this process (two at once: {kappa}x)")
     for name in GRADED_SEED:
-        for label, sets in (("own sweep", []), ("24 speeds", ["velocity.profiles=[]", f"velocity.values={speeds}"])):
-            S, tasks, costs = _task_costs(load_scenes(configs / f"seed-{name}-nonlinear.toml", sets))
+        for label, sets in (("own sweep", []), ("24 speeds", ["velocity.profiles=[]", f"velocity.values={SWEEP_SPEEDS}"])):
+            S, tasks, costs = _task_costs(load_scenes(CONFIGS / f"seed-{name}-nonlinear.toml", sets))
             W = sum(costs)
             two = _list_schedule(costs, [S, S], kappa)
             print(f"  {name:>22} {label}: S {S * 1e3:3.0f} ms, W {W:5.2f} s in {len(tasks)} tasks: "

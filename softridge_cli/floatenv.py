@@ -72,3 +72,11 @@ def flush_subnormals():
         yield
     finally:
         _libm.fesetenv(saved)
+
+
+def flush_subnormals_for(dtype):
+    """:func:`flush_subnormals` for work in single precision; nothing for any other (double precision's
+    subnormals lie below 2e-308, where the solver's numbers do not go: their bits stay as they are)."""
+    import numpy as np
+
+    return flush_subnormals() if np.dtype(dtype) == np.float32 else contextlib.nullcontext()

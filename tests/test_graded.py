@@ -315,12 +315,7 @@ def test_the_chord_steps_give_newtons_values_with_fewer_solves(surfaces, monkeyp
             solves[0] += 1
             return gmres(*args)
         monkeypatch.setattr(graded_line, "_gmres", counted)
-        if surfaces is None:
-            s = GradedSolver(0.5, 1.3, 0.9, GradedMesh(v_max=10.0))
-        else:
-            sv, sl = WORKING
-            s = GradedSolver(0.5, float(sv.stress(0.0)), float(sl.stress(0.0)), GradedMesh(v_max=10.0), WORKING)
-        assert s.prepare() is None
+        s = solved(1.3, 0.9, v_max=10.0) if surfaces is None else strained(v_max=10.0)
         s.restart()
         points = [graded_point(s, v) for v in speeds]
         monkeypatch.setattr(graded_line, "_gmres", gmres)
@@ -533,8 +528,7 @@ def test_refined_strain_solve_meets_an_extended_precision_reference(v):
 
     if np.finfo(np.longdouble).eps >= np.finfo(float).eps:
         pytest.skip("no extended precision on this platform")
-    s = GradedSolver(0.5, 10.0, 10.0, GradedMesh(v_max=100.0))
-    assert s.prepare() is None
+    s = solved(10.0)
     s.restart()
     if v != 0.0:
         graded_point(s, v)

@@ -3,13 +3,12 @@ factors; and a direct solve to double precision from single-precision factors, r
 
 from __future__ import annotations
 
-import contextlib
 import math
 
 import numpy as np
 from scipy.linalg import lu_factor, lu_solve, solve_triangular
 
-from ...floatenv import flush_subnormals
+from ...floatenv import flush_subnormals_for
 
 REFINE_MAX = 30        # refinement steps of :func:`refined_solve` before it gives up on its single-precision factors
 REFINE_RTOL = 1e-10    # the largest last correction (of the solution's largest entry) it accepts from them: below any estimate
@@ -58,8 +57,9 @@ def refined_solve(matrix: np.ndarray, b: np.ndarray) -> np.ndarray:
     equilibrated; it is not changed): LU factors in single precision (1.7× as fast as double ones,
     their subnormals flushed), then iterative refinement with residuals in double precision until a
     correction, or the next one at its contraction, falls below rounding, or it no longer halves
-    (its size then the residual's rounding). Each correction solves the residual scaled to a largest entry of 1, so that single precision
-    neither underflows nor overflows. The refined solution's residual is double precision's
+    (its size then the residual's rounding). Each correction solves the residual scaled to a largest
+    entry of 1, so that single precision neither underflows nor overflows. The refined solution's
+    residual is double precision's
     rounding, componentwise as well as normwise (Skeel): on the passive strain's systems it is
     closer to a solution refined in extended precision than a plain double-precision LU solve
     (docs/method.md). Where the factors are too coarse for that (the matrix's condition number
@@ -68,7 +68,7 @@ def refined_solve(matrix: np.ndarray, b: np.ndarray) -> np.ndarray:
     rowwise = matrix.flags.c_contiguous and not matrix.flags.f_contiguous
     for dtype in (np.float32, np.float64):
         lapack = matrix.astype(dtype, order="C" if rowwise else "F")
-        with flush_subnormals() if dtype == np.float32 else contextlib.nullcontext():
+        with flush_subnormals_for(dtype):
             lu = lu_factor(lapack.T if rowwise else lapack, overwrite_a=True, check_finite=False)
         x, last = _corrected(lu, b, rowwise), math.inf
         for _ in range(REFINE_MAX):
@@ -92,6 +92,6 @@ def _corrected(lu, r: np.ndarray, transposed: bool) -> np.ndarray:
     if not scale > 0.0:
         return np.zeros_like(r)
     dtype = lu[0].dtype
-    with flush_subnormals() if dtype == np.float32 else contextlib.nullcontext():
+    with flush_subnormals_for(dtype):
         d = lu_solve(lu, (r / scale).astype(dtype), trans=int(transposed), check_finite=False)
     return d.astype(float) * scale

@@ -3,7 +3,6 @@ Jacobian and Newton's method with kept factors."""
 
 from __future__ import annotations
 
-import contextlib
 import math
 from dataclasses import dataclass, field
 
@@ -11,7 +10,7 @@ import numpy as np
 from scipy.linalg import lu_factor, lu_solve
 from scipy.special import comb, gamma
 
-from ...floatenv import flush_subnormals
+from ...floatenv import flush_subnormals_for
 from ...results import Status
 from .krylov import _gmres, refined_solve
 from .mesh import GradedMesh
@@ -427,7 +426,7 @@ class GradedLine:
         subnormal numbers are flushed to zero as they form (:mod:`softridge_cli.floatenv`: half the time
         on the finer levels, the same preconditioner to 1e-29)."""
         matrix, rows = jac.equilibrated(dtype)
-        with flush_subnormals() if matrix.dtype == np.float32 else contextlib.nullcontext():
+        with flush_subnormals_for(matrix.dtype):
             lu = lu_factor(matrix, overwrite_a=True, check_finite=False)
         factors = (lu, rows)
         self._factors[int(np.sign(self.v))] = factors
