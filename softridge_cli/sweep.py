@@ -644,6 +644,7 @@ def _graded_to_tolerance(scene: Scene, v: float, mesh, solver, failure, cache, l
         if fine_failure is not None:
             break
         fine_solver.restart()
+        fine_solver.seed(solver)   # the level the two meshes share is solved at v already
         fine = with_order_test(scene, fine_solver, v, lines=lines)
         spent += fine.wall_time
         if not fine.success:

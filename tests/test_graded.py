@@ -166,8 +166,8 @@ def test_the_order_test_claims_no_less_than_newton_leaves():
 
 @pytest.mark.parametrize("n, per_decade", [(0.3, 8), (0.75, 3)])
 def test_kernel_matrices_against_high_precision_quadrature(n, per_decade):
-    # entries of the elastic and viscous matrices (the geometric panels' from a reference panel, the
-    # first panels' integrated directly) against 45-digit quadrature of ∫ (K(x_i − s) − K(x_i)) L_k(s) ds,
+    # entries of the elastic and each sign's viscous matrix (the geometric panels' from a reference panel,
+    # the first panels' integrated directly, v < 0's the mirror image of v > 0's) against 45-digit quadrature of ∫ (K(x_i − s) − K(x_i)) L_k(s) ds,
     # on rows at the line, near it, at the ridge's scale and far away, relative to the row's largest
     import mpmath as mp
     from scipy.special import gamma
@@ -176,9 +176,10 @@ def test_kernel_matrices_against_high_precision_quadrature(n, per_decade):
     line = GradedLine(n, 1.0, 1.2, GradedMesh(per_decade=per_decade))
     line.set_velocity(1.0)
     p, M = line.mesh.nodes, line.size
+    cos = mp.cos(mp.pi * n)   # each sign's viscous kernel: weight 1 ahead of the line, cos nπ behind it
     kernels = {"elastic": (line._elastic, -1.0 / math.pi, lambda u: mp.log(abs(u))),
-               "ahead": (line._viscous[True], gamma(n) / math.pi, lambda u: abs(u) ** -n if u > 0 else mp.mpf(0)),
-               "behind": (line._viscous[False], gamma(n) / math.pi, lambda u: abs(u) ** -n if u < 0 else mp.mpf(0))}
+               "v > 0": (line._kernels[True], gamma(n) / math.pi, lambda u: abs(u) ** -n * (1 if u > 0 else cos)),
+               "v < 0": (line._kernels[False], gamma(n) / math.pi, lambda u: abs(u) ** -n * (1 if u < 0 else cos))}
     rng = np.random.default_rng(7)
     centre_row = M // 2
     rows = [centre_row - 1, centre_row + 2, centre_row + 5 * p + 1, int(np.argmin(np.abs(line.x - 1.0))),
@@ -959,7 +960,7 @@ def test_a_profile_at_a_point_that_misses_the_tolerance_is_drawn_with_its_status
 
 def test_a_point_is_not_refined_to_a_mesh_beyond_the_memory_cap(tmp_path, monkeypatch):
     """At a tolerance the default mesh cannot meet, the next mesh is built only within GRADED_MAX_BYTES
-    (a solver at n = 0.9 and 16 panels per decade would take ~18 GiB): beyond it the point is
+    (a solver at n = 0.9 and 16 panels per decade would take ~14 GiB): beyond it the point is
     not_converged, the message naming the memory the next mesh would take."""
     from softridge_cli import sweep
 
@@ -972,7 +973,39 @@ def test_a_point_is_not_refined_to_a_mesh_beyond_the_memory_cap(tmp_path, monkey
                             extra='[solver]\nmethod = "nonlinear"\ntolerance = 1e-6\n'))
     p = sweep.run_scene(load_scenes(f)[0]).points[1]
     assert p.status.name == "NOT_CONVERGED"
-    assert "the next one would take 0.4 GiB, beyond the 0.000976562 GiB a solver may" in p.message
+    assert "the next one would take 0.3 GiB, beyond the 0.000976562 GiB a solver may" in p.message
     assert "raise solver.tolerance" in p.message
     big = GradedMesh(per_decade=8, v_max=100.0)   # finest 16 panels per decade
-    assert big.solver_bytes(0.9, 10.0) > 16 * 2**30
+    assert big.solver_bytes(0.9, 10.0) > 12 * 2**30
+
+
+def test_a_refined_point_takes_the_level_both_meshes_share_from_the_coarser_mesh(tmp_path, monkeypatch):
+    """Refining 2, 4 → 4, 8 panels per decade (Υ = γ, v* at 1e-6), the new level 0 is the old level 1: its
+    solves at that speed are the old mesh's (GradedSolver.seed), not solved again from rest. The point
+    is the one solved without the seed to far within its estimate; a mesh only deeper shares no level."""
+    from softridge_cli.nonlinear.graded import solver as graded_solver
+
+    shared = GradedLine(0.5, 1.0, 1.0, GradedMesh(v_max=1.0), 4)
+    assert shared.same_mesh(GradedLine(0.5, 1.0, 1.0, GradedMesh(v_max=1.0).finer(), 4))
+    for other in (GradedLine(0.5, 1.0, 1.0, GradedMesh(v_max=1.0).deeper(), 4),
+                  GradedLine(0.5, 1.0, 1.1, GradedMesh(v_max=1.0), 4), GradedLine(0.6, 1.0, 1.0, GradedMesh(v_max=1.0), 4)):
+        assert not shared.same_mesh(other)
+    solves = []
+    original = GradedLine.solve
+
+    def counted(self, v, guess=None, **kw):
+        solves.append((self.size, v))
+        return original(self, v, guess, **kw)
+
+    monkeypatch.setattr(GradedLine, "solve", counted)
+    _, seeded = graded_sweep(tmp_path, "tolerance = 1e-6\n", sv="[1.0, 0.0, 0.0]", velocity=("values = [0.0, 1.0]",))
+    assert seeded.diagnostics["per_decade"] == 8.0
+    assert solves.count((shared.size, 1.0)) == 1 and solves.count((shared.size, -1.0)) == 1   # each line's half
+    solves.clear()
+    monkeypatch.setattr(graded_solver.GradedSolver, "seed", lambda self, other: None)
+    _, plain = graded_sweep(tmp_path, "tolerance = 1e-6\n", sv="[1.0, 0.0, 0.0]", velocity=("values = [0.0, 1.0]",))
+    assert solves.count((shared.size, 1.0)) == 2 and solves.count((shared.size, -1.0)) == 2
+    for a, b in ((seeded.front, plain.front), (seeded.rear, plain.rear)):
+        for key in ("delta_theta", "theta_s", "delta_theta_p"):
+            assert abs(getattr(a, key) - getattr(b, key)) <= 1e-3 * getattr(b, f"{key}_error"), key
+            assert getattr(a, f"{key}_error") == pytest.approx(getattr(b, f"{key}_error"), rel=1e-3)

@@ -227,7 +227,6 @@ class GradedLine:
         self.row_minus = np.where(self.left, self.weights, 0.0)     # φ⁻ = ∫_{x<0} g
         self.row_plus = np.where(~self.left, -self.weights, 0.0)    # φ⁺ = −∫_{x>0} g
         self._elastic = -(1.0 / math.pi) * self._assemble(_moment_log, lambda u: np.log(np.abs(u)))
-        self._viscous: dict[bool, np.ndarray] = {}   # the viscous kernel's parts from x − s > 0 and < 0
         self._kernels: dict[bool, np.ndarray] = {}   # per sign of v: weight 1 ahead of the line, cos nπ behind
         self._moving: np.ndarray | None = None       # A at the line's speed v ≠ 0
         self.forget_factors()
@@ -370,19 +369,35 @@ class GradedLine:
             self.A = self._elastic
             return
         n, key = self.n, v > 0.0
-        if not self._viscous:   # the kernel's two sides, assembled once; each sign of v weights them
-            for side in (True, False):   # the part from x − s > 0, then from x − s < 0
-                self._viscous[side] = (gamma(n) / math.pi) * self._assemble(
-                    lambda j, w, e: _moment_power(j, w, e, n, side), lambda u: _side(u, side) * np.abs(u) ** (-n), n)
-        if key not in self._kernels:
-            c = math.cos(math.pi * n)
-            ahead, behind = (self._viscous[True], self._viscous[False])[:: 1 if key else -1]
-            self._kernels[key] = ahead + c * behind
+        if not self._kernels:   # both signs' viscous kernels, once
+            self._viscous_kernels()
         if self._moving is None:
             self._moving = np.empty_like(self._elastic)
         np.multiply(self._kernels[key], abs(v) ** n, out=self._moving)
         self._moving += self._elastic
         self.A = self._moving
+
+    def _viscous_kernels(self) -> None:
+        """The viscous kernel of each sign of v: weight 1 on the part from x − s > 0 (ahead of the line at
+        v > 0) and cos nπ on the part from x − s < 0. The mesh is its own mirror image (x → −x takes node
+        i to node M − 1 − i and each panel polynomial to the mirrored one's), so the part from x − s < 0
+        is the other part with rows and columns reversed, and so is v < 0's kernel v > 0's: one
+        assembly serves both."""
+        n = self.n
+        ahead = (gamma(n) / math.pi) * self._assemble(
+            lambda j, w, e: _moment_power(j, w, e, n, True), lambda u: _side(u, True) * np.abs(u) ** (-n), n)
+        forward = ahead[::-1, ::-1] * math.cos(math.pi * n)
+        forward += ahead
+        del ahead
+        self._kernels[True] = forward
+        self._kernels[False] = np.ascontiguousarray(forward[::-1, ::-1])
+
+    def same_mesh(self, other: "GradedLine") -> bool:
+        """Whether ``other`` is this line on the same mesh level (the same equations and nodes): its
+        solves are this line's."""
+        return (type(other) is type(self) and (other.n, other.ul, other.uv) == (self.n, self.ul, self.uv)
+                and other.mesh.nodes == self.mesh.nodes and np.array_equal(other.edges, self.edges)
+                and all(getattr(other, a, None) == getattr(self, a, None) for a in ("liquid", "vapour")))
 
     def unpack(self, z):
         """(g, θ, c) of a state vector."""
@@ -650,6 +665,8 @@ class GradedLine:
         v = sol.velocity
         if v == 0.0:
             return 0.0, 0.0
+        if not self._kernels:   # (a solve another solver's line made: see GradedSolver.seed)
+            self._viscous_kernels()
         viscous, rate = self._kernels[v > 0.0], 2.0 * v * abs(v) ** self.n
         # per field: f against its viscous response at the nodes, by the panels' weights
         parts = [(rate * (self.weights * self.integrate(f)), viscous @ f)

@@ -139,6 +139,25 @@ class GradedSolver:
         self._reached = {}
         self.critical: dict = {}
 
+    def seed(self, other: "GradedSolver") -> None:
+        """Take ``other``'s last converged solves (a coarser mesh's, just solved at the speed this solver
+        solves next) on the meshes the two share: the next finer mesh's level 0 is the old level 1, so
+        its solve at that speed is the old one, not solved again. Call after :meth:`restart`; a
+        chain's seeds come from its own solves, so its numbers still depend on the chain alone."""
+        if other.last is None:
+            return
+        v, solves = other.last
+        speeds = {line_speed(v, line) for line in LINES if line in solves}
+        for k, line in enumerate(self.lines):
+            twin = next((j for j in other._meshes(other.middle_static is not None)
+                         if line.same_mesh(other._line_of(j))), None)
+            if twin is None:
+                continue
+            for sign in (1.0, -1.0):
+                sol = other._solves.get((twin, sign))
+                if sol is not None and sol.velocity in speeds:
+                    self._solves[(k, sign)], self._states[(k, sign)] = sol, sol.state
+
     def snapshot(self):
         """The continuation states and their speed (and how far each sign's front-line solves reached)."""
         return dict(self._states), self.at, dict(self._reached)
