@@ -519,13 +519,15 @@ def _extended_solve(matrix, b, x):
 @pytest.mark.parametrize("v", [0.0, 1e-2, 1.0, 100.0])
 def test_refined_strain_solve_meets_an_extended_precision_reference(v):
     """The passive strain's bordered system (Υ = 10γ, n = ½) solved by refined_solve (single-precision
-    factors, double residuals) against the same system refined in extended precision: normwise within
+    factors, double residuals), formed as a matrix and as passive_strain's StrainSystem, against the
+    same system refined in extended precision: normwise within
     1e-13 of its largest entry, its outermost nodes (ε ~ 1/x there) within 1e-8 of themselves, and the
     dissipation it gives within 1e-14 (measured: 3e-15 … 2.5e-14, 1e-12 … 5e-10 and ≤ 2e-16; a plain
     double-precision LU solve was 2e-13 … 1.3e-4 normwise and up to 1.0 on the outermost nodes)."""
     from types import SimpleNamespace
 
     from softridge_cli.nonlinear.graded.krylov import refined_solve
+    from softridge_cli.nonlinear.graded.line import StrainSystem
 
     if np.finfo(np.longdouble).eps >= np.finfo(float).eps:
         pytest.skip("no extended precision on this platform")
@@ -540,19 +542,22 @@ def test_refined_strain_solve_meets_an_extended_precision_reference(v):
     g = sol.state[:M]
     phi = line.integrate(g)
     matrix, rows = line.strain_system()
+    system = StrainSystem(line)   # what passive_strain solves: the same matrix, never formed in double
+    assert np.array_equal(system.rows, rows) and np.array_equal(system.astype(np.float64), matrix)
     b = np.append(line.upsilon * g * np.sin(phi) * np.cos(phi), 0.0) * rows
     before = matrix.copy()
-    x = refined_solve(matrix, b)
+    dense = refined_solve(matrix, b)
     assert np.array_equal(matrix, before)   # (not changed)
-    ref = _extended_solve(matrix, b, x)
-    scale = float(np.max(np.abs(ref)))
-    assert float(np.max(np.abs(x - ref))) <= 1e-13 * scale
-    far = np.r_[0:M // 20, M - M // 20:M]
-    assert float(np.max(np.abs(x[far] - ref[far]) / np.abs(ref[far]))) <= 1e-8
-    if v != 0.0:
-        def power(y):
-            return line.dissipation(SimpleNamespace(velocity=v, state=sol.state, strain=y[:M] * line._unscale[:M]))[0]
-        assert abs(power(x) - power(np.array(ref, dtype=float))) <= 1e-14 * abs(power(x))
+    ref = _extended_solve(matrix, b, dense)
+    for x in (dense, refined_solve(system, b)):
+        scale = float(np.max(np.abs(ref)))
+        assert float(np.max(np.abs(x - ref))) <= 1e-13 * scale
+        far = np.r_[0:M // 20, M - M // 20:M]
+        assert float(np.max(np.abs(x[far] - ref[far]) / np.abs(ref[far]))) <= 1e-8
+        if v != 0.0:
+            def power(y):
+                return line.dissipation(SimpleNamespace(velocity=v, state=sol.state, strain=y[:M] * line._unscale[:M]))[0]
+            assert abs(power(x) - power(np.array(ref, dtype=float))) <= 1e-14 * abs(power(x))
 
 
 def test_refined_solve_falls_back_to_double_factors_where_single_ones_cannot_refine():

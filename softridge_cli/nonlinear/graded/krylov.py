@@ -52,9 +52,10 @@ def _gmres(A, b, precondition, rtol: float, cap: int) -> np.ndarray | None:
     return None
 
 
-def refined_solve(matrix: np.ndarray, b: np.ndarray) -> np.ndarray:
+def refined_solve(matrix, b: np.ndarray) -> np.ndarray:
     """x with matrix @ x = b to double precision, ``matrix`` in double precision (its rows
-    equilibrated; it is not changed): LU factors in single precision (1.7× as fast as double ones,
+    equilibrated; it is not changed), or an operator that gives its product in double precision
+    (``@``) and its row-major copy in a precision (``astype(dtype)``): LU factors in single precision (1.7× as fast as double ones,
     their subnormals flushed), then iterative refinement with residuals in double precision until a
     correction, or the next one at its contraction, falls below rounding, or it no longer halves
     (its size then the residual's rounding). Each correction solves the residual scaled to a largest
@@ -65,9 +66,10 @@ def refined_solve(matrix: np.ndarray, b: np.ndarray) -> np.ndarray:
     (docs/method.md). Where the factors are too coarse for that (the matrix's condition number
     ≳ 1e7: a last correction above REFINE_RTOL of the solution), double-precision factors, refined
     the same way. A row-major matrix is factored as its transpose (no copy to column-major)."""
-    rowwise = matrix.flags.c_contiguous and not matrix.flags.f_contiguous
+    dense = isinstance(matrix, np.ndarray)
+    rowwise = not dense or (matrix.flags.c_contiguous and not matrix.flags.f_contiguous)
     for dtype in (np.float32, np.float64):
-        lapack = matrix.astype(dtype, order="C" if rowwise else "F")
+        lapack = matrix.astype(dtype, order="C" if rowwise else "F") if dense else matrix.astype(dtype)
         with flush_subnormals_for(dtype):
             lu = lu_factor(lapack.T if rowwise else lapack, overwrite_a=True, check_finite=False)
         x, last = _corrected(lu, b, rowwise), math.inf

@@ -187,6 +187,56 @@ class Linearisation:
         return out
 
 
+class StrainSystem:
+    """The passive strain's bordered matrix at a line's speed (:meth:`GradedLine.strain_system`), rows
+    equilibrated, as :func:`~.krylov.refined_solve` uses it, never formed in double precision: its
+    product in double precision from the kernel A (one matrix-vector product), and its row-major
+    copy in single precision for the factors, formed with the row scales in one pass over A, a block
+    of rows at a time in cache (instead of forming, scaling and converting a double matrix)."""
+
+    def __init__(self, line: "GradedLine"):
+        M = line.size
+        self.A, self.first, self.size = line.A, line._first_nodes, M
+        self.columns = 2.0 * line._unscale[:M]   # 2A in the scaled unknowns (weight × ε′)
+        self.rows, self._single = self._formed(np.float32)
+
+    def _formed(self, dtype) -> tuple[np.ndarray, np.ndarray]:
+        """(the row scales, the equilibrated matrix in ``dtype``, row-major)."""
+        M = self.size
+        out = np.empty((M + 1, M + 1), dtype)
+        rows = np.empty(M + 1)
+        buf = np.empty((EQUILIBRATE_ROWS, M))
+        for lo in range(0, M, EQUILIBRATE_ROWS):
+            hi = min(lo + EQUILIBRATE_ROWS, M)
+            block = np.multiply(self.A[lo:hi], self.columns, out=buf[: hi - lo])
+            largest = np.maximum(np.maximum(block.max(axis=1), -block.min(axis=1)), 1.0)   # (the border's −1)
+            rows[lo:hi] = 1.0 / largest
+            block *= rows[lo:hi, None]
+            out[lo:hi, :M] = block
+        rows[M] = 1.0   # the last row: 1 at the first panels' nodes
+        out[:M, M] = -rows[:M]
+        out[M] = 0.0
+        out[M, self.first] = 1.0
+        return rows, out
+
+    def __matmul__(self, x) -> np.ndarray:
+        M = self.size
+        y = np.empty(M + 1)
+        np.matmul(self.A, self.columns * x[:M], out=y[:M])
+        y[:M] -= x[M]
+        y[M] = x[self.first].sum()
+        y *= self.rows
+        return y
+
+    def astype(self, dtype) -> np.ndarray:
+        """The matrix in ``dtype``, row-major, a new array the caller may overwrite (in single precision
+        first the copy formed with the row scales)."""
+        single, self._single = self._single, None
+        if single is not None and np.dtype(dtype) == np.float32:
+            return single
+        return self._formed(dtype)[1]
+
+
 class GradedLine:
     """A front line (liquid at x < 0, tension ``upsilon_liquid`` there, ``upsilon_vapour`` at x > 0)
     on one :class:`GradedMesh` level; kernels are assembled once per sign of v."""
@@ -630,16 +680,16 @@ class GradedLine:
         M = self.size
         g = z[:M]
         phi = self.integrate(g)
-        matrix, rows = self.strain_system()
-        b = np.append(self.upsilon * g * np.sin(phi) * np.cos(phi), 0.0) * rows
-        y = refined_solve(matrix, b)
+        system = StrainSystem(self)
+        b = np.append(self.upsilon * g * np.sin(phi) * np.cos(phi), 0.0) * system.rows
+        y = refined_solve(system, b)
         return y[:M] * self._unscale[:M], float(y[M])
 
     def strain_system(self) -> tuple[np.ndarray, np.ndarray]:
         """The passive strain's bordered matrix at the line's speed (:meth:`passive_strain`), in the scaled
-        unknowns (weight × ε′ at the nodes, then c_x), each row scaled to a largest entry of 1 (in
-        A's row-major order: formed in one pass, its transpose what LAPACK factors), and those row
-        scales."""
+        unknowns (weight × ε′ at the nodes, then c_x), each row scaled to a largest entry of 1, formed
+        in double precision, and those row scales (what :class:`StrainSystem` stands for without
+        forming it)."""
         M = self.size
         matrix = np.empty((M + 1, M + 1))
         np.multiply(self.A, 2.0 * self._unscale[None, :M], out=matrix[:M, :M])
