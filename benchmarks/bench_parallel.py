@@ -8,8 +8,8 @@ the per-point overhead of the pool and of Dask against the plain loop; then the 
 new user for solver.chain = 8 and 4, and where its time goes: each worker's one-time work before its
 first task, the tasks' time on 1 and on 2 workers (their ratio: what two at once cost each other),
 how far apart the 2 workers end, and the speed-up Amdahl's law allows with these; then, per graded
-seed scene (its own sweep and the 24-speed one), the speed-up the pool's schedule allows 2 workers
-with the tasks' costs measured in this process; last, what this host allows any job: two copies at
+seed scene (its own sweep and the 24-speed one), the speed-up the pool's schedule allows 2 workers,
+the schedule replayed in this process with a solver cache per worker; last, what this host allows any job: two copies at
 once against one of a compute-bound job in cache and of the finer level's preconditioner solve (the
 sweep's part that streams the most memory). Every variant must give the same numbers; the benchmark
 checks it.
@@ -144,49 +144,46 @@ def balance(repeat: int) -> None:
 GRADED_SEED = ("linear-check", "large-deformation", "symmetric-shuttleworth", "asymmetric-working")
 
 
-def _task_costs(scenes) -> tuple[float, list, list[float]]:
-    """(S: a worker's one-time work before its first task's first event, the tasks in the order the
-    pool takes them, their seconds after that) of a sweep run task by task in this process, the best
-    total of three runs, each in a fresh cache (as a worker: later tasks reuse the static state)."""
+def _replay(tasks, workers: int, kappa: float) -> tuple[float, list[float]]:
+    """The pool's schedule replayed in this process: each task, in the order the pool takes them, runs
+    on the worker that frees first, in that worker's own solver cache (so every piece of one-time
+    work, the kernels, static states and meshes a worker builds, is paid where the pool pays it),
+    its time κ times its time alone. Returns (when the last worker ends, each worker's busy time)."""
     from softridge_cli.sweep import SolverCache, run_task
 
-    tasks = sorted(plan(scenes), key=lambda t: (t.kind != "static", -t.cost))   # as execute() submits them
-    best = None
-    for _ in range(3):
-        cache, costs, first = SolverCache(), [], None
-        for task in tasks:
-            t0 = time.perf_counter()
-            for _event in run_task(task, cache):
-                if first is None:
-                    first = time.perf_counter() - t0
-            costs.append(time.perf_counter() - t0 - (first if not costs else 0.0))
-        if best is None or first + sum(costs) < best[0] + sum(best[1]):
-            best = (first, costs)
-    return best[0], tasks, best[1]
+    caches, clocks = [SolverCache() for _ in range(workers)], [0.0] * workers
+    for task in tasks:
+        k = clocks.index(min(clocks))
+        t0 = time.perf_counter()
+        for _event in run_task(task, caches[k]):
+            pass
+        clocks[k] += kappa * (time.perf_counter() - t0)
+    return max(clocks), clocks
 
 
-def _list_schedule(costs: list[float], start: list[float], kappa: float) -> float:
-    """When the last of the workers (free at ``start``) ends, each taking the next task as it frees
-    (the pool's order), every task κ times as long as alone."""
-    free = list(start)
-    for c in costs:
-        k = free.index(min(free))
-        free[k] += kappa * c
-    return max(free)
-
-
-def schedules(kappa: float = 1.04) -> None:
+def schedules(kappa: float = 1.04, repeat: int = 3) -> None:
     """The speed-up of 2 workers over 1 that the pool's schedule allows each graded seed scene's own
-    sweep and its 24-speed sweep: both workers pay S, then take the tasks in order (κ: what two at
-    once cost each other), against one worker's S + W; and with the tasks perfectly balanced."""
-    print(f"\nwhat the schedule allows 2 workers, the tasks' costs measured in this process (two at once: {kappa}x)")
+    sweep and its 24-speed sweep: the schedule replayed in this process with one cache per worker
+    (:func:`_replay`, κ: what two at once cost each other; best of ``repeat``), against one worker's
+    time; and what the second worker repeats (its one-time work: both workers' busy time less the
+    one worker's) and the speed-up it would allow with perfect balance."""
+    print(f"\nwhat the schedule allows 2 workers, replayed in this process with a cache per worker "
+          f"(two at once: {kappa}x; best of {repeat})")
     for name in GRADED_SEED:
         for label, sets in (("own sweep", []), ("24 speeds", ["velocity.profiles=[]", f"velocity.values={SWEEP_SPEEDS}"])):
-            S, tasks, costs = _task_costs(load_scenes(CONFIGS / f"seed-{name}-nonlinear.toml", sets))
-            W = sum(costs)
-            two = _list_schedule(costs, [S, S], kappa)
-            print(f"  {name:>22} {label}: S {S * 1e3:3.0f} ms, W {W:5.2f} s in {len(tasks)} tasks: "
-                  f"{(S + W) / two:.2f}x ({(S + W) / (S + kappa * W / 2):.2f}x balanced)")
+            scenes = load_scenes(CONFIGS / f"seed-{name}-nonlinear.toml", sets)
+            tasks = sorted(plan(scenes), key=lambda t: (t.kind != "static", -t.cost))   # as execute() submits them
+            one = two = None
+            for _ in range(repeat):   # interleaved, the best of each
+                t1, _ = _replay(tasks, 1, 1.0)
+                t2, busy = _replay(tasks, 2, kappa)
+                one = t1 if one is None else min(one, t1)
+                if two is None or t2 < two[0]:
+                    two = (t2, busy)
+            repeated = sum(two[1]) / kappa - one
+            balanced = one / (kappa * (one + repeated) / 2.0)
+            print(f"  {name:>22} {label}: 1 worker {one:5.2f} s, 2 workers {two[0]:5.2f} s in {len(tasks)} tasks: "
+                  f"{one / two[0]:.2f}x; the second worker repeats {repeated * 1e3:3.0f} ms ({balanced:.2f}x balanced)")
 
 
 def _reference_job(kind: str, scene) -> float:
@@ -313,7 +310,7 @@ def main() -> None:
         cluster.close()
     print("all variants gave identical numbers")
     balance(args.repeat)
-    schedules()
+    schedules(repeat=args.repeat)
     host(2 * args.repeat + 1, sc)
 
 
