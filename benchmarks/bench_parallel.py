@@ -161,29 +161,41 @@ def _replay(tasks, workers: int, kappa: float) -> tuple[float, list[float]]:
     return max(clocks), clocks
 
 
+def _one_time(task) -> float:
+    """Seconds a worker's one-time work adds to its first task: the task in a fresh solver cache less
+    the same task again in that cache (the kernels, static states and meshes then kept)."""
+    from softridge_cli.sweep import SolverCache, run_task
+
+    cache, times = SolverCache(), []
+    for _ in range(2):
+        t0 = time.perf_counter()
+        for _event in run_task(task, cache):
+            pass
+        times.append(time.perf_counter() - t0)
+    return times[0] - times[1]
+
+
 def schedules(kappa: float = 1.04, repeat: int = 3) -> None:
     """The speed-up of 2 workers over 1 that the pool's schedule allows each graded seed scene's own
     sweep and its 24-speed sweep: the schedule replayed in this process with one cache per worker
-    (:func:`_replay`, κ: what two at once cost each other; best of ``repeat``), against one worker's
-    time; and what the second worker repeats (its one-time work: both workers' busy time less the
-    one worker's) and the speed-up it would allow with perfect balance."""
+    (:func:`_replay`, κ: what two at once cost each other; best of ``repeat`` interleaved runs)
+    against one worker's time; and a worker's one-time work S (:func:`_one_time`, median), which
+    both pay: with perfect balance the speed-up would be (S + W)/(κ(2S + W)/2)."""
     print(f"\nwhat the schedule allows 2 workers, replayed in this process with a cache per worker "
           f"(two at once: {kappa}x; best of {repeat})")
     for name in GRADED_SEED:
         for label, sets in (("own sweep", []), ("24 speeds", ["velocity.profiles=[]", f"velocity.values={SWEEP_SPEEDS}"])):
             scenes = load_scenes(CONFIGS / f"seed-{name}-nonlinear.toml", sets)
             tasks = sorted(plan(scenes), key=lambda t: (t.kind != "static", -t.cost))   # as execute() submits them
-            one = two = None
-            for _ in range(repeat):   # interleaved, the best of each
-                t1, _ = _replay(tasks, 1, 1.0)
-                t2, busy = _replay(tasks, 2, kappa)
-                one = t1 if one is None else min(one, t1)
-                if two is None or t2 < two[0]:
-                    two = (t2, busy)
-            repeated = sum(two[1]) / kappa - one
-            balanced = one / (kappa * (one + repeated) / 2.0)
-            print(f"  {name:>22} {label}: 1 worker {one:5.2f} s, 2 workers {two[0]:5.2f} s in {len(tasks)} tasks: "
-                  f"{one / two[0]:.2f}x; the second worker repeats {repeated * 1e3:3.0f} ms ({balanced:.2f}x balanced)")
+            one, two, once = [], [], []
+            for _ in range(repeat):
+                one.append(_replay(tasks, 1, 1.0)[0])
+                two.append(_replay(tasks, 2, kappa)[0])
+                once.append(_one_time(tasks[0]))
+            one, two, S = min(one), min(two), statistics.median(once)
+            balanced = one / (kappa * (one + S) / 2.0)
+            print(f"  {name:>22} {label}: 1 worker {one:5.2f} s, 2 workers {two:5.2f} s in {len(tasks)} tasks: "
+                  f"{one / two:.2f}x; a worker's one-time work {S * 1e3:3.0f} ms ({balanced:.2f}x balanced)")
 
 
 def _reference_job(kind: str, scene) -> float:
