@@ -55,8 +55,8 @@ def _gmres(A, b, precondition, rtol: float, cap: int) -> np.ndarray | None:
 def refined_solve(matrix, b: np.ndarray) -> np.ndarray:
     """x with matrix @ x = b to double precision, ``matrix`` in double precision (its rows
     equilibrated; it is not changed), or an operator that gives its product in double precision
-    (``@``) and its row-major copy in a precision (``astype(dtype)``): LU factors in single precision (1.7× as fast as double ones,
-    their subnormals flushed), then iterative refinement with residuals in double precision until a
+    (``@``) and its row-major copy in a precision (``astype(dtype)``): LU factors in single
+    precision (1.7× as fast as double ones, their subnormals flushed), then iterative refinement with residuals in double precision until a
     correction, or the next one at its contraction, falls below rounding, or it no longer halves
     (its size then the residual's rounding). Each correction solves the residual scaled to a largest
     entry of 1, so that single precision neither underflows nor overflows. The refined solution's
