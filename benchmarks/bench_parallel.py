@@ -9,10 +9,10 @@ new user for solver.chain = 8 and 4, and where its time goes: each worker's one-
 first task, the tasks' time on 1 and on 2 workers (their ratio: what two at once cost each other),
 how far apart the 2 workers end, and the speed-up Amdahl's law allows with these; then, per graded
 seed scene (its own sweep and the 24-speed one), the speed-up the pool's schedule allows 2 workers,
-the schedule replayed in this process with a solver cache per worker; last, what this host allows any job: two copies at
-once against one of a compute-bound job in cache and of the finer level's preconditioner solve (the
-sweep's part that streams the most memory). Every variant must give the same numbers; the benchmark
-checks it.
+the schedule replayed in this process with a solver cache per worker; last, what this host allows
+any job: two copies at once against one of a compute-bound job in cache and of the finer level's
+preconditioner solve (the sweep's part that streams the most memory). Every variant must give the
+same numbers; the benchmark checks it.
 
 All timings come from this one run (the machine is shared): compare them with each other only.
 Run with `make bench`, or `python benchmarks/bench_parallel.py [--repeat N]`.
@@ -144,35 +144,37 @@ def balance(repeat: int) -> None:
 GRADED_SEED = ("linear-check", "large-deformation", "symmetric-shuttleworth", "asymmetric-working")
 
 
+def _timed(task, cache) -> float:
+    """Seconds of one task run in this process with the solver cache ``cache``."""
+    from softridge_cli.sweep import run_task
+
+    t0 = time.perf_counter()
+    for _event in run_task(task, cache):
+        pass
+    return time.perf_counter() - t0
+
+
 def _replay(tasks, workers: int, kappa: float) -> tuple[float, list[float]]:
     """The pool's schedule replayed in this process: each task, in the order the pool takes them, runs
     on the worker that frees first, in that worker's own solver cache (so every piece of one-time
     work, the kernels, static states and meshes a worker builds, is paid where the pool pays it),
     its time κ times its time alone. Returns (when the last worker ends, each worker's busy time)."""
-    from softridge_cli.sweep import SolverCache, run_task
+    from softridge_cli.sweep import SolverCache
 
     caches, clocks = [SolverCache() for _ in range(workers)], [0.0] * workers
     for task in tasks:
         k = clocks.index(min(clocks))
-        t0 = time.perf_counter()
-        for _event in run_task(task, caches[k]):
-            pass
-        clocks[k] += kappa * (time.perf_counter() - t0)
+        clocks[k] += kappa * _timed(task, caches[k])
     return max(clocks), clocks
 
 
 def _one_time(task) -> float:
     """Seconds a worker's one-time work adds to its first task: the task in a fresh solver cache less
     the same task again in that cache (the kernels, static states and meshes then kept)."""
-    from softridge_cli.sweep import SolverCache, run_task
+    from softridge_cli.sweep import SolverCache
 
-    cache, times = SolverCache(), []
-    for _ in range(2):
-        t0 = time.perf_counter()
-        for _event in run_task(task, cache):
-            pass
-        times.append(time.perf_counter() - t0)
-    return times[0] - times[1]
+    cache = SolverCache()
+    return _timed(task, cache) - _timed(task, cache)
 
 
 def schedules(kappa: float = 1.04, repeat: int = 3) -> None:

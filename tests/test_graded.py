@@ -166,9 +166,9 @@ def test_the_order_test_claims_no_less_than_newton_leaves():
 
 @pytest.mark.parametrize("n, per_decade", [(0.3, 8), (0.75, 3)])
 def test_kernel_matrices_against_high_precision_quadrature(n, per_decade):
-    # entries of the elastic and each sign's viscous matrix (the geometric panels' from a reference panel,
-    # the first panels' integrated directly, v < 0's the mirror image of v > 0's) against 45-digit quadrature of ∫ (K(x_i − s) − K(x_i)) L_k(s) ds,
-    # on rows at the line, near it, at the ridge's scale and far away, relative to the row's largest
+    # entries of the elastic and each sign's viscous matrix (the geometric panels' from a reference
+    # panel, the first panels' integrated directly, v < 0's the mirror image of v > 0's) against
+    # 45-digit quadrature of ∫ (K(x_i − s) − K(x_i)) L_k(s) ds, on rows at the line, near it, at the ridge's scale and far away, relative to the row's largest
     import mpmath as mp
     from scipy.special import gamma
 
@@ -454,13 +454,14 @@ def test_passive_strain_closure_is_nonsingular_where_it_is_solved(n):
     """The kernel alone is singular to rounding on every mesh (one singular value ~1e-16 of the largest,
     the next ≥ 5e-6 of it); bordered with c_x and the first panels' gauge it is not, up to n = 0.9
     (PASSIVE_N_MAX; at 0.95 the coarser level's bordered matrix is singular again, docs/method.md)."""
+    from softridge_cli.nonlinear.graded.line import StrainSystem
     from softridge_cli.nonlinear.graded.solver import PASSIVE_N_MAX
 
     assert n <= PASSIVE_N_MAX
     for v in (0.0, 1.0):
         line = GradedLine(n, 10.0, 10.0, GradedMesh(v_max=1.0))
         line.set_velocity(v)
-        bordered = np.linalg.svd(line.strain_system()[0], compute_uv=False)
+        bordered = np.linalg.svd(StrainSystem(line).astype(np.float64), compute_uv=False)
         alone = 2.0 * line.A * line._unscale[None, : line.size]
         alone = np.linalg.svd(alone / np.abs(alone).max(axis=1)[:, None], compute_uv=False)
         assert alone[-1] < 1e-12 * alone[0] and alone[-2] > 1e-6 * alone[0]
@@ -503,6 +504,21 @@ def test_passive_strain_dissipation_against_a_spectral_sum_on_a_fine_grid():
     assert abs(P[-1] / graded - 1.0) > 3e-2   # (the finest grid alone is 4 % short: the limit is what agrees)
 
 
+def _strain_matrix(line):
+    """The passive strain's bordered matrix at the line's speed formed in double precision as written
+    (2A in the scaled unknowns, the column of c_x, the first panels' gauge), each row scaled to a
+    largest entry of 1, and those row scales: what StrainSystem stands for."""
+    M = line.size
+    matrix = np.empty((M + 1, M + 1))
+    np.multiply(line.A, 2.0 * line._unscale[None, :M], out=matrix[:M, :M])
+    matrix[:M, M] = -1.0
+    matrix[M] = 0.0
+    matrix[M, line._first_nodes] = 1.0
+    rows = 1.0 / np.maximum(matrix.max(axis=1), -matrix.min(axis=1))
+    matrix *= rows[:, None]
+    return matrix, rows
+
+
 def _extended_solve(matrix, b, x):
     """x refined against residuals in extended precision (x86's 80-bit long double, else double) with
     double-precision factors: a reference that shares no step of refined_solve's."""
@@ -541,7 +557,7 @@ def test_refined_strain_solve_meets_an_extended_precision_reference(v):
     M = line.size
     g = sol.state[:M]
     phi = line.integrate(g)
-    matrix, rows = line.strain_system()
+    matrix, rows = _strain_matrix(line)
     system = StrainSystem(line)   # what passive_strain solves: the same matrix, never formed in double
     assert np.array_equal(system.rows, rows) and np.array_equal(system.astype(np.float64), matrix)
     b = np.append(line.upsilon * g * np.sin(phi) * np.cos(phi), 0.0) * rows

@@ -55,21 +55,20 @@ def _gmres(A, b, precondition, rtol: float, cap: int) -> np.ndarray | None:
 def refined_solve(matrix, b: np.ndarray) -> np.ndarray:
     """x with matrix @ x = b to double precision, ``matrix`` in double precision (its rows
     equilibrated; it is not changed), or an operator that gives its product in double precision
-    (``@``) and its row-major copy in a precision (``astype(dtype)``): LU factors in single
-    precision (1.7× as fast as double ones, their subnormals flushed), then iterative refinement with residuals in double precision until a
-    correction, or the next one at its contraction, falls below rounding, or it no longer halves
-    (its size then the residual's rounding). Each correction solves the residual scaled to a largest
-    entry of 1, so that single precision neither underflows nor overflows. The refined solution's
-    residual is double precision's
-    rounding, componentwise as well as normwise (Skeel): on the passive strain's systems it is
+    (``@``) and a copy in a precision (``astype(dtype)``): LU factors in single precision (1.7× as
+    fast as double ones, their subnormals flushed), then iterative refinement with residuals in
+    double precision until a correction, or the next one at its contraction, falls below rounding,
+    or it no longer halves (its size then the residual's rounding). Each correction solves the
+    residual scaled to a largest entry of 1, so that single precision neither underflows nor
+    overflows. The refined solution's residual is double precision's rounding, componentwise as
+    well as normwise (Skeel): on the passive strain's systems it is
     closer to a solution refined in extended precision than a plain double-precision LU solve
     (docs/method.md). Where the factors are too coarse for that (the matrix's condition number
     ≳ 1e7: a last correction above REFINE_RTOL of the solution), double-precision factors, refined
     the same way. A row-major matrix is factored as its transpose (no copy to column-major)."""
-    dense = isinstance(matrix, np.ndarray)
-    rowwise = not dense or (matrix.flags.c_contiguous and not matrix.flags.f_contiguous)
     for dtype in (np.float32, np.float64):
-        lapack = matrix.astype(dtype, order="C" if rowwise else "F") if dense else matrix.astype(dtype)
+        lapack = matrix.astype(dtype)   # (an array keeps its order)
+        rowwise = not lapack.flags.f_contiguous
         with flush_subnormals_for(dtype):
             lu = lu_factor(lapack.T if rowwise else lapack, overwrite_a=True, check_finite=False)
         x, last = _corrected(lu, b, rowwise), math.inf

@@ -188,8 +188,10 @@ class Linearisation:
 
 
 class StrainSystem:
-    """The passive strain's bordered matrix at a line's speed (:meth:`GradedLine.strain_system`), rows
-    equilibrated, as :func:`~.krylov.refined_solve` uses it, never formed in double precision: its
+    """The passive strain's bordered matrix at a line's speed (:meth:`GradedLine.passive_strain`: 2A
+    in the scaled unknowns, weight × ε′ at the nodes, bordered with c_x and the first panels' gauge),
+    each row scaled to a largest entry of 1, as :func:`~.krylov.refined_solve` uses it, not formed
+    in double precision: its
     product in double precision from the kernel A (one matrix-vector product), and its row-major
     copy in single precision for the factors, formed with the row scales in one pass over A, a block
     of rows at a time in cache (instead of forming, scaling and converting a double matrix)."""
@@ -418,21 +420,24 @@ class GradedLine:
         if v == 0.0:
             self.A = self._elastic
             return
-        n, key = self.n, v > 0.0
-        if not self._kernels:   # both signs' viscous kernels, once
-            self._viscous_kernels()
         if self._moving is None:
             self._moving = np.empty_like(self._elastic)
-        np.multiply(self._kernels[key], abs(v) ** n, out=self._moving)
+        np.multiply(self._viscous(v > 0.0), abs(v) ** self.n, out=self._moving)
         self._moving += self._elastic
         self.A = self._moving
 
-    def _viscous_kernels(self) -> None:
-        """The viscous kernel of each sign of v: weight 1 on the part from x − s > 0 (ahead of the line at
-        v > 0) and cos nπ on the part from x − s < 0. The mesh is its own mirror image (x → −x takes node
-        i to node M − 1 − i and each panel polynomial to the mirrored one's), so the part from x − s < 0
-        is the other part with rows and columns reversed, and so is v < 0's kernel v > 0's: one
-        assembly serves both."""
+    def _viscous(self, positive: bool) -> np.ndarray:
+        """The viscous kernel of v's sign (``positive``: v > 0), both signs' assembled at the first call:
+        weight 1 on the part from x − s > 0 (ahead of the line at v > 0) and cos nπ on the part from
+        x − s < 0. The mesh is its own mirror image (x → −x takes node i to node M − 1 − i and each
+        panel polynomial to the mirrored one's), so the part from x − s < 0 is the other part with rows
+        and columns reversed, and so is v < 0's kernel v > 0's: one assembly serves both."""
+        if not self._kernels:
+            self._assemble_viscous()
+        return self._kernels[positive]
+
+    def _assemble_viscous(self) -> None:
+        """Both signs' viscous kernels (:meth:`_viscous`)."""
         n = self.n
         ahead = (gamma(n) / math.pi) * self._assemble(
             lambda j, w, e: _moment_power(j, w, e, n, True), lambda u: _side(u, True) * np.abs(u) ** (-n), n)
@@ -685,21 +690,6 @@ class GradedLine:
         y = refined_solve(system, b)
         return y[:M] * self._unscale[:M], float(y[M])
 
-    def strain_system(self) -> tuple[np.ndarray, np.ndarray]:
-        """The passive strain's bordered matrix at the line's speed (:meth:`passive_strain`), in the scaled
-        unknowns (weight × ε′ at the nodes, then c_x), each row scaled to a largest entry of 1, formed
-        in double precision, and those row scales (what :class:`StrainSystem` stands for without
-        forming it)."""
-        M = self.size
-        matrix = np.empty((M + 1, M + 1))
-        np.multiply(self.A, 2.0 * self._unscale[None, :M], out=matrix[:M, :M])
-        matrix[:M, M] = -1.0
-        matrix[M] = 0.0
-        matrix[M, self._first_nodes] = 1.0
-        rows = 1.0 / np.maximum(matrix.max(axis=1), -matrix.min(axis=1))
-        matrix *= rows[:, None]
-        return matrix, rows
-
     def strain_of(self, sol: GradedSolve) -> np.ndarray | None:
         """ε′ at the nodes of a solve: the passive strain of constant tensions (None where not solved)."""
         return sol.strain
@@ -715,9 +705,7 @@ class GradedLine:
         v = sol.velocity
         if v == 0.0:
             return 0.0, 0.0
-        if not self._kernels:   # (a solve another solver's line made: see GradedSolver.seed)
-            self._viscous_kernels()
-        viscous, rate = self._kernels[v > 0.0], 2.0 * v * abs(v) ** self.n
+        viscous, rate = self._viscous(v > 0.0), 2.0 * v * abs(v) ** self.n
         # per field: f against its viscous response at the nodes, by the panels' weights
         parts = [(rate * (self.weights * self.integrate(f)), viscous @ f)
                  for f in (sol.state[: self.size], self.strain_of(sol))]
