@@ -108,15 +108,26 @@ def _preload() -> list[str]:
     return list(WORKER_MODULES) + (["pyfftw"] if importlib.util.find_spec("pyfftw") else [])
 
 
-def _fork_worker() -> _Forked:
-    """A worker forked from this process: it has every module imported and starts at once."""
+def _needs_fft(task: Task) -> bool:
+    """Whether a task solves on a periodic grid, whose solver transforms (the graded mesh and the linear
+    theory do not)."""
+    from .sweep import _graded
+
+    return task.scene.method == "nonlinear" and not _graded(task.ladder)
+
+
+def _fork_worker(fft: bool = True) -> _Forked:
+    """A worker forked from this process: it has every module imported and starts at once; with
+    ``fft`` the FFT library too (else a worker imports it at its first transform, if any: 0.03 s a
+    sweep spares where no task transforms)."""
     import importlib
 
     for name in WORKER_MODULES:
         importlib.import_module(name)
-    from . import fftplans
+    if fft:
+        from . import fftplans
 
-    fftplans.import_backend()
+        fftplans.import_backend()
     with _FORK_LOCK:   # pipes and fork together, so that no child holds another worker's pipe
         task_r, task_w = os.pipe()
         event_r, event_w = os.pipe()
@@ -153,9 +164,9 @@ class Supervisor:
         self.proc: subprocess.Popen | None = None
         self.stopping = threading.Event()
 
-    def _start(self) -> None:
+    def _start(self, task: Task) -> None:
         if can_fork():
-            self.proc = _fork_worker()
+            self.proc = _fork_worker(_needs_fft(task))
         else:
             self.proc = self._spawn()
             with _FORK_LOCK:   # a worker forked later must not hold this one's pipes either
@@ -214,7 +225,7 @@ class Supervisor:
         ("failed", Failure)."""
         if self.proc is None or self.proc.poll() is not None:
             self.kill()
-            self._start()
+            self._start(task)
         write_frame(self.proc.stdin.fileno(), task)
         deadline = time.monotonic() + self.time_limit
         while True:

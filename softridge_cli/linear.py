@@ -23,7 +23,6 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import integrate
 
 from .results import LineResult, PointResult, Profile, Status
 from .rheology import PowerLawGel
@@ -69,7 +68,17 @@ class Quadrature:
     nfev: int
 
 
+def _integrate():
+    """scipy.integrate, imported at the first quadrature rather than with this module: a sweep that
+    needs none (the graded mesh on a half-space, whose small-speed law is closed-form) starts without
+    it and scipy.optimize, which it imports (0.1–0.2 s)."""
+    from scipy import integrate
+
+    return integrate
+
+
 def _quad(fun, a, b, epsrel):
+    integrate = _integrate()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", integrate.IntegrationWarning)
         value, error, info = integrate.quad(
@@ -141,6 +150,7 @@ def _quad_decades(fun, b: float, scales, epsabs: float, weight_fn=None) -> tuple
         edges.append(min(10.0 * edges[-1], b))
     g = fun if weight_fn is None else (lambda q: fun(q) * weight_fn(q))
     total = err = 0.0
+    integrate = _integrate()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", integrate.IntegrationWarning)
         for a0, a1 in zip(edges[:-1], edges[1:]):
@@ -158,6 +168,7 @@ def _fourier(fun, w: float, kind: str, A: float, scales, epsabs: float) -> tuple
     else:
         near, e0 = _quad_decades(fun, A, scales, epsabs,
                                  lambda q: math.cos(q * w) - (1.0 if kind == "cos-1" else 0.0))
+    integrate = _integrate()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", integrate.IntegrationWarning)
         far, e1 = integrate.quad(fun, A, math.inf, weight="sin" if kind == "sin" else "cos", wvar=w,

@@ -638,6 +638,31 @@ def test_passive_strain_solves_the_tangential_balance_and_its_estimate_bounds_a_
     assert np.all(np.isfinite(ea.eps)) and np.all(np.abs(ea.eps - eb.eps) <= ea.extra["front_eps_error"] + 1e-9)
 
 
+def test_the_static_passive_strain_is_solved_when_the_profile_at_rest_asks_for_it():
+    """Nothing dissipates at rest, so the static solves' passive strain is left out of a solver's
+    one-time work and solved when the profile at rest draws it: it then satisfies the tangential
+    balance with the elastic kernel (2K ⋆ ε′ = Υ φ′ sin φ cos φ + c_x off the first panels, c_x → 0), and
+    gives the same ε bit for bit whether the profile at rest comes first or after a moving solve (whose
+    kernel the line then holds)."""
+    x = np.array([-3.0, -0.1, -1e-4, 1e-4, 0.1, 3.0])
+    first = solved(1.0, n=0.3, v_max=1.0)
+    assert all(sol.strain is None for sol in first.static)   # not solved by prepare()
+    graded_point(first, 0.0)
+    at_rest = first.profile(x)
+    later = solved(1.0, n=0.3, v_max=1.0)
+    graded_point(later, 1.0)
+    graded_point(later, 0.0)
+    assert np.all(np.isfinite(at_rest.eps)) and np.array_equal(at_rest.eps, later.profile(x).eps)
+    assert np.array_equal(at_rest.extra["rear"]["eps"], later.profile(x).extra["rear"]["eps"])
+    line, sol = first.lines[-1], first.static[-1]
+    g, h = sol.state[: line.size], sol.strain
+    phi = line.integrate(g)
+    balance = 2.0 * (line._elastic @ h) - line.upsilon * g * np.sin(phi) * np.cos(phi) - sol.far_tangential
+    off = np.setdiff1d(np.arange(line.size), line._first_nodes)
+    scale = line.upsilon[off] * np.abs(g[off]) + np.abs(2.0 * line._elastic[off]) @ np.abs(h)
+    assert np.max(np.abs(balance[off]) / scale) < 1e-7 and abs(sol.far_tangential) < 1e-9
+
+
 def test_without_the_passive_strain_the_file_says_why_its_numbers_are_missing(tmp_path):
     """output.passive_strain = false: the same Δθ, bit for bit, and Δθ_P and the profiles' ε NaN, with the
     reason in the file; with it (the default), finite numbers and no such attribute."""

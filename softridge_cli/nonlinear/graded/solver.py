@@ -95,7 +95,7 @@ class GradedSolver:
                 starts = [start[k], None]
             else:   # the coarser level's static state carried here (two iterates instead of four)
                 starts = [None] if k == 0 else [self._carry(k, self.static[k - 1]), None]
-            got = self._with_strain(line, line.solve_from(0.0, starts))   # flat where that fails
+            got = line.solve_from(0.0, starts)   # flat where that fails (its passive strain: _strain_of)
             if not got.success:
                 got.message = f"static state: {got.message}"
                 return got
@@ -114,7 +114,7 @@ class GradedSolver:
             if self.middle is None:
                 self.middle = self._line(pd)
             start = [self._carry("middle", self.static[-1]), None]
-            got = self._with_strain(self.middle, self.middle.solve_from(0.0, start))
+            got = self.middle.solve_from(0.0, start)
             if not got.success:
                 return False
             self.middle_static = got
@@ -207,11 +207,22 @@ class GradedSolver:
         return self._line_of(k).transfer(self._line_of(self._source(k)), sol.state)
 
     def _with_strain(self, line: GradedLine, got: GradedSolve) -> GradedSolve:
-        """A converged solve of constant tensions with its passive strain (:meth:`GradedLine.passive_strain`,
-        at the speed the line was just solved at); any other solve as it is."""
+        """A converged moving solve of constant tensions with its passive strain
+        (:meth:`GradedLine.passive_strain`, at the speed the line was just solved at), which its
+        dissipation needs; any other solve as it is."""
         if got.success and self.passive_strain:
             got.strain, got.far_tangential = line.passive_strain(got.state)
         return got
+
+    def _strain_of(self, k, sol: GradedSolve) -> np.ndarray | None:
+        """ε′ at mesh k's nodes of one of its solves (:meth:`GradedLine.strain_of`). A static solve's
+        passive strain is solved at the first call: only the profile at rest draws it (nothing
+        dissipates at rest), so a worker's one-time work leaves it out (~20 ms on the finer level)."""
+        line = self._line_of(k)
+        if sol.strain is None and self.passive_strain and sol.velocity == 0.0 and sol.success:
+            line.set_velocity(0.0)   # (the elastic kernel: no copy; the next solve sets its own speed)
+            sol.strain, sol.far_tangential = line.passive_strain(sol.state)
+        return line.strain_of(sol)
 
     def _solve_level(self, k, v: float) -> GradedSolve:
         """Level k's (or the middle mesh's, k = "middle") front line at v ≠ 0, from the next coarser
@@ -324,7 +335,7 @@ class GradedSolver:
             for k in (-1, -2):
                 phi = sign * self.lines[k].phi_at(solves[line][k].state, sign * x)
                 mesh_line, sol = self.lines[k], solves[line][k]   # ε is even under the mirror, φ odd
-                strain = mesh_line.strain_of(sol)
+                strain = self._strain_of(k, sol)
                 eps = np.full_like(x, np.nan) if strain is None else mesh_line._integral_at(strain, sign * x)
                 fields_.append((phi, _height(x, phi), eps))
             (phi, h, eps), (phi_c, h_c, eps_c) = fields_
