@@ -9,10 +9,11 @@ new user for solver.chain = 8 and 4, and where its time goes: each worker's one-
 first task, the tasks' time on 1 and on 2 workers (their ratio: what two at once cost each other),
 how far apart the 2 workers end, and the speed-up Amdahl's law allows with these; then, per graded
 seed scene (its own sweep and the 24-speed one), the speed-up the pool's schedule allows 2 workers,
-the schedule replayed in this process with a solver cache per worker; last, what this host allows
-any job: two copies at once against one of a compute-bound job in cache and of the finer level's
-preconditioner solve (the sweep's part that streams the most memory). Every variant must give the
-same numbers; the benchmark checks it.
+the schedule replayed in this process with a solver cache per worker, a fresh worker's one-time work
+and the work a sweep then needs for 1.85x; the seed scenes' 96-speed sweeps on 1 and 2 workers;
+last, what this host allows any job: two copies at once against one of a compute-bound job in
+cache and of the finer level's preconditioner solve (the sweep's part that streams the most
+memory). Every variant must give the same numbers; the benchmark checks it.
 
 All timings come from this one run (the machine is shared): compare them with each other only.
 Run with `make bench`, or `python benchmarks/bench_parallel.py [--repeat N]`.
@@ -177,15 +178,43 @@ def _one_time(task) -> float:
     return _timed(task, cache) - _timed(task, cache)
 
 
+TARGET = 2 * 0.925   # the 2-worker speed-up aimed at (docs/accuracy.md)
+
+
+def _fresh_one_time(name: str, repeat: int) -> float:
+    """A worker's one-time work as a fresh process pays it (every array on new pages, as in a forked
+    worker): :func:`_one_time` of the scene file's first task, in a new interpreter each time (median)."""
+    import subprocess
+    import sys
+
+    code = ("import sys; sys.path.insert(0, {here!r}); import bench_parallel as bp; "
+            "from softridge_cli.scene import load_scenes; from softridge_cli.sweep import plan; "
+            "t = sorted(plan(load_scenes(bp.CONFIGS / 'seed-{name}-nonlinear.toml')), "
+            "key=lambda t: (t.kind != 'static', -t.cost))[0]; print(bp._one_time(t))")
+    here = os.path.dirname(os.path.abspath(__file__))
+    runs = [float(subprocess.run([sys.executable, "-c", code.format(here=here, name=name)], check=True,
+                                 capture_output=True, text=True).stdout) for _ in range(repeat)]
+    return statistics.median(runs)
+
+
+def needed_work(S: float, kappa: float, target: float = TARGET) -> float:
+    """The tasks' work W at which a perfectly balanced sweep reaches ``target`` on 2 workers that each
+    pay the one-time work S and cost each other κ: (S + W)/(κ(S + W/2)) = target."""
+    return S * (kappa * target - 1.0) / (1.0 - kappa * target / 2.0)
+
+
 def schedules(kappa: float = 1.04, repeat: int = 3) -> None:
     """The speed-up of 2 workers over 1 that the pool's schedule allows each graded seed scene's own
     sweep and its 24-speed sweep: the schedule replayed in this process with one cache per worker
     (:func:`_replay`, κ: what two at once cost each other; best of ``repeat`` interleaved runs)
     against one worker's time; and a worker's one-time work S (:func:`_one_time`, median), which
-    both pay: with perfect balance the speed-up would be (S + W)/(κ(2S + W)/2)."""
+    both pay: with perfect balance the speed-up would be (S + W)/(κ(2S + W)/2). Last, per scene, S as
+    a fresh process pays it (:func:`_fresh_one_time`) and the work a sweep needs for TARGET
+    (:func:`needed_work`)."""
     print(f"\nwhat the schedule allows 2 workers, replayed in this process with a cache per worker "
           f"(two at once: {kappa}x; best of {repeat})")
     for name in GRADED_SEED:
+        work = {}   # label → the tasks' time W on one worker, its one-time work left out
         for label, sets in (("own sweep", []), ("24 speeds", ["velocity.profiles=[]", f"velocity.values={SWEEP_SPEEDS}"])):
             scenes = load_scenes(CONFIGS / f"seed-{name}-nonlinear.toml", sets)
             tasks = sorted(plan(scenes), key=lambda t: (t.kind != "static", -t.cost))   # as execute() submits them
@@ -196,8 +225,31 @@ def schedules(kappa: float = 1.04, repeat: int = 3) -> None:
                 once.append(_one_time(tasks[0]))
             one, two, S = min(one), min(two), statistics.median(once)
             balanced = one / (kappa * (one + S) / 2.0)
+            work[label] = one - S
             print(f"  {name:>22} {label}: 1 worker {one:5.2f} s, 2 workers {two:5.2f} s in {len(tasks)} tasks: "
                   f"{one / two:.2f}x; a worker's one-time work {S * 1e3:3.0f} ms ({balanced:.2f}x balanced)")
+        fresh = _fresh_one_time(name, repeat)
+        print(f"  {'':>22} in a fresh process the one-time work is {fresh * 1e3:3.0f} ms (median of {repeat}): "
+              f"{TARGET:.2f}x on 2 workers needs tasks of >= {needed_work(fresh, kappa):.1f} s (these sweeps': "
+              f"{', '.join(f'{w:.1f} s' for w in work.values())})")
+
+
+def longer(repeat: int) -> None:
+    """Where the one-time work no longer caps the speed-up: each graded seed scene's sweep of 96 speeds
+    (0 and 95 from 1e-2 to 1e2 v*, 4× the new user's) on 1 and 2 workers of the pool, medians of
+    ``repeat`` interleaved runs."""
+    from bench_scenes import sweep as timed_sweep
+
+    speeds = [0.0] + [float(x) for x in np.logspace(-2, 2, 95)]
+    print(f"\n96-speed sweeps (0 and 95 speeds 1e-2 ... 1e2 v*), pool, medians of {repeat} interleaved runs")
+    for name in GRADED_SEED:
+        sc = load_scenes(CONFIGS / f"seed-{name}-nonlinear.toml", ["velocity.profiles=[]", f"velocity.values={speeds}"])
+        walls = {1: [], 2: []}
+        for _ in range(repeat):
+            for w in walls:
+                walls[w].append(timed_sweep(sc, w)[0])
+        one, two = (statistics.median(walls[w]) for w in walls)
+        print(f"  {name:>22}: 1 worker {one:5.2f} s, 2 workers {two:5.2f} s, {one / two:.2f}x")
 
 
 def _reference_job(kind: str, scene) -> float:
@@ -325,6 +377,7 @@ def main() -> None:
     print("all variants gave identical numbers")
     balance(args.repeat)
     schedules(repeat=args.repeat)
+    longer(args.repeat)
     host(2 * args.repeat + 1, sc)
 
 

@@ -178,8 +178,8 @@ def test_kernel_matrices_against_high_precision_quadrature(n, per_decade):
     p, M = line.mesh.nodes, line.size
     cos = mp.cos(mp.pi * n)   # each sign's viscous kernel: weight 1 ahead of the line, cos nπ behind it
     kernels = {"elastic": (line._elastic, -1.0 / math.pi, lambda u: mp.log(abs(u))),
-               "v > 0": (line._kernels[True], gamma(n) / math.pi, lambda u: abs(u) ** -n * (1 if u > 0 else cos)),
-               "v < 0": (line._kernels[False], gamma(n) / math.pi, lambda u: abs(u) ** -n * (1 if u < 0 else cos))}
+               "v > 0": (line._viscous(True), gamma(n) / math.pi, lambda u: abs(u) ** -n * (1 if u > 0 else cos)),
+               "v < 0": (line._viscous(False), gamma(n) / math.pi, lambda u: abs(u) ** -n * (1 if u < 0 else cos))}
     rng = np.random.default_rng(7)
     centre_row = M // 2
     rows = [centre_row - 1, centre_row + 2, centre_row + 5 * p + 1, int(np.argmin(np.abs(line.x - 1.0))),
@@ -482,7 +482,7 @@ def test_passive_strain_dissipation_against_a_spectral_sum_on_a_fine_grid():
     line, sol = s.lines[-1], s.last[1]["front"][-1]
     line.set_velocity(v)
     g, h = sol.state[: line.size], sol.strain
-    graded = float(2.0 * v**(1 + n) * (line.weights * line.integrate(h)) @ (line._kernels[True] @ h))
+    graded = float(2.0 * v**(1 + n) * (line.weights * line.integrate(h)) @ (line._viscous(True) @ h))
     coef = line._monomials(g)
 
     def spectral(L, d):
@@ -1019,7 +1019,7 @@ def test_a_point_is_not_refined_to_a_mesh_beyond_the_memory_cap(tmp_path, monkey
                             extra='[solver]\nmethod = "nonlinear"\ntolerance = 1e-6\n'))
     p = sweep.run_scene(load_scenes(f)[0]).points[1]
     assert p.status.name == "NOT_CONVERGED"
-    assert "the next one would take 0.3 GiB, beyond the 0.000976562 GiB a solver may" in p.message
+    assert "the next one would take 0.2 GiB, beyond the 0.000976562 GiB a solver may" in p.message
     assert "raise solver.tolerance" in p.message
     big = GradedMesh(per_decade=8, v_max=100.0)   # finest 16 panels per decade
     assert big.solver_bytes(0.9, 10.0) > 12 * 2**30

@@ -279,7 +279,7 @@ class GradedLine:
         self.row_minus = np.where(self.left, self.weights, 0.0)     # φ⁻ = ∫_{x<0} g
         self.row_plus = np.where(~self.left, -self.weights, 0.0)    # φ⁺ = −∫_{x>0} g
         self._elastic = -(1.0 / math.pi) * self._assemble(_moment_log, lambda u: np.log(np.abs(u)))
-        self._kernels: dict[bool, np.ndarray] = {}   # per sign of v: weight 1 ahead of the line, cos nπ behind
+        self._kernel: np.ndarray | None = None      # v > 0's viscous part: weight 1 ahead of the line, cos nπ behind
         self._moving: np.ndarray | None = None       # A at the line's speed v ≠ 0
         self.forget_factors()
         self.v = 0.0
@@ -427,25 +427,27 @@ class GradedLine:
         self.A = self._moving
 
     def _viscous(self, positive: bool) -> np.ndarray:
-        """The viscous kernel of v's sign (``positive``: v > 0), both signs' assembled at the first call:
-        weight 1 on the part from x − s > 0 (ahead of the line at v > 0) and cos nπ on the part from
-        x − s < 0. The mesh is its own mirror image (x → −x takes node i to node M − 1 − i and each
-        panel polynomial to the mirrored one's), so the part from x − s < 0 is the other part with rows
-        and columns reversed, and so is v < 0's kernel v > 0's: one assembly serves both."""
-        if not self._kernels:
-            self._assemble_viscous()
-        return self._kernels[positive]
+        """The viscous kernel of v's sign (``positive``: v > 0), assembled at the first call: weight 1 on
+        the part from x − s > 0 (ahead of the line at v > 0) and cos nπ on the part from x − s < 0. The
+        mesh is its own mirror image (x → −x takes node i to node M − 1 − i and each panel polynomial
+        to the mirrored one's), so the part from x − s < 0 is the other part with rows and columns
+        reversed, and so is v < 0's kernel v > 0's: one assembly and one array serve both, v < 0's
+        the reversed view (products with it: :meth:`_viscous_product`)."""
+        if self._kernel is None:
+            n = self.n
+            kernel = self._assemble(lambda j, w, e: _moment_power(j, w, e, n, True),
+                                    lambda u: _side(u, True) * np.abs(u) ** (-n), n)
+            kernel *= gamma(n) / math.pi   # (in place: the part ahead)
+            self._kernel = kernel[::-1, ::-1] * math.cos(math.pi * n)
+            self._kernel += kernel
+        return self._kernel if positive else self._kernel[::-1, ::-1]
 
-    def _assemble_viscous(self) -> None:
-        """Both signs' viscous kernels (:meth:`_viscous`)."""
-        n = self.n
-        ahead = (gamma(n) / math.pi) * self._assemble(
-            lambda j, w, e: _moment_power(j, w, e, n, True), lambda u: _side(u, True) * np.abs(u) ** (-n), n)
-        forward = ahead[::-1, ::-1] * math.cos(math.pi * n)
-        forward += ahead
-        del ahead
-        self._kernels[True] = forward
-        self._kernels[False] = np.ascontiguousarray(forward[::-1, ::-1])
+    def _viscous_product(self, positive: bool, f) -> np.ndarray:
+        """The viscous kernel of v's sign times the node values f (v < 0: v > 0's product with the
+        mirrored f, mirrored back)."""
+        if positive:
+            return self._viscous(True) @ f
+        return (self._viscous(True) @ np.ascontiguousarray(f[::-1]))[::-1]
 
     def same_mesh(self, other: "GradedLine") -> bool:
         """Whether ``other`` is this line on the same mesh level (the same equations and nodes): its
@@ -705,9 +707,9 @@ class GradedLine:
         v = sol.velocity
         if v == 0.0:
             return 0.0, 0.0
-        viscous, rate = self._viscous(v > 0.0), 2.0 * v * abs(v) ** self.n
+        rate = 2.0 * v * abs(v) ** self.n
         # per field: f against its viscous response at the nodes, by the panels' weights
-        parts = [(rate * (self.weights * self.integrate(f)), viscous @ f)
+        parts = [(rate * (self.weights * self.integrate(f)), self._viscous_product(v > 0.0, f))
                  for f in (sol.state[: self.size], self.strain_of(sol))]
         total = float(sum(a @ b for a, b in parts))
         tip = 0.0

@@ -52,13 +52,13 @@ class GradedMesh:
 
     def solver_bytes(self, n: float, upsilon: float, strain: bool = False) -> float:
         """The most memory a solver on this mesh holds, every level and the order test's mesh: per line
-        of M nodes and F fields (2 with ``strain``), five dense M × M doubles (the elastic kernel, each
-        sign's viscous one, A at the speed, the integration matrix), single-precision Jacobian
+        of M nodes and F fields (2 with ``strain``), four dense M × M doubles (the elastic kernel, the
+        viscous one, A at the speed, the integration matrix), single-precision Jacobian
         factors for each sign of v and one being formed (12 F² M² bytes), and with F = 1 the passive
         strain's matrix and factors (8 M²)."""
         per_decades = self.level_per_decades + [pd for pd in (self.middle_per_decade,) if pd is not None]
         fields = 2 if strain else 1
-        per_node_pair = 40 + 12 * fields**2 + (8 if fields == 1 else 0)
+        per_node_pair = 32 + 12 * fields**2 + (8 if fields == 1 else 0)
         return float(sum(per_node_pair * self.node_count(pd, n, upsilon) ** 2 for pd in per_decades))
 
     @property
