@@ -145,6 +145,11 @@ def balance(repeat: int) -> None:
 GRADED_SEED = ("linear-check", "large-deformation", "symmetric-shuttleworth", "asymmetric-working")
 
 
+def _submitted(scenes) -> list:
+    """A sweep's tasks in the order execute() submits them: static tasks first, then the costliest."""
+    return sorted(plan(scenes), key=lambda t: (t.kind != "static", -t.cost))
+
+
 def _timed(task, cache) -> float:
     """Seconds of one task run in this process with the solver cache ``cache``."""
     from softridge_cli.sweep import run_task
@@ -178,7 +183,7 @@ def _one_time(task) -> float:
     return _timed(task, cache) - _timed(task, cache)
 
 
-TARGET = 2 * 0.925   # the 2-worker speed-up aimed at (docs/accuracy.md)
+TARGET = 1.85   # the 2-worker speed-up aimed at (docs/accuracy.md)
 
 
 def _fresh_one_time(name: str, repeat: int) -> float:
@@ -188,9 +193,8 @@ def _fresh_one_time(name: str, repeat: int) -> float:
     import sys
 
     code = ("import sys; sys.path.insert(0, {here!r}); import bench_parallel as bp; "
-            "from softridge_cli.scene import load_scenes; from softridge_cli.sweep import plan; "
-            "t = sorted(plan(load_scenes(bp.CONFIGS / 'seed-{name}-nonlinear.toml')), "
-            "key=lambda t: (t.kind != 'static', -t.cost))[0]; print(bp._one_time(t))")
+            "from softridge_cli.scene import load_scenes; "
+            "print(bp._one_time(bp._submitted(load_scenes(bp.CONFIGS / 'seed-{name}-nonlinear.toml'))[0]))")
     here = os.path.dirname(os.path.abspath(__file__))
     runs = [float(subprocess.run([sys.executable, "-c", code.format(here=here, name=name)], check=True,
                                  capture_output=True, text=True).stdout) for _ in range(repeat)]
@@ -216,8 +220,7 @@ def schedules(kappa: float = 1.04, repeat: int = 3) -> None:
     for name in GRADED_SEED:
         work = {}   # label → the tasks' time W on one worker, its one-time work left out
         for label, sets in (("own sweep", []), ("24 speeds", ["velocity.profiles=[]", f"velocity.values={SWEEP_SPEEDS}"])):
-            scenes = load_scenes(CONFIGS / f"seed-{name}-nonlinear.toml", sets)
-            tasks = sorted(plan(scenes), key=lambda t: (t.kind != "static", -t.cost))   # as execute() submits them
+            tasks = _submitted(load_scenes(CONFIGS / f"seed-{name}-nonlinear.toml", sets))
             one, two, once = [], [], []
             for _ in range(repeat):
                 one.append(_replay(tasks, 1, 1.0)[0])
@@ -238,8 +241,6 @@ def longer(repeat: int) -> None:
     """Where the one-time work no longer caps the speed-up: each graded seed scene's sweep of 96 speeds
     (0 and 95 from 1e-2 to 1e2 v*, 4× the new user's) on 1 and 2 workers of the pool, medians of
     ``repeat`` interleaved runs."""
-    from bench_scenes import sweep as timed_sweep
-
     speeds = [0.0] + [float(x) for x in np.logspace(-2, 2, 95)]
     print(f"\n96-speed sweeps (0 and 95 speeds 1e-2 ... 1e2 v*), pool, medians of {repeat} interleaved runs")
     for name in GRADED_SEED:
@@ -247,7 +248,7 @@ def longer(repeat: int) -> None:
         walls = {1: [], 2: []}
         for _ in range(repeat):
             for w in walls:
-                walls[w].append(timed_sweep(sc, w)[0])
+                walls[w].append(sweep(sc, lambda: ProcessExecutor(w))[0])
         one, two = (statistics.median(walls[w]) for w in walls)
         print(f"  {name:>22}: 1 worker {one:5.2f} s, 2 workers {two:5.2f} s, {one / two:.2f}x")
 

@@ -116,7 +116,7 @@ def _needs_fft(task: Task) -> bool:
     return task.scene.method == "nonlinear" and not _graded(task.ladder)
 
 
-def _fork_worker(fft: bool = True) -> _Forked:
+def _fork_worker(fft: bool) -> _Forked:
     """A worker forked from this process: it has every module imported and starts at once; with
     ``fft`` the FFT library too (else a worker imports it at its first transform, if any: 0.03 s a
     sweep spares where no task transforms)."""

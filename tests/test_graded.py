@@ -168,7 +168,8 @@ def test_the_order_test_claims_no_less_than_newton_leaves():
 def test_kernel_matrices_against_high_precision_quadrature(n, per_decade):
     # entries of the elastic and each sign's viscous matrix (the geometric panels' from a reference
     # panel, the first panels' integrated directly, v < 0's the mirror image of v > 0's) against
-    # 45-digit quadrature of ∫ (K(x_i − s) − K(x_i)) L_k(s) ds, on rows at the line, near it, at the ridge's scale and far away, relative to the row's largest
+    # 45-digit quadrature of ∫ (K(x_i − s) − K(x_i)) L_k(s) ds, on rows at the line, near it, at the
+    # ridge's scale and far away, relative to the row's largest entry
     import mpmath as mp
     from scipy.special import gamma
 
@@ -606,6 +607,18 @@ def test_refined_solve_falls_back_to_double_factors_where_single_ones_cannot_ref
         assert np.max(np.abs(x - x_true)) <= 100.0 * cond * 2.0**-53 * np.max(np.abs(x_true))
 
 
+def _tangential_misfit(line, sol) -> float:
+    """The largest misfit of a solve's passive strain in the tangential balance 2K ⋆ ε′ = Υ φ′ sin φ cos φ
+    + c_x at the nodes off the first panels, with the kernel the line holds, relative to the terms it
+    balances there."""
+    g, h = sol.state[: line.size], sol.strain
+    phi = line.integrate(g)
+    balance = 2.0 * (line.A @ h) - line.upsilon * g * np.sin(phi) * np.cos(phi) - sol.far_tangential
+    off = np.setdiff1d(np.arange(line.size), line._first_nodes)
+    scale = line.upsilon[off] * np.abs(g[off]) + np.abs(2.0 * line.A[off]) @ np.abs(h)
+    return float(np.max(np.abs(balance[off]) / scale))
+
+
 def test_passive_strain_solves_the_tangential_balance_and_its_estimate_bounds_a_finer_mesh():
     """At order-one slopes (Υ = γ, n = 0.3, v*): the passive strain satisfies 2K ⋆ ε′ = Υ φ′ sin φ cos φ +
     c_x at every node off the first panels, with c_x → 0; Δθ_P's estimate bounds its change to a mesh
@@ -623,12 +636,7 @@ def test_passive_strain_solves_the_tangential_balance_and_its_estimate_bounds_a_
     s, p = runs["base"]
     line, sol = s.lines[-1], s.last[1]["front"][-1]
     line.set_velocity(v)
-    g, h = sol.state[: line.size], sol.strain
-    phi = line.integrate(g)
-    balance = 2.0 * (line.A @ h) - line.upsilon * g * np.sin(phi) * np.cos(phi) - sol.far_tangential
-    off = np.setdiff1d(np.arange(line.size), line._first_nodes)
-    scale = line.upsilon[off] * np.abs(g[off]) + np.abs(2.0 * line.A[off]) @ np.abs(h)   # the terms it balances
-    assert np.max(np.abs(balance[off]) / scale) < 1e-7   # rounding (measured ≤ 8e-9, at the far nodes)
+    assert _tangential_misfit(line, sol) < 1e-7   # rounding (measured ≤ 8e-9, at the far nodes)
     assert abs(sol.far_tangential) < 1e-9
     fine = runs["fine"][1]
     for a, b in ((p.front, fine.front), (p.rear, fine.rear)):
@@ -652,15 +660,12 @@ def test_the_static_passive_strain_is_solved_when_the_profile_at_rest_asks_for_i
     later = solved(1.0, n=0.3, v_max=1.0)
     graded_point(later, 1.0)
     graded_point(later, 0.0)
-    assert np.all(np.isfinite(at_rest.eps)) and np.array_equal(at_rest.eps, later.profile(x).eps)
-    assert np.array_equal(at_rest.extra["rear"]["eps"], later.profile(x).extra["rear"]["eps"])
+    again = later.profile(x)
+    assert np.all(np.isfinite(at_rest.eps)) and np.array_equal(at_rest.eps, again.eps)
+    assert np.array_equal(at_rest.extra["rear"]["eps"], again.extra["rear"]["eps"])
     line, sol = first.lines[-1], first.static[-1]
-    g, h = sol.state[: line.size], sol.strain
-    phi = line.integrate(g)
-    balance = 2.0 * (line._elastic @ h) - line.upsilon * g * np.sin(phi) * np.cos(phi) - sol.far_tangential
-    off = np.setdiff1d(np.arange(line.size), line._first_nodes)
-    scale = line.upsilon[off] * np.abs(g[off]) + np.abs(2.0 * line._elastic[off]) @ np.abs(h)
-    assert np.max(np.abs(balance[off]) / scale) < 1e-7 and abs(sol.far_tangential) < 1e-9
+    line.set_velocity(0.0)
+    assert _tangential_misfit(line, sol) < 1e-7 and abs(sol.far_tangential) < 1e-9
 
 
 def test_without_the_passive_strain_the_file_says_why_its_numbers_are_missing(tmp_path):

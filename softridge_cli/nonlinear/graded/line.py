@@ -191,10 +191,10 @@ class StrainSystem:
     """The passive strain's bordered matrix at a line's speed (:meth:`GradedLine.passive_strain`: 2A
     in the scaled unknowns, weight × ε′ at the nodes, bordered with c_x and the first panels' gauge),
     each row scaled to a largest entry of 1, as :func:`~.krylov.refined_solve` uses it, not formed
-    in double precision: its
-    product in double precision from the kernel A (one matrix-vector product), and its row-major
-    copy in single precision for the factors, formed with the row scales in one pass over A, a block
-    of rows at a time in cache (instead of forming, scaling and converting a double matrix)."""
+    in double precision: its product in double precision from the kernel A (one matrix-vector
+    product), and its row-major copy in single precision for the factors, formed with the row scales
+    in one pass over A, a block of rows at a time in cache (instead of forming, scaling and
+    converting a double matrix)."""
 
     def __init__(self, line: "GradedLine"):
         M = line.size

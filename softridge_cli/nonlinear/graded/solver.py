@@ -207,9 +207,9 @@ class GradedSolver:
         return self._line_of(k).transfer(self._line_of(self._source(k)), sol.state)
 
     def _with_strain(self, line: GradedLine, got: GradedSolve) -> GradedSolve:
-        """A converged moving solve of constant tensions with its passive strain
-        (:meth:`GradedLine.passive_strain`, at the speed the line was just solved at), which its
-        dissipation needs; any other solve as it is."""
+        """A converged solve of constant tensions with its passive strain (:meth:`GradedLine.passive_strain`,
+        at the line's speed: a moving solve's just after it, for its dissipation; a static one's when
+        :meth:`_strain_of` asks); any other solve as it is."""
         if got.success and self.passive_strain:
             got.strain, got.far_tangential = line.passive_strain(got.state)
         return got
@@ -219,9 +219,9 @@ class GradedSolver:
         passive strain is solved at the first call: only the profile at rest draws it (nothing
         dissipates at rest), so a worker's one-time work leaves it out (~20 ms on the finer level)."""
         line = self._line_of(k)
-        if sol.strain is None and self.passive_strain and sol.velocity == 0.0 and sol.success:
+        if sol.strain is None and sol.velocity == 0.0:
             line.set_velocity(0.0)   # (the elastic kernel: no copy; the next solve sets its own speed)
-            sol.strain, sol.far_tangential = line.passive_strain(sol.state)
+            self._with_strain(line, sol)
         return line.strain_of(sol)
 
     def _solve_level(self, k, v: float) -> GradedSolve:
