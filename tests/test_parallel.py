@@ -259,6 +259,31 @@ def test_dask_local_cluster_gives_the_pools_file(clean_run, tmp_path):
         assert f.attrs["executor"] == "dask" and f.attrs["workers"] == 2
 
 
+def test_a_local_cluster_runs_without_dasks_profiler_and_fast_monitors():
+    """The settings that keep Dask's monitors from competing with the solver (QUIET_DASK) reach the
+    cluster's workers."""
+    pytest.importorskip("dask.distributed")
+    import dask
+    from dask.distributed import Client
+
+    from softridge_cli.executors import QUIET_DASK, local_cluster
+
+    def settings():
+        import dask
+
+        return {key: dask.config.get(key) for key in QUIET_DASK}
+
+    cluster = local_cluster(1)
+    try:
+        with Client(cluster) as client:
+            (got,) = client.run(settings).values()
+        assert got == QUIET_DASK
+        assert got["distributed.worker.profile.enabled"] is False
+        assert dask.utils.parse_timedelta(got["distributed.admin.tick.interval"]) >= 1.0
+    finally:
+        cluster.close()
+
+
 def test_kill_minus_9_then_resume_equals_a_clean_run(clean_run, tmp_path):
     scene, clean = clean_run
     out = tmp_path / "killed.h5"
