@@ -3,12 +3,13 @@ Jacobian and Newton's method with kept factors."""
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.linalg import lu_factor, lu_solve
-from scipy.special import comb, gamma
+from scipy.special import gamma
 
 from ...floatenv import flush_subnormals_for
 from ...results import Status
@@ -16,6 +17,15 @@ from .krylov import _gmres, refined_solve
 from .mesh import GradedMesh
 from .orders import NEWTON_ATOL
 from .twogrid import TWO_GRID_CAP, TwoGrid
+
+
+@functools.lru_cache(maxsize=None)
+def _gauss(nodes: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss–Legendre points and weights on [−1, 1], computed once per count (each level's assembly
+    asks for them ~10 times)."""
+    t, w = np.polynomial.legendre.leggauss(nodes)
+    t.flags.writeable = w.flags.writeable = False
+    return t, w
 
 
 def _moment_log(j: int, w, e):
@@ -264,7 +274,7 @@ class GradedLine:
         self.centre = 0.5 * (self.edges[1:] + self.edges[:-1])
         self.half = 0.5 * (self.edges[1:] - self.edges[:-1])
         self.panels = self.centre.size
-        t, wt = np.polynomial.legendre.leggauss(p)
+        t, wt = _gauss(p)
         self.x = (self.centre[:, None] + self.half[:, None] * t[None, :]).ravel()
         self.size = self.x.size
         self.left = self.x < 0.0
@@ -343,7 +353,7 @@ class GradedLine:
         p = self.mesh.nodes
         d = x[:, None] - centre[None, :]
         eta = np.broadcast_to(half[None, :], d.shape)
-        tq, wq = np.polynomial.legendre.leggauss(FAR_NODES)
+        tq, wq = _gauss(FAR_NODES)
         basis_q = np.vander(tq, p, increasing=True) @ self._vinv
         out = np.empty((x.size, centre.size, p))
         rows = max(1, ASSEMBLY_CHUNK // (centre.size * FAR_NODES))   # a block of rows at a time
@@ -356,7 +366,7 @@ class GradedLine:
         mono = np.zeros((ii.size, p))   # ∫_{−1}^{1} K(d − η t) tᵏ η dt from the moments of K (t = r − u/η)
         moments = [moment(j, r + 1.0, en) - moment(j, r - 1.0, en) for j in range(p)]
         for k in range(p):
-            mono[:, k] = sum(comb(k, j) * r ** (k - j) * (-1.0) ** j * moments[j] for j in range(k + 1))
+            mono[:, k] = sum(math.comb(k, j) * r ** (k - j) * (-1.0) ** j * moments[j] for j in range(k + 1))
         out[ii, jj, :] = mono @ self._vinv
         return out
 
@@ -379,7 +389,7 @@ class GradedLine:
         out[:, first] = self._integrals(self.x, self.centre[first], self.half[first], moment, kernel)
         A = out.reshape(M, M)
         A[first_rows] -= kernel(self.x[first_rows])[:, None] * self.weights[None, :]
-        rest = np.setdiff1d(np.arange(M), first_rows)
+        rest = np.delete(np.arange(M), first_rows)
         A[rest[:, None], first_cols[None, :]] -= kernel(self.x[rest])[:, None] * self.weights[None, first_cols]
         if k == 0:
             return A
