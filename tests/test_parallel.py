@@ -259,7 +259,7 @@ def test_dask_local_cluster_gives_the_pools_file(clean_run, tmp_path):
         assert f.attrs["executor"] == "dask" and f.attrs["workers"] == 2
 
 
-def test_a_local_cluster_runs_without_dasks_profiler_and_fast_monitors():
+def test_a_local_cluster_runs_without_dasks_profiler_and_with_slow_monitors():
     """The settings that keep Dask's monitors from competing with the solver (QUIET_DASK) reach the
     cluster's workers."""
     pytest.importorskip("dask.distributed")
