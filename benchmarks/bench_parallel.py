@@ -4,7 +4,8 @@ process pool with 1 and 2 workers, on a Dask LocalCluster with 1 and 2 workers s
 (as `--scheduler local` does), and on a running LocalCluster of 1 and 2 workers (cluster start-up not
 counted: both clusters outlive the sweeps). Reports the median wall time of each over interleaved
 runs (after one untimed run each), the speed-up of 2 workers over 1 and the parallel efficiency, and
-the per-point overhead of the pool and of Dask against the plain loop; then the 24-speed sweep of a
+the per-point overhead of the pool and of Dask against the plain loop; the CPU an idle LocalCluster
+of 2 takes with Dask's default monitors and with the tool's; then the 24-speed sweep of a
 new user for solver.chain = 8 and 4, and where its time goes: each worker's one-time work before its
 first task, the tasks' time on 1 and on 2 workers (their ratio: what two at once cost each other),
 how far apart the 2 workers end, and the speed-up Amdahl's law allows with these; then, per graded
@@ -313,6 +314,39 @@ def host(repeat: int, sc) -> None:
     print(f"  so a job with no serial part and no memory traffic gains at most {best:.2f}x from 2 workers here")
 
 
+def dask_monitors(seconds: float = 3.0) -> None:
+    """The CPU an idle LocalCluster of 2 takes (its workers, and the scheduler and nannies in this
+    process), with Dask's default monitors and with the tool's (executors.QUIET_DASK): on 2 cores,
+    time a running cluster takes from the solver."""
+    import psutil
+
+    from softridge_cli import executors
+
+    me = psutil.Process()
+
+    def idle() -> float:
+        cluster = executors.local_cluster(2)
+        try:
+            time.sleep(1.0)   # past its start
+            procs = [me] + me.children(recursive=True)
+            before = [sum(p.cpu_times()[:2]) for p in procs]
+            t0 = time.perf_counter()
+            time.sleep(seconds)
+            wall = time.perf_counter() - t0
+            return sum(sum(p.cpu_times()[:2]) - b for p, b in zip(procs, before)) / wall
+        finally:
+            cluster.close()
+
+    quiet = executors.QUIET_DASK
+    try:
+        executors.QUIET_DASK = {}
+        default = idle()
+    finally:
+        executors.QUIET_DASK = quiet
+    print(f"an idle LocalCluster of 2 takes {default:.1%} of a core with Dask's default monitors, "
+          f"{idle():.1%} with the tool's ({seconds:.0f} s each)")
+
+
 def main() -> None:
     import tempfile
 
@@ -376,6 +410,8 @@ def main() -> None:
     for cluster in clusters.values():
         cluster.close()
     print("all variants gave identical numbers")
+    if clusters:
+        dask_monitors()
     balance(args.repeat)
     schedules(repeat=args.repeat)
     longer(args.repeat)
