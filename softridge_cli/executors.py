@@ -369,14 +369,16 @@ def _dask_run(task: Task, time_limit: float, statics=None) -> list:
 
 # Dask's own monitors, which compete with the solver for the cores: the statistical profiler samples each
 # worker's threads every 10 ms, the event-loop tick runs every 20 ms, the memory and system monitors
-# every 100 and 500 ms. An idle LocalCluster of 2 took 12 % of a core with them and 2.4 % with these
+# every 100 and 500 ms (and, where gilknocker is installed, a GIL monitor every 1 ms). An idle
+# LocalCluster of 2 took 12 % of a core with them and 2.4 % with these
 # (the scheduler and nannies live in the sweep's process); a running cluster's 32-point sweep on 2
 # workers went from 84 % to 90 % parallel efficiency (docs/accuracy.md). Same settings for a cluster
 # of one's own: docs/method.md.
 QUIET_DASK = {"distributed.worker.profile.enabled": False,
               "distributed.admin.tick.interval": "1s",
               "distributed.worker.memory.monitor-interval": "1s",
-              "distributed.admin.system-monitor.interval": "1s"}
+              "distributed.admin.system-monitor.interval": "1s",
+              "distributed.admin.system-monitor.gil.enabled": False}
 
 
 def local_cluster(workers: int):
