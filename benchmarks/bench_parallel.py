@@ -324,8 +324,8 @@ def dask_monitors(seconds: float = 3.0) -> None:
 
     me = psutil.Process()
 
-    def idle() -> float:
-        cluster = executors.local_cluster(2)
+    def idle(quiet: bool) -> float:
+        cluster = executors.local_cluster(2, quiet)
         try:
             time.sleep(1.0)   # past its start
             procs = [me] + me.children(recursive=True)
@@ -337,14 +337,8 @@ def dask_monitors(seconds: float = 3.0) -> None:
         finally:
             cluster.close()
 
-    quiet = executors.QUIET_DASK
-    try:
-        executors.QUIET_DASK = {}
-        default = idle()
-    finally:
-        executors.QUIET_DASK = quiet
-    print(f"an idle LocalCluster of 2 takes {default:.1%} of a core with Dask's default monitors, "
-          f"{idle():.1%} with the tool's ({seconds:.0f} s each)")
+    print(f"an idle LocalCluster of 2 takes {idle(False):.1%} of a core with Dask's default monitors, "
+          f"{idle(True):.1%} with the tool's ({seconds:.0f} s each)")
 
 
 def main() -> None:

@@ -367,13 +367,10 @@ def _dask_run(task: Task, time_limit: float, statics=None) -> list:
     return events
 
 
-# Dask's own monitors, which compete with the solver for the cores: the statistical profiler samples each
-# worker's threads every 10 ms, the event-loop tick runs every 20 ms, the memory and system monitors
-# every 100 and 500 ms (and, where gilknocker is installed, a GIL monitor every 1 ms). An idle
-# LocalCluster of 2 took 12 % of a core with them and 2.4 % with these
-# (the scheduler and nannies live in the sweep's process); a running cluster's 32-point sweep on 2
-# workers went from 84 % to 90 % parallel efficiency (docs/accuracy.md). Same settings for a cluster
-# of one's own: docs/method.md.
+# Dask's own monitors, which compete with the solver for the cores: the statistical profiler (every 10 ms),
+# the event-loop tick (20 ms), the memory and system monitors (100 and 500 ms) and, where gilknocker is
+# installed, a GIL monitor (1 ms). Off or at 1 s for a LocalCluster (measured: docs/accuracy.md, "Dask's
+# monitors"); the same settings for a cluster of one's own: docs/method.md.
 QUIET_DASK = {"distributed.worker.profile.enabled": False,
               "distributed.admin.tick.interval": "1s",
               "distributed.worker.memory.monitor-interval": "1s",
@@ -381,13 +378,14 @@ QUIET_DASK = {"distributed.worker.profile.enabled": False,
               "distributed.admin.system-monitor.gil.enabled": False}
 
 
-def local_cluster(workers: int):
+def local_cluster(workers: int, quiet: bool = True):
     """A Dask LocalCluster of ``workers`` single-threaded processes made for sweeps: born with this
     process's SINGLE_THREAD environment and without the nanny's allocator setting, the solver imported
     as they start, so that their supervisors fork workers (:func:`can_fork`). Where this process may
     fork workers, the cluster's workers are forked from it too, the solver already imported (0.25 s to
-    start two of them against 1.0 s spawned, and 0.02 s to close against 0.23 s, measured). Dask's
-    profiler is off and its monitors slowed (QUIET_DASK)."""
+    start two of them against 1.0 s spawned, and 0.02 s to close against 0.23 s, measured). ``quiet``:
+    Dask's profiler off and its monitors slowed (QUIET_DASK; False: Dask's defaults, which the
+    benchmark compares)."""
     import dask
     from dask.distributed import LocalCluster
 
@@ -395,7 +393,7 @@ def local_cluster(workers: int):
     with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
                           "distributed.scheduler.worker-saturation": 1.0,
                           "distributed.worker.multiprocessing-method": "fork" if can_fork() else "spawn",
-                          **QUIET_DASK}):
+                          **(QUIET_DASK if quiet else {})}):
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                             preload=_preload())
 
