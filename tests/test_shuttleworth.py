@@ -172,29 +172,59 @@ def test_error_estimate_is_honest_against_a_finer_solve(v):
         assert line.delta_theta_error <= 1e-4 * abs(line.delta_theta)
 
 
-def test_at_1e4_the_large_speed_point_takes_a_fourth_spacing_and_is_honest():
-    """100 v*, solver.tolerance = 1e-4: the default grid misses it (three-spacing estimate 4.6e-4),
-    the fourth spacing at R₀ (Δ ln Δ fit) meets it on the same drops, and its value agrees with a
-    solve at Δ/2 (four spacings there too) within the estimates."""
+def test_at_1e4_the_large_speed_point_refines_until_it_meets_the_tolerance_and_is_honest():
+    """100 v*, solver.tolerance = 1e-4: the default grid misses it (three-spacing estimate 4.6e-4). A
+    fourth spacing at R₀ no longer meets it on the same drops, since the resolution correction's carry
+    to R → ∞ is bracketed (its whole change is in the estimate: correction_at_large_r, which every
+    spacing at R₀ shares); with Δ halved it does. Its value agrees with the graded mesh's, a route
+    with no tail model and no R → ∞ fit, within the estimates."""
     from softridge_cli.scene import scenes_from_text
     from softridge_cli.sweep import run_scene
 
     from scenes import scene_toml
 
-    text = scene_toml("deep", sv="[5.5, 5.5, 10.0]", sl="[5.0, 4.5, 10.0]", velocity=("values = [100.0]",),
-                      extra='[solver]\nmethod = "nonlinear"\ndiscretisation = "periodic"\ntolerance = 1e-4\n')
-    (scene,) = scenes_from_text(text, "deep.toml")
-    point = run_scene(scene).points[0]
+    points = {}
+    for disc, tol in (("periodic", 1e-4), ("graded", 1e-6)):
+        text = scene_toml("deep", sv="[5.5, 5.5, 10.0]", sl="[5.0, 4.5, 10.0]", velocity=("values = [100.0]",),
+                          extra=f'[solver]\nmethod = "nonlinear"\ndiscretisation = "{disc}"\ntolerance = {tol}\n')
+        (scene,) = scenes_from_text(text, "deep.toml")
+        points[disc] = run_scene(scene).points[0]
+    point, ref = points["periodic"], points["graded"]
     base = auto_ladder(0.5, 11.0, 9.5, 100.0)
     assert point.success, point.message
-    assert point.diagnostics["spacing"] == base.spacing and point.diagnostics["refined_spacings"] == 3
-    sv, sl = WORKING
-    ref = solve_points(IsolatedLineSolver(0.5, sv, sl, dataclasses.replace(base, spacing=base.spacing / 2,
-                                                                           refine=3)), [0.0, 100.0])[1]
+    assert ref.success, ref.message
+    assert point.diagnostics["spacing"] == base.spacing / 2 and point.diagnostics["refined_spacings"] == 3
     for a, b in ((point.front, ref.front), (point.rear, ref.rear)):
         assert a.delta_theta_error <= 1e-4 * abs(a.delta_theta)
         assert abs(a.delta_theta - b.delta_theta) <= a.delta_theta_error + b.delta_theta_error
         assert abs(a.theta_s - b.theta_s) <= a.theta_s_error + b.theta_s_error
+
+
+def test_periodic_resolution_carry_to_large_drops_is_bracketed_at_n_07():
+    """The symmetric seed surfaces at n = 0.7, 0.1 v*: the resolution correction measured at R₀ is carried
+    to R → ∞ by the first differences D at the coarsest spacings, which change by −8 % from R₀ to 2R₀
+    while the correction itself changes by −3 % (then like 1/R: R scans, docs/method.md). With only the
+    carry's step in the estimate, the stored Δθ lay 1.15 estimates from the graded mesh's, 1.86 with
+    five spacings at R₀ (more spacings shrink the estimate, not the carry's error). With the carry's
+    whole change in it, the periodic estimate bounds the difference even if the graded value is off by
+    its own estimate the wrong way, for both lines."""
+    from softridge_cli.scene import load_scenes
+    from softridge_cli.sweep import run_scene
+
+    from conftest import CONFIGS
+
+    path = CONFIGS / "seed-symmetric-shuttleworth-nonlinear.toml"
+    n, v = 0.7, 0.1
+    points = {}
+    for disc in ("periodic", "graded"):
+        sets = [f"rheology.n={n}", f"velocity.values=[0.0, {v}]", "velocity.profiles=[]",
+                f'solver.discretisation="{disc}"', "solver.tolerance=1e-2"]
+        points[disc] = run_scene(load_scenes(path, sets)[0]).points[1]
+    p, g = points["periodic"], points["graded"]
+    assert p.success and g.success
+    for a, b in ((p.front, g.front), (p.rear, g.rear)):
+        assert abs(a.delta_theta - b.delta_theta) + b.delta_theta_error <= a.delta_theta_error
+        assert b.delta_theta_error < 0.25 * a.delta_theta_error   # the reference is the tighter one
 
 
 def test_no_neumann_triangle_at_the_strained_tensions_is_reported():

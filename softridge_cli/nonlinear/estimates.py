@@ -130,13 +130,18 @@ def strain_resolution_correction(values, n: float) -> tuple[float, float]:
 def correction_at_large_r(corr: float, err: float, d_small: float, d_large: float,
                           power: float) -> tuple[float, float]:
     """The resolution correction C(R₀) carried to R → ∞: C(2R₀) = C(R₀)·D(2R₀)/D(R₀) from the first
-    differences D = Q(Δ/2) − Q(Δ) on both drops, then one step in the far field's leading power,
-    whose size is added to the error."""
+    differences D = Q(Δ/2) − Q(Δ) on both drops, then one step in the far field's leading power.
+    The carry is a model, and its whole change is added to the error with the step's: D is measured
+    at the coarsest spacings, where the resolution error still holds parts that vary with R, while
+    the tip's Δ^{1−n} term that the correction mostly removes varies far less (R scans at 0.1 v*,
+    n = 0.7, and at v*, n = ½: D changes by −8 % and +26 % from R₀ to 2R₀, the correction itself by
+    −3 % and +9 %, then like 1/R). So C(∞) is bracketed by C(R₀), no carry, and the carried value
+    (twice its change), which every level of refinement at R₀ shares (docs/method.md)."""
     c_large = corr * d_large / d_small if d_small != 0.0 else corr
     step = (c_large - corr) / (2.0**power - 1.0)
     if not math.isfinite(c_large + step):
         return corr, err
-    return c_large + step, err + abs(step)
+    return c_large + step, err + abs(step) + abs(c_large - corr)
 
 
 def far_field_exponents(n: float) -> tuple[float, ...]:
