@@ -350,8 +350,9 @@ def static_parts(scene: Scene, index: int, ladder) -> list[Task]:
 def plan_scene(scene: Scene, index: int = 0) -> list[Task]:
     """The tasks of one scene. Nonlinear: speeds that need the same grid share a ladder; along each
     sign of v they form continuation chains of ``scene.chain`` neighbouring speeds on average
-    (:func:`chain_cut`), each started from the static solution; a periodic ladder that several tasks
-    use has its static solves as tasks of their own (:func:`static_parts`). On the graded mesh the
+    (:func:`chain_cut`), each started from the static solution, a profile at a swept speed drawn from
+    its chain's solve; a periodic ladder that several tasks use has its static solves as tasks of their
+    own (:func:`static_parts`). On the graded mesh the
     two lines' solves are independent front-line solves, a speed and its opposite sharing theirs:
     chains of them, each giving the halves it serves (:func:`_line_chains`), twice as long
     (LINE_CHAIN), and a profile at a swept speed from its halves' chains. Linear: chunks of
@@ -374,8 +375,9 @@ def plan_scene(scene: Scene, index: int = 0) -> list[Task]:
         if work.graded:   # a profile at a speed of the sweep: from that speed's solves
             tasks += _line_chains(scene, index, groups[ladder], ladder, work, set(profiles) & set(groups[ladder]))
             continue
-        for branch in continuation_branches(groups[ladder]):
-            tasks += [Task(scene, index, "points", tuple(speeds), ladder)
+        for branch in continuation_branches(groups[ladder]):   # a profile at a swept speed: from its chain's solve
+            tasks += [Task(scene, index, "points", tuple(speeds), ladder,
+                           profiles=tuple(sorted(set(speeds) & set(profiles))))
                       for speeds in chain_cut(branch, scene.chain, work)]
     in_chains = {p for t in tasks for p in t.profiles}
     tasks += [Task(scene, index, "profile", (p,), _ladder_of(scene, p)) for p in profiles if p not in in_chains]
@@ -495,9 +497,9 @@ def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
                                                   (line,) if line else LINES)
             yield ("point", point)
             if v in task.profiles and solver.solved(v, line):
-                # its line's half of the profile, from the point's solve; a point that is not a result
-                # (its estimate above the tolerance) gives its status and message to the profile
-                half = solver.profile(_graded_profile_grid(scene), (line,))
+                # the profile (on the graded mesh its line's half) from the point's solve; a point that is
+                # not a result (its estimate above the tolerance) gives its status and message to it
+                half = solver.profile(_graded_profile_grid(scene), (line,)) if _graded(task.ladder) else solver.profile()
                 if not point.success:
                     half.status, half.message = point.status, point.message
                 yield ("profile", half)

@@ -88,7 +88,36 @@ def test_the_scene_is_several_chains():
     assert sorted(chains) == sorted([(0.0, 0.1, 1.0), (10.0, 100.0), (-0.1, -1.0), (-10.0,)])
     for c in chains:   # continuation order: growing |v|, one sign per chain
         assert list(c) == sorted(c, key=abs) and len({np.sign(v) for v in c if v}) <= 1
-    assert [t.speeds for t in tasks if t.kind == "profile"] == [(0.0,), (10.0,)]
+    # the profiles at 0 and 10 v*, swept speeds: no task of their own; their chains' solves give them
+    assert not [t for t in tasks if t.kind == "profile"]
+    assert sorted((p, c) for t in tasks for p in t.profiles for c in [t.speeds]) == [(0.0, (0.0, 0.1, 1.0)),
+                                                                                  (10.0, (10.0, 100.0))]
+
+
+def test_a_periodic_profile_from_its_chain_is_the_profile_tasks():
+    """The periodic grid's profile at a swept speed, drawn from its chain's solve (continued from the
+    speed before), is the one a profile task draws from a solve from rest, to Newton's tolerance, on
+    the same drops; one at a speed the sweep does not solve is a task of its own."""
+    from softridge_cli.sweep import SolverCache, Task, run_task, run_scene
+
+    text = NONLINEAR.replace(SPEEDS, "values = [0.0, 0.1, 1.0, 10.0]").replace("profiles = [0.0, 10.0]",
+                                                                            "profiles = [1.0, 3.0]")
+    scene = load_scenes_text(text)
+    tasks = plan_scene(scene)
+    assert [t.speeds for t in tasks if t.kind == "profile"] == [(3.0,)]
+    chain = next(t for t in tasks if 1.0 in t.profiles)
+    assert chain.speeds.index(1.0) > 0   # continued from a speed before it
+    run = run_scene(scene)
+    assert [p.velocity for p in run.profiles] == [1.0, 3.0]
+    from_chain = run.profiles[0]
+    alone = next(p for kind, p in run_task(Task(scene, 0, "profile", (1.0,), chain.ladder), SolverCache())
+                 if kind == "profile")
+    a, b = from_chain.extra["attrs"], alone.extra["attrs"]   # the same drops; their tip heights are solved
+    assert {k: a[k] for k in ("half_width", "period", "spacing")} == {k: b[k] for k in ("half_width", "period", "spacing")}
+    assert abs(a["tip_height_front"] - b["tip_height_front"]) < 1e-9
+    for a, b in ((from_chain.phi, alone.phi), (from_chain.extra["rear"]["phi"], alone.extra["rear"]["phi"]),
+                 (from_chain.h, alone.h)):
+        assert 0.0 < np.max(np.abs(b)) and np.max(np.abs(a - b)) < 1e-9
 
 
 @pytest.mark.parametrize("seed", range(6))

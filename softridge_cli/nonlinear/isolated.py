@@ -169,6 +169,7 @@ class IsolatedLineSolver:
         ]
         self.static: list[NonlinearResult] = []
         self.at = 0.0   # the speed of the continuation states
+        self.last = None   # (v, level solves) of the last converged solve (profile() reads it)
         self.continued_levels = 0
         self._states: list[np.ndarray | None] = [None] * len(grids)
 
@@ -393,10 +394,17 @@ class IsolatedLineSolver:
             return None
         return (self.static[-1].theta_f, self.static[-1].theta_r)
 
+    def solved(self, v: float, line: str = "") -> bool:
+        """Whether the last solve is a converged one at v (what :meth:`profile` then draws; both lines,
+        whatever ``line``)."""
+        return self.last is not None and self.last[0] == v
+
     def restart(self) -> None:
-        """Start the next continuation from the static solutions."""
+        """Start the next continuation from the static solutions (a chain's profiles come from its own
+        solves only)."""
         self._states = [s.state for s in self.static]
         self.at = 0.0
+        self.last = None
 
     def snapshot(self) -> tuple[list, float]:
         """The current continuation states and their speed, to come back to after a failed solve."""
