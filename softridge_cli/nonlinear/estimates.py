@@ -135,8 +135,9 @@ def correction_at_large_r(corr: float, err: float, d_small: float, d_large: floa
     at the coarsest spacings, where the resolution error still holds parts that vary with R, while
     the tip's Δ^{1−n} term that the correction mostly removes varies far less (R scans at 0.1 v*,
     n = 0.7, and at v*, n = ½: D changes by −8 % and +26 % from R₀ to 2R₀, the correction itself by
-    −3 % and +9 %, then like 1/R). So C(∞) is bracketed by C(R₀), no carry, and the carried value
-    (twice its change), which every level of refinement at R₀ shares (docs/method.md)."""
+    −3 % and +9 %, then like 1/R). The limit lay between no carry and the carried value in both, so
+    the error spans both: from C(R₀) to twice the carry's change beyond it. More spacings at R₀ do
+    not shrink this part (docs/method.md)."""
     c_large = corr * d_large / d_small if d_small != 0.0 else corr
     step = (c_large - corr) / (2.0**power - 1.0)
     if not math.isfinite(c_large + step):
