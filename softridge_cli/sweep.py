@@ -372,12 +372,12 @@ def plan_scene(scene: Scene, index: int = 0) -> list[Task]:
         groups.setdefault(_ladder_of(scene, float(v)), []).append(float(v))
     for ladder in sorted(groups, key=_coarse_first):
         work = ChainWork.of(scene, ladder)
-        if work.graded:   # a profile at a speed of the sweep: from that speed's solves
-            tasks += _line_chains(scene, index, groups[ladder], ladder, work, set(profiles) & set(groups[ladder]))
+        swept = set(profiles) & set(groups[ladder])   # profiles at speeds of the sweep: from those speeds' solves
+        if work.graded:
+            tasks += _line_chains(scene, index, groups[ladder], ladder, work, swept)
             continue
-        for branch in continuation_branches(groups[ladder]):   # a profile at a swept speed: from its chain's solve
-            tasks += [Task(scene, index, "points", tuple(speeds), ladder,
-                           profiles=tuple(sorted(set(speeds) & set(profiles))))
+        for branch in continuation_branches(groups[ladder]):
+            tasks += [Task(scene, index, "points", tuple(speeds), ladder, profiles=tuple(sorted(swept & set(speeds))))
                       for speeds in chain_cut(branch, scene.chain, work)]
     in_chains = {p for t in tasks for p in t.profiles}
     tasks += [Task(scene, index, "profile", (p,), _ladder_of(scene, p)) for p in profiles if p not in in_chains]
@@ -499,10 +499,10 @@ def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
             if v in task.profiles and solver.solved(v, line):
                 # the profile (on the graded mesh its line's half) from the point's solve; a point that is
                 # not a result (its estimate above the tolerance) gives its status and message to it
-                half = solver.profile(_graded_profile_grid(scene), (line,)) if _graded(task.ladder) else solver.profile()
+                prof = _profile(scene, solver, (line,) if line else LINES)
                 if not point.success:
-                    half.status, half.message = point.status, point.message
-                yield ("profile", half)
+                    prof.status, prof.message = point.status, point.message
+                yield ("profile", prof)
         return
     v = task.speeds[0]
     yield ("start", v)
@@ -511,7 +511,17 @@ def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:
     solver.restart()
     got = solver.solve(v)
     if isinstance(got, tuple):
-        yield ("profile", solver.profile(_graded_profile_grid(scene)) if _graded(task.ladder) else solver.profile())
+        yield ("profile", _profile(scene, solver))
+
+
+def _profile(scene: Scene, solver, lines=LINES) -> Profile:
+    """The profile of the solver's last solve: on the graded mesh at the linear theory's points (of
+    ``lines``: one line gives its half), on the periodic grid from its drops (both lines)."""
+    from .nonlinear.graded import GradedSolver
+
+    if isinstance(solver, GradedSolver):
+        return solver.profile(_graded_profile_grid(scene), lines)
+    return solver.profile()
 
 
 def _graded_profile_grid(scene: Scene) -> np.ndarray:

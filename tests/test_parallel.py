@@ -90,8 +90,7 @@ def test_the_scene_is_several_chains():
         assert list(c) == sorted(c, key=abs) and len({np.sign(v) for v in c if v}) <= 1
     # the profiles at 0 and 10 v*, swept speeds: no task of their own; their chains' solves give them
     assert not [t for t in tasks if t.kind == "profile"]
-    assert sorted((p, c) for t in tasks for p in t.profiles for c in [t.speeds]) == [(0.0, (0.0, 0.1, 1.0)),
-                                                                                  (10.0, (10.0, 100.0))]
+    assert sorted((p, t.speeds) for t in tasks for p in t.profiles) == [(0.0, (0.0, 0.1, 1.0)), (10.0, (10.0, 100.0))]
 
 
 def test_a_periodic_profile_from_its_chain_is_the_profile_tasks():
