@@ -212,17 +212,24 @@ def test_resolution_correction_with_the_known_powers():
     q1 = q0 + 0.2 * h**1.5
     corr, err = resolution_correction(q1, p)
     assert 0.0 < abs(q1[0] + corr - 0.3) <= err < abs(q1[-1] - 0.3)
-    # the second power dominating the first: outside the expansion, the first power alone
+    # the second power dominating the first: outside the expansion, the first power alone; its error
+    # spans the two-power solution, here the limit
     q2 = 0.3 + 1e-4 * h**0.5 + 1.0 * h
     corr, err = resolution_correction(q2, p)
     one = (q2[2] - q2[1]) / (2**0.5 - 1)
-    assert q2[0] + corr == pytest.approx(q2[2] + one, rel=1e-14) and err == max(abs(one), abs(q2[2] - q2[1]))
-    # not monotone: no extrapolation, the larger difference is the error
+    assert q2[0] + corr == pytest.approx(q2[2] + one, rel=1e-14)
+    assert err == pytest.approx(max(abs(one), abs(q2[2] - q2[1]), abs(q2[2] + one - 0.3)), rel=1e-9)
+    assert abs(q2[0] + corr - 0.3) <= err + 1e-15
+    # not monotone: no extrapolation, the error the larger difference or the change to the two-power fit
     q3 = np.array([0.3, 0.3 + 1e-6, 0.3 - 1e-6])
     corr, err = resolution_correction(q3, p)
-    assert corr == pytest.approx(-1e-6, rel=1e-9) and err == pytest.approx(2e-6, rel=1e-9)
+    exact, _ = resolution_correction(q3, p, exact=True)
+    assert corr == pytest.approx(-1e-6, rel=1e-9)
+    assert err == pytest.approx(max(2e-6, abs(exact - corr)), rel=1e-9) and abs(exact - corr) > 2e-6
     # two powers of opposite signs make a sequence that is not monotone: the fit with its checks falls
-    # back, the exact two-power solution (on which tail models are compared) recovers the limit
+    # back, the exact two-power solution (on which tail models are compared) recovers the limit, and
+    # the fallback's error reaches it (its last differences alone are 5.7e-6 and 3.2e-6 against the
+    # 3.25e-5 it is off: the n = 0.7 case of docs/method.md, "Honesty of the periodic path")
     s = h / h[0]
     q4 = 0.3 + 1e-4 * s**0.5 - 0.7e-4 * s
     assert np.sign(np.diff(q4)).tolist() == [1.0, -1.0]
@@ -230,7 +237,40 @@ def test_resolution_correction_with_the_known_powers():
     assert q4[0] + corr == pytest.approx(0.3, abs=1e-15) and err > 0.0
     corr, err = resolution_correction(q4, p)
     assert corr == q4[-1] - q4[0]
+    assert abs(q4[0] + corr - 0.3) <= err + 1e-15 and max(abs(np.diff(q4))) < 0.2 * abs(q4[0] + corr - 0.3)
+    # powers closer than POWER_GAP (n > ¾): the two-power solution is ill-conditioned and not spanned
+    p9 = resolution_orders(0.9)
+    assert resolution_correction(q3, p9)[1] == pytest.approx(2e-6, rel=1e-9)
     assert resolution_orders(0.05) == (0.95, 1.9) and resolution_orders(0.9) == pytest.approx((0.1, 0.2))
+
+
+def test_the_carry_of_the_resolution_correction_to_large_drops():
+    """Q(R, Δ) = Q∞ + A R^{−(1+n)} + (a₀ + a₁/R) Δ^{p₁} + (b₀ + b₁/R) Δ^{p₂}: the correction C(R) =
+    Q(R, 0) − Q(R, Δ) varies like 1/R. The cross differences X_j = Q(2R₀, Δ_j) − Q(R₀, Δ_j) fitted with
+    the resolution powers give C(2R₀) − C(R₀), and the carry to R → ∞ is then exact; its error spans
+    the step in the drops' power 1 + n instead, and the cross fit's own error (twice: the step repeats it)."""
+    from softridge_cli.nonlinear.estimates import correction_at_large_r
+
+    n = 0.5
+    p = resolution_orders(n)
+    h = 0.05 * 2.0 ** -np.arange(3.0)
+    R0 = 100.0
+
+    def q(R, d):
+        return 0.01 + 3.0 * R ** -(1.0 + n) + (2e-3 + 0.4 / R) * d ** p[0] + (-1e-3 + 0.2 / R) * d ** p[1]
+
+    def c(R):   # the resolution correction at the coarsest spacing
+        return q(R, 0.0) - q(R, h[0])
+
+    cross = q(2 * R0, h) - q(R0, h)
+    fit = resolution_correction(cross, p)
+    assert fit[0] == pytest.approx(c(2 * R0) - c(R0), rel=1e-9)
+    carry, err = correction_at_large_r(fit, n)
+    c_inf = -(2e-3 * h[0] ** p[0] - 1e-3 * h[0] ** p[1])
+    assert carry == pytest.approx(c_inf - c(R0), rel=1e-9)
+    change = c(2 * R0) - c(R0)
+    assert err == pytest.approx(2.0 * fit[1] + abs(change - change / (2**1.5 - 1)), rel=1e-9)
+    assert correction_at_large_r((1e-6, 0.0), 0.7) == pytest.approx((2e-6, 1e-6 * (1 - 1 / (2**1.7 - 1))))
 
 
 def test_four_spacings_fit_the_third_term():
@@ -270,17 +310,20 @@ def _isolated(U, v, ladder=None):
 
 def test_linear_limit_as_the_solid_tension_grows():
     """Υ_SV = Υ_SL = U: the isolated-line Δθ tends to the linear theory, the gap closing like U^{−2}
-    (the first nonlinear correction is even in the slope), down to the solver's own error."""
+    (the first nonlinear correction is even in the slope), down to the solver's own error. Solved on
+    the ladder a point refines to (four spacings at R₀, two at 2R₀): on the default one the estimate at
+    U = 100, 2.8e-5 of Δθ, exceeds the gap it is to resolve (1.9e-5)."""
     v = 1.0
     devs, errs = [], []
     for U in (10.0, 100.0, 1000.0):
         lin = LinearTheory(LinearProblem(0.5, U, math.pi / 2)).delta_theta(v).value
-        front, rear = _isolated(U, v)
+        front, rear = _isolated(U, v, replace(auto_ladder(0.5, U, U, v), refine=3))
         devs.append(abs((front.value - rear.value) / 2 / lin - 1))
         errs.append(max(front.error, rear.error) / lin)
     assert devs[0] > 10 * devs[1] > 10 * devs[2] * 0.5
     order = math.log10(devs[0] / devs[1])
     assert 1.5 < order < 2.5
+    assert abs(devs[1] - devs[0] / 100) <= 3 * errs[1]   # the U^{−2} law, within the estimate
     # at U = 1000 the physical gap (~ devs[1] / 100) is below the numerical error, which is estimated
     assert devs[2] <= devs[1] / 100 + 3 * errs[2]
 

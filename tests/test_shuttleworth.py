@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from softridge_cli.nonlinear import (IsolatedLineSolver, Ladder, NonlinearProblem, ShuttleworthSolver,
-                                     auto_ladder, correction_at_large_r, extrapolate_in_r, far_field_exponents,
+                                     auto_ladder, correction_at_large_r, extrapolate_in_r,
                                      resolution_correction, resolution_orders, solve_point, solve_points)
 from softridge_cli.results import Status
 from softridge_cli.surfaces import SurfaceEnergy
@@ -133,7 +133,7 @@ def test_the_line_conditions_imposed_on_the_limits_keep_delta_theta():
     """The stored φ±, ε±, θ come from the line conditions re-imposed on the extrapolated means φ̄, ε̄,
     so that they satisfy them exactly. The Δθ this gives must agree, within its error estimate, with
     the limit of the levels' own Δθ = θ(v) − θ(0), which no line condition enters: extrapolated
-    here in R (the ladder's drops) and in Δ (the known powers, carried to R → ∞ by the 2R₀ solve).
+    here in R (the ladder's drops) and in Δ (the known powers, carried to R → ∞ by the 2R₀ solves).
     At 0.1 v* the resolution errors of the static and the dynamic θ, ε̄ have opposite signs; fitted
     as sums (not apart), they put Δθ off by 1.6e-6 rad against an estimate of 6e-7."""
     sv, sl = WORKING
@@ -148,8 +148,9 @@ def test_the_line_conditions_imposed_on_the_limits_keep_delta_theta():
         direct = extrapolate_in_r([R for R, _ in s.grids[:nR]], q[:nR], 0.5).value
         fine = [q[0]] + [q[k] for k in s.refined_levels]
         corr, err = resolution_correction(fine, resolution_orders(0.5))
-        corr, _ = correction_at_large_r(corr, err, fine[1] - fine[0], q[s.cross_level] - q[1],
-                                        far_field_exponents(0.5)[0])
+        cross = [q[1] - fine[0]] + [q[k] - fine[j] for j, k in enumerate(s.cross_levels, start=1)]
+        carry, _ = correction_at_large_r(resolution_correction(cross, resolution_orders(0.5)), 0.5)
+        corr += carry
         stored = est["delta_theta"]
         assert abs(stored.value - (direct + corr)) <= 0.5 * stored.error, name
         assert stored.error <= 1e-4 * abs(stored.value), name   # the accuracy target, on the default ladder
@@ -173,11 +174,11 @@ def test_error_estimate_is_honest_against_a_finer_solve(v):
 
 
 def test_at_1e4_the_large_speed_point_refines_until_it_meets_the_tolerance_and_is_honest():
-    """100 v*, solver.tolerance = 1e-4: the default grid misses it (three-spacing estimate 4.6e-4). A
-    fourth spacing at R₀ no longer meets it on the same drops, since the resolution correction's carry
-    to R → ∞ is bracketed (its whole change is in the estimate: correction_at_large_r, which every
-    spacing at R₀ shares); with Δ halved it does. Its value agrees with the graded mesh's, a route
-    with no tail model and no R → ∞ fit, within the estimates."""
+    """100 v*, solver.tolerance = 1e-4: the default grid misses it, a fourth spacing at R₀ meets it on
+    the same drops. That needs the carry of the resolution correction to R → ∞ measured (the solves at
+    2R₀, correction_at_large_r); bracketed between no carry and a modelled one, it had needed Δ halved,
+    twice the work. Its value agrees with the graded mesh's, a route with no tail model and no R → ∞
+    fit, within the estimates."""
     from softridge_cli.scene import scenes_from_text
     from softridge_cli.sweep import run_scene
 
@@ -193,38 +194,41 @@ def test_at_1e4_the_large_speed_point_refines_until_it_meets_the_tolerance_and_i
     base = auto_ladder(0.5, 11.0, 9.5, 100.0)
     assert point.success, point.message
     assert ref.success, ref.message
-    assert point.diagnostics["spacing"] == base.spacing / 2 and point.diagnostics["refined_spacings"] == 3
+    assert point.diagnostics["spacing"] == base.spacing and point.diagnostics["refined_spacings"] == 3
     for a, b in ((point.front, ref.front), (point.rear, ref.rear)):
         assert a.delta_theta_error <= 1e-4 * abs(a.delta_theta)
         assert abs(a.delta_theta - b.delta_theta) <= a.delta_theta_error + b.delta_theta_error
         assert abs(a.theta_s - b.theta_s) <= a.theta_s_error + b.theta_s_error
 
 
-def test_periodic_resolution_carry_to_large_drops_is_bracketed_at_n_07():
-    """The symmetric seed surfaces at n = 0.7, 0.1 v*: the resolution correction measured at R₀ is carried
-    to R → ∞ by the first differences D at the coarsest spacings, which change by −8 % from R₀ to 2R₀
-    while the correction itself changes by −3 % (then like 1/R: R scans, docs/method.md). With only the
-    carry's step in the estimate, the stored Δθ lay 1.15 estimates from the graded mesh's, 1.86 with
-    five spacings at R₀ (more spacings shrink the estimate, not the carry's error). With the carry's
-    whole change in it, the periodic estimate bounds the difference even if the graded value is off by
-    its own estimate the wrong way, for both lines."""
+def test_periodic_resolution_carry_to_large_drops_is_measured_at_n_07():
+    """The symmetric seed surfaces at n = 0.7, 0.1 v*: the resolution correction measured at R₀ changes by
+    −3 % from R₀ to 2R₀, then like 1/R, while the first differences at the coarsest spacings change by
+    −8 % (R scans, docs/method.md). Carried by those differences, the stored Δθ lay 1.15 estimates from
+    the graded mesh's. Carried by the cross differences X_j = Q(2R₀, Δ/2^j) − Q(R₀, Δ/2^j), one on the
+    default ladder (X fitted in the slowest power, its step the error) and two once a point refines
+    (three spacings at R₀), the periodic estimate bounds the difference even if the graded value is off
+    by its own estimate the wrong way, for both lines."""
+    from dataclasses import replace
+
     from softridge_cli.scene import load_scenes
-    from softridge_cli.sweep import run_scene
+    from softridge_cli.sweep import _ladder_of, run_scene
 
     from conftest import CONFIGS
 
     path = CONFIGS / "seed-symmetric-shuttleworth-nonlinear.toml"
     n, v = 0.7, 0.1
-    points = {}
-    for disc in ("periodic", "graded"):
-        sets = [f"rheology.n={n}", f"velocity.values=[0.0, {v}]", "velocity.profiles=[]",
-                f'solver.discretisation="{disc}"', "solver.tolerance=1e-2"]
-        points[disc] = run_scene(load_scenes(path, sets)[0]).points[1]
-    p, g = points["periodic"], points["graded"]
-    assert p.success and g.success
-    for a, b in ((p.front, g.front), (p.rear, g.rear)):
-        assert abs(a.delta_theta - b.delta_theta) + b.delta_theta_error <= a.delta_theta_error
-        assert b.delta_theta_error < 0.25 * a.delta_theta_error   # the reference is the tighter one
+    sets = [f"rheology.n={n}", f"velocity.values=[0.0, {v}]", "velocity.profiles=[]"]
+    g = run_scene(load_scenes(path, sets + ['solver.discretisation="graded"', "solver.tolerance=1e-6"])[0]).points[1]
+    scene = load_scenes(path, sets + ['solver.discretisation="periodic"'])[0]
+    base = _ladder_of(scene, v)
+    assert base.cross_spacings == 1
+    for ladder in (base, replace(base, refine=3)):
+        p = solve_points(IsolatedLineSolver(n, scene.sv, scene.sl, ladder), [v])[0]
+        assert p.success and g.success
+        for a, b in ((p.front, g.front), (p.rear, g.rear)):
+            assert abs(a.delta_theta - b.delta_theta) + b.delta_theta_error <= a.delta_theta_error
+            assert b.delta_theta_error < 0.25 * a.delta_theta_error   # the reference is the tighter one
 
 
 def test_no_neumann_triangle_at_the_strained_tensions_is_reported():

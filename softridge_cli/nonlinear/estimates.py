@@ -4,7 +4,6 @@ sequence of levels is in its asymptotic regime at all."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,7 +65,8 @@ def resolution_correction(values, orders, exact: bool = False,
     against the one-power fit of the two finest, |b|-sized. That holds only where the expansion does:
     the differences shrinking monotonically with the second power smaller than the first on the
     finest grid. Otherwise (and with two spacings) the first power alone gives the correction, and
-    its error is the larger of the step and the last difference. ``exact`` takes the two-power
+    its error is the larger of the step, the last difference and (separable powers, three spacings)
+    the change against the two-power solution. ``exact`` takes the two-power
     solution whatever the checks say: the common ground on which two tail models are compared.
     With four spacings the three terms are solved exactly and the error is the change against the
     two-power fit of the finest three; where that change exceeds the two-power fit's own error, or
@@ -100,9 +100,13 @@ def resolution_correction(values, orders, exact: bool = False,
     first, second = a * r1**2, b * r2**2   # the two terms on the finest grid
     if exact or (monotone and abs(second) < abs(first)):
         return -first - second + q[-1] - q[0], abs(first + second + one)
+    # a fallback; where the powers are separable its error spans the two-power fit too: checks can fail
+    # where that fit is right (n = 0.7: the weighted tail takes most of the cusp's Δ^{1−n}, and what is
+    # left cancels at these spacings; the fallback lay 1.7 of its estimate from the graded mesh)
+    span = abs(first + second + (one if monotone else 0.0)) if p2 - p1 >= POWER_GAP else 0.0
     if monotone:
-        return q[-1] + one - q[0], max(abs(one), abs(d2))
-    return q[-1] - q[0], max(abs(d1), abs(d2))
+        return q[-1] + one - q[0], max(abs(one), abs(d2), span)
+    return q[-1] - q[0], max(abs(d1), abs(d2), span)
 
 
 STRAIN_UNRESOLVED = 0.5   # share of itself the strain's dissipation may still miss on the grid (docs/accuracy.md)
@@ -127,22 +131,20 @@ def strain_resolution_correction(values, n: float) -> tuple[float, float]:
     return float(c[0]) - q[0], abs(float(c[0]) - one)
 
 
-def correction_at_large_r(corr: float, err: float, d_small: float, d_large: float,
-                          power: float) -> tuple[float, float]:
-    """The resolution correction C(R₀) carried to R → ∞: C(2R₀) = C(R₀)·D(2R₀)/D(R₀) from the first
-    differences D = Q(Δ/2) − Q(Δ) on both drops, then one step in the far field's leading power.
-    The carry is a model, and its whole change is added to the error with the step's: D is measured
-    at the coarsest spacings, where the resolution error still holds parts that vary with R, while
-    the tip's Δ^{1−n} term that the correction mostly removes varies far less (R scans at 0.1 v*,
-    n = 0.7, and at v*, n = ½: D changes by −8 % and +26 % from R₀ to 2R₀, the correction itself by
-    −3 % and +9 %, then like 1/R). The limit lay between no carry and the carried value in both, so
-    the error spans both: from C(R₀) to twice the carry's change beyond it. More spacings at R₀ do
-    not shrink this part (docs/method.md)."""
-    c_large = corr * d_large / d_small if d_small != 0.0 else corr
-    step = (c_large - corr) / (2.0**power - 1.0)
-    if not math.isfinite(c_large + step):
-        return corr, err
-    return c_large + step, err + abs(step) + abs(c_large - corr)
+CARRY_POWER = 1.0   # the resolution correction's drop-size dependence: 1/R (R scans, docs/method.md)
+
+
+def correction_at_large_r(cross: tuple[float, float], n: float) -> tuple[float, float]:
+    """The change of the resolution correction C from R₀ to R → ∞ and its error, from ``cross`` = the
+    resolution fit (:func:`resolution_correction`, with its error) of the cross differences
+    X_j = Q(2R₀, Δ/2^j) − Q(R₀, Δ/2^j): they tend to C(2R₀) − C(R₀) + X_0 with the resolution error's own
+    powers, so the fit measures C(2R₀) − C(R₀). C varies like 1/R (in three R scans its change from 2R₀
+    to 4R₀ was 0.46–0.51 of that from R₀ to 2R₀), which gives the step on to R → ∞; its error spans the
+    step in the drops' leading far-field power 1 + n instead, and the fit's error twice."""
+    change, err = cross
+    step = change / (2.0**CARRY_POWER - 1.0)
+    other = change / (2.0 ** far_field_exponents(n)[0] - 1.0)
+    return change + step, err * 2.0**CARRY_POWER / (2.0**CARRY_POWER - 1.0) + abs(step - other)
 
 
 def far_field_exponents(n: float) -> tuple[float, ...]:

@@ -13,7 +13,7 @@ from ..results import Status
 from ..substrate import HalfSpace
 from ..surfaces import SurfaceEnergy, neumann_triangle_closes, no_young_angle
 from .estimates import (REGIME_FLOOR, STRAIN_UNRESOLVED, LineEstimate, correction_at_large_r, extrapolate_in_r,
-                        far_field_exponents, regime_issue, resolution_correction, resolution_orders,
+                        regime_issue, resolution_correction, resolution_orders,
                         resolution_separable, resolution_third, strain_resolution_correction)
 from .continuation import continuation_branches, solve_with_retries
 from .periodic import (NonlinearProblem, NonlinearResult, NonlinearSolver, ShuttleworthSolver, _sides,
@@ -33,7 +33,7 @@ class Ladder:
     levels: int = 4            # drops R₀, 2R₀, 4R₀, 8R₀
     period_ratio: float = 4.0  # L / R (4: the other line's images lie symmetric about each line)
     refine: int = 2            # solves at R₀ with Δ/2, Δ/4, … for the resolution correction
-    cross: bool = True         # a solve at 2R₀ with Δ/2: how the resolution correction varies with R
+    cross: bool = True         # solves at 2R₀ with Δ/2 (and Δ/4): how the resolution correction varies with R
 
     def points(self, half_width: float, spacing: float) -> int:
         """Even grid size for a drop of half-width R at spacing Δ."""
@@ -41,12 +41,18 @@ class Ladder:
         return n + (n % 2)
 
     def grids(self) -> list[tuple[float, float]]:
-        """(R, Δ) of every level in the solver's order: the drops R₀ … at Δ, the cross level (2R₀, Δ/2),
-        then the refinements (R₀, Δ/2^j), so that the last grid is the finest."""
+        """(R, Δ) of every level in the solver's order: the drops R₀ … at Δ, the cross levels (2R₀, Δ/2)
+        and, with a third spacing or more at R₀ (a point that missed its tolerance), (2R₀, Δ/4), then the
+        refinements (R₀, Δ/2^j), so that the last grid is the finest at R₀."""
         grids = [(self.half_width * 2**k, self.spacing) for k in range(self.levels)]
         if self.cross and self.refine and self.levels >= 2:
-            grids.append((2.0 * self.half_width, 0.5 * self.spacing))
+            grids += [(2.0 * self.half_width, self.spacing / 2**j) for j in range(1, self.cross_spacings + 1)]
         return grids + [(self.half_width, self.spacing / 2**j) for j in range(1, int(self.refine) + 1)]
+
+    @property
+    def cross_spacings(self) -> int:
+        """Spacings below Δ at 2R₀: one with the default two at R₀, two once R₀ has three or more."""
+        return 1 if int(self.refine) <= 2 else 2
 
     @property
     def largest_half_width(self) -> float:
@@ -159,7 +165,7 @@ class IsolatedLineSolver:
         nR = ladder.levels
         self.grids = grids = ladder.grids()
         self.refined_levels = list(range(len(grids) - int(ladder.refine), len(grids)))   # (R₀, Δ/2^j)
-        self.cross_level = nR if len(grids) > nR + int(ladder.refine) else None            # (2R₀, Δ/2)
+        self.cross_levels = list(range(nR, len(grids) - int(ladder.refine)))                # (2R₀, Δ/2^j)
         self.shuttleworth = sv.has_shuttleworth or sl.has_shuttleworth
         cls = ShuttleworthSolver if self.shuttleworth else NonlinearSolver
         self.solvers = [
@@ -420,11 +426,10 @@ class IsolatedLineSolver:
 
     def _extrapolate(self, levels, exact: bool = False) -> dict:
         """R → ∞ fit over the ladder's drops at Δ, plus the resolution correction measured at R₀ and
-        carried to R → ∞ with the solve at 2R₀ (:func:`correction_at_large_r`); ``exact``: the
-        two-power resolution fit without its fallbacks (:func:`resolution_correction`)."""
+        carried to R → ∞ with the solves at 2R₀ (:func:`correction_at_large_r`); ``exact``: the
+        two-power resolution fits without their fallbacks (:func:`resolution_correction`)."""
         nR = self.ladder.levels
-        orders, third = resolution_orders(self.n), resolution_third(self.n)
-        p_far = far_field_exponents(self.n)[0]
+        third = resolution_third(self.n)
         lines = {}
         for line in ("front", "rear"):
             est = {}
@@ -433,17 +438,23 @@ class IsolatedLineSolver:
                 ext = extrapolate_in_r([g[0] for g in self.grids[:nR]], series, self.n)
                 if self.refined_levels:
                     fine = [series[0]] + [getattr(levels[k], line)[key] for k in self.refined_levels]
-                    if key == "delta_theta_p_strain":
-                        corr, err = strain_resolution_correction(fine, self.n)
-                    else:
-                        corr, err = resolution_correction(fine, orders, exact, third)
-                    if self.cross_level is not None:
-                        d_large = getattr(levels[self.cross_level], line)[key] - series[1]
-                        corr, err = correction_at_large_r(corr, err, fine[1] - fine[0], d_large, p_far)
+                    corr, err = self._resolution_fit(key, fine, exact, third)
+                    if self.cross_levels:   # X_j = Q(2R₀, Δ/2^j) − Q(R₀, Δ/2^j)
+                        cross = [series[1] - fine[0]] + [getattr(levels[k], line)[key] - fine[j]
+                                                         for j, k in enumerate(self.cross_levels, start=1)]
+                        carry, carry_err = correction_at_large_r(self._resolution_fit(key, cross, exact), self.n)
+                        corr, err = corr + carry, err + carry_err
                     ext = LineEstimate(ext.value + corr, ext.error + err)
                 est[key] = ext
             lines[line] = est
         return lines
+
+    def _resolution_fit(self, key: str, values, exact: bool, third=None) -> tuple[float, float]:
+        """The resolution correction Q* − Q(Δ) of one quantity over spacings Δ, Δ/2, … and its error: the
+        passive strain's share of Δθ_P by its logarithmic law, everything else by the known powers."""
+        if key == "delta_theta_p_strain":
+            return strain_resolution_correction(values, self.n)
+        return resolution_correction(values, resolution_orders(self.n), exact, third)
 
     def _limits(self, levels, model: str = "weighted", exact: bool = False) -> dict:
         """Isolated-line limits of the level solves, as the static limit plus the limit of the
