@@ -207,7 +207,7 @@ def test_periodic_resolution_carry_to_large_drops_is_measured_at_n_07():
     −8 % (R scans, docs/method.md). Carried by those differences, the stored Δθ lay 1.15 estimates from
     the graded mesh's. Carried by the cross differences X_j = Q(2R₀, Δ/2^j) − Q(R₀, Δ/2^j), one on the
     default ladder (X fitted in the slowest power, its step the error) and two once a point refines
-    (three spacings at R₀), the periodic estimate bounds the difference even if the graded value is off
+    (four spacings at R₀), the periodic estimate bounds the difference even if the graded value is off
     by its own estimate the wrong way, for both lines."""
     from dataclasses import replace
 

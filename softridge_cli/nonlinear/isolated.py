@@ -42,7 +42,7 @@ class Ladder:
 
     def grids(self) -> list[tuple[float, float]]:
         """(R, Δ) of every level in the solver's order: the drops R₀ … at Δ, the cross levels (2R₀, Δ/2)
-        and, with a third spacing or more at R₀ (a point that missed its tolerance), (2R₀, Δ/4), then the
+        and, with three spacings below Δ at R₀ or more (a point that refines), (2R₀, Δ/4), then the
         refinements (R₀, Δ/2^j), so that the last grid is the finest at R₀."""
         grids = [(self.half_width * 2**k, self.spacing) for k in range(self.levels)]
         if self.cross and self.refine and self.levels >= 2:
@@ -51,7 +51,8 @@ class Ladder:
 
     @property
     def cross_spacings(self) -> int:
-        """Spacings below Δ at 2R₀: one with the default two at R₀, two once R₀ has three or more."""
+        """Spacings below Δ at 2R₀: one while R₀ has the default two below Δ, two once it has three or
+        more (a point that refines)."""
         return 1 if int(self.refine) <= 2 else 2
 
     @property
