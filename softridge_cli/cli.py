@@ -185,7 +185,7 @@ class _Sweep:
 
         from .executors import SCHEDULERS, execute, make_executor
         from .journal import Journal, JournalError
-        from .runfile import fingerprint_of, sweep_fingerprint, write_run
+        from .runfile import code_version, fingerprint_of, sweep_fingerprint, write_run
         from .sweep import assemble, plan
 
         fingerprint = sweep_fingerprint(self.scenes)
@@ -198,7 +198,7 @@ class _Sweep:
         except (RuntimeError, OSError, ValueError, TimeoutError) as exc:
             raise BadInput(f"--scheduler: {self.scheduler}: {exc}; allowed: {SCHEDULERS}") from None
         try:
-            journal = Journal(journal_path, fingerprint, __version__, discard=self.overwrite)
+            journal = Journal(journal_path, fingerprint, code_version(), discard=self.overwrite)
         except JournalError as exc:
             executor.kill()
             raise BadInput(f"--output: {exc}; allowed: --overwrite to discard it, or another --output") from None

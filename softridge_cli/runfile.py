@@ -14,6 +14,8 @@ interrupted run never leaves a truncated file under the final name.
 from __future__ import annotations
 
 import contextlib
+import functools
+import hashlib
 import math
 import os
 import tempfile
@@ -242,8 +244,6 @@ def _write_profiles(g: h5py.Group, run: SceneRun) -> None:
 
 def sweep_fingerprint(scenes) -> str:
     """The name of a sweep's content: its scenes' fingerprints, in order."""
-    import hashlib
-
     return hashlib.sha256("|".join(s.fingerprint() for s in scenes).encode()).hexdigest()
 
 
@@ -273,6 +273,23 @@ def _git_commit() -> str:
     return head.stdout.strip() + ("+modified" if dirty.stdout.strip() else "")
 
 
+@functools.lru_cache(maxsize=1)
+def source_digest() -> str:
+    """SHA-256 of the package's Python sources: the code that made a result, where the version number
+    does not change with it (a journal written by other code is not resumed: its values would mix two
+    methods in one run file)."""
+    here = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for path in sorted(here.rglob("*.py")):
+        h.update(path.relative_to(here).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def code_version() -> str:
+    """The software version with the sources' digest: what a journal must match to be resumed."""
+    return f"{__version__}+{source_digest()[:12]}"
+
+
 def provenance(**run) -> dict[str, Any]:
     """What made a run: software and package versions, git commit, host, and the given run facts
     (executor, workers, times)."""
@@ -281,7 +298,7 @@ def provenance(**run) -> dict[str, Any]:
     import sys
     from importlib.metadata import PackageNotFoundError, version
 
-    out: dict[str, Any] = {"software_version": __version__, "git_commit": _git_commit(),
+    out: dict[str, Any] = {"software_version": __version__, "source_digest": source_digest(), "git_commit": _git_commit(),
                            "python_version": sys.version.split()[0], "host": socket.gethostname(),
                            "platform": platform.platform()}
     for pkg in ("numpy", "scipy", "pyfftw", "h5py", "click"):

@@ -516,11 +516,34 @@ def test_a_journal_of_another_scene_is_refused(tmp_path):
     assert r.returncode == 0 and out.exists() and not Path(str(out) + ".journal").exists()
 
 
+def test_a_journal_of_the_same_sweep_by_other_code_is_refused(tmp_path):
+    """The version number does not change with the code, the sources' digest does: a journal written by
+    other code would mix two methods' values in one run file, and is refused with the way out."""
+    from softridge_cli import __version__
+    from softridge_cli.runfile import code_version, source_digest, sweep_fingerprint
+    from softridge_cli.scene import load_scenes
+
+    scene = tmp_path / "lin.toml"
+    scene.write_text(LINEAR)
+    out = tmp_path / "run.h5"
+    assert code_version().endswith(source_digest()[:12]) and len(source_digest()) == 64
+    fingerprint = sweep_fingerprint(load_scenes(scene))
+    for other in (__version__, f"{__version__}+{'0' * 12}"):   # code before the digest, other code
+        Journal(str(out) + ".journal", fingerprint, other, discard=True).close()
+        r = run_cli("sweep", str(scene), "-o", str(out), "-q", cwd=tmp_path)
+        assert r.returncode == 2 and not out.exists()
+        assert f"written by softridge {other}, this is {code_version()}" in r.stderr and "--overwrite" in r.stderr
+    assert "Traceback" not in r.stderr
+    Journal(str(out) + ".journal", fingerprint, code_version(), discard=True).close()   # this code's own: resumed
+    r = run_cli("sweep", str(scene), "-o", str(out), "-q", cwd=tmp_path)
+    assert r.returncode == 0 and out.exists() and not Path(str(out) + ".journal").exists()
+
+
 def test_provenance_is_recorded(clean_run):
     _, clean = clean_run
     with h5py.File(clean) as f:
         a = dict(f.attrs)
-        for key in ("software_version", "git_commit", "python_version", "numpy_version", "scipy_version",
+        for key in ("software_version", "source_digest", "git_commit", "python_version", "numpy_version", "scipy_version",
                     "pyfftw_version", "h5py_version", "host", "platform", "started", "ended"):
             assert key in a, key
         assert a["workers"] == 2 and a["executor"] == "processes" and a["time_limit"] == 600.0
