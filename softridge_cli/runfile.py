@@ -298,9 +298,9 @@ def provenance(**run) -> dict[str, Any]:
     import sys
     from importlib.metadata import PackageNotFoundError, version
 
-    out: dict[str, Any] = {"software_version": __version__, "source_digest": source_digest(), "git_commit": _git_commit(),
-                           "python_version": sys.version.split()[0], "host": socket.gethostname(),
-                           "platform": platform.platform()}
+    out: dict[str, Any] = {"software_version": __version__, "source_digest": source_digest(),
+                           "git_commit": _git_commit(), "python_version": sys.version.split()[0],
+                           "host": socket.gethostname(), "platform": platform.platform()}
     for pkg in ("numpy", "scipy", "pyfftw", "h5py", "click"):
         try:
             out[f"{pkg}_version"] = version(pkg)
