@@ -369,7 +369,7 @@ def _dask_run(task: Task, time_limit: float, statics=None) -> list:
 
 # Dask's own monitors, which compete with the solver for the cores: the statistical profiler (every 10 ms),
 # the event-loop tick (20 ms), the memory and system monitors (100 and 500 ms) and, where gilknocker is
-# installed, a GIL monitor (1 ms). Off or at 1 s for a LocalCluster (measured: docs/accuracy.md, "Dask's
+# installed, a GIL monitor (1 ms). Off or at 1 s for a LocalCluster (measured: docs/performance-log.md, "Dask's
 # monitors"); the same settings for a cluster of one's own: docs/method.md.
 QUIET_DASK = {"distributed.worker.profile.enabled": False,
               "distributed.admin.tick.interval": "1s",
