@@ -187,18 +187,19 @@ def _one_time(task) -> float:
 TARGET = 1.85   # the 2-worker speed-up aimed at (docs/accuracy.md)
 
 
-def _fresh_one_time(name: str, repeat: int) -> float:
+def _fresh_one_time(name: str, repeat: int, sets=()) -> float:
     """A worker's one-time work as a fresh process pays it (every array on new pages, as in a forked
-    worker): :func:`_one_time` of the scene file's first task, in a new interpreter each time (median)."""
+    worker): :func:`_one_time` of the scene file's first task (``sets``: its overrides), in a new
+    interpreter each time (median)."""
     import subprocess
     import sys
 
     code = ("import sys; sys.path.insert(0, {here!r}); import bench_parallel as bp; "
             "from softridge_cli.scene import load_scenes; "
-            "print(bp._one_time(bp._submitted(load_scenes(bp.CONFIGS / 'seed-{name}-nonlinear.toml'))[0]))")
+            "print(bp._one_time(bp._submitted(load_scenes(bp.CONFIGS / 'seed-{name}-nonlinear.toml', {sets!r}))[0]))")
     here = os.path.dirname(os.path.abspath(__file__))
-    runs = [float(subprocess.run([sys.executable, "-c", code.format(here=here, name=name)], check=True,
-                                 capture_output=True, text=True).stdout) for _ in range(repeat)]
+    runs = [float(subprocess.run([sys.executable, "-c", code.format(here=here, name=name, sets=list(sets))],
+                                 check=True, capture_output=True, text=True).stdout) for _ in range(repeat)]
     return statistics.median(runs)
 
 

@@ -3,7 +3,10 @@
 the share of the method's kernel in the run (FFTs on the periodic grid; dense linear algebra on the
 graded mesh: LU factorisations and solves, GMRES), and the wall time of a 24-speed sweep (0 and 23
 speeds from 1e-2 to 1e2 v*, the scene's own tolerance) and of the scene file's own sweep (its speeds,
-both signs, and its profiles) on 1 and 2 workers of the process pool, medians of interleaved runs.
+both signs, and its profiles) on 1 and 2 workers of the process pool, medians of interleaved runs;
+beside each speed-up, the most that Amdahl's law allows it: T₁/(S + (T₁ − S)/2), with S a worker's
+one-time work as a fresh process pays it (bench_parallel's measure) and T₁ the 1-worker time (with no
+contention and perfect balance; S and T₁ are measured, so a run on a noisy host can lie a little above it).
 
 All timings come from this one run (the machine is shared): compare them with each other only.
 Run with `make bench`, or `python benchmarks/bench_scenes.py [--repeat N] [--scenes a,b]`.
@@ -104,6 +107,20 @@ def sweep(scenes, workers: int) -> tuple[float, int, str]:
     return wall, sum(p.success for p in run.points), why
 
 
+def fresh_one_time(name: str, repeat: int, sets=()) -> float:
+    """A worker's one-time work S on the scene file ``name`` as a fresh process pays it (median of
+    ``repeat``; bench_parallel._fresh_one_time)."""
+    import bench_parallel
+
+    return bench_parallel._fresh_one_time(name, repeat, sets)
+
+
+def bound(one: float, S: float) -> float:
+    """The 2-worker speed-up Amdahl's law allows a sweep of ``one`` seconds on 1 worker of which S is
+    each worker's serial one-time work (no contention, perfect balance)."""
+    return one / (S + (one - S) / 2.0)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
@@ -113,8 +130,8 @@ def main() -> None:
           f"{len(POINT_SPEEDS)}), kernel share; 24-speed sweep (0, 1e-2 ... 1e2 v*) on 1 and 2 workers, "
           f"medians of {args.repeat} interleaved runs")
     print(f"{'scene':>24} {'method':>8} {'1e-4 s/pt':>9} {'kernel':>6} {'1e-6 s/pt':>9} {'kernel':>6}"
-          f" {'1 worker':>8} {'2 workers':>9} {'speed-up':>8} {'points':>7} {'own: 1 worker':>13} {'2 workers':>9}"
-          f" {'speed-up':>8}")
+          f" {'1 worker':>8} {'2 workers':>9} {'speed-up':>8} {'bound':>6} {'points':>7} {'own: 1 worker':>13}"
+          f" {'2 workers':>9} {'speed-up':>8} {'bound':>6} {'S ms':>5}")
     for name in args.scenes.split(","):
         name, _, forced = name.partition(":")
         sets = [f"solver.discretisation={forced}"] if forced else []
@@ -133,12 +150,15 @@ def main() -> None:
                 own_walls[w].append(sweep(own, w)[0])
         one, two = (statistics.median(walls[w]) for w in (1, 2))
         own_one, own_two = (statistics.median(own_walls[w]) for w in (1, 2))
+        S = fresh_one_time(name, 3, sets) if converged else 0.0
         if not converged:   # nothing to time: every point is refused (no solution), as the run file says why
             print(f"{name:>24} {method:>8}  no point converges ({why}): nothing to time", flush=True)
             continue
         print(f"{name:>24} {method:>8} {t4:>6.2f} ({ok4}) {k4:>6.0%} {t6:>6.2f} ({ok6}) {k6:>6.0%}"
-              f" {one:>7.2f}s {two:>8.2f}s {one / two:>7.2f}x {converged:>3}/{len(SWEEP_SPEEDS)}"
-              f" {own_one:>12.2f}s {own_two:>8.2f}s {own_one / own_two:>7.2f}x"
+              f" {one:>7.2f}s {two:>8.2f}s {one / two:>7.2f}x {bound(one, S):>5.2f}x"
+              f" {converged:>3}/{len(SWEEP_SPEEDS)}"
+              f" {own_one:>12.2f}s {own_two:>8.2f}s {own_one / own_two:>7.2f}x {bound(own_one, S):>5.2f}x"
+              f" {S * 1e3:>5.0f}"
               f"   (2 workers: {' '.join(f'{w:.2f}' for w in walls[2])}; own {' '.join(f'{w:.2f}' for w in own_walls[2])})",
               flush=True)
 
