@@ -990,7 +990,7 @@ def test_a_profile_at_a_point_that_misses_the_tolerance_is_drawn_with_its_status
     from softridge_cli.scene import load_scenes
     from tests.scenes import scene_toml
 
-    monkeypatch.setattr(sweep, "GRADED_MAX_BYTES", 2**20)   # no refinement: 1 v* misses 1e-6 (as above)
+    monkeypatch.setattr(sweep.solving, "GRADED_MAX_BYTES", 2**20)   # no refinement: 1 v* misses 1e-6 (as above)
     f = tmp_path / "s.toml"
     f.write_text(scene_toml("capped", sv="[1.0, 0.0, 0.0]", velocity=("values = [0.0, 1.0]", "profiles = [0.0, 1.0]"),
                             extra='[solver]\nmethod = "nonlinear"\ntolerance = 1e-6\n'))
@@ -1015,7 +1015,7 @@ def test_a_point_is_not_refined_to_a_mesh_beyond_the_memory_cap(tmp_path, monkey
     not_converged, the message naming the memory the next mesh would take."""
     from softridge_cli import sweep
 
-    monkeypatch.setattr(sweep, "GRADED_MAX_BYTES", 2**20)   # below the first refinement's
+    monkeypatch.setattr(sweep.solving, "GRADED_MAX_BYTES", 2**20)   # below the first refinement's
     from softridge_cli.scene import load_scenes
     from tests.scenes import scene_toml
 
