@@ -865,7 +865,7 @@ def test_strain_line_at_order_one_slopes_agrees_with_brute_force():
 def test_strain_line_conditions_hold_and_the_lines_mirror():
     # the stored one-sided limits satisfy Neumann's vector balance and the equal chemical potentials;
     # v → −v swaps the lines (x → −x: φ odd, ε even, the sides exchanged)
-    from softridge_cli.nonlinear.periodic import line_balance
+    from softridge_cli.nonlinear.balance import line_balance
 
     sv, sl = WORKING
     s = strained(v_max=10.0)

@@ -12,12 +12,12 @@ import numpy as np
 from ..results import Status
 from ..substrate import HalfSpace
 from ..surfaces import SurfaceEnergy, neumann_triangle_closes, no_young_angle
+from .balance import _sides, line_balance
 from .estimates import (REGIME_FLOOR, STRAIN_UNRESOLVED, LineEstimate, correction_at_large_r, extrapolate_in_r,
                         regime_issue, resolution_correction, resolution_orders,
                         resolution_separable, resolution_third, strain_resolution_correction)
 from .continuation import continuation_branches, solve_with_retries
-from .periodic import (NonlinearProblem, NonlinearResult, NonlinearSolver, ShuttleworthSolver, _sides,
-                       line_balance, static_by_continuation)
+from .periodic import NonlinearProblem, NonlinearResult, NonlinearSolver, ShuttleworthSolver, static_by_continuation
 
 
 # ---------------------------------------------------------------------------

@@ -6,7 +6,7 @@ import time
 
 from ...results import LINES, Status
 from ..continuation import solve_with_retries
-from ..periodic import _sides
+from ..balance import _sides
 from .critical import critical_speed
 from .line import GradedSolve
 from .solver import GradedSolver

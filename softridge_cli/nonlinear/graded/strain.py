@@ -8,7 +8,7 @@ import numpy as np
 
 from ...results import Status
 from ...surfaces import SurfaceEnergy
-from ..periodic import balance_coefficients, inadmissible_strain, line_balance, surface_stresses, wrinkling_hint
+from ..balance import balance_coefficients, inadmissible_strain, line_balance, surface_stresses, wrinkling_hint
 from .line import GradedLine, GradedSolve, Linearisation
 from .mesh import GradedMesh
 

@@ -1,0 +1,83 @@
+"""The contact line's conditions and the surface stresses, for both discretisations (MODEL.md
+sections 4–5): the Neumann vector balance and the chemical-potential condition at a line, the
+capillary terms of the normal and tangential balances with a strain-dependent Υ(ε), and the strains
+that are no solution (a surface compressed to 1 + ε ≤ 0, or one that wrinkles)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..surfaces import SurfaceEnergy
+
+
+def line_balance(line: str, plus: SurfaceEnergy, minus: SurfaceEnergy, phi_minus: float, phi_plus: float,
+                 eps_minus: float, eps_plus: float, theta: float) -> np.ndarray:
+    """Neumann (x, y) and chemical-potential residuals of one line: Υ₊ t(φ⁺) − Υ₋ t(φ⁻) + γ t_LV and
+    μ₊(ε⁺) − μ₋(ε⁻), with t_LV = (−cos θ, sin θ) at the front and (cos θ, sin θ) at the rear."""
+    a, b = float(plus.stress(eps_plus)), float(minus.stress(eps_minus))
+    sgn = -1.0 if line == "front" else 1.0
+    return np.array([a * math.cos(phi_plus) - b * math.cos(phi_minus) + sgn * math.cos(theta),
+                     a * math.sin(phi_plus) - b * math.sin(phi_minus) + math.sin(theta),
+                     float(plus.chemical_potential(eps_plus) - minus.chemical_potential(eps_minus))])
+
+
+def _sides(line: str, sv: SurfaceEnergy, sl: SurfaceEnergy) -> tuple[SurfaceEnergy, SurfaceEnergy]:
+    """(right, left) surfaces of a line: SV right of the front, SL right of the rear."""
+    return (sv, sl) if line == "front" else (sl, sv)
+
+
+def balance_coefficients(ups, ups_e, ups_ee, cp, sp, dphi, deps, py=0.0, px=0.0):
+    """The capillary terms of the normal and tangential balances, A = Υ φ' cos φ + Υ_ε ε' sin φ + P_y and
+    B = −Υ φ' sin φ + Υ_ε ε' cos φ + P_x, and their linearised local parts G_y = sin φ δφ A − cos φ δA,
+    G_x = sin φ δφ B − cos φ δB as coefficients of δφ, δε, δφ', δε' (δP' apart): δF_y = m ⋆ δφ + G_y,
+    δF_x = m_ε ⋆ δε + G_x. Returns A, B, G_y's and G_x's coefficients."""
+    A = ups * dphi * cp + ups_e * deps * sp + py
+    B = -ups * dphi * sp + ups_e * deps * cp + px
+    a_p = -ups * dphi * sp + ups_e * deps * cp          # ∂A/∂φ
+    b_p = -ups * dphi * cp - ups_e * deps * sp          # ∂B/∂φ
+    gy = (sp * A - cp * a_p, -cp * (ups_e * dphi * cp + ups_ee * deps * sp), -ups * cp * cp, -ups_e * sp * cp)
+    gx = (sp * B - cp * b_p, -cp * (-ups_e * dphi * sp + ups_ee * deps * cp), ups * sp * cp, -ups_e * cp * cp)
+    return A, B, gy, gx
+
+
+def surface_stresses(liquid_side, sl: SurfaceEnergy, sv: SurfaceEnergy, eps):
+    """Υ, Υ_ε and Υ_εε at strains eps: SL's where ``liquid_side``, SV's elsewhere."""
+    return (np.where(liquid_side, sl.stress(eps), sv.stress(eps)),
+            np.where(liquid_side, sl.stress_derivative(eps), sv.stress_derivative(eps)),
+            np.where(liquid_side, 3.0 * sl.g2, 3.0 * sv.g2))
+
+
+def inadmissible_strain(sides) -> str | None:
+    """Why the strains of ``sides`` = ((surface, strains, name), …), a converged state's on the surface
+    and at the lines' one-sided limits, are no solution of the model, or None: the surface compressed
+    to 1 + ε ≤ 0 (MODEL section 9), or a surface that wrinkles (docs/model.md)."""
+    lowest = min(float(np.min(e)) for _, e, _ in sides)
+    if not 1.0 + lowest > 0.0:
+        return f"no solution: the surface is compressed to 1 + eps = {1 + lowest:.3g} <= 0 (MODEL.md section 9)"
+    soft = wrinkling(sides)
+    return None if soft is None else f"no solution: {soft[0]}: {soft[1]} (docs/model.md)"
+
+
+def wrinkling_hint(sides) -> str:
+    """What a failed solve's last iterate says (appended to its message) where its strains would make a
+    surface wrinkle, else nothing."""
+    soft = wrinkling(sides)
+    return "" if soft is None else f"; the last iterate has {soft[0]}, the surface may wrinkle"
+
+
+def wrinkling(sides) -> tuple[str, str] | None:
+    """(what, why) for the first of ``sides`` = ((surface, strains, name), …) whose strains make it
+    wrinkle (SurfaceEnergy.instability), else None."""
+    for surface, e, name in sides:
+        found = surface.instability(e)
+        if found is None:
+            continue
+        kind, j = found
+        if kind == "stress":
+            return (f"Upsilon_{name} = {float(surface.stress(e[j])):.3g} gamma <= 0 at eps = {e[j]:.3g}",
+                    "a surface under compression wrinkles")
+        return (f"dUpsilon_{name}/deps = {float(surface.stress_derivative(e[j])):.3g} gamma <= 0 at "
+                f"eps = {e[j]:.3g}", "a surface stress that falls with stretching wrinkles")
+    return None
