@@ -10,8 +10,9 @@ none of the graded mesh's formulation and none of the periodic path's tail model
 
 On a layer (`--thickness H`, γ/G) the same raw line pairs carry the layer's kernel, and the
 comparison is with the sweep's own periodic path (ladder, tail model, R → ∞ fit, refinement to
-1e-3): a layer's far field decays over h₀, so R = 10 and 20 γ/G bracket the R → ∞ limit directly
-(their difference is printed), and only Δ → 0 is fitted.
+1e-3): a layer's far field decays over h₀, so R = R₁ and 2R₁ bracket the R → ∞ limit directly
+(their difference is printed; R₁ = 10 γ/G, or 4h₀ on thicker layers, as the sweep's own drops), and
+only Δ → 0 is fitted, at R₁.
 
 Usage: python benchmarks/brute_force.py [speeds, default 1,10] [--thickness H]   (a few minutes a speed)
 """
@@ -96,12 +97,13 @@ def layer_check(speeds, h: float) -> None:
     run = {p.velocity: p for p in run_scene(scene).points}
     for v in speeds:
         t0 = time.perf_counter()
-        far = [raw_delta_theta(R, 0.005, v, h) for R in (10.0, 20.0)]
+        R1 = max(10.0, 4.0 * h)   # the layer's far field decays over h: the sweep's smallest drop is 4h
+        far = [raw_delta_theta(R, 0.005, v, h) for R in (R1, 2.0 * R1)]
         dx = np.array(SPACINGS)
-        q = np.array([raw_delta_theta(10.0, s, v, h) for s in SPACINGS])
+        q = np.array([raw_delta_theta(R1, s, v, h) for s in SPACINGS])
         vals = {name: fit(dx[-len(p) - 1:], q[-len(p) - 1:], p) for name, p in FITS.items()}
         p = run[v]
-        print(f"h0 = {h:g}, v = {v:g} v*: R = 10, 20 at dx = 0.005: {far[0]:.7f}, {far[1]:.7f} (difference "
+        print(f"h0 = {h:g}, v = {v:g} v*: R = {R1:g}, {2 * R1:g} at dx = 0.005: {far[0]:.7f}, {far[1]:.7f} (difference "
               f"{far[1] - far[0]:.1e}); finest raw {q[-1]:.6f}; limits "
               + ", ".join(f"{k} {x:.6f}" for k, x in vals.items()))
         print(f"  brute force {min(vals.values()):.6f} ... {max(vals.values()):.6f};  sweep {p.front.delta_theta:.6f} "
