@@ -203,6 +203,13 @@ def _fresh_one_time(name: str, repeat: int, sets=()) -> float:
     return statistics.median(runs)
 
 
+def amdahl_bound(one: float, S: float, kappa: float = 1.0) -> float:
+    """The 2-worker speed-up a perfectly balanced sweep of ``one`` seconds on 1 worker allows when each
+    worker pays the one-time work S first and two at once cost each other κ: (S + W)/(κ(S + W/2)),
+    W = one − S."""
+    return one / (kappa * (one + S) / 2.0)
+
+
 def needed_work(S: float, kappa: float, target: float = TARGET) -> float:
     """The tasks' work W at which a perfectly balanced sweep reaches ``target`` on 2 workers that each
     pay the one-time work S and cost each other κ: (S + W)/(κ(S + W/2)) = target."""
@@ -229,7 +236,7 @@ def schedules(kappa: float = 1.04, repeat: int = 3) -> None:
                 two.append(_replay(tasks, 2, kappa)[0])
                 once.append(_one_time(tasks[0]))
             one, two, S = min(one), min(two), statistics.median(once)
-            balanced = one / (kappa * (one + S) / 2.0)
+            balanced = amdahl_bound(one, S, kappa)
             work[label] = one - S
             print(f"  {name:>22} {label}: 1 worker {one:5.2f} s, 2 workers {two:5.2f} s in {len(tasks)} tasks: "
                   f"{one / two:.2f}x; a worker's one-time work {S * 1e3:3.0f} ms ({balanced:.2f}x balanced)")

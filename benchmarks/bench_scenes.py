@@ -107,21 +107,9 @@ def sweep(scenes, workers: int) -> tuple[float, int, str]:
     return wall, sum(p.success for p in run.points), why
 
 
-def fresh_one_time(name: str, repeat: int, sets=()) -> float:
-    """A worker's one-time work S on the scene file ``name`` as a fresh process pays it (median of
-    ``repeat``; bench_parallel._fresh_one_time)."""
-    import bench_parallel
-
-    return bench_parallel._fresh_one_time(name, repeat, sets)
-
-
-def bound(one: float, S: float) -> float:
-    """The 2-worker speed-up Amdahl's law allows a sweep of ``one`` seconds on 1 worker of which S is
-    each worker's serial one-time work (no contention, perfect balance)."""
-    return one / (S + (one - S) / 2.0)
-
-
 def main() -> None:
+    from bench_parallel import _fresh_one_time, amdahl_bound   # (it imports this module's constants)
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--scenes", default=",".join(SEED))
@@ -150,14 +138,14 @@ def main() -> None:
                 own_walls[w].append(sweep(own, w)[0])
         one, two = (statistics.median(walls[w]) for w in (1, 2))
         own_one, own_two = (statistics.median(own_walls[w]) for w in (1, 2))
-        S = fresh_one_time(name, 3, sets) if converged else 0.0
         if not converged:   # nothing to time: every point is refused (no solution), as the run file says why
             print(f"{name:>24} {method:>8}  no point converges ({why}): nothing to time", flush=True)
             continue
+        S = _fresh_one_time(name, 3, sets)
         print(f"{name:>24} {method:>8} {t4:>6.2f} ({ok4}) {k4:>6.0%} {t6:>6.2f} ({ok6}) {k6:>6.0%}"
-              f" {one:>7.2f}s {two:>8.2f}s {one / two:>7.2f}x {bound(one, S):>5.2f}x"
+              f" {one:>7.2f}s {two:>8.2f}s {one / two:>7.2f}x {amdahl_bound(one, S):>5.2f}x"
               f" {converged:>3}/{len(SWEEP_SPEEDS)}"
-              f" {own_one:>12.2f}s {own_two:>8.2f}s {own_one / own_two:>7.2f}x {bound(own_one, S):>5.2f}x"
+              f" {own_one:>12.2f}s {own_two:>8.2f}s {own_one / own_two:>7.2f}x {amdahl_bound(own_one, S):>5.2f}x"
               f" {S * 1e3:>5.0f}"
               f"   (2 workers: {' '.join(f'{w:.2f}' for w in walls[2])}; own {' '.join(f'{w:.2f}' for w in own_walls[2])})",
               flush=True)

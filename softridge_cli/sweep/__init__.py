@@ -13,14 +13,14 @@ reported through an optional callback. The refinement caps (``solving.GRADED_MAX
 """
 
 from .assembly import Progress, SceneRun, TaskRecord, assemble, follow, record_task, run_scene
-from .problems import (_coarse_first, _graded, _ladder_of, kernel_substrate, kernel_thickness, linear_problem,
-                       profile_grid, substrate_of)
-from .solving import Event, SolverCache, _to_tolerance, run_task, with_order_test
+from .problems import kernel_substrate, kernel_thickness, linear_problem, profile_grid, substrate_of
+from .problems import _coarse_first, _graded, _ladder_of  # noqa: F401
+from .solving import Event, SolverCache, run_task, with_order_test
+from .solving import _to_tolerance  # noqa: F401
 from .tasks import (LINE_CHAIN, LINEAR_CHUNK, STATIC_PARTS, ChainWork, Task, chain_cut, plan, plan_scene,
                     static_parts)
 
 __all__ = ["ChainWork", "Event", "LINEAR_CHUNK", "LINE_CHAIN", "Progress", "STATIC_PARTS", "SceneRun",
            "SolverCache", "Task", "TaskRecord", "assemble", "chain_cut", "follow", "kernel_substrate",
            "kernel_thickness", "linear_problem", "plan", "plan_scene", "profile_grid", "record_task",
-           "run_scene", "run_task", "static_parts", "substrate_of", "with_order_test", "_coarse_first",
-           "_graded", "_ladder_of", "_to_tolerance"]
+           "run_scene", "run_task", "static_parts", "substrate_of", "with_order_test"]
