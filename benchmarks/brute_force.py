@@ -95,9 +95,9 @@ def layer_check(speeds, h: float) -> None:
             f'values = [0.0, {", ".join(repr(v) for v in speeds)}]\n[solver]\nmethod = "nonlinear"\ntolerance = 1e-3\n')
     (scene,) = scenes_from_text(text, "brute")
     run = {p.velocity: p for p in run_scene(scene).points}
+    R1 = max(10.0, 4.0 * h)   # the layer's far field decays over h: the sweep's smallest drop is 4h
     for v in speeds:
         t0 = time.perf_counter()
-        R1 = max(10.0, 4.0 * h)   # the layer's far field decays over h: the sweep's smallest drop is 4h
         far = [raw_delta_theta(R, 0.005, v, h) for R in (R1, 2.0 * R1)]
         dx = np.array(SPACINGS)
         q = np.array([raw_delta_theta(R1, s, v, h) for s in SPACINGS])
