@@ -1,8 +1,9 @@
 """The ``softridge`` command line: sweep, fit, rheology, converge, plot, info. Thin: parsing, terminal, exit codes.
 
-Exit status: 0 when every point converged, 1 when some points carry no result
-(their status and message say why), 2 for bad input (nothing is written),
-130 when interrupted.
+Exit status: 0 when every point has the model's answer (a converged result, or no_solution: the
+model has none there, e.g. beyond a critical speed), 1 when some points failed numerically
+(not_converged, error, timeout: their status and message say why), 2 for bad input (nothing is
+written), 130 when interrupted.
 """
 
 from __future__ import annotations
@@ -44,11 +45,32 @@ def _load(scene_file: str, overrides) -> list[Scene]:
 
 
 def _output(output: str | None, scene_file: str, suffix: str) -> Path:
-    """The output file: --output, or runs/<SCENE><suffix>; never a folder."""
+    """The output file: --output, or runs/<SCENE><suffix>; never a folder, and one this process can
+    write, checked before any work."""
+    from .outputs import unwritable
+
     out = Path(output) if output else Path("runs") / (Path(scene_file).stem + suffix)
     if out.is_dir():
         raise BadInput(f"--output: {out} is a directory; allowed: a file path such as {out / ('run' + suffix)}")
+    why = unwritable(out)
+    if why:
+        raise BadInput(f"--output: {why}; allowed: a file in a folder you can write")
     return out
+
+
+def _points_verdict(points, total: int) -> int:
+    """The exit status of a sweep's points, with a line on stderr for each kind of point without a
+    result: the model's own answer (no_solution) is a result of the sweep, a numerical failure is not."""
+    from .results import Status
+
+    physics = sum(p.status == Status.NO_SOLUTION for p in points)
+    failed = sum(not p.success and p.status != Status.NO_SOLUTION for p in points)
+    if physics:
+        click.echo(f"{physics} of {total} points have no solution: the model has none there (see status/message)",
+                   err=True)
+    if failed:
+        click.echo(f"{failed} of {total} points have no result: the numerics failed (see status/message)", err=True)
+    return EXIT_POINTS_FAILED if failed else EXIT_OK
 
 
 _NO_ARGS = getattr(click.exceptions, "NoArgsIsHelpError", ())
@@ -215,11 +237,15 @@ class _Sweep:
         bar = tqdm(total=total, initial=resumed, unit="pt", disable=self.quiet or not sys.stderr.isatty(),
                    leave=False)
 
+        told: set = set()   # (scene, speed) whose failure was shown: a speed's two lines may both fail
+
         def on_point(task, point: PointResult) -> None:
             bar.update(tally.add(task.key, point))
-            if not point.success:
-                line = (f"{task.scene.name}: v = {point.velocity:.4g} v*: {point.status.name.lower()}: "
-                        f"{point.message}")
+            where = (task.scene.name, point.velocity)
+            if not point.success and not self.quiet and where not in told:
+                told.add(where)
+                line = (f"{task.scene.name}: v = {task.scene.speed_text(point.velocity)}: "
+                        f"{point.status.name.lower()}: {point.message}")
                 bar.write(line, file=sys.stderr)
 
         def on_signal(signum, frame):
@@ -255,11 +281,14 @@ class _Sweep:
         if not self.quiet:
             for run in runs:
                 click.echo(_summary(run))
+        for run in runs:   # a warning, not noise: also with -q
+            why = run.linear_range_issue()
+            if why:
+                click.echo(f"softridge: warning: scene {run.scene.name}: {why}", err=True)
         click.echo(f"wrote {self.out}")
-        failed = sum(not p.success for r in runs for p in r.points)
-        if failed:
-            click.echo(f"{failed} of {total} points have no result (see status/message)", err=True)
-            sys.exit(EXIT_POINTS_FAILED)
+        code = _points_verdict([p for r in runs for p in r.points], total)
+        if code:
+            sys.exit(code)
 
 
 def _iso(t: float) -> str:
@@ -269,18 +298,21 @@ def _iso(t: float) -> str:
 
 
 def _summary(run) -> str:
-    head = (f"{'v/v*':>11} {'dtheta_adv':>12} {'dtheta_rec':>12} {'err_adv':>8} {'thetaS_adv':>10}"
-            f" {'thetaS_rec':>10}  status")
-    rows = [f"scene {run.scene.name}  ({run.scene.method}, {run.wall_time:.2f} s; angles in rad, theta_S in deg)",
+    si = run.scene.velocity_units == "m/s"   # the scene's own units first, v/v* beside them
+    head = ((f"{'v [m/s]':>11} " if si else "") + f"{'v/v*':>11} {'dtheta_adv':>12} {'dtheta_rec':>12} "
+            f"{'err_adv':>8} {'thetaS_adv':>10} {'thetaS_rec':>10}  status")
+    units = f"v* = {run.scene.v_star:.4g} m/s; " if si else ""
+    rows = [f"scene {run.scene.name}  ({run.scene.method}, {run.wall_time:.2f} s; {units}angles in rad, theta_S in deg)",
             head]
     for p in run.points:
         adv, rec = (p.front, p.rear) if p.velocity >= 0 else (p.rear, p.front)
+        speed = (f"{p.velocity * run.scene.v_star:>11.4g} " if si else "") + f"{p.velocity:>11.4g}"
         if p.success:
-            rows.append(f"{p.velocity:>11.4g} {adv.delta_theta:>12.5e} {rec.delta_theta:>12.5e} "
+            rows.append(f"{speed} {adv.delta_theta:>12.5e} {rec.delta_theta:>12.5e} "
                         f"{adv.delta_theta_error:>8.1e} {math.degrees(adv.theta_s):>10.4f} "
                         f"{math.degrees(rec.theta_s):>10.4f}  ok")
         else:
-            rows.append(f"{p.velocity:>11.4g} {'-':>12} {'-':>12} {'-':>8} {'-':>10} {'-':>10}  "
+            rows.append(f"{speed} {'-':>12} {'-':>12} {'-':>8} {'-':>10} {'-':>10}  "
                         f"{p.status.name.lower()}: {p.message}")
     return "\n".join(rows)
 
@@ -417,7 +449,8 @@ def rheology(data_file: str, output: str | None) -> None:
 
 
 def _fit_table(r) -> str:
-    lines = [f"fit of {r.n_points} points, {len(r.parameters)} free parameters: {r.message}"]
+    count = len(r.parameters)
+    lines = [f"fit of {r.n_points} points, {count} free parameter{'' if count == 1 else 's'}: {r.message}"]
     if r.success:
         width = max(len(p.key) for p in r.parameters)
         for p, v, e in zip(r.parameters, r.value, r.error):
@@ -464,19 +497,31 @@ def plot(run_files: tuple[str, ...], outdir: str | None) -> None:
             scenes += found
     except (RunFileError, FitFileError) as exc:
         raise BadInput(str(exc)) from None
-    for path, doc in fits:
-        target = Path(outdir) if outdir else path.parent
-        target.mkdir(parents=True, exist_ok=True)
-        click.echo(str(plot_fit(doc, target / (path.stem + ".png"))))
-    if not scenes and not studies:
-        return
+    from .outputs import unwritable
+
     names = [s.name for s in scenes]
     if len(set(names)) != len(names):
         raise BadInput("RUN.h5: the files hold scenes of the same name; allowed: files with distinct scene names")
     first = Path(run_files[0])
     target = Path(outdir) if outdir else first.with_suffix("")
-    if target.exists() and not target.is_dir():
-        raise BadInput(f"--output: {target} is a file; allowed: a folder")
+    folders = {Path(outdir) if outdir else path.parent for path, _ in fits}
+    if scenes or studies:
+        folders.add(target)
+    for folder in sorted(folders):   # every figure's folder, before the first figure is drawn
+        why = unwritable(folder, folder=True)
+        if why:
+            raise BadInput(f"--output: {why}; allowed: a folder you can write")
+    try:
+        for folder in folders:
+            folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise BadInput(f"--output: cannot create {exc.filename}: {exc.strerror or exc}; allowed: a folder you "
+                       "can write") from None
+    for path, doc in fits:
+        folder = Path(outdir) if outdir else path.parent
+        click.echo(str(plot_fit(doc, folder / (path.stem + ".png"))))
+    if not scenes and not studies:
+        return
     if studies:
         target.mkdir(parents=True, exist_ok=True)
         for name, study in studies.items():

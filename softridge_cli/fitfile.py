@@ -6,12 +6,12 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from .fitting import FitResult
+from .outputs import temporary_beside
 
 FORMAT = "softridge-fit"
 FORMAT_VERSION = 1
@@ -90,7 +90,7 @@ def write_fit(path: str | Path, doc: dict) -> Path:
     """Write FIT.json atomically (a temporary file renamed into place)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    fd, tmp = temporary_beside(path)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             json.dump(doc, f, indent=2)

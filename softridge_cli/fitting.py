@@ -268,6 +268,17 @@ def _check_data(model: Model, data: Measurements, params) -> None:
                        "(theta above the static angle), v < 0 for receding ones")
 
 
+# scipy.optimize.least_squares's status: why a converged fit stopped, in the fit's words
+_STOPPED = {1: "converged (the gradient vanishes to gtol)", 2: "converged (chi2 changes by less than ftol)",
+            3: "converged (the parameters change by less than xtol)",
+            4: "converged (chi2 and the parameters both stopped changing)"}
+
+
+def _stopped(res) -> str:
+    """Why a converged least-squares fit stopped, in words a user reads (not scipy's raw message)."""
+    return _STOPPED.get(int(res.status), str(res.message))
+
+
 def fit(text: str, where: str, overrides, keys, data: Measurements, progress=None,
         max_nfev: int | None = None, curve: bool = True) -> FitResult:
     """Fit the free ``keys`` of the scene (its text, ``where`` for messages, ``--set`` overrides) to
@@ -300,7 +311,7 @@ def fit(text: str, where: str, overrides, keys, data: Measurements, progress=Non
     chi2 = float(r @ r)
     dof = data.size - len(params)
     ok = bool(res.success) and chi2 < 1e10
-    message = res.message if ok else (f"the fit did not converge: {failure[0] if failure else res.message}")
+    message = _stopped(res) if ok else (f"the fit did not converge: {failure[0] if failure else res.message}")
     jac = _jacobian(residual, res.x, lower, upper, 1e-5 if nonlinear else 1e-6)
     u, s, vt = np.linalg.svd(jac, full_matrices=False)
     warnings = []

@@ -95,7 +95,7 @@ class Journal:
                 os.ftruncate(self._fd, intact)   # drop a torn last record
                 os.lseek(self._fd, intact, os.SEEK_SET)
                 return
-        self._fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        self._fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
         self._write(_frame(header))
         _fsync_dir(self.path.parent)
 
@@ -138,7 +138,7 @@ class OutputLock:
         import fcntl
 
         while True:
-            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:

@@ -18,7 +18,6 @@ import functools
 import hashlib
 import math
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,6 +28,7 @@ import numpy as np
 from . import __version__
 from .linear import EPS_UNDEFINED
 from .nonlinear import EPS_UNDEFINED_CONSTANT
+from .outputs import temporary_beside
 from .results import DIAGNOSTICS, LineResult, Status
 from .sweep import SceneRun
 
@@ -324,7 +324,7 @@ def _atomic_file(path: Path, fmt: str, version: int, scenes: list[str], *, comma
     """An HDF5 file under a temporary name beside ``path``, with the root attributes every softridge
     file has; on success flushed to disk and renamed to ``path``, on failure removed."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    fd, tmp = temporary_beside(path)
     os.close(fd)
     try:
         with h5py.File(tmp, "w") as f:

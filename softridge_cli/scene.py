@@ -218,7 +218,7 @@ SCHEMA: dict[str, Any] = {
                     default="pyfftw"),
         "rtol": Spec(_rtol, "a number in [1e-14, 0.1) (relative tolerance)", default=1e-10),
         "tolerance": Spec(_tolerance, "a number in [1e-8, 1] (relative error allowed on delta_theta and theta_s "
-                          "by the nonlinear solver)", default=1e-2),
+                          "by the nonlinear solver; an estimate below 1e-7 rad meets any tolerance)", default=1e-2),
         "chain": Spec(_int_at_least(1),
                       "an integer >= 1 (moving speeds per continuation chain of the nonlinear solver, on average)",
                       default=4),
@@ -310,6 +310,17 @@ class Scene:
     def young_angle(self) -> float | None:
         """Young's angle from the zero-strain energies (None: no partial wetting)."""
         return young_angle(self.sv, self.sl)
+
+    @property
+    def velocity_units(self) -> str:
+        """The units the scene file gives its speeds in ("v*" or "m/s"): the terminal shows them so."""
+        return (self.settings.get("velocity") or {}).get("units", "v*")
+
+    def speed_text(self, v: float) -> str:
+        """A speed (in v*) as a person reads it: in the scene's units, with v/v* beside m/s."""
+        if self.velocity_units == "m/s":
+            return f"{v * self.v_star:.4g} m/s ({v:.4g} v*)"
+        return f"{v:.4g} v*"
 
     @property
     def nonlinear_discretisation(self) -> str:

@@ -224,17 +224,22 @@ def test_info_bad_input_exit_2(tmp_path):
 # points without a solution
 # ---------------------------------------------------------------------------
 
-def test_sweep_all_points_without_solution_exit_1(tmp_path):
-    # the printed asymmetric scene: gamma_SV0 - gamma_SL0 = gamma, a Young angle of 0
+def test_sweep_all_points_without_solution_exit_0(tmp_path):
+    # the printed asymmetric scene: gamma_SV0 - gamma_SL0 = gamma, a Young angle of 0: the model's answer is
+    # that no point has a solution, which is a result of the sweep (exit 0), not a numerical failure (1)
     write(tmp_path, with_surfaces("[5.5, 5.5, 10]", "[4.5, 4.5, 10]"))
     proc = softridge("sweep", "scene.toml", "-o", "out.h5", cwd=tmp_path)
-    assert proc.returncode == 1, (proc.stdout, proc.stderr)
+    assert proc.returncode == 0, (proc.stdout, proc.stderr)
     assert "Traceback" not in proc.stderr
     out = tmp_path / "out.h5"
     assert out.is_file()
     assert "wrote out.h5" in proc.stdout
     assert "liquid angle" in proc.stderr and "no contact line" in proc.stderr
-    assert "3 of 3 points have no result" in proc.stderr
+    assert "3 of 3 points have no solution: the model has none there" in proc.stderr
+    assert "numerics failed" not in proc.stderr
+    # each point's message once on stderr (its two lines fail alike) and once in the table
+    for v in ("0.01", "1", "100"):
+        assert sum(line.startswith(f"small: v = {v} v*:") for line in proc.stderr.splitlines()) == 1, proc.stderr
     rows = table_rows(proc.stdout)
     assert [float(r[0]) for r in rows] == [0.01, 1.0, 100.0]
     assert all("no_solution" in " ".join(r) for r in rows)
@@ -363,3 +368,87 @@ def test_plot_several_run_files_draws_one_overview(tmp_path):
     proc = softridge("plot", "a.h5", "a.h5", cwd=tmp_path)
     assert proc.returncode == 2
     assert "distinct scene names" in one_error_line(proc.stderr)
+
+
+# ---------------------------------------------------------------------------
+# outputs: modes, checks before work, quiet
+# ---------------------------------------------------------------------------
+
+def test_outputs_follow_the_umask(tmp_path):
+    # run files, fit files and journals get 0666 less the umask, like the figures beside them
+    import os
+    import stat
+
+    write(tmp_path, SMALL)
+    configs = Path(__file__).resolve().parents[1] / "configs"
+    for mask, mode in ((0o022, 0o644), (0o002, 0o664), (0o077, 0o600)):
+        old = os.umask(mask)
+        try:
+            proc = softridge("sweep", "scene.toml", "-o", f"run-{mask:o}.h5", "-q", cwd=tmp_path)
+            assert proc.returncode == 0, proc.stderr
+            fit = softridge("fit", str(configs / "pdms-water.toml"), str(configs / "data/pdms-water-synthetic.csv"),
+                            "--free", "linear.upsilon", "-o", f"fit-{mask:o}.json", cwd=tmp_path)
+            assert fit.returncode == 0, fit.stderr
+        finally:
+            os.umask(old)
+        for name in (f"run-{mask:o}.h5", f"fit-{mask:o}.json"):
+            assert stat.S_IMODE((tmp_path / name).stat().st_mode) == mode, (name, oct(mask))
+
+
+@pytest.mark.parametrize("command", [
+    ("fit", "{configs}/pdms-water.toml", "{configs}/data/pdms-water-synthetic.csv", "--free", "linear.upsilon",
+     "-o", "/proc/fit.json"),
+    ("sweep", "scene.toml", "-o", "/proc/run.h5"),
+    ("rheology", "{configs}/data/pdms-rheometry-synthetic.csv", "-o", "/proc/rheo.json"),
+    ("plot", "{run}", "-o", "/proc/figures"),
+])
+def test_an_output_that_cannot_be_written_is_refused_before_any_work(tmp_path, command):
+    configs = Path(__file__).resolve().parents[1] / "configs"
+    write(tmp_path, SMALL)
+    run = tmp_path / "run.h5"
+    if command[0] == "plot":
+        assert softridge("sweep", "scene.toml", "-o", str(run), "-q", cwd=tmp_path).returncode == 0
+    args = [a.format(configs=configs, run=run) for a in command]
+    proc = softridge(*args, cwd=tmp_path)
+    assert proc.returncode == 2, (proc.stdout, proc.stderr)
+    line = one_error_line(proc.stderr)
+    assert "--output" in line and "/proc" in line
+    assert "model evaluation" not in proc.stdout and "wrote" not in proc.stdout
+
+
+def test_quiet_sweep_prints_no_point_messages(tmp_path):
+    write(tmp_path, with_surfaces("[5.5, 5.5, 10]", "[4.5, 4.5, 10]"))
+    proc = softridge("sweep", "scene.toml", "-o", "out.h5", "-q", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr.splitlines() == ["3 of 3 points have no solution: the model has none there (see status/message)"]
+
+
+def test_a_scene_in_si_units_is_shown_in_si_units(tmp_path):
+    # the terminal table and the point messages in m/s first, v/v* beside them
+    write(tmp_path, SMALL)
+    proc = softridge("sweep", "scene.toml", "-o", "out.h5", "--set", 'velocity.units="m/s"',
+                     "--set", "velocity.values=[1e-5, 1e-4]", "--set", "velocity.profiles=[]", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    v_star = GAMMA / (G * TAU)
+    assert f"v* = {v_star:.4g} m/s" in proc.stdout and "v [m/s]" in proc.stdout
+    rows = table_rows(proc.stdout)
+    assert [float(r[0]) for r in rows] == [1e-5, 1e-4]
+    np.testing.assert_allclose([float(r[1]) for r in rows], [1e-5 / v_star, 1e-4 / v_star], rtol=1e-3)
+
+
+def test_the_linear_theory_outside_its_range_is_warned_of(tmp_path):
+    # water on PDMS with Upsilon_s = 27 mN/m: the linear theory's own tip angle pi - theta_S is
+    # gamma sin(theta)/Upsilon = 2.58 rad at rest, far beyond small slopes, at every speed
+    configs = Path(__file__).resolve().parents[1] / "configs"
+    proc = softridge("sweep", str(configs / "pdms-water.toml"), "-o", "out.h5", "-q", "--set",
+                     "velocity.values=[1e-7, 1e-5]", "--set", "velocity.profiles=[]", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    (line,) = [ln for ln in proc.stderr.splitlines() if "warning" in ln]
+    assert "outside its range" in line and "2 of 2 speeds" in line and "the slowest 1e-07 m/s" in line, line
+    _, (s,) = read_run(tmp_path / "out.h5")
+    tip = max(max(abs(ln["phi_minus"]).max(), abs(ln["phi_plus"]).max(), abs(np.pi - ln["theta_s"]).max())
+              for ln in (s.front, s.rear))
+    assert tip > 2.5 and f"tip angles up to {tip:.3g} rad" in line, line
+    write(tmp_path, SMALL)   # Upsilon = 10 gamma: small slopes, no warning
+    quiet = softridge("sweep", "scene.toml", "-o", "small.h5", "-q", cwd=tmp_path)
+    assert quiet.returncode == 0 and "warning" not in quiet.stderr, quiet.stderr

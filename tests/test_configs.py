@@ -44,7 +44,10 @@ def test_smoke_sweep(config, tmp_path):
     res = softridge("sweep", str(config), "-o", str(out), *SMOKE, *(PROFILES if linear else []), cwd=tmp_path)
     blocked = {s.name for s in scenes} & NO_CONTACT_LINE
     refusing = config.stem in REGIME_REFUSALS
-    assert res.returncode == (1 if blocked else 0) or (refusing and res.returncode == 1), res.stderr
+    # no contact line is the model's answer (exit 0, the points no_solution); a refused point is numerical (1)
+    assert res.returncode == 0 or (refusing and res.returncode == 1), res.stderr
+    if blocked:
+        assert "have no solution: the model has none there" in res.stderr and "numerics failed" not in res.stderr
     assert "Traceback" not in res.stderr
     root, data = read_run(out)
     assert [s.name for s in data] == [s.name for s in scenes]

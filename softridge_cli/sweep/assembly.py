@@ -17,6 +17,9 @@ from .solving import SolverCache, run_task
 Progress = Callable[[PointResult], None]
 
 
+LINEAR_SLOPE_LIMIT = 0.5   # rad: a tip slope or tip angle above this is not small (softridge info's static test)
+
+
 @dataclass
 class SceneRun:
     """The outcome of one scene's sweep: one PointResult per requested speed, and the profiles."""
@@ -30,6 +33,26 @@ class SceneRun:
     def all_converged(self) -> bool:
         """True when every speed point converged."""
         return all(p.success for p in self.points)
+
+    def linear_range_issue(self) -> str | None:
+        """Where the linear theory's own answer leaves its range (small slopes): the speeds whose tip
+        slope |φ±| or tip angle π − θ_S exceeds LINEAR_SLOPE_LIMIT rad, or None (and None for the
+        nonlinear solver, which holds at any slope)."""
+        if self.scene.method != "linear":
+            return None
+        worst, speeds = 0.0, []
+        for p in self.points:
+            if not p.success:
+                continue
+            slope = max(max(abs(ln.phi_minus), abs(ln.phi_plus), abs(math.pi - ln.theta_s)) for ln in (p.front, p.rear))
+            if slope > LINEAR_SLOPE_LIMIT:
+                speeds.append(p.velocity)
+            worst = max(worst, slope)
+        if not speeds:
+            return None
+        return (f"the linear theory is outside its range (small slopes) at {len(speeds)} of {len(self.points)} speeds "
+                f"(the slowest {self.scene.speed_text(min(speeds, key=abs))}): tip angles up to {worst:.3g} rad; "
+                'solver.method = "nonlinear" holds at any slope')
 
     def critical_speed(self, line: str) -> list[tuple[float, float, str]]:
         """(v_c, error, why) of ``line`` for v > 0 and for v < 0: the drop speed beyond which the line
