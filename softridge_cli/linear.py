@@ -8,15 +8,18 @@ f(x) = ∫ f̃(q) e^{iqx} dq/2π of MODEL.md section 4,
     h̃(q) = f k(q) / (k(q) Υ q² + μ(−qv)),
     Δθ = φ_rot = f ∫ dq/2π q k G''(qv) / |k Υ q² + μ(qv)|².
 
-The integrals are done by adaptive Gauss–Kronrod quadrature (no FFT) on three
-exact maps of the positive q axis: q = Q₀ t^{1/(1+n)} below Q₀ (the q^n
+The angles' integrals are done by adaptive Gauss–Kronrod quadrature (no FFT) on
+three exact maps of the positive q axis: q = Q₀ t^{1/(1+n)} below Q₀ (the q^n
 endpoint), ln q between Q₀ and Q₁, and q = Q₁ t^{−1/(1−n)} above Q₁, which
 turns the slow q^{n−2} tail into a smooth integrand on (0, 1]. Each integrand
 is written as ĝ(w) = g(q) q^{2−n} with w = 1/q so that no power overflows.
+A profile's Fourier integrals use fixed composite Gauss–Legendre and Filon rules
+instead, the spectrum evaluated once for all x (:meth:`LinearTheory.profile`).
 """
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 import warnings
@@ -142,42 +145,74 @@ def integrate_above(ghat, n: float, q_cut: float, scales, epsrel: float) -> Quad
     return _sum_pieces(_pieces_above(ghat, n, q_cut, q1), epsrel)
 
 
-def _quad_decades(fun, b: float, scales, epsabs: float, weight_fn=None) -> tuple[float, float]:
-    """∫₀^b fun(q) [× weight_fn(q)] dq by adaptive quadrature, split at decades above the smallest scale."""
-    lo = min(0.1 * min(scales), b)
-    edges = [0.0, lo]
-    while edges[-1] < b:
-        edges.append(min(10.0 * edges[-1], b))
-    g = fun if weight_fn is None else (lambda q: fun(q) * weight_fn(q))
-    total = err = 0.0
-    integrate = _integrate()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", integrate.IntegrationWarning)
-        for a0, a1 in zip(edges[:-1], edges[1:]):
-            if a1 > a0:
-                val, e = integrate.quad(g, a0, a1, epsabs=epsabs / len(edges), epsrel=0.0, limit=_QUAD_LIMIT)
-                total += val
-                err += e
-    return total, err
+# -- profiles: fixed composite rules, all x at once ---------------------------
+_PANEL_NODES = 16          # Gauss–Legendre nodes per panel
+_PROFILE_LEVELS = 4        # most halvings of every panel
+_LOG_RATIO = 10.0          # panels in ln q below A: at most a decade
+_FILON_RATIO = 2.0         # panels in q above A: at most an octave
+_FILON_FROM = 0.5 * _PANEL_NODES   # ω = |x| × half-width from which a panel takes Filon weights
+_TAIL_QX = 1e4             # Q_end |x| at least this: the integration-by-parts tail is then asymptotic
+_TAIL_TERMS = 4            # terms of that tail: r, r′, r″, r‴ at Q_end
+_HEAD_DECADES = 12         # the rule starts this many decades below the smallest scale
+_MEAN_DECADES = 24         # ∫_{Q_end}^∞ of the non-oscillatory part, over this many decades
 
 
-def _fourier(fun, w: float, kind: str, A: float, scales, epsabs: float) -> tuple[float, float]:
-    """∫₀^∞ fun(q) K(qw) dq for K = sin, cos, or cos − 1 (w > 0): quadrature below A, QAWF above."""
-    if kind == "sin":
-        near, e0 = _quad_decades(fun, A, scales, epsabs, lambda q: math.sin(q * w))
-    else:
-        near, e0 = _quad_decades(fun, A, scales, epsabs,
-                                 lambda q: math.cos(q * w) - (1.0 if kind == "cos-1" else 0.0))
-    integrate = _integrate()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", integrate.IntegrationWarning)
-        far, e1 = integrate.quad(fun, A, math.inf, weight="sin" if kind == "sin" else "cos", wvar=w,
-                                 epsabs=epsabs, limlst=200)
-        total, err = near + far, e0 + e1
-        if kind == "cos-1":
-            mean, e2 = integrate.quad(fun, A, math.inf, epsabs=epsabs, epsrel=0.0, limit=_QUAD_LIMIT)
-            total, err = total - mean, err + e2
-    return total, err
+@functools.lru_cache(maxsize=None)
+def _legendre_rule(m: int):
+    """Gauss–Legendre nodes t and weights w on [−1, 1]; the matrix F with ∫₋₁¹ p(t) e^{iωt} dt =
+    Σ_kj j_k(ω) F_kj p(t_j) for p of degree < m (Legendre expansion, ∫ P_k e^{iωt} = 2 i^k j_k(ω));
+    and the rows giving p(1), p′(1), p″(1), p‴(1) from the node values."""
+    t, w = np.polynomial.legendre.leggauss(m)
+    k = np.arange(m)
+    vander = np.polynomial.legendre.legvander(t, m - 1)          # P_k(t_j), (j, k)
+    coeff = (k + 0.5)[:, None] * vander.T * w[None, :]            # a_k = Σ_j coeff_kj p(t_j)
+    filon = 2.0 * (1j ** k)[:, None] * coeff
+    # P_k^{(j)}(1) = (k + j)!/((k − j)! 2^j j!), j = 0 … 3
+    ends = np.stack([np.prod([(k + i) * (k - i + 1) for i in range(1, j + 1)], axis=0) / (2**j * math.factorial(j))
+                     if j else np.ones(m) for j in range(_TAIL_TERMS)]) @ coeff
+    return t, w, filon, ends
+
+
+def _spherical_bessels(omega: np.ndarray, m: int) -> np.ndarray:
+    """j_0 … j_{m−1} at ω ≥ m/2 by upward recurrence, shape omega.shape + (m,). Stable enough there:
+    for m = 16 within 5e-14 of scipy.special.spherical_jn, which puts the Filon weights within
+    1.6e-13 of the Gauss weights' size (measured over 8 ≤ ω ≤ 1e9)."""
+    out = np.empty(omega.shape + (m,))
+    s, c = np.sin(omega), np.cos(omega)
+    out[..., 0] = s / omega
+    out[..., 1] = (out[..., 0] - c) / omega
+    for k in range(1, m - 1):
+        out[..., k + 1] = (2 * k + 1) / omega * out[..., k] - out[..., k - 1]
+    return out
+
+
+def _edges(lo: float, hi: float, ratio: float, breaks) -> np.ndarray:
+    """Panel edges from lo to hi, at every break point inside, each span cut geometrically into
+    pieces of at most ``ratio``."""
+    inner = sorted({b for b in breaks if lo * (1.0 + 1e-9) < b < hi / (1.0 + 1e-9)})
+    pts = [lo, *inner, hi]
+    edges = [lo]
+    for a, b in zip(pts[:-1], pts[1:]):
+        k = max(1, math.ceil(math.log(b / a) / math.log(ratio) - 1e-9))
+        edges += [a * (b / a) ** (j / k) for j in range(1, k + 1)]
+    return np.array(edges)
+
+
+def _split(edges: np.ndarray, level: int) -> np.ndarray:
+    """Each panel halved ``level`` times (equal parts)."""
+    parts = 2**level
+    if parts == 1:
+        return edges
+    f = np.arange(parts) / parts
+    inner = edges[:-1, None] + (edges[1:] - edges[:-1])[:, None] * f[None, :]
+    return np.append(inner.ravel(), edges[-1])
+
+
+def _gauss_nodes(edges: np.ndarray, m: int):
+    """Nodes (panel, node) and weights of the composite m-point rule on the panels, centres, half-widths."""
+    t, w, _, _ = _legendre_rule(m)
+    c, hw = 0.5 * (edges[1:] + edges[:-1]), 0.5 * (edges[1:] - edges[:-1])
+    return c[:, None] + hw[:, None] * t[None, :], hw[:, None] * w[None, :], c, hw
 
 
 class LinearTheory:
@@ -207,15 +242,16 @@ class LinearTheory:
     def height_spectrum(self, q, v: float):
         """h̃(q) of the front line for q > 0 (h̃(−q) = conj h̃(q)), units of (γ/G)²."""
         q = np.atleast_1d(np.asarray(q, dtype=float))
-        return np.array([self._q_height(qi, v) / qi for qi in q])
+        return self._q_heights(q, v) / q
 
-    def _q_height(self, q: float, v: float) -> complex:
-        """q h̃(q) = f K w / (2 D̂), finite at q = 0 (limit f K(0)/2)."""
-        if q == 0.0:
-            return complex(0.5 * self.force * self._factor(math.inf))
-        w = 1.0 / q
-        d, K = self._denominator(w, v)
-        return self.force * K / (2.0 * q * d)
+    def _q_heights(self, q: np.ndarray, v: float) -> np.ndarray:
+        """q h̃(q) = f K/(KΥq + 2μ(−qv)) at wavenumbers q ≥ 0 (an array; f K(0)/2 at q = 0)."""
+        K = self.problem.substrate.compliance_factor(q)
+        if self.tabulated:
+            mu = self.gel.modulus(-q * v)
+        else:
+            mu = 1.0 + ((-1j * v) ** self.problem.n) * q**self.problem.n if v != 0.0 else 1.0
+        return self.force * K / (K * self.problem.upsilon * q + 2.0 * mu)
 
     def scales(self, v: float) -> list[float]:
         """Wavenumbers where the integrands change character: static ridge, speed, crossover, layer."""
@@ -373,50 +409,117 @@ class LinearTheory:
         return point
 
     # -- profiles --------------------------------------------------------
+    def _profile_integrands(self, q: np.ndarray, v: float) -> np.ndarray:
+        """The four real integrands of a profile at wavenumbers q > 0, columns: q Re h̃ less the
+        kink's f q/Υ(q² + a²) (× sin qx), q Im h̃ (× cos qx), Re h̃ less f/Υ(q² + a²) (× (cos qx − 1)),
+        Im h̃ (× sin qx)."""
+        f, U = self.force, self.problem.upsilon
+        a = 2.0 / U
+        qh = self._q_heights(q, v)
+        kink = f / (U * (q * q + a * a))
+        return np.stack([qh.real - q * kink, qh.imag, qh.real / q - kink, qh.imag / q], axis=-1)
+
+    def _profile_plan(self, v: float, ax: np.ndarray) -> dict:
+        """Panels of the profile's rules for the distances ax = |x| > 0: decades in ln q from
+        10⁻¹² of the smallest scale up to A = 1/max|x| (below which no kernel turns by more than a
+        radian), octaves in q from A to Q_end ≥ 10⁴/min|x| (and 4 × the largest scale) with Filon
+        weights, the integration-by-parts tail beyond; all split at every scale and, for a table, at
+        every tabulated ω τ/|v| (where its interpolating cubics join: the spectrum is smooth on
+        every panel). ``mean``: decades above Q_end for h's non-oscillatory ∫ (Re h̃ − f/Υ(q² + a²)) dq."""
+        lo, hi = _SCALE_CLAMP
+        breaks = [min(max(float(s), lo), hi) for s in self.scales(v) if s > 0.0 and math.isfinite(s)]
+        if self.tabulated and v != 0.0:
+            breaks += [float(w) for w in self.gel.omega * self.gel.tau / abs(v)]
+        A = 1.0 / float(ax.max())
+        q_min = 10.0 ** -_HEAD_DECADES * min(min(breaks), A)
+        q_end = max(_TAIL_QX / float(ax.min()), 4.0 * max(breaks), 4.0 * A)
+        return dict(log=np.log(_edges(q_min, A, _LOG_RATIO, breaks)), filon=_edges(A, q_end, _FILON_RATIO, breaks),
+                    mean=np.log(_edges(q_end, q_end * 10.0**_MEAN_DECADES, _LOG_RATIO, ())), q_min=q_min)
+
+    def _profile_sums(self, v: float, ax: np.ndarray, plan: dict, level: int):
+        """The four Fourier integrals of :meth:`_profile_integrands` at the distances ax (columns as
+        there), every panel of ``plan`` halved ``level`` times, and the part of their error that no
+        halving changes (the head below q_min, the asymptotic tail, rounding)."""
+        m = _PANEL_NODES
+        t, w, filon, ends = _legendre_rule(m)
+        sl, wsl, _, _ = _gauss_nodes(_split(plan["log"], level), m)
+        qf, wf, cf, hf = _gauss_nodes(_split(plan["filon"], level), m)
+        sm, wsm, _, _ = _gauss_nodes(_split(plan["mean"], level), m)
+        ql, qm = np.exp(sl.ravel()), np.exp(sm.ravel())
+        wl, wm, wf = wsl.ravel() * ql, wsm.ravel() * qm, wf.ravel()
+        q_min = plan["q_min"]
+        R = self._profile_integrands(np.concatenate([ql, qf.ravel(), qm, [q_min]]), v)
+        Rl, Rf, Rm, Rh = R[: ql.size], R[ql.size: ql.size + qf.size], R[ql.size + qf.size: -1], R[-1]
+        mean = wf @ Rf[:, 2] + wm @ Rm[:, 2]   # ∫_A^∞ of the third integrand: the −1 of cos qx − 1 above A
+        # the tail beyond Q_end: ∫ r e^{iqx} = −e^{iQx} Σ_j (−1)^j r^{(j)}(Q)/(ix)^{j+1}, r and its
+        # derivatives from the last panel's interpolant; its error is put at the last term's size
+        r = (ends @ Rf[-m:]) / (hf[-1] ** np.arange(_TAIL_TERMS))[:, None]
+        q_end = cf[-1] + hf[-1]
+        sums = np.empty((ax.size, 4))
+        chunk = max(1, (1 << 21) // max(qf.size, ql.size))
+        for i in range(0, ax.size, chunk):
+            x = ax[i: i + chunk, None]
+            qx = x * ql[None, :]
+            sin_l, cos_l = np.sin(qx) * wl, np.cos(qx) * wl
+            cos1_l = -2.0 * np.sin(0.5 * qx) ** 2 * wl
+            om = x * hf[None, :]                       # (x, panel)
+            small = om < _FILON_FROM
+            W = np.empty(om.shape + (m,), dtype=complex)
+            W[small] = w * np.exp(1j * om[small][:, None] * t)   # few turns on a panel: Gauss with the kernel
+            W[~small] = _spherical_bessels(om[~small], m) @ filon
+            W *= (hf * np.exp(1j * x * cf))[:, :, None]
+            W = W.reshape(x.shape[0], -1)
+            tail = -np.exp(1j * q_end * x) * sum((-1) ** j * r[j] / (1j * x) ** (j + 1) for j in range(_TAIL_TERMS))
+            sums[i: i + chunk, 0] = sin_l @ Rl[:, 0] + W.imag @ Rf[:, 0] + tail[:, 0].imag
+            sums[i: i + chunk, 1] = cos_l @ Rl[:, 1] + W.real @ Rf[:, 1] + tail[:, 1].real
+            sums[i: i + chunk, 2] = cos1_l @ Rl[:, 2] + W.real @ Rf[:, 2] - mean + tail[:, 2].real
+            sums[i: i + chunk, 3] = sin_l @ Rl[:, 3] + W.imag @ Rf[:, 3] + tail[:, 3].imag
+        x = ax[:, None]
+        qx = q_min * x
+        head = q_min * np.abs(Rh) * np.concatenate([np.minimum(1.0, qx), np.ones_like(qx),
+                                                    np.minimum(2.0, 0.5 * qx * qx), np.minimum(1.0, qx)], axis=1)
+        # rounding, and the Filon weights' recurrence error (_spherical_bessels)
+        rounding = 16.0 * np.finfo(float).eps * (wl @ np.abs(Rl) + wm @ np.abs(Rm)) + 2e-13 * (wf @ np.abs(Rf))
+        fixed = head + np.abs(r[-1]) / x**_TAIL_TERMS + rounding + np.array([0.0, 0.0, abs(Rm[-1, 2]) * qm[-1], 0.0])
+        return sums, fixed
+
     def profile(self, v: float, x, epsabs: float = 1e-10) -> Profile:
         """Surface angle φ(x) and height h(x) − h(0) of the front line at speed v (liquid at x < 0).
 
         φ(x) = −(1/π) ∫₀^∞ Im[q h̃ e^{iqx}] dq and h(x) − h(0) = (1/π) ∫₀^∞ Re[h̃ (e^{iqx} − 1)] dq.
-        The kink's 1/q tail of q h̃ is subtracted in closed form (f q / Υ(q² + a²) ↔ e^{−a|x|}).
-        Below A = π/(2|x|) the integrands are not oscillatory and have the q^n endpoint of the
-        rheology: adaptive quadrature split at decades; above A, QAWF for the Fourier tail.
+        The kink's 1/q tail of q h̃ is subtracted in closed form (f q / Υ(q² + a²) ↔ e^{−a|x|}). The
+        spectrum is evaluated once on fixed composite Gauss–Legendre rules (:meth:`_profile_plan`)
+        and the integrals for all x are matrix products: the kernels at the nodes below A = 1/max|x|,
+        Filon weights (exact for the spectrum's interpolating polynomial on each panel, at any x)
+        above, the asymptotic tail beyond. Every panel is halved until two successive rules agree to
+        epsabs; the error is their difference plus the head's, the tail's and rounding's bounds.
         """
         x = np.asarray(x, dtype=float)
         phi = np.full_like(x, math.nan)
         h = np.zeros_like(x)
         phi_err = np.zeros_like(x)
         h_err = np.zeros_like(x)
-        p = self.problem
-        f, U = self.force, p.upsilon
+        f, U = self.force, self.problem.upsilon
         a = 2.0 / U  # regularisation wavenumber of the subtracted kink
-        scales = self.scales(v)
-        qh = self._q_height
-
-        def r_sin(q):  # q Re h̃ minus the kink's f q / (Υ (q² + a²))
-            return qh(q, v).real - f * q / (U * (q * q + a * a))
-
-        def r_cos(q):
-            return qh(q, v).imag
-
-        def re_h(q):
-            return qh(q, v).real / q
-
-        def im_h(q):
-            return qh(q, v).imag / q
-
-        for i, xi in enumerate(x):
-            if xi == 0.0:
-                continue
-            ax, sx = abs(xi), math.copysign(1.0, xi)
-            A = 0.5 * math.pi / ax
-            s1, e1 = _fourier(r_sin, ax, "sin", A, scales, epsabs)
-            c1, e2 = _fourier(r_cos, ax, "cos", A, scales, epsabs)
-            phi[i] = -(sx * s1 + c1) / math.pi - 0.5 * f / U * sx * math.exp(-a * ax)
-            phi_err[i] = (e1 + e2) / math.pi
-            c2, e3 = _fourier(re_h, ax, "cos-1", A, scales, epsabs)
-            s2, e4 = _fourier(im_h, ax, "sin", A, scales, epsabs)
-            h[i] = (c2 - sx * s2) / math.pi
-            h_err[i] = (e3 + e4) / math.pi
+        on = x != 0.0
+        if on.any():
+            ax, sx = np.abs(x[on]), np.sign(x[on])
+            plan = self._profile_plan(v, ax)
+            kink = np.exp(-a * ax)
+            prev = None
+            for level in range(_PROFILE_LEVELS + 1):
+                sums, fixed = self._profile_sums(v, ax, plan, level)
+                s1, c1, c2, s2 = sums.T
+                ph = -(sx * s1 + c1) / math.pi - 0.5 * f / U * sx * kink
+                hh = (c2 - sx * s2) / math.pi + 0.5 * f / (U * a) * (kink - 1.0)
+                if prev is not None:   # halving does not change the fixed part: stop when it dominates
+                    dp, dh = np.abs(ph - prev[0]), np.abs(hh - prev[1])
+                    pe = dp + (fixed[:, 0] + fixed[:, 1]) / math.pi
+                    he = dh + (fixed[:, 2] + fixed[:, 3]) / math.pi
+                    if not (max(pe.max(), he.max()) > epsabs and max(dp.max(), dh.max()) > 0.1 * epsabs):
+                        break
+                prev = ph, hh
+            phi[on], h[on], phi_err[on], h_err[on] = ph, hh, pe, he
         eps = np.full_like(x, math.nan)
         dth = self.delta_theta(v).value
         prof = Profile(float(v), x, phi, h, eps, phi_err, h_err,

@@ -5,6 +5,7 @@ closed forms, limits and independent extended-precision quadratures written here
 from __future__ import annotations
 
 import math
+import warnings
 
 import mpmath as mp
 import numpy as np
@@ -266,3 +267,111 @@ def test_profile_one_sided_limits_and_slope():
     xs = np.array([2.0 - 1e-3, 2.0, 2.0 + 1e-3])
     p = t.profile(v, xs)
     assert (p.h[2] - p.h[0]) / 2e-3 == pytest.approx(p.phi[1], abs=1e-6)
+
+
+def quadpack_profile(qh, x, f, U, breaks):
+    """φ(x), h(x) − h(0) of the spectrum q h̃ = qh(q) (a scalar function) by QUADPACK, the kink
+    f q/Υ(q² + a²), a = 2/Υ, subtracted as in MODEL: plain quad with the kernel below 10/|x|, split
+    at the break points there; QAWO (weight sin or cos) between the break points above and then by
+    decades until |integrand|/|x| < 1e-17; the −1 of cos qx − 1 above 10/|x| by plain quad over
+    decades. No QAWF: below 1e-11 its results drift with epsabs while its estimates stay at 1e-17.
+    Returns φ, h and the sum of QUADPACK's error estimates (and of the bound on what is left out)."""
+    from scipy import integrate
+
+    a = 2.0 / U
+    ax, sx = abs(x), math.copysign(1.0, x)
+    funs = {  # name: (integrand, weight)
+        "rs": (lambda q: qh(q).real - f * q / (U * (q * q + a * a)), "sin"),
+        "rc": (lambda q: qh(q).imag, "cos"),
+        "g2": (lambda q: qh(q).real / q - f / (U * (q * q + a * a)), "cos"),
+        "s2": (lambda q: qh(q).imag / q, "sin"),
+    }
+    q_osc = 10.0 / ax
+    low = [0.0] + sorted(b for b in breaks if b < q_osc) + [q_osc]
+    high = [q_osc] + sorted(b for b in breaks if b > q_osc)
+    decades = q_osc * 10.0 ** np.arange(0, 31)
+    opts = dict(epsabs=1e-15, epsrel=1e-14, limit=500)
+    val, err = {}, 0.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", integrate.IntegrationWarning)
+        for name, (g, wt) in funs.items():
+            kern = (lambda q: math.sin(q * ax)) if wt == "sin" else (
+                (lambda q: -2.0 * math.sin(0.5 * q * ax) ** 2) if name == "g2" else (lambda q: math.cos(q * ax)))
+            parts = [integrate.quad(lambda q: g(q) * kern(q), lo, hi, **opts) for lo, hi in zip(low[:-1], low[1:])]
+            parts += [integrate.quad(g, lo, hi, weight=wt, wvar=ax, **opts) for lo, hi in zip(high[:-1], high[1:])]
+            far = high[-1]
+            while abs(g(far)) / ax > 1e-17 or far < 10.0 * high[-1]:
+                parts.append(integrate.quad(g, far, 10.0 * far, weight=wt, wvar=ax, **opts))
+                far *= 10.0
+            parts.append((0.0, 2.0 * abs(g(far)) / ax))
+            if name == "g2":
+                parts += [(-r[0], r[1]) for r in (integrate.quad(g, lo, hi, **opts)
+                                                  for lo, hi in zip(decades[:-1], decades[1:]))]
+            val[name] = sum(p[0] for p in parts)
+            err += sum(p[1] for p in parts)
+    e = math.exp(-a * ax)
+    phi = -(sx * val["rs"] + val["rc"]) / math.pi - 0.5 * f / U * sx * e
+    h = (val["g2"] - sx * val["s2"]) / math.pi + 0.25 * f * (e - 1.0)
+    return phi, h, err / math.pi
+
+
+def assert_profile_matches(prof, refs, tol):
+    """Each (φ, h, error) of ``refs`` against the profile's point: within tol, and within the
+    profile's own error estimate plus the reference's (an honest estimate)."""
+    for i, (phi, h, err) in enumerate(refs):
+        assert prof.phi[i] == pytest.approx(phi, abs=tol) and prof.h[i] == pytest.approx(h, abs=tol), (i, prof.x[i])
+        assert abs(prof.phi[i] - phi) <= prof.phi_error[i] + err, (i, prof.x[i], prof.phi[i] - phi, prof.phi_error[i])
+        assert abs(prof.h[i] - h) <= prof.h_error[i] + err, (i, prof.x[i], prof.h[i] - h, prof.h_error[i])
+
+
+def test_static_profile_and_height_closed_forms_to_rounding():
+    """v = 0 on a half-space, u = a|x|: φ as above and, its integral, h(x) − h(0) =
+    −(f/πΥa)[ln u + γ − Ci(u) cos u − (Si(u) − π/2) sin u]; at 400 points of a sweep's grid."""
+    U, f = 0.375, math.sin(math.radians(105.0))
+    a = 2.0 / U
+    x = 3.0 * np.sinh(4.0 * np.linspace(-1.0, 1.0, 400)) / math.sinh(4.0)
+    u = a * np.abs(x)
+    si, ci = sici(u)
+    phi = -np.sign(x) * (f / (math.pi * U)) * (ci * np.sin(u) - (si - math.pi / 2) * np.cos(u))
+    h = -(f / (math.pi * U * a)) * (np.log(u) + np.euler_gamma - ci * np.cos(u) - (si - math.pi / 2) * np.sin(u))
+    prof = theory(0.5, U, math.radians(105.0)).profile(0.0, x)
+    assert prof.status == Status.CONVERGED
+    np.testing.assert_allclose(prof.phi, phi, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(prof.h, h, rtol=0, atol=1e-12)
+    assert np.all(np.abs(prof.phi - phi) <= prof.phi_error + 1e-15)
+    assert np.all(np.abs(prof.h - h) <= prof.h_error + 1e-15)
+
+
+@pytest.mark.parametrize("n, U, substrate, v", [(0.5, 10.0, HalfSpace(), 1e-3), (0.58, 0.375, HalfSpace(), 1.0),
+                                                 (0.58, 0.375, HalfSpace(), 100.0), (0.9, 300.0, HalfSpace(), 0.3),
+                                                 (0.7, 3.0, Layer(0.5), 10.0)])
+def test_moving_profile_against_quadpack(n, U, substrate, v):
+    """The vectorised profile (fixed Gauss–Legendre and Filon rules) against QUADPACK on the same
+    Fourier integrals, to 1e-12 (the default epsabs is 1e-10), at points from the line to the window."""
+    t = theory(n, U, 1.3, substrate)
+    f = math.sin(1.3)
+    w = 6.0 * t.ridge_size()
+    x = np.array([-w, -0.3 * w, -1e-3 * w, 2e-3 * w, 0.05 * w, w])
+    prof = t.profile(v, x)
+    assert prof.status == Status.CONVERGED and prof.message == "converged"
+
+    def qh(q):
+        K = substrate.factor(q)
+        return f * K / (K * U * q + 2.0 * (1.0 + (-1j * q * v) ** n))
+
+    breaks = sorted({10.0**k for k in range(-12, 6)} | {s for s in t.scales(v) if s > 0})
+    assert_profile_matches(prof, [quadpack_profile(qh, xi, f, U, breaks) for xi in x], 1e-12)
+
+
+def test_profile_error_estimate_and_status():
+    """The estimate is reported per point; asked for less than rounding allows, the profile says so."""
+    t = theory(0.5, 10.0)
+    x = np.linspace(-30.0, 30.0, 61)   # x = 0 among them: no angle there, h(0) = 0
+    prof = t.profile(1.0, x)
+    assert prof.status == Status.CONVERGED
+    assert math.isnan(prof.phi[30]) and prof.h[30] == 0.0
+    others = np.arange(x.size) != 30
+    assert np.all(prof.phi_error[others] > 0.0) and np.all(prof.phi_error < 1e-10) and np.all(prof.h_error < 1e-10)
+    tight = t.profile(1.0, x, epsabs=1e-19)
+    assert tight.status == Status.NOT_CONVERGED and "profile quadrature error" in tight.message
+    np.testing.assert_allclose(tight.phi[others], prof.phi[others], rtol=0, atol=1e-13)

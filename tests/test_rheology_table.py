@@ -12,6 +12,7 @@ import pytest
 from scipy import integrate
 
 from softridge_cli.linear import LinearProblem, LinearTheory
+from softridge_cli.results import Status
 from softridge_cli.rheology import PowerLawGel, TableError, TabulatedGel, power_law_moduli
 from softridge_cli.scene import SceneError, load_scenes
 from softridge_cli.substrate import Layer
@@ -191,3 +192,35 @@ def test_a_fit_refuses_rheology_keys_of_a_table_scene(tmp_path):
     r = softridge("fit", str(path), str(data), "--free", "rheology.n", "-o", str(tmp_path / "f.json"))
     line = one_error_line(r.stderr)
     assert "rheology.n" in line and "rheology.table sets G, tau and n" in line
+
+
+@pytest.mark.parametrize("v", [0.0, 3.2162e-4, 1.0, 100.0])
+def test_a_table_scenes_profile_against_quadpack(v):
+    """configs/pdms-water-table.toml (its profiles at 0 and 1e-7 m/s = 3.2e-4 v*, and v*, 100 v*):
+    the vectorised profile against QUADPACK on the same Fourier integrals of the same tabulated μ,
+    split at every tabulated ω τ/v (its cubics join there), to 1e-12 (the default epsabs is 1e-10).
+    The spectrum is evaluated on arrays: no scalar modulus call beyond the Δθ of φ±."""
+    from test_linear import assert_profile_matches, quadpack_profile
+
+    (scene,) = load_scenes(Path(__file__).resolve().parents[1] / "configs" / "pdms-water-table.toml")
+    theory = LinearTheory(linear_problem(scene))
+    gel, f, U = theory.gel, theory.force, theory.problem.upsilon
+    x = np.array([-3.0, -0.5, -1.1e-3, 1.1e-3, 0.17, 3.0])
+    calls = []
+    modulus_at = gel.modulus_at
+    object.__setattr__(gel, "modulus_at", lambda w: calls.append(w) or modulus_at(w))
+    try:
+        prof = theory.profile(v, x)
+        in_profile = len(calls)
+        theory.delta_theta(v)
+    finally:
+        object.__delattr__(gel, "modulus_at")
+    assert in_profile == len(calls) - in_profile
+    assert prof.status == Status.CONVERGED
+
+    def qh(q):
+        return f / (U * q + 2.0 * gel.modulus_at(-q * v))
+
+    knots = list(gel.omega * gel.tau / v) if v else []
+    breaks = sorted({10.0**k for k in range(-12, 8)} | {s for s in theory.scales(v) if s > 0} | set(knots))
+    assert_profile_matches(prof, [quadpack_profile(qh, xi, f, U, breaks) for xi in x], 1e-12)
