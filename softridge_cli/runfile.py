@@ -3,8 +3,8 @@
 Layout (one group per scene; see docs/file-format.md)::
 
     /<scene>/velocity                 v/v*, dimension scale
-    /<scene>/{status, message, wall_time, nfev, delta_theta_asymptote, velocity_si}
-    /<scene>/front/<quantity>         one per LineResult field; rear/ likewise
+    /<scene>/{status, message, wall_time, nfev, delta_theta_asymptote, speed (m/s; velocity_si)}
+    /<scene>/front/<quantity>         one per LineResult field, and speed; rear/ likewise
     /<scene>/profiles/{velocity, x, phi, eps, h, ...}
 
 Files are written to a temporary name beside the target and renamed, so an
@@ -117,11 +117,13 @@ def _write_scene(root: h5py.File, run: SceneRun) -> None:
     g.attrs["wall_time"] = run.wall_time
     g.attrs["wall_time_units"] = "s"
     g.attrs["wall_time_note"] = "the sum of the points' wall times (points may run in parallel)"
+    g.attrs["velocity_units_scene"] = scene.velocity_units   # "v*" or "m/s": the units figures show speeds in
     v = _scale(g, "velocity", [p.velocity for p in run.points], "v*", "contact-line speed v/v*, drop moving towards +x")
     v.attrs["v_star"] = scene.v_star
     v.attrs["v_star_units"] = "m/s"
-    _data(g, "velocity_si", np.array([p.velocity for p in run.points]) * scene.v_star, [v], "m/s",
-          "contact-line speed")
+    speed = _data(g, "speed", np.array([p.velocity for p in run.points]) * scene.v_star, [v], "m/s",
+                  "contact-line speed v in SI, drop moving towards +x (auxiliary coordinate along velocity)")
+    g["velocity_si"] = speed   # the same dataset under its earlier name (a hard link)
     _status(g, "status", [int(p.status) for p in run.points], [v])
     _strings(g, "message", [p.message for p in run.points], [v], "status message per speed")
     _data(g, "wall_time", [p.wall_time for p in run.points], [v], "s", "wall time per speed")
@@ -152,23 +154,45 @@ def _write_scene(root: h5py.File, run: SceneRun) -> None:
                 ds.attrs["note"] = "closed form in the linear theory: exact up to rounding"
         if scene.method == "nonlinear":
             _critical_speed(lg, run.critical_speed(line))
+        lg["speed"] = speed
+        _coordinate(lg, "speed", "velocity")
     if any(p.diagnostics for p in run.points):
         dg = g.create_group("diagnostics")
         dg["velocity"] = v
         for name, (units, meaning) in DIAGNOSTICS.items():
             values = [p.diagnostics.get(name, math.nan) for p in run.points]
             _data(dg, name, np.asarray(values, dtype=float), [v], units, meaning)
+        dg["speed"] = speed
+        _coordinate(dg, "speed", "velocity")
+    _coordinate(g, "speed", "velocity")
     if run.profiles:
         _write_profiles(g, run)
+        _coordinate(g["profiles"], "profile_speed", "profile_velocity")
+
+
+def _coordinate(group: h5py.Group, name: str, dim: str) -> None:
+    """Name ``name`` (a dataset along the dimension scale ``dim`` in ``group``) as an auxiliary coordinate
+    (CF `coordinates`) of every other dataset of the group whose first dimension is ``dim``: xarray opens
+    it as a coordinate, and ``.set_xindex(name).sel(...)`` selects on it."""
+    for key, ds in group.items():
+        if key in (name, dim, "velocity_si") or not isinstance(ds, h5py.Dataset) or ds.ndim == 0:
+            continue
+        if ds.is_scale or dim not in ds.dims[0].keys():
+            continue
+        ds.attrs["coordinates"] = name
 
 
 def _no_passive_strain(scene) -> str:
     """Why the graded mesh did not solve a constant-tension scene's passive strain (whose dissipation is
     part of P), or "" where it did or the scene has a Shuttleworth effect."""
     from .nonlinear.graded.solver import PASSIVE_N_MAX
+    from .sweep import kernel_thickness
 
     if scene.has_shuttleworth:
         return ""
+    if math.isfinite(kernel_thickness(scene)):
+        return ("on a layer the graded mesh does not solve the passive strain (it answers to the tangential "
+                "balance's own layer kernel); the periodic grid computes eps and delta_theta_p there")
     if not scene.passive_strain:
         return "output.passive_strain = false: the graded mesh did not solve the passive strain of constant tensions"
     if scene.n > PASSIVE_N_MAX:
@@ -193,6 +217,8 @@ def _write_profiles(g: h5py.Group, run: SceneRun) -> None:
     # its own dimension name, so that xarray's DataTree aligns it with the parent's `velocity`
     pv = _scale(pg, "profile_velocity", [p.velocity for p in run.profiles], "v*", "speed of the stored profile")
     _data(pg, "velocity", [p.velocity for p in run.profiles], [pv], "v*", "speed of the stored profile")
+    _data(pg, "profile_speed", np.array([p.velocity for p in run.profiles]) * run.scene.v_star, [pv], "m/s",
+          "speed of the stored profile in SI (auxiliary coordinate along profile_velocity)")
     x = _scale(pg, "x", run.profiles[0].x, "gamma/G", "position from the contact line")
     dims = [pv, x]
     stack = lambda name: np.vstack([getattr(p, name) for p in run.profiles])  # noqa: E731
@@ -383,6 +409,12 @@ class SceneData:
     profiles: dict[str, np.ndarray] | None = None
     profile_attrs: dict = field(default_factory=dict)
     critical: dict[str, np.ndarray] = field(default_factory=dict)   # line → v_c for v > 0, v < 0 (v*)
+    velocity_units: str = "v*"   # the units the scene file gave its speeds in ("v*" or "m/s"): figures show them
+
+    @property
+    def v_star(self) -> float:
+        """v* = γ/(G τ) of the scene, m/s."""
+        return float(self.attrs["v_star"])
 
     @property
     def converged(self) -> np.ndarray:
@@ -412,9 +444,10 @@ def read_run(path: str | Path) -> tuple[dict, list[SceneData]]:
                 pg = g["profiles"]
                 prof = {k: (pg[k].asstr()[()] if pg[k].dtype.kind == "O" else pg[k][()]) for k in pg.keys()}
                 pattrs = {k: _attr(v) for k, v in pg.attrs.items()}
+            attrs = {k: _attr(v) for k, v in g.attrs.items()}
             scenes.append(SceneData(
                 name=name,
-                attrs={k: _attr(v) for k, v in g.attrs.items()},
+                attrs=attrs,
                 velocity=g["velocity"][()],
                 status=g["status"][()],
                 message=list(g["message"].asstr()[()]),
@@ -425,8 +458,37 @@ def read_run(path: str | Path) -> tuple[dict, list[SceneData]]:
                           if "critical_speed" in g[line]},
                 profiles=prof,
                 profile_attrs=pattrs,
+                velocity_units=attrs.get("velocity_units_scene") or _velocity_units_of(root, name),
             ))
     return root, scenes
+
+
+def _velocity_units_of(root: dict, name: str) -> str:
+    """The velocity units of a scene in a file written before `velocity_units_scene`: from the scene file's
+    text kept in the root attributes (its [[scene]] table of that name, or of the name a [sweep] expanded
+    into ``name-…``, else the top level), or a `--set velocity.units=…` in its command line, which
+    overrides every scene; "v*" where none says."""
+    import re
+    import tomllib
+
+    override = re.findall(r"velocity\.units=\W*(m/s|v\*)", str(root.get("command_line") or ""))
+    if override:
+        return override[-1]
+    try:
+        doc = tomllib.loads(str(root.get("scene_file_text") or ""))
+    except (tomllib.TOMLDecodeError, TypeError):
+        return "v*"
+
+    def units(table) -> str | None:
+        vel = table.get("velocity") if isinstance(table, dict) else None
+        return vel.get("units") if isinstance(vel, dict) else None
+
+    for table in doc.get("scene") or []:
+        own = str(table.get("name", "")) if isinstance(table, dict) else ""
+        if own and (name == own or name.startswith(own + "-")) and units(table) in ("v*", "m/s"):
+            return str(units(table))
+    found = units(doc)
+    return str(found) if found in ("v*", "m/s") else "v*"
 
 
 def _attr(value):

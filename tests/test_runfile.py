@@ -149,3 +149,67 @@ def test_delta_theta_rear_mirrors_front(written):
     np.testing.assert_allclose(s.rear["delta_theta"][ok], -s.front["delta_theta"][ok], rtol=0, atol=0)
     assert np.all(s.front["delta_theta"][ok][v > 0] > 0)
     assert math.isclose(s.front["delta_theta"][ok][v == -1.0][0], -s.front["delta_theta"][ok][v == 1.0][0])
+
+
+# ---------------------------------------------------------------------------
+# the speed in SI: an xarray coordinate, and the scene's velocity units
+# ---------------------------------------------------------------------------
+
+V_STAR = 0.072 / (390.0 * 0.54)   # m/s
+SI_SCENE = scene_toml("si", velocity=('units = "m/s"', "values = [-1e-5, 0.0, 1e-6, 1e-5, 1e-4]",
+                                      "profiles = [0.0, 1e-5]"),
+                      extra="[output]\nprofile_points = 12\n")
+
+
+@pytest.fixture(scope="module")
+def si_written(tmp_path_factory):
+    (scene,) = scenes_from_text(SI_SCENE, "si.toml")
+    path = tmp_path_factory.mktemp("si") / "si.h5"
+    return write_run(path, [run_scene(scene)], command_line="softridge sweep si.toml", scene_file="si.toml",
+                     scene_text=SI_SCENE)
+
+
+def test_an_m_s_scene_selects_by_its_si_speed_in_xarray(si_written):
+    with h5py.File(si_written, "r") as f:
+        g = f["si"]
+        assert g.attrs["velocity_units_scene"] == "m/s"
+        assert g["speed"].attrs["units"] == "m/s"
+        np.testing.assert_allclose(g["speed"][()], [-1e-5, 0.0, 1e-6, 1e-5, 1e-4], rtol=1e-12)
+        assert g["front"]["delta_theta"].attrs["coordinates"] == "speed"
+        expected = g["front"]["delta_theta"][3]      # the point at 1e-5 m/s
+        assert g["front"]["speed"] == g["speed"] == g["velocity_si"]   # hard links of one dataset
+    front = xr.open_dataset(si_written, group="si/front", engine="h5netcdf")
+    assert "speed" in front.coords and front["speed"].attrs["units"] == "m/s"
+    by_si = front.set_xindex("speed")
+    assert by_si["delta_theta"].sel(speed=1.02e-5, method="nearest").item() == expected
+    assert by_si["delta_theta"].sel(speed=1e-5, method="nearest").item() == pytest.approx(
+        front["delta_theta"].sel(velocity=1e-5 / V_STAR, method="nearest").item(), rel=0, abs=0)
+    assert by_si["delta_theta"].sel(speed=-1e-5, method="nearest").item() == pytest.approx(-expected, rel=1e-12)
+    scene = xr.open_dataset(si_written, group="si", engine="h5netcdf").set_xindex("speed")
+    assert int(scene["status"].sel(speed=1e-4, method="nearest")) == int(Status.CONVERGED)
+    prof = xr.open_dataset(si_written, group="si/profiles", engine="h5netcdf").set_xindex("profile_speed")
+    phi = prof["phi"].sel(profile_speed=1e-5, method="nearest")
+    assert phi.dims == ("x",) and float(phi["profile_velocity"]) == pytest.approx(1e-5 / V_STAR, rel=1e-12)
+    tree = xr.open_datatree(si_written, engine="h5netcdf")   # the tree still aligns
+    assert tree["si/rear"].dataset["speed"].attrs["units"] == "m/s"
+    for d in (front, scene, prof, tree):
+        d.close()
+
+
+def test_velocity_units_read_back_and_from_files_written_before(si_written, written, tmp_path):
+    _, (s,) = read_run(si_written)
+    assert s.velocity_units == "m/s" and s.v_star == pytest.approx(V_STAR)
+    _, (d,) = read_run(written)
+    assert d.velocity_units == "v*"
+    # a file without the attribute: the scene file's text says m/s; a --set in the command line overrides
+    old = tmp_path / "old.h5"
+    old.write_bytes(si_written.read_bytes())
+    with h5py.File(old, "r+") as f:
+        del f["si"].attrs["velocity_units_scene"]
+    assert read_run(old)[1][0].velocity_units == "m/s"
+    with h5py.File(old, "r+") as f:
+        f.attrs["scene_file_text"] = SCENE
+    assert read_run(old)[1][0].velocity_units == "v*"
+    with h5py.File(old, "r+") as f:
+        f.attrs["command_line"] = "softridge sweep demo.toml --set 'velocity.units=\"m/s\"'"
+    assert read_run(old)[1][0].velocity_units == "m/s"
