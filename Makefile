@@ -48,10 +48,11 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_parallel.py
 	$(BIN)/python benchmarks/bench_graded.py
 	$(BIN)/python benchmarks/bench_scenes.py
+	$(BIN)/python benchmarks/bench_layers.py
 
 # every stiff and extreme scene of configs/stress/ in full, then their table, then the
 # graded mesh's order test against meshes four times finer, then the periodic grid's estimates against
-# the graded mesh, then the long statistical tests (marked stress: the nonlinear fit's coverage over
+# the graded mesh, then the graded mesh's estimates on layers against finer levels, then the long statistical tests (marked stress: the nonlinear fit's coverage over
 # noise draws) (about an hour and a half)
 STRESS := $(basename $(notdir $(wildcard configs/stress/*.toml)))
 stress: $(STAMP)
@@ -61,6 +62,7 @@ stress: $(STAMP)
 	$(BIN)/python benchmarks/stress_table.py $(foreach s,$(filter-out n-1.0,$(STRESS)),runs/stress/$(s).h5)
 	$(BIN)/python benchmarks/graded_order.py
 	$(BIN)/python benchmarks/periodic_against_graded.py
+	$(BIN)/python benchmarks/layers_graded_honesty.py
 	$(BIN)/python -m pytest -q -s -m stress
 
 # the example fit: synthetic angles of water on PDMS (linear theory, Upsilon_s = 27 mN/m, 0.3 deg noise)

@@ -9,8 +9,8 @@ automatic spacing), by three methods that share the solves:
 - ``isolated``: the full isolated-line solve (tail, four drops extrapolated R → ∞, resolution
   correction), with its own error estimate.
 
-- ``graded``: where the graded mesh applies (a half-space of the power-law gel, n ≤ 0.95: what
-  "auto" sweeps there), the isolated line on graded meshes of GRADED_PER_DECADE[k] panels per decade
+- ``graded``: where the graded mesh applies (the power-law gel, n ≤ 0.95, on a half-space or on a
+  layer with constant tensions: what "auto" sweeps there), the isolated line on graded meshes of GRADED_PER_DECADE[k] panels per decade
   (its finest level twice that), with its own error estimate.
 
 The reference of the actual errors is the finest level of the same discretisation: the finest
@@ -75,7 +75,7 @@ class ConvergeStudy:
 
     @property
     def expected_order(self) -> float:
-        """The order of plain truncation at the tip, 1 − n (MODEL.md section 7)."""
+        """The order of plain truncation at the tip, 1 − n (docs/model.md, "Linear theory")."""
         return 1.0 - self.scene.n
 
 
@@ -115,7 +115,9 @@ def _solve_graded(scene: Scene, v: float, per_decade: int):
     use, with ``per_decade`` panels per decade."""
     from .nonlinear.graded import GradedMesh, GradedSolver, graded_point
 
-    mesh = GradedMesh(v_max=abs(v), per_decade=per_decade)
+    from .sweep import kernel_thickness
+
+    mesh = GradedMesh(v_max=abs(v), per_decade=per_decade, thickness=kernel_thickness(scene))
     t0 = time.perf_counter()
     solver = GradedSolver(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, mesh, (scene.sv, scene.sl),
                           passive_strain=False)

@@ -41,7 +41,7 @@ def _rows(study, method, line="front"):
 
 def test_every_level_converged(study):
     assert not study.failures
-    graded = 0 if math.isfinite(study.scene.thickness) else 4   # the graded mesh has no layers
+    graded = 4 if study.scene.graded_mesh_applies else 0   # (layers with constant tensions too)
     assert len(study.rows) == len({r.velocity for r in study.rows}) * (3 * 4 + graded) * 2
     assert study.methods == ("truncated", "tail", "isolated") + (("graded",) if graded else ())
 
@@ -73,8 +73,8 @@ def test_the_graded_estimate_is_honest_against_finer_meshes_and_the_periodic_gri
     the actual error (against the finest graded level) ≤ the estimate; and, a route that shares none of
     its discretisation, the finest graded and finest isolated levels lie within their two estimates
     (measured: 0.05 … 0.66 of them at v*, 0.07 at 100 v*)."""
-    if math.isfinite(study.scene.thickness):
-        pytest.skip("layers: no graded mesh")
+    if not study.scene.graded_mesh_applies:
+        pytest.skip("no graded mesh for this scene")
     for line in ("front", "rear"):
         for v in {r.velocity for r in study.rows}:
             graded = sorted((r for r in _rows(study, "graded", line) if r.velocity == v), key=lambda r: r.level)

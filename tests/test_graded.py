@@ -473,8 +473,8 @@ def test_passive_strain_closure_is_nonsingular_where_it_is_solved(n):
 def test_passive_strain_dissipation_against_a_spectral_sum_on_a_fine_grid():
     """A route without the graded closure: the graded φ sampled on a periodic grid of spacing Δ (L = 2000),
     ε from the half-space multiplier −2i sgn(q) μ(−qv) in Fourier space (no jump modelled), P_ε by the
-    spectral sum of MODEL section 7; its Δ → 0 limit from Δ = 2.5e-3 … 3.1e-4 fitted with Δ^(1/2)
-    (1, ln Δ, ln² Δ) (the increments fall by 0.78 a halving, not 2^(−1/2): ε ~ ln|x| at the tip).
+    spectral sum of docs/model.md ("Linear theory"); its Δ → 0 limit from Δ = 2.5e-3 … 3.1e-4 fitted with
+    Δ^(1/2) (1, ln Δ, ln² Δ) (the increments fall by 0.78 a halving, not 2^(−1/2): ε ~ ln|x| at the tip).
     Measured: 3.21983e-5 against the graded 3.21980e-5; the slope's share the same way agrees to 1e-5.
     The periodic path's strain share, 3.11e-5, is 3.5 % below (docs/accuracy.md)."""
     U, v, n = 10.0, 1.0, 0.5
@@ -699,7 +699,7 @@ def test_sweep_picks_the_graded_mesh_for_large_slopes(tmp_path):
     # with its passive strain's dissipation: Δθ_P is a number with an estimate (off Δθ by percents here)
     assert 0.0 < p.front.delta_theta_p_error <= 1e-4 * p.front.delta_theta_p
     assert 0.0 < p.front.delta_theta_p - p.front.delta_theta < 0.3 * p.front.delta_theta
-    assert math.isnan(p.front.eps_minus)   # no one-sided limits (MODEL section 5)
+    assert math.isnan(p.front.eps_minus)   # no one-sided limits (docs/model.md, "Contact-line conditions")
 
 
 def test_critical_speed_against_the_crossing_of_the_tip_angle():
@@ -736,7 +736,8 @@ def test_critical_speed_against_the_crossing_of_the_tip_angle():
 def test_auto_puts_constant_tensions_at_small_slopes_on_the_graded_mesh(tmp_path):
     # linear check (Υ = 10γ) at 1e-4 with "auto": the graded mesh, at 100 and 1e3 v* (where the periodic
     # grid's far field needs drops beyond its cap, and its estimate at 1e-2 is 1.8× short,
-    # docs/method.md), both against the linear theory and its small-slope gap (0.2 %); layers stay periodic
+    # docs/method.md), both against the linear theory and its small-slope gap (0.2 %); so do layers with
+    # constant tensions, while a layer with a Shuttleworth effect and a tabulated gel stay periodic
     from softridge_cli.scene import load_scenes
     from softridge_cli.sweep import run_scene
     from tests.scenes import scene_toml
@@ -753,7 +754,9 @@ def test_auto_puts_constant_tensions_at_small_slopes_on_the_graded_mesh(tmp_path
         lin = LinearTheory(LinearProblem(0.5, 10.0, 0.5 * math.pi, rtol=1e-12)).delta_theta(p.velocity).value
         assert 0.0 < p.front.delta_theta / lin - 1.0 < 3e-3
     from dataclasses import replace
-    assert replace(scene, thickness=5.0).nonlinear_discretisation == "periodic"
+    assert replace(scene, thickness=5.0).nonlinear_discretisation == "graded"
+    assert replace(scene, thickness=5.0, sv=SurfaceEnergy(10.0, 1.0, 0.0)).nonlinear_discretisation == "periodic"
+    assert replace(scene, gel=object()).nonlinear_discretisation == "periodic"
 
 
 # -- the Shuttleworth effect on the graded mesh (GradedStrainLine) ------------------------------------
@@ -1060,3 +1063,18 @@ def test_a_refined_point_takes_the_level_both_meshes_share_from_the_coarser_mesh
         for key in ("delta_theta", "theta_s", "delta_theta_p"):
             assert abs(getattr(a, key) - getattr(b, key)) <= 1e-3 * getattr(b, f"{key}_error"), key
             assert getattr(a, f"{key}_error") == pytest.approx(getattr(b, f"{key}_error"), rel=1e-3)
+
+
+def test_each_lines_critical_speed_reason_quotes_its_own_speed(tmp_path):
+    # a run's critical_speed_reason is written from the line's own v_c, not from the message of the point
+    # (which quotes whichever line stopped first)
+    from softridge_cli.scene import load_scenes
+    from softridge_cli.sweep import run_scene
+
+    config = __import__("pathlib").Path(__file__).resolve().parents[1] / "configs/stress/tension-0.6.toml"
+    (scene,) = load_scenes(config, ["velocity.values=[0.0, 0.1, 1.0]", "velocity.profiles=[]"])
+    run = run_scene(scene)
+    for line in ("front", "rear"):
+        (value, error, why), _ = run.critical_speed(line)
+        role = "advancing" if line == "front" else "receding"
+        assert math.isfinite(value) and f"the {line} line ({role} for v > 0)" in why and f"{abs(value):.6g}" in why

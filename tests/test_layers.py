@@ -37,8 +37,8 @@ def linear(U: float, h: float, v: float = V) -> LinearTheory:
 
 @pytest.fixture
 def uncoupled(monkeypatch):
-    """The solver with the layer's tangential-to-normal coupling K_c removed: the ordering of MODEL.md
-    section 7's linear theory, which keeps the normal traction alone."""
+    """The solver with the layer's tangential-to-normal coupling K_c removed: the ordering of docs/model.md's
+    "Linear theory", which keeps the normal traction alone."""
     original = periodic.NonlinearSolver.set_velocity
 
     def set_velocity(self, v):
@@ -109,7 +109,7 @@ def test_the_coupling_is_first_order_in_the_slope():
     # whose ridge spans (U h^3/3)^(1/4) the coupling's strength grows as that width over h, so the gap
     # falls as U^-3/4 rather than U^-2 (measured: 0.70 and 0.72 decades per decade of U at h = 1, 0.1).
     # dtheta_P, from the dissipation in the layer (w^H K^-1 w), tends to the linear theory's layer
-    # dissipation formula (MODEL.md section 7) the same way
+    # dissipation formula (docs/model.md, "Linear theory") the same way
     for h in (0.1, 1.0):
         gaps, dissipation = [], []
         for U in (100.0, 1000.0):
@@ -180,8 +180,11 @@ def test_the_thinnest_layer_is_where_the_grid_runs_out():
 
 
 def test_refusals_that_say_what_is_allowed():
-    with pytest.raises(SceneError, match='"graded" solves the half-space'):
-        scenes_from_text(scene("7.2e-5", extra='discretisation = "graded"'), "x")
+    # the graded mesh takes a layer with constant tensions, not one with a Shuttleworth effect
+    (constant,) = scenes_from_text(scene("7.2e-5", extra='discretisation = "graded"'), "x")
+    assert constant.nonlinear_discretisation == "graded"
+    with pytest.raises(SceneError, match='"graded" solves a layer with constant tensions only'):
+        scenes_from_text(scene("7.2e-5", extra='discretisation = "graded"', surface="[10.0, 1.0, 0.0]"), "x")
 
 
 @pytest.mark.parametrize("shuttleworth", [False, True])

@@ -51,7 +51,7 @@ def _ladder_of(scene: Scene, v: float):
     if scene.nonlinear_discretisation == "graded":
         from ..nonlinear.graded import GradedMesh
 
-        return GradedMesh(v_max=float(np.max(np.abs(scene.velocities))))
+        return GradedMesh(v_max=float(np.max(np.abs(scene.velocities))), thickness=kernel_thickness(scene))
     from ..nonlinear import auto_ladder
 
     return auto_ladder(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, abs(v), thickness=kernel_thickness(scene))

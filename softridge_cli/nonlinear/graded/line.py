@@ -88,10 +88,12 @@ class Linearisation:
     products take one matrix-vector product with A per field and O(nodes) more (GMRES's iterations
     read A, not the Jacobian, F² times its size); the dense matrix is formed only where it is factored."""
 
-    def __init__(self, line: "GradedLine", through, at, border, corner, constant, scale=None):
+    def __init__(self, line: "GradedLine", through, at, border, corner, constant, scale=None, coupling=None):
         self.line, self.through, self.at = line, through, at
         self.border, self.corner, self.constant = border, corner, constant
         self.scale = scale
+        # a layer's: the first balance gains B (through_b δφ + at_b δφ′), B the line's coupling matrix
+        self.coupling = coupling
         self._smoother = None
 
     def __matmul__(self, x) -> np.ndarray:
@@ -108,6 +110,9 @@ class Linearisation:
             yr -= u[F * M + self.constant[r]]
             for c in range(F):
                 yr += self.through[r][c] * CU[c] + self.at[r][c] * U[c]
+        if self.coupling is not None:
+            through_b, at_b = self.coupling
+            y[:M] += line.B @ (through_b * CU[0] + at_b * U[0])
         y[F * M:] = self.border @ u[:F * M] + self.corner @ u[F * M:]
         return y
 
@@ -190,6 +195,10 @@ class Linearisation:
                     block += line.A[i:i + hi - lo]
                     block += line.A[i:i + hi - lo]
                 block[np.arange(hi - lo), local] += self.at[r][c][local]
+            if self.coupling is not None and r == 0:
+                through_b, at_b = self.coupling
+                rows_b = line.B[i:i + hi - lo]
+                out[:, :M] += line.integrate_rows(rows_b * through_b[None, :]) + rows_b * at_b[None, :]
             out[:, F * M:] = 0.0
             out[:, F * M + self.constant[r]] = -1.0
         if self.scale is not None:
@@ -266,10 +275,13 @@ class GradedLine:
         pd = per_decade or mesh.per_decade
         x_max = mesh.x_max(max(self.ul, self.uv))
         x_min = mesh.x_min(n)
-        k = int(math.ceil(pd * math.log10(x_max / x_min)))
-        self.ratio = (x_max / x_min) ** (1.0 / k)   # of neighbouring panels' widths beyond the first
-        right = np.concatenate([[0.0], x_min * self.ratio ** np.arange(k + 1.0)])
+        right = np.concatenate([[0.0], mesh.edges(pd, n, max(self.ul, self.uv))])
+        # of neighbouring panels' widths beyond the first (near the line; mesh.edges)
+        self.ratio = 10.0 ** (1.0 / pd) if mesh.layer else (x_max / x_min) ** (1.0 / (right.size - 2))
         self.edges = np.concatenate([-right[::-1], right[1:]])
+        # a layer: its kernels' smooth parts (layer.py) and the tangential traction's coupling B (None: half-space)
+        self.thickness = mesh.thickness
+        self.B: np.ndarray | None = None
         p = mesh.nodes
         self.centre = 0.5 * (self.edges[1:] + self.edges[:-1])
         self.half = 0.5 * (self.edges[1:] - self.edges[:-1])
@@ -288,7 +300,10 @@ class GradedLine:
         self._unscale = np.concatenate([1.0 / self.weights, [1.0, 1.0]])   # scaled unknowns → (g, θ, c)
         self.row_minus = np.where(self.left, self.weights, 0.0)     # φ⁻ = ∫_{x<0} g
         self.row_plus = np.where(~self.left, -self.weights, 0.0)    # φ⁺ = −∫_{x>0} g
-        self._elastic = -(1.0 / math.pi) * self._assemble(_moment_log, lambda u: np.log(np.abs(u)))
+        if math.isfinite(self.thickness):
+            self._layer_kernels()
+        else:
+            self._elastic = -(1.0 / math.pi) * self._assemble(_moment_log, lambda u: np.log(np.abs(u)))
         self._kernel: np.ndarray | None = None      # v > 0's viscous part: weight 1 ahead of the line, cos nπ behind
         self._moving: np.ndarray | None = None       # A at the line's speed v ≠ 0
         self.forget_factors()
@@ -322,6 +337,23 @@ class GradedLine:
         out = np.where(self._panel_left[:, None], before[..., None] + part,
                        -(after[..., None] + whole[..., None] - part))
         return out.reshape(g.shape)
+
+    def integrate_rows(self, X) -> np.ndarray:
+        """X @ C for X of shape (rows, nodes) in O(rows × nodes), C's structure (:meth:`_integration`):
+        a column k of a left panel q gathers W_k × the rows' values at the left panels beyond q and its own
+        panel's partial integrals; of a right panel, −W_k × those at the right panels before q and its own."""
+        R, p, P = X.shape[0], self.mesh.nodes, self.panels
+        Xp = X.reshape(R, P, p)
+        sums = Xp.sum(axis=-1)                                   # (rows, panels)
+        left = self._panel_left
+        beyond = np.cumsum(np.where(left, sums, 0.0)[:, ::-1], axis=1)[:, ::-1] - np.where(left, sums, 0.0)
+        before = np.cumsum(np.where(left, 0.0, sums), axis=1) - np.where(left, 0.0, sums)
+        full = np.tile(self._wt, (p, 1))
+        own_left = np.einsum("rqi,ik->rqk", Xp, self._partial) * self.half[None, :, None]
+        own_right = -np.einsum("rqi,ik->rqk", Xp, full - self._partial) * self.half[None, :, None]
+        W = self.weights.reshape(P, p)[None]
+        out = np.where(left[None, :, None], W * beyond[..., None] + own_left, -W * before[..., None] + own_right)
+        return out.reshape(R, P * p)
 
     def _panels(self, g) -> np.ndarray:
         """Node values g of shape (…, nodes) as (…, panels, nodes per panel)."""
@@ -420,6 +452,62 @@ class GradedLine:
             np.multiply(sources[1][s_a, :, k - j_a:2 * k - j_a], f, out=rows[:, spans[1]])
         return A
 
+    def _assemble_direct(self, moment, kernel, power=None) -> np.ndarray:
+        """:meth:`_assemble`'s matrix with every entry integrated directly (a mesh whose panels are not
+        geometric throughout: a layer's)."""
+        M = self.size
+        A = self._integrals(self.x, self.centre, self.half, moment, kernel).reshape(M, M)
+        A -= kernel(self.x)[:, None] * self.weights[None, :]
+        return A
+
+    def _assemble_smooth(self, kernel, jump: bool, scale: float) -> np.ndarray:
+        """∫ K(x_i − s) L_k(s) ds for a kernel analytic within ~2 ``scale`` of the real axis (a layer's
+        smooth parts, scale h₀), by FAR_NODES Gauss points on every panel; a near panel wider than
+        ``scale`` is cut at ±scale·2^m about the node (FAR_NODES points on each piece): there the kernel
+        changes on scales down to ``scale`` (its far-field polynomial's kink at 0, the logarithm's
+        smoothing). With ``jump`` less K(x_i) ∫L_k, the jump's share as in :meth:`_assemble`."""
+        p, M = self.mesh.nodes, self.size
+        tq, wq = _gauss(FAR_NODES)
+        basis = np.vander(tq, p, increasing=True) @ self._vinv
+        out = np.empty((M, self.panels, p))
+        s = self.centre[:, None] + self.half[:, None] * tq[None, :]     # (panels, FAR_NODES)
+        w = self.half[:, None] * wq[None, :]
+        rows = max(1, ASSEMBLY_CHUNK // s.size)
+        for i in range(0, M, rows):
+            u = self.x[i:i + rows, None, None] - s[None]
+            out[i:i + rows] = (kernel(u) * w[None]) @ basis
+        d = self.x[:, None] - self.centre[None, :]
+        ii, jj = np.nonzero((np.abs(d) < NEAR * self.half[None, :]) & (self.half[None, :] > scale))
+        if ii.size:
+            top = int(math.ceil(math.log2(2.0 * (NEAR + 1.0) * self.half[jj].max() / scale)))
+            cuts = scale * 2.0 ** np.arange(-1.0, top + 1.0)
+            template = np.concatenate([-cuts[::-1], [0.0], cuts])       # offsets s − x_i of the pieces' ends
+            lo = (self.centre[jj] - self.half[jj] - self.x[ii])[:, None]
+            hi = (self.centre[jj] + self.half[jj] - self.x[ii])[:, None]
+            ends = np.clip(template[None, :], lo, hi)                   # (pairs, pieces + 1): empty pieces vanish
+            a, b = ends[:, :-1], ends[:, 1:]
+            mid, half = 0.5 * (a + b), 0.5 * (b - a)
+            offset = mid[:, :, None] + half[:, :, None] * tq[None, None, :]   # s − x_i at the pieces' nodes
+            weight = half[:, :, None] * wq[None, None, :]
+            t = (self.x[ii][:, None, None] + offset - self.centre[jj][:, None, None]) / self.half[jj][:, None, None]
+            lagrange = (t[..., None] ** np.arange(p)) @ self._vinv           # (pairs, pieces, nodes, basis)
+            values = kernel(-offset) * weight                                 # K(x_i − s)
+            out[ii, jj, :] = np.einsum("apq,apqk->ak", values, lagrange)
+        A = out.reshape(M, M)
+        if jump:
+            A -= kernel(self.x)[:, None] * self.weights[None, :]
+        return A
+
+    def _layer_kernels(self) -> None:
+        """A layer's elastic kernel (the half-space's plus F₀(x/h)) and the coupling B of the tangential
+        traction into the normal balance, C(x) = F_c(x/h)/h (layer.py), assembled once per level."""
+        from .layer import layer_kernels
+
+        h, lk = self.thickness, layer_kernels(self.n)
+        self._elastic = -(1.0 / math.pi) * self._assemble_direct(_moment_log, lambda u: np.log(np.abs(u)))
+        self._elastic += self._assemble_smooth(lambda u: lk.elastic(u / h), jump=True, scale=h)
+        self.B = self._assemble_smooth(lambda u: lk.coupling(u / h) / h, jump=False, scale=h)
+
     def set_velocity(self, v: float) -> None:
         """The kernel of speed v: elastic plus |v|ⁿ times the viscous part of the sign of v (formed in
         one kept array, once per change of speed)."""
@@ -445,11 +533,18 @@ class GradedLine:
         the reversed view (products with it: :meth:`_viscous_product`)."""
         if self._kernel is None:
             n = self.n
-            kernel = self._assemble(lambda j, w, e: _moment_power(j, w, e, n, True),
-                                    lambda u: _side(u, True) * np.abs(u) ** (-n), n)
+            assemble = self._assemble if self.B is None else self._assemble_direct
+            kernel = assemble(lambda j, w, e: _moment_power(j, w, e, n, True),
+                              lambda u: _side(u, True) * np.abs(u) ** (-n), n)
             kernel *= gamma(n) / math.pi   # (in place: the part ahead)
             self._kernel = kernel[::-1, ::-1] * math.cos(math.pi * n)
             self._kernel += kernel
+            if self.B is not None:   # the layer's viscous part less the half-space's, at |v| = 1: h⁻ⁿ F_n(x/h)
+                from .layer import layer_kernels
+
+                h = self.thickness
+                smooth = layer_kernels(n).viscous
+                self._kernel += h ** (-n) * self._assemble_smooth(lambda u: smooth(u / h), jump=True, scale=h)
         return self._kernel if positive else self._kernel[::-1, ::-1]
 
     def _viscous_product(self, positive: bool, f) -> np.ndarray:
@@ -464,6 +559,7 @@ class GradedLine:
         solves are this line's."""
         return (type(other) is type(self) and (other.n, other.ul, other.uv) == (self.n, self.ul, self.uv)
                 and other.mesh.nodes == self.mesh.nodes and np.array_equal(other.edges, self.edges)
+                and other.thickness == self.thickness
                 and all(getattr(other, a, None) == getattr(self, a, None) for a in ("liquid", "vapour")))
 
     def unpack(self, z):
@@ -477,6 +573,8 @@ class GradedLine:
         pm, pp = self.row_minus @ g, self.row_plus @ g
         out = np.empty(self.size + 2)
         out[: self.size] = 2.0 * (self.A @ g) + self.upsilon * np.cos(phi) ** 2 * g - c
+        if self.B is not None:   # a layer: the tangential traction σ_x = −Υ cos φ sin φ φ′ moves the surface normally
+            out[: self.size] -= self.B @ (self.upsilon * np.cos(phi) * np.sin(phi) * g)
         out[self.size] = self.uv * math.cos(pp) - self.ul * math.cos(pm) - math.cos(theta)
         out[self.size + 1] = self.uv * math.sin(pp) - self.ul * math.sin(pm) + math.sin(theta)
         return out
@@ -489,8 +587,11 @@ class GradedLine:
         border = np.stack([-self.uv * math.sin(pp) * self.row_plus + self.ul * math.sin(pm) * self.row_minus,
                            self.uv * math.cos(pp) * self.row_plus - self.ul * math.cos(pm) * self.row_minus])
         corner = np.array([[math.sin(theta), 0.0], [math.cos(theta), 0.0]])
+        coupling = None
+        if self.B is not None:   # δσ_x = −Υ (cos 2φ φ′ δφ + cos φ sin φ δφ′)
+            coupling = (-self.upsilon * np.cos(2.0 * phi) * g, -self.upsilon * np.cos(phi) * np.sin(phi))
         return Linearisation(self, [[-self.upsilon * np.sin(2.0 * phi) * g]], [[self.upsilon * np.cos(phi) ** 2]],
-                             border, corner, (1,), scale)
+                             border, corner, (1,), scale, coupling)
 
     def jacobian(self, z, scale=None) -> np.ndarray:
         """The exact Jacobian of :meth:`residual` as a dense matrix (``scale``: its columns multiplied by it)."""
@@ -540,7 +641,8 @@ class GradedLine:
             return None
         factors = self._factors.get(int(np.sign(self.v)))
         step = None
-        at_rest = factors is None and self.v == 0.0 and self.coarser is not None
+        # (not on a layer: the cycle's block Jacobi leaves the coupling out, and its steps stall there)
+        at_rest = factors is None and self.v == 0.0 and self.coarser is not None and self.B is None
         coarse = self.coarser._factors.get(0) if at_rest else None
         if coarse is not None:   # at rest: the coarser level's factors, no factorisation of this level's
             if self._two_grid is None:
@@ -686,7 +788,7 @@ class GradedLine:
 
     def passive_strain(self, z) -> tuple[np.ndarray, float]:
         """(ε′ at the nodes, c_x) of constant tensions at state z and the line's speed: their strain is
-        passive (MODEL section 5), the tangential balance 2 K ⋆ ε′ − Υ φ′ sin φ cos φ = c_x with the
+        passive (docs/model.md, "Contact-line conditions"), the tangential balance 2 K ⋆ ε′ − Υ φ′ sin φ cos φ = c_x with the
         kernel of the normal one. That system alone is singular to rounding on every mesh: a mode of ε′
         inside the first panels, which no node outside them sees, pairs with a uniform stress at the far
         ends. So c_x is an unknown, as c is in the normal balance, and ε′ carries no net integral over
@@ -707,8 +809,8 @@ class GradedLine:
         return sol.strain
 
     def dissipation(self, sol: GradedSolve) -> tuple[float, float]:
-        """(P, its passive strain's share on the first panels). P = ∫ σ·u̇ dx with u̇ = −v (ε, φ) (MODEL
-        section 7), the power the solid dissipates at this line in a converged solve: per field f (φ and
+        """(P, its passive strain's share on the first panels). P = ∫ σ·u̇ dx with u̇ = −v (ε, φ) (docs/model.md,
+        "Linear theory"), the power the solid dissipates at this line in a converged solve: per field f (φ and
         ε, one kernel serving both), 2v|v|ⁿ ∫ f (K_v ⋆ f′_tot) dx, the viscous part of the kernel's
         response at the nodes against f by the panels' Gauss weights (the elastic part stores,
         dissipating nothing). The first panels' share bounds what the passive strain's unresolved tip
@@ -742,10 +844,11 @@ class GradedLine:
         F, M = self.FIELDS, other.size
         i, t = other._locate(self.x)
         powers = t[:, None] ** np.arange(self.mesh.nodes)[None, :]
+        beyond = np.abs(self.x) > other.edges[-1]   # (a layer's finer level reaches farther: the slope is 0 there)
         out = np.empty(F * self.size + z.size - F * M)
         for f in range(F):
             coef = other._monomials(z[f * M:(f + 1) * M])[i]   # of the panel each node lies in
-            out[f * self.size:(f + 1) * self.size] = np.einsum("ij,ij->i", coef, powers)
+            out[f * self.size:(f + 1) * self.size] = np.where(beyond, 0.0, np.einsum("ij,ij->i", coef, powers))
         out[F * self.size:] = z[F * M:]
         return out
 

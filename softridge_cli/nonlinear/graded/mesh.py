@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+import numpy as np
+
 
 @dataclass(frozen=True)
 class GradedMesh:
@@ -16,10 +18,22 @@ class GradedMesh:
     decades_far: float = 10.0  # the mesh reaches x_max = 10^decades_far · max(1, Υ, v_max)
     levels: int = 2            # per_decade, 2·per_decade, …: the finest is the result, the change the error
     v_max: float = 0.0         # the largest speed solved on it (the wake's extent, |v| γ/G)
+    thickness: float = math.inf  # a layer's h₀ (γ/G): panels no wider than LAYER_PANEL h₀, to LAYER_ZONE ridges
 
     def __post_init__(self) -> None:
         if self.levels < 2:
             raise ValueError(f"levels = {self.levels}: the error estimate needs two levels or more")
+
+    @property
+    def layer(self) -> bool:
+        """Whether the mesh is a layer's (a finite thickness)."""
+        return math.isfinite(self.thickness)
+
+    def ridge(self, upsilon: float) -> float:
+        """A layer's reach: the larger of its thickness and its film ridge (Υ h₀³/3)^¼ (beyond a few of
+        them the film's response decays exponentially, docs/method.md)."""
+        h = self.thickness
+        return max(h, (upsilon * h**3 / 3.0) ** 0.25)
 
     def x_min(self, n: float) -> float:
         """End of the first panel at the line: what lies below it, ∝ x_min^{1−n} of the tip's
@@ -27,8 +41,37 @@ class GradedMesh:
         return min(1e-14, 10.0 ** (-self.tip_digits / (1.0 - n)))
 
     def x_max(self, upsilon: float) -> float:
-        """Outer end of the mesh: far beyond the ridge (Υ) and the viscoelastic wake (v_max)."""
-        return 10.0**self.decades_far * max(1.0, upsilon, self.v_max)
+        """Outer end of the mesh: far beyond the ridge (Υ) and the viscoelastic wake (v_max); on a layer
+        LAYER_ZONE of its ridges at 4 panels per decade (:meth:`reach`): its elastic response decays
+        exponentially beyond a few, the power-law gel's wake algebraically (~x^{−3})."""
+        far = 10.0**self.decades_far * max(1.0, upsilon, self.v_max)
+        return min(far, LAYER_ZONE * self.ridge(upsilon)) if self.layer else far
+
+    def reach(self, per_decade: int, upsilon: float) -> float:
+        """Where a level's mesh ends: x_max, on a layer × √(per_decade/4), so that each finer level also
+        reaches √2 farther and the levels' difference measures the truncation of the power-law gel's
+        algebraic wake with the resolution (docs/method.md)."""
+        x_max = self.x_max(upsilon)
+        return x_max * math.sqrt(per_decade / 4.0) if self.layer else x_max
+
+    def edges(self, per_decade: int, n: float, upsilon: float) -> np.ndarray:
+        """The panels' edges x > 0 on one side of the line, x_min first: geometric, per_decade a decade,
+        up to x_max; on a layer geometric (ratio 10^{1/per_decade}, the coarser levels' edges a subset)
+        until a panel would be wider than LAYER_PANEL h₀ × 4/per_decade, then uniform to the level's
+        reach (:meth:`reach`)."""
+        x_max, x_min = self.reach(per_decade, upsilon), self.x_min(n)
+        if not self.layer:
+            k = int(math.ceil(per_decade * math.log10(x_max / x_min)))
+            return x_min * ((x_max / x_min) ** (1.0 / k)) ** np.arange(k + 1.0)
+        ratio = 10.0 ** (1.0 / per_decade)
+        cap = LAYER_PANEL * self.thickness * 4.0 / per_decade
+        k = max(1, int(math.floor(math.log(cap / (x_min * (ratio - 1.0))) / math.log(ratio))) + 1)
+        geometric = x_min * ratio ** np.arange(k + 1.0)
+        if geometric[-1] >= x_max:
+            k = int(math.ceil(per_decade * math.log10(x_max / x_min)))
+            return x_min * ((x_max / x_min) ** (1.0 / k)) ** np.arange(k + 1.0)
+        uniform = int(math.ceil((x_max - geometric[-1]) / cap))
+        return np.concatenate([geometric, np.linspace(geometric[-1], x_max, uniform + 1)[1:]])
 
     @property
     def level_per_decades(self) -> list[int]:
@@ -42,7 +85,7 @@ class GradedMesh:
 
     def node_count(self, per_decade: int, n: float, upsilon: float) -> int:
         """Nodes of a level with ``per_decade`` panels per decade (both sides of the line)."""
-        return 2 * self.nodes * (1 + math.ceil(per_decade * math.log10(self.x_max(upsilon) / self.x_min(n))))
+        return 2 * self.nodes * self.edges(per_decade, n, upsilon).size
 
     def unknowns(self, n: float, upsilon: float, strain: bool = False) -> int:
         """Unknowns of the finest level (both sides of the line): φ′ at the nodes, θ and c; with
@@ -79,3 +122,6 @@ class GradedMesh:
 
 
 TIP_DEEPER = 4.0   # digits a deeper mesh adds to tip_digits
+LAYER_ZONE = 24.0    # a layer's mesh ends this many ridges (GradedMesh.ridge) from the line at 4 panels per decade
+LAYER_PANEL = 1.0    # a layer's panels are at most this × h₀ wide at 4 panels per decade (halved with each level):
+#                      the layer's kernels are analytic within 2h₀ of the real axis

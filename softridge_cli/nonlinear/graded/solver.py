@@ -47,7 +47,17 @@ class GradedSolver:
         self.u_sv, self.u_sl = float(upsilon_sv), float(upsilon_sl)
         self.surfaces = surfaces if surfaces is not None and any(x.has_shuttleworth for x in surfaces) else None
         # constant tensions: solve their passive strain (ε, its share of P), where its closure is checked
-        self.passive_strain = passive_strain and self.surfaces is None and n <= PASSIVE_N_MAX
+        # (not on a layer: its strain answers to the tangential balance's own layer kernel, not solved here)
+        self.passive_strain = passive_strain and self.surfaces is None and n <= PASSIVE_N_MAX and not mesh.layer
+        if mesh.layer and self.surfaces is not None:
+            raise ValueError("the graded mesh solves layers with constant tensions only")
+        # a layer's tabulated kernels: their largest error relative to the kernel, carried into the estimates
+        # to first order (δΔθ/Δθ ≲ δK/K)
+        self._kernel_error = 0.0
+        if mesh.layer:
+            from .layer import layer_kernels
+
+            self._kernel_error = layer_kernels(n).error
         self.lines = [self._line(pd) for pd in mesh.level_per_decades]
         for coarse, fine in zip(self.lines, self.lines[1:]):
             fine.coarser = coarse
@@ -86,7 +96,7 @@ class GradedSolver:
         elif not neumann_triangle_closes(self.u_sv, self.u_sl, 1.0):
             return GradedSolve(0.0, False, Status.NO_SOLUTION,
                                f"no Neumann triangle: the solid tensions Upsilon_SV = {self.u_sv:.4g}, Upsilon_SL = "
-                               f"{self.u_sl:.4g} gamma and gamma cannot balance at the line (MODEL.md section 9)")
+                               f"{self.u_sl:.4g} gamma and gamma cannot balance at the line (docs/model.md, 'Where the model has no solution')")
         why = None if self.surfaces is not None else no_young_angle(self.u_sv - self.u_sl)   # constant: Υ = γ⁰
         if why is not None:
             return GradedSolve(0.0, False, Status.NO_SOLUTION, why)
@@ -281,7 +291,10 @@ class GradedSolver:
             # what the mesh's ends could miss, moving and static solves: the first panels' share of the
             # tip's cusp (the mesh refines deeper where it is most of the estimate) and the far slope
             tip = top.tip_share + self.static[-1].tip_share
-            ends = tip + top.far_phi + self.static[-1].far_phi
+            # (on a layer each level reaches farther than the coarser one, so their difference measures the
+            # truncation: the slope left at the end, mostly the gel's decaying wake, over-states it ~100×)
+            far = 0.0 if self.mesh.layer else top.far_phi + self.static[-1].far_phi
+            ends = tip + far
             est = {}
             for key, value in fine.items():
                 if v == 0.0 and key.startswith("delta_"):   # zero by definition at rest
@@ -292,7 +305,7 @@ class GradedSolver:
                                          (finest // 2, self.mesh.middle_per_decade, finest), self.mesh.nodes)
                 else:
                     change = abs(value - coarse[key])
-                est[key] = (value, change + ends)
+                est[key] = (value, change + ends + self._kernel_error * abs(value))
             if v != 0.0:   # and what the passive strain's first panels could add to the dissipation (0: resolved)
                 est["delta_theta_p"] = (est["delta_theta_p"][0], est["delta_theta_p"][1] + abs(strain_tip[L - 1]))
             est["tip_share"] = (tip, 0.0)
@@ -307,7 +320,7 @@ class GradedSolver:
 
     def _delta_theta_p(self, v: float, k, sol: GradedSolve) -> tuple[float, float]:
         """One line's share of the drop's Δθ_P on mesh k: its dissipation over v (sin θ_f(0) + sin θ_r(0))
-        (MODEL section 6; the front and rear shares add up to the front line's Δθ_P), with constant
+        (docs/model.md, "Outputs"; the front and rear shares add up to the front line's Δθ_P), with constant
         tensions their passive strain's included; and, in the same units, the first panels' share of
         that strain's dissipation (for the estimate)."""
         if self.surfaces is None and not self.passive_strain:
@@ -358,7 +371,7 @@ class GradedSolver:
 
 def _height(x, phi) -> np.ndarray:
     """h(x) = ∫ tan φ dx from the line (h(0±) = 0 on each side: the tip height has no isolated-line
-    limit, MODEL.md section 3), by the trapezoidal rule on the profile's own points."""
+    limit, docs/model.md, "Geometry and frame"), by the trapezoidal rule on the profile's own points."""
     t = np.tan(phi)
     h = np.zeros_like(x)
     right = x > 0.0

@@ -24,7 +24,7 @@ class GradedStrainLine(GradedLine):
     at every node (on a half-space the strain's stiffness is the slope's, so one kernel serves both),
     Υ(ε) of the side (SL at x < 0, SV at x > 0), and at the line the exact Neumann balance with Υ at
     the strained one-sided limits and the equality of the chemical potentials μ(ε⁻) = μ(ε⁺)
-    (MODEL sections 4–6). Unknowns: φ′ and ε′ at the nodes, θ, c_y, c_x."""
+    (docs/model.md, "Field equations" and "Contact-line conditions"). Unknowns: φ′ and ε′ at the nodes, θ, c_y, c_x."""
 
     FIELDS = 2   # φ′ and ε′, before the tail (θ, c_y, c_x)
 

@@ -1,0 +1,164 @@
+"""Layers on the graded mesh: the layer's real-space kernels against quadratures written here, and the
+solver against the linear layer theory (coupling removed) and the periodic grid (an independent
+discretisation) within the combined estimates."""
+
+from __future__ import annotations
+
+import math
+
+import mpmath as mp
+import numpy as np
+import pytest
+from scipy import integrate
+
+from softridge_cli.linear import LinearProblem, LinearTheory
+from softridge_cli.nonlinear.graded import GradedMesh, GradedSolver
+from softridge_cli.nonlinear.graded import line as graded_line
+from softridge_cli.nonlinear.graded.layer import COUPLING, SERIES, LayerKernels
+from softridge_cli.substrate import Layer
+
+
+def test_the_films_series_at_long_waves():
+    # Q³/K_yy's Taylor coefficients from sinh and cosh by mpmath's own series, and K_c/K_yy ≈ 1.5/Q
+    mp.mp.dps = 40
+    g = mp.taylor(lambda q: q**3 * (mp.cosh(2 * q) + 2 * q**2 + 1) / (mp.sinh(2 * q) - 2 * q) if q != 0 else mp.mpf(1.5),
+                  mp.mpf("1e-12"), 14, method="quad", radius=mp.mpf("0.5"))
+    for k, coeff in enumerate(SERIES):
+        assert float(mp.re(g[2 * k])) == pytest.approx(coeff, rel=1e-10, abs=1e-12)
+        assert float(abs(g[2 * k + 1])) < 1e-9   # (an even function)
+    _, kyy, kc = Layer(1.0).tensor(np.array([1e-4]))
+    assert (kc / kyy)[0] * 1e-4 == pytest.approx(COUPLING, rel=1e-7)
+
+
+def _direct(n: float, beta: float, x: float, kind: str) -> float:
+    """(1/π) ∫ Q^{β−1} (1/K_yy − 1) [cos or sin Qx less its Taylor terms to Q³] dQ: the kernel's transform
+    with its divergent polynomial part removed (by quadrature, independent of layer.py)."""
+    def bracket(y):
+        if y < 0.5:   # the Taylor series' next terms, without cancellation
+            first = 4 if kind == "cos" else 5
+            return sum((-1.0) ** ((j - first) // 2) * y**j / math.factorial(j) for j in range(first, first + 24, 2)) * (
+                1.0 if kind == "cos" else -1.0) * (1.0 if kind == "cos" else -1.0)
+        return (math.cos(y) - 1.0 + y * y / 2.0) if kind == "cos" else (math.sin(y) - y + y**3 / 6.0)
+
+    def f(q):
+        inv = 1.0 / Layer(1.0).compliance_factor(np.array([q]))[0] - 1.0
+        return q ** (beta - 1.0) * inv * bracket(q * x)
+    return integrate.quad(f, 0.0, 60.0, limit=2000, epsabs=1e-14, epsrel=1e-13, points=[0.5 / x, 1.0, 5.0])[0] / math.pi
+
+
+@pytest.mark.parametrize("n", [0.3, 0.7])
+def test_layer_kernels_against_their_transforms(n):
+    # F₀ and F_n's even part differ from the Taylor-subtracted transforms by an even quadratic (the
+    # regularisation, which pairs with ∫φ = 0); F_n's odd part by c₁ξ (regularisation) and a cubic whose
+    # coefficient is a convergent integral, −(1/6π) ∫ Q^{n+2} f dQ; F_c is a convergent sine transform
+    lk = LayerKernels(n)
+    assert lk.error < 1e-7
+    xs = np.array([0.2, 0.7, 1.5, 4.0, 11.0, 30.0, 45.0])   # spline and series (beyond 32)
+
+    def polynomial_left(diff, powers, scale):
+        """diff less its least-squares fit by the given powers of x: what the allowed polynomial misses."""
+        basis = np.stack([xs**p for p in powers], axis=1)
+        coef = np.linalg.lstsq(basis, diff, rcond=None)[0]
+        return np.max(np.abs(diff - basis @ coef) / scale)
+
+    e0 = lk.elastic(xs) - lk.elastic(np.array([0.0]))
+    d0 = np.array([_direct(n, 0.0, x, "cos") for x in xs])
+    assert polynomial_left(e0 - d0, [2], 1.0 + np.abs(e0)) < 1e-8
+    fv, fm = lk.viscous(xs), lk.viscous(-xs)
+    even, odd = 0.5 * (fv + fm) - lk.viscous(np.array([0.0])), 0.5 * (fv - fm)
+    c, s = math.cos(0.5 * math.pi * n), math.sin(0.5 * math.pi * n)
+    dn = np.array([_direct(n, n, x, "cos") for x in xs])
+    assert polynomial_left(even - c * dn, [2], 1.0 + np.abs(even)) < 1e-8
+    cubic = -s * integrate.quad(lambda q: q ** (n + 2.0) * (1.0 / Layer(1.0).compliance_factor(np.array([q]))[0] - 1.0),
+                                0.0, 60.0, limit=400)[0] / (6.0 * math.pi)
+    ds = np.array([_direct(n, n, x, "sin") for x in xs])
+    assert polynomial_left(odd - s * ds - cubic * xs**3, [1], 1.0 + np.abs(odd)) < 1e-8
+
+    def coupling(x):
+        ratio = lambda q: (lambda t: t[2][0] / t[1][0])(Layer(1.0).tensor(np.array([q])))  # noqa: E731
+        return (integrate.quad(lambda q: ratio(q) - COUPLING * math.exp(-q) / q, 1e-12, 80.0, weight="sin", wvar=x,
+                               limit=2000)[0] + COUPLING * math.atan(x)) / math.pi
+    np.testing.assert_allclose(lk.coupling(xs), [coupling(x) for x in xs], rtol=0, atol=1e-8)
+
+
+def _layer_point(n, upsilon, h, v, monkeypatch=None):
+    solver = GradedSolver(n, upsilon, upsilon, GradedMesh(v_max=abs(v), thickness=h))
+    assert solver.prepare() is None
+    out = solver.solve(v)
+    assert isinstance(out, tuple), out.message
+    return out[0]["front"]
+
+
+def test_without_the_coupling_a_stiff_layer_meets_the_linear_layer_theory(monkeypatch):
+    # decision 18: with the tangential traction's coupling removed the nonlinear solver tends to the linear
+    # layer theory like U^-2 (as on a half-space): at U = 1000, h0 = 1, v*, within 1e-6 and its estimate
+    built = graded_line.GradedLine._layer_kernels
+
+    def uncoupled(self):
+        built(self)
+        self.B[:] = 0.0
+    monkeypatch.setattr(graded_line.GradedLine, "_layer_kernels", uncoupled)
+    point = _layer_point(0.5, 1000.0, 1.0, 1.0)
+    value, error = point["delta_theta"]
+    linear = LinearTheory(LinearProblem(0.5, 1000.0, 0.5 * math.pi, substrate=Layer(1.0), rtol=1e-12)).delta_theta(1.0)
+    assert abs(value - linear.value) < min(1e-6 * abs(linear.value), error + linear.error)
+
+
+LAYER_SCENE = """name = "layer"
+[liquid]
+gamma = 0.072
+[rheology]
+G = 390.0
+tau = 0.54
+n = 0.5
+[surface]
+SV = [1.0, 0.0, 0.0]
+SL = [1.0, 0.0, 0.0]
+[substrate]
+thickness = {thickness}
+[velocity]
+values = [{speeds}]
+[solver]
+method = "nonlinear"
+discretisation = "{discretisation}"
+tolerance = {tolerance}
+"""
+
+
+@pytest.mark.parametrize("h0", [0.3, 1.0])
+def test_a_layer_on_the_graded_mesh_meets_the_periodic_grid(tmp_path, h0):
+    # the same scene (Upsilon = gamma, order-one slopes) on the periodic grid, an independent
+    # discretisation (Fourier, the layer's tensor mode by mode, a ladder of line pairs extrapolated to
+    # R -> inf): Δθ and θ_S agree within the two estimates at both lines
+    import subprocess
+    import sys
+
+    from softridge_cli.runfile import read_run
+
+    thickness = h0 * 0.072 / 390.0
+    runs = {}
+    for disc, tol in (("graded", 1e-5), ("periodic", 1e-3)):
+        path = tmp_path / f"{disc}.toml"
+        path.write_text(LAYER_SCENE.format(thickness=thickness, speeds="-1.0, 0.1, 1.0", discretisation=disc,
+                                           tolerance=tol))
+        proc = subprocess.run([sys.executable, "-m", "softridge_cli.cli", "sweep", str(path), "-o",
+                               str(tmp_path / f"{disc}.h5"), "-q", "-w", "1"], capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+        _, (run,) = read_run(tmp_path / f"{disc}.h5")
+        assert (run.status == 0).all(), run.message
+        runs[disc] = run
+    g, p = runs["graded"], runs["periodic"]
+    for line in ("front", "rear"):
+        for key in ("delta_theta", "theta_s"):
+            diff = np.abs(g.__getattribute__(line)[key] - p.__getattribute__(line)[key])
+            both = g.__getattribute__(line)[key + "_error"] + p.__getattribute__(line)[key + "_error"]
+            assert np.all(diff <= both), (line, key, diff, both)
+    assert np.all(np.abs(g.front["delta_theta"][1:]) > 0.05)   # order-one slopes: far from the linear theory
+
+
+def test_the_integral_operators_rows_in_linear_time():
+    # X @ C from C's structure (the coupling's dense Jacobian rows) against the dense product
+    line = graded_line.GradedLine(0.5, 1.0, 2.0, GradedMesh(thickness=0.3), 4)
+    X = np.random.default_rng(1).normal(size=(9, line.size))
+    np.testing.assert_allclose(line.integrate_rows(X), X @ line.C, rtol=0, atol=1e-12 * np.abs(X @ line.C).max())
+
