@@ -3,7 +3,7 @@
 Exit status: 0 when every point has the model's answer (a converged result, or no_solution: the
 model has none there, e.g. beyond a critical speed), 1 when some points failed numerically
 (not_converged, error, timeout: their status and message say why), 2 for bad input (nothing is
-written), 130 when interrupted.
+written), 130 when interrupted by Ctrl-C, 143 by SIGTERM.
 """
 
 from __future__ import annotations
@@ -37,11 +37,21 @@ class BadInput(click.ClickException):
         click.echo(f"softridge: error: {self.format_message()}", err=True)
 
 
-def _load(scene_file: str, overrides) -> list[Scene]:
+def _warn(lines) -> None:
+    """Warnings, not errors (the exit status stays): one line each on stderr, each once."""
+    for line in dict.fromkeys(lines):
+        click.echo(f"softridge: warning: {line}", err=True)
+
+
+def _load(scene_file: str, overrides, warn: bool = True) -> list[Scene]:
+    """The scenes of a file (bad input: exit 2), their implausible values warned about on stderr."""
     try:
-        return load_scenes(scene_file, overrides)
+        scenes = load_scenes(scene_file, overrides)
     except SceneError as exc:
         raise BadInput(str(exc)) from None
+    if warn:
+        _warn(w for s in scenes for w in s.warnings)
+    return scenes
 
 
 def _output(output: str | None, scene_file: str, suffix: str) -> Path:
@@ -170,6 +180,53 @@ class _Tally:
         return sum(self.add(rec.key, p) for rec in records for p in rec.points)
 
 
+class _Progress:
+    """The progress bar, weighed by the tasks' expected costs (Task.cost, the chain planner's estimate,
+    shared evenly by a task's points or halves) rather than by points alone: a sweep's slow speeds
+    cost little and its fast ones much, so a count of points runs ahead of the time. Shows the
+    share of the expected work done, the speeds done of all, and the time left at the work's pace."""
+
+    FORMAT = "{percentage:3.0f}%|{bar}| {desc} [{elapsed}<{remaining}]"
+
+    def __init__(self, tasks, total: int, resumed: int, records, tqdm, disable: bool = False):
+        self.weight: dict = {}   # (scene index, speed, line) -> its share of its task's cost
+        for t in tasks:
+            if t.kind == "points" and t.views:
+                for v, line in t.views:
+                    self.weight[(t.scene_index, v, line)] = t.cost / len(t.views)
+        index = {t.key: t.scene_index for t in tasks}
+        self.work = sum(self.weight.values()) or 1.0
+        self.total, self.points = total, resumed
+        self.done = sum(self._share(index[rec.key], p) for rec in records if rec.key in index for p in rec.points)
+        self.bar = tqdm(total=self.work, initial=self.done, disable=disable, leave=False, bar_format=self.FORMAT)
+        self.bar.set_description_str(self._text(), refresh=False)
+
+    def _share(self, scene_index: int, point) -> float:
+        return self.weight.pop((scene_index, point.velocity, point.line), 0.0)   # each once (a remainder's too)
+
+    def _text(self) -> str:
+        return f"{self.points}/{self.total} pt"
+
+    @property
+    def fraction(self) -> float:
+        """The share of the expected work done."""
+        return self.done / self.work
+
+    def update(self, task, point, points: int) -> None:
+        """A task's point (or half) is done; ``points``: the speeds it completes (0 or 1)."""
+        share = self._share(task.scene_index, point)
+        self.done += share
+        self.points += points
+        self.bar.set_description_str(self._text(), refresh=False)
+        self.bar.update(share)
+
+    def write(self, line: str, file=None) -> None:
+        self.bar.write(line, file=file)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
 class _Interrupted(Exception):
     def __init__(self, signum: int):
         self.signum = signum
@@ -234,13 +291,13 @@ class _Sweep:
         tally = _Tally(scene_of)
         if resumed:
             click.echo(f"softridge: resuming: {resumed} of {total} points from {journal_path}", err=True)
-        bar = tqdm(total=total, initial=resumed, unit="pt", disable=self.quiet or not sys.stderr.isatty(),
-                   leave=False)
+        bar = _Progress(tasks, total, resumed, journal.records, tqdm,
+                        disable=self.quiet or not sys.stderr.isatty())
 
         told: set = set()   # (scene, speed) whose failure was shown: a speed's two lines may both fail
 
         def on_point(task, point: PointResult) -> None:
-            bar.update(tally.add(task.key, point))
+            bar.update(task, point, tally.add(task.key, point))
             where = (task.scene.name, point.velocity)
             if not point.success and not self.quiet and where not in told:
                 told.add(where)
@@ -390,7 +447,7 @@ def fit(scene_file: str, data_files: tuple[str, ...], free: tuple[str, ...], ove
     out = _output(output, scene_file, "-fit.json")
     try:
         data = read_measurements(data_files)
-        method = _load(scene_file, overrides)[0].method
+        method = _load(scene_file, overrides, warn=False)[0].method
 
         def progress(n, x):
             if method == "nonlinear":
@@ -401,6 +458,7 @@ def fit(scene_file: str, data_files: tuple[str, ...], free: tuple[str, ...], ove
     except (DataError, FitError, SceneError) as exc:
         raise BadInput(str(exc)) from None
     click.echo(_fit_table(result))
+    _warn(result.alerts)
     if not result.success:
         click.echo(f"softridge: the fit did not converge ({result.message}); nothing was written", err=True)
         sys.exit(EXIT_POINTS_FAILED)
@@ -462,7 +520,7 @@ def _fit_table(r) -> str:
             lines.append("  correlation: " + "; ".join(
                 f"{r.parameters[i].key}–{r.parameters[j].key} {r.correlation[i, j]:+.3f}"
                 for i in range(len(r.parameters)) for j in range(i)))
-    lines += [f"  warning: {w}" for w in r.warnings]
+    lines += [f"  warning: {w}" for w in r.warnings if not any(a.endswith(w) for a in r.alerts)]  # those: stderr
     if r.neumann:
         lines.append(f"  {r.neumann}")
     return "\n".join(lines)
@@ -479,6 +537,7 @@ def plot(run_files: tuple[str, ...], outdir: str | None) -> None:
     from .runfile import CONVERGE_FORMAT, RunFileError, file_format, read_converge, read_run
 
     scenes = []
+    sources: list = []   # (run file, scene)
     root: dict = {}
     studies: dict = {}
     from .fitfile import FitFileError, read_fit
@@ -495,6 +554,7 @@ def plot(run_files: tuple[str, ...], outdir: str | None) -> None:
                 continue
             root, found = read_run(run_file)
             scenes += found
+            sources += [(run_file, s) for s in found]
     except (RunFileError, FitFileError) as exc:
         raise BadInput(str(exc)) from None
     from .outputs import unwritable
@@ -527,8 +587,11 @@ def plot(run_files: tuple[str, ...], outdir: str | None) -> None:
         for name, study in studies.items():
             click.echo(str(plot_converge(name, study, target / f"{name}-work-precision.png")))
     if scenes:
+        from .plots import linear_range_issue
+
         for path in plot_run(root, scenes, target):
             click.echo(str(path))
+        _warn(f"{where}: scene {s.name}: {why}" for where, s in sources if (why := linear_range_issue(s)))
 
 
 @main.command()
@@ -567,11 +630,17 @@ def _describe(s: Scene) -> str:
     if s.method == "nonlinear" and s.nonlinear_discretisation == "graded":
         from .nonlinear.graded import GradedMesh
 
-        mesh = GradedMesh(v_max=float(abs(s.velocities).max()) if s.velocities.size else 0.0)
+        from .sweep import kernel_thickness
+
+        mesh = GradedMesh(v_max=float(abs(s.velocities).max()) if s.velocities.size else 0.0,
+                          thickness=kernel_thickness(s))
         upsilon = max(s.upsilon_sv0, s.upsilon_sl0)
         lines.append(f"  mesh        graded, isolated lines: {mesh.x_min(s.n):.0e} ... {mesh.x_max(upsilon):.0e} gamma/G from "
                      f"the line, {mesh.per_decade} and {mesh.finest_per_decade} panels per decade, "
-                     f"{mesh.unknowns(s.n, upsilon, s.has_shuttleworth)} unknowns")
+                     f"{mesh.unknowns(s.n, upsilon, s.has_shuttleworth)} unknowns"
+                     + (f"; the layer's kernels, h0 = {mesh.thickness:.4g} gamma/G" if mesh.layer else
+                        "" if math.isinf(s.thickness) else "; the half-space's kernel: the layer changes the linear "
+                        "delta_theta by less than a tenth of the tolerance at every speed"))
     elif s.method == "nonlinear":
         from .nonlinear import auto_ladder
         from .sweep import kernel_thickness

@@ -16,7 +16,7 @@ from scipy.optimize import least_squares
 
 from .linear import LinearTheory
 from .measurements import Measurements
-from .scene import Scene, SceneError, scenes_from_text
+from .scene import Scene, SceneError, implausible, scenes_from_text
 
 SCALAR_KEYS = ("linear.upsilon", "linear.theta_eq", "rheology.n", "rheology.tau", "rheology.G")
 SURFACE_KEY = re.compile(r"^surface\.(SV|SL)\[([012])\]$")
@@ -60,6 +60,8 @@ class FitResult:
     warnings: list[str] = field(default_factory=list)
     neumann: str | None = None          # a line when the fitted tensions close no Neumann triangle
     curve: dict = field(default_factory=dict)   # the fitted θ(v) and the small-speed law over the data's range
+    alerts: list[str] = field(default_factory=list)   # implausible data or fitted values, one line each (the CLI's
+    #                                                    stderr warnings; the linear-range one is in warnings too)
 
 
 def _one_scene(text: str, where: str, overrides) -> Scene:
@@ -344,6 +346,86 @@ def fit(text: str, where: str, overrides, keys, data: Measurements, progress=Non
         out.residuals = model.theta(res.x, data.v) - data.theta
         out.neumann = neumann_line(out.scene)
         out.curve = _curve(model, res.x, data) if curve else {}
+        linear = _linear_range(model, out.scene, data)
+        if linear:
+            out.warnings.append(linear)
+    out.alerts = _plausibility(model, data, params, res.x if ok else x0, ok, where)
+    if ok and out.warnings and out.warnings[-1].startswith(LINEAR_RANGE):
+        out.alerts.append(f"{where}: {out.warnings[-1]}")
+    return out
+
+
+LINEAR_RANGE = "at the fitted values the linear theory is outside its range"
+SPEED_HIGH, SPEED_LOW = 1e3, 1e-4   # |v|/v* of every moving data point above / below this: a unit slip?
+WRONG_SIDE_SHOWN = 5                # points on the wrong side of the static angle named one by one
+
+
+def _linear_range(model: Model, scene: Scene, data: Measurements) -> str | None:
+    """The sweep's test of the linear theory's range (SceneRun.linear_range_issue: tip slopes or tip
+    angles above 0.5 rad) at the data's speeds and the fitted values, or None."""
+    if scene.method == "nonlinear":
+        return None
+    from dataclasses import replace
+
+    from .sweep import run_scene
+
+    speeds = np.unique(model.speeds(scene, data.v))
+    issue = run_scene(replace(scene, velocities=speeds, profile_velocities=np.zeros(0))).linear_range_issue()
+    if not issue:
+        return None
+    return f"at the fitted values {issue}"
+
+
+def _plausibility(model: Model, data: Measurements, params, x, ok: bool, where: str) -> list[str]:
+    """Warnings for data and fitted values that are accepted but look wrong: data speeds orders of
+    magnitude from v* (a unit slip), single points on the wrong side of the static angle for their
+    speed's sign, fitted values far from any gel."""
+    out = []
+    base = model.base
+    units = base.velocity_units
+    vhat = np.abs(model.speeds(base, data.v))
+    moving = vhat[vhat > 0.0]
+    files = ", ".join(data.files)
+    if moving.size:
+        lo, hi = float(moving.min()), float(moving.max())
+        span = (f"{lo * base.v_star:.3g} to {hi * base.v_star:.3g} m/s = " if units == "m/s" else "") + \
+            f"{lo:.3g} to {hi:.3g} v* (v* = gamma/(G tau) = {base.v_star:.3g} m/s)"
+        if lo > SPEED_HIGH:
+            out.append(f"{files}: the data speeds are {span}: every one above {SPEED_HIGH:g} v*, far faster than "
+                       f"soft contact lines move; are they in velocity.units = \"{units}\"?")
+        elif hi < SPEED_LOW:
+            out.append(f"{files}: the data speeds are {span}: every one below {SPEED_LOW:g} v*, where the angles "
+                       f"hardly move; are they in velocity.units = \"{units}\"?")
+    try:
+        theta0 = float(model.theta(np.asarray(x, dtype=float), np.zeros(1))[0])
+    except (SceneError, FitError):   # no static state there: no side to be on
+        theta0 = math.nan
+    tol = data.theta_error if data.theta_error is not None else np.zeros(data.size)
+    wrong = [i for i in range(data.size)
+             if (data.v[i] > 0 and data.theta[i] < theta0 - tol[i]) or (data.v[i] < 0 and data.theta[i] > theta0 + tol[i])]
+    static = f"the {'fitted ' if ok else ''}static angle {math.degrees(theta0):.4g} deg"
+    for i in wrong[:WRONG_SIDE_SHOWN]:
+        adv = data.v[i] > 0
+        out.append(f"{data.where(i)}: v = {data.v[i]:g} {units} ({'advancing' if adv else 'receding'}) has theta = "
+                   f"{math.degrees(data.theta[i]):.4g} deg, {'below' if adv else 'above'} {static}"
+                   f"{' by more than its theta_error' if data.theta_error is not None else ''}: "
+                   f"{'an advancing' if adv else 'a receding'} angle lies {'above' if adv else 'below'} it; "
+                   "is the sign of v right?")
+    if len(wrong) > WRONG_SIDE_SHOWN:
+        out.append(f"{files}: {len(wrong) - WRONG_SIDE_SHOWN} more points on the wrong side of {static}")
+    if ok:
+        for p, value in zip(params, x):
+            m = SURFACE_KEY.match(p.key)
+            quantity = {"linear.upsilon": "upsilon", "rheology.G": "G", "rheology.tau": "tau"}.get(p.key)
+            if m and m.group(2) == "0":
+                quantity = "upsilon"
+            if quantity is None:
+                continue
+            si = float(value) * (base.gamma if p.units == "gamma" else 1.0)
+            why = implausible(quantity, si)
+            if why:
+                shown = f"{float(value):.4g} gamma = " if p.units == "gamma" else ""
+                out.append(f"{where}: the fitted {p.key} = {shown}{why}")
     return out
 
 

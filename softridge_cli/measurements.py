@@ -28,6 +28,14 @@ class Measurements:
     theta: np.ndarray
     theta_error: np.ndarray | None
     files: tuple[str, ...]
+    rows: tuple[tuple[str, int], ...] | None = None   # (file, line) of each point, for messages; None: unknown
+
+    def where(self, i: int) -> str:
+        """The file and line of point i, as messages name it ("point i+1" where unknown)."""
+        if self.rows is None:
+            return f"{self.files[0] if len(self.files) == 1 else 'data'}: point {i + 1}"
+        path, line = self.rows[i]
+        return f"{path}: line {line}"
 
     @property
     def size(self) -> int:
@@ -50,9 +58,9 @@ def _rows(path: Path):
     return [(n, [c.strip() for c in row]) for (n, _), row in zip(lines, reader)]
 
 
-def _columns(path: Path, required, optional, allowed: dict) -> dict[str, np.ndarray]:
+def _columns(path: Path, required, optional, allowed: dict, lines: list | None = None) -> dict[str, np.ndarray]:
     """The named columns of a CSV file, every cell a finite number that ``allowed[name]`` (a
-    (test, text) pair) accepts."""
+    (test, text) pair) accepts; ``lines`` gets each row's line number."""
     rows = _rows(path)
     (_, header), body = rows[0], rows[1:]
     names = [h.lower() for h in header]
@@ -78,14 +86,16 @@ def _columns(path: Path, required, optional, allowed: dict) -> dict[str, np.ndar
             if test is not None and not test(x):
                 raise DataError(f"{path}: line {line}: column {name}: {x:g}; allowed: {text}")
             values[name].append(x)
+        if lines is not None:
+            lines.append(line)
     return {name: np.asarray(vals) for name, vals in values.items()}
 
 
-def read_file(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """(v, θ in rad, θ errors in rad or None) of one contact-angle file."""
+def read_file(path: str | Path, lines: list | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """(v, θ in rad, θ errors in rad or None) of one contact-angle file; ``lines`` gets each row's line."""
     cols = _columns(Path(path), ("v", "theta"), ("theta_error",), {
         "theta": (lambda x: 0.0 < x < 180.0, "a liquid angle in (0, 180) degrees"),
-        "theta_error": (lambda x: x > 0.0, "a positive number (degrees)")})
+        "theta_error": (lambda x: x > 0.0, "a positive number (degrees)")}, lines)
     err = np.radians(cols["theta_error"]) if "theta_error" in cols else None
     return cols["v"], np.radians(cols["theta"]), err
 
@@ -103,7 +113,11 @@ def read_rheometry(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray
 
 def read_measurements(paths) -> Measurements:
     """All points of one or more data files. theta_error must be in all of them or in none."""
-    got = [read_file(p) for p in paths]
+    got, rows = [], []
+    for p in paths:
+        lines: list[int] = []
+        got.append(read_file(p, lines))
+        rows += [(str(p), n) for n in lines]
     with_err = [e is not None for _, _, e in got]
     if any(with_err) and not all(with_err):
         missing = [str(p) for p, w in zip(paths, with_err) if not w]
@@ -112,4 +126,4 @@ def read_measurements(paths) -> Measurements:
     v = np.concatenate([g[0] for g in got])
     theta = np.concatenate([g[1] for g in got])
     err = np.concatenate([g[2] for g in got]) if all(with_err) else None
-    return Measurements(v, theta, err, tuple(str(p) for p in paths))
+    return Measurements(v, theta, err, tuple(str(p) for p in paths), tuple(rows))

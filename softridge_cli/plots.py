@@ -184,6 +184,61 @@ def _draw_critical(ax, s: SceneData, speeds: _Speeds, *, color=None, label=True)
                    if label else None)
 
 
+def linear_range(s: SceneData) -> tuple[float, float, int] | None:
+    """Where a linear scene's stored answer leaves the linear theory's range, by the sweep's test
+    (SceneRun.linear_range_issue): (the largest tip slope or tip angle |φ±|, |π − θ_S| in rad, the
+    slowest |v| in v/v* where one exceeds LINEAR_SLOPE_LIMIT, how many speeds do); None where none
+    does, and for the nonlinear solver, which holds at any slope."""
+    from .sweep.assembly import LINEAR_SLOPE_LIMIT
+
+    if s.attrs.get("method") != "linear":
+        return None
+    ok = s.converged
+    if not ok.any():
+        return None
+    tips = [np.abs(d[k][ok]) for d in (s.front, s.rear) for k in ("phi_minus", "phi_plus") if k in d]
+    tips += [np.abs(math.pi - d["theta_s"][ok]) for d in (s.front, s.rear) if "theta_s" in d]
+    slope = np.fmax.reduce(np.vstack(tips), axis=0)   # NaN only where every one is
+    beyond = slope > LINEAR_SLOPE_LIMIT
+    if not beyond.any():
+        return None
+    return float(slope[beyond].max()), float(np.min(np.abs(s.velocity[ok][beyond]))), int(beyond.sum())
+
+
+def linear_range_issue(s: SceneData) -> str | None:
+    """:func:`linear_range` in the words of the sweep's warning, or None."""
+    found = linear_range(s)
+    if found is None:
+        return None
+    worst, slowest, count = found
+    speed = (f"{slowest * s.v_star:.4g} m/s ({slowest:.4g} v*)" if s.velocity_units == "m/s" else f"{slowest:.4g} v*")
+    return (f"the linear theory is outside its range (small slopes) at {count} of {s.velocity.size} speeds "
+            f"(the slowest {speed}): tip angles up to {worst:.3g} rad; "
+            'solver.method = "nonlinear" holds at any slope')
+
+
+def _range_box(ax, worst: float | None) -> None:
+    """The text box that says the linear theory is outside its range, bottom right."""
+    what = f" (tip angle up to {worst:.3g} rad)" if worst is not None else ""
+    ax.text(0.98, 0.03, f"linear theory outside its range{what}", transform=ax.transAxes, ha="right", va="bottom",
+            fontsize=8, color="#8c2d04", bbox=dict(boxstyle="round", fc="#fee6ce", ec="#e6550d", alpha=0.9))
+
+
+def _mark_linear_range(ax, s: SceneData, speeds: _Speeds) -> None:
+    """Shade the speeds where the linear theory is outside its range, and say so in a text box."""
+    from .sweep.assembly import LINEAR_SLOPE_LIMIT
+
+    found = linear_range(s)
+    if found is None:
+        return
+    worst, slowest, _ = found
+    lo, hi = ax.get_xlim()
+    ax.axvspan(float(speeds(slowest)), hi, color="#fdae6b", alpha=0.25, lw=0, zorder=0,
+               label=f"linear theory outside its range (tip angle > {LINEAR_SLOPE_LIMIT:g} rad)")
+    ax.set_xlim(lo, hi)
+    _range_box(ax, worst)
+
+
 # ---------------------------------------------------------------------------
 # axes
 # ---------------------------------------------------------------------------
@@ -333,6 +388,8 @@ def plot_delta_theta(plt, s: SceneData, path: Path) -> Path:
                 ax.set_ylim(top=3 * top)
         ax.set_xscale("log")
     _draw_critical(ax, s, sp)
+    if pos.any():
+        _mark_linear_range(ax, s, sp)
     ax.set_xlabel(sp.label())
     ax.set_ylabel(r"$\Delta\theta$ advancing, $-\Delta\theta$ receding (rad)")
     sp.secondary(ax)
@@ -359,6 +416,7 @@ def plot_theta_s(plt, s: SceneData, path: Path) -> Path:
         _errorbar(ax, x, np.degrees(rec[pos]), np.degrees(erec[pos]), "s--", ms=3.0, color=_REC, mfc="none",
                   label="receding")
         ax.set_xscale("log")
+        _mark_linear_range(ax, s, sp)
     ax.set_xlabel(sp.label())
     ax.set_ylabel(r"solid angle $\theta_S$ (deg)")
     ax.ticklabel_format(axis="y", useOffset=False)
@@ -635,6 +693,11 @@ def plot_fit(doc: dict, path: Path) -> Path:
     pieces.append(rf"$\chi^2$/dof = {red:.3g}")
     _suptitle(fig, pieces, fontsize=8, sep=" ")
     _legend(ax, fontsize=7)
+    for w in doc.get("warnings") or ():   # the fit's own test of the linear theory's range (fitting._linear_range)
+        if "the linear theory is outside its range" in w:
+            m = re.search(r"tip angles up to ([-+0-9.eE]+) rad", w)
+            _range_box(ax, float(m.group(1)) if m else None)
+            break
     axr.axhline(0.0, color="0.6", lw=0.6)
     axr.set_ylabel("data − fit (deg)")
     if sp.si or data.get("v_units", "v*") == "m/s":

@@ -280,6 +280,7 @@ class Scene:
     tolerance: float = 1e-2      # relative error the nonlinear solver must reach on Δθ and θ_S
     discretisation: str = "auto"  # the nonlinear solver's: "graded", "periodic", or chosen by the scene
     gel: Any = None              # rheology.TabulatedGel from rheology.table (G, tau, n are then its own); None: power law
+    warnings: tuple[str, ...] = field(default=(), compare=False)  # implausible values, one line each (not errors)
 
     @property
     def v_star(self) -> float:
@@ -324,20 +325,21 @@ class Scene:
 
     @property
     def nonlinear_discretisation(self) -> str:
-        """The nonlinear solver's discretisation: as set, or with "auto" the graded real-space mesh on a
-        half-space of the power-law gel with n ≤ GRADED_N_MAX, which resolves the tip at every slope
-        (checked against the linear theory, the periodic path and brute force, docs/accuracy.md); the
-        periodic FFT grid otherwise (n → 1, layers, and every tabulated gel: the graded kernel is the
-        power law's closed form). The periodic grid does not resolve the strain at the tip, nor, at
-        1e3 v*, its own error (docs/method.md, "Choice")."""
+        """The nonlinear solver's discretisation: as set, or with "auto" the graded real-space mesh where
+        it applies (:attr:`graded_mesh_applies`), which resolves the tip at every slope (checked against
+        the linear theory, the periodic path and brute force, docs/accuracy.md); the periodic FFT grid
+        otherwise (n → 1, tabulated gels, layers with a Shuttleworth effect). The periodic grid does not
+        resolve the strain at the tip, nor, at 1e3 v*, its own error (docs/method.md, "Choice")."""
         if self.discretisation != "auto":
             return self.discretisation
         return "graded" if self.graded_mesh_applies else "periodic"
 
     @property
     def graded_mesh_applies(self) -> bool:
-        """Whether the graded mesh can solve the scene: a half-space of the power-law gel, n ≤ GRADED_N_MAX."""
-        return self.gel is None and math.isinf(self.thickness) and self.n <= GRADED_N_MAX
+        """Whether the graded mesh can solve the scene: the power-law gel with n ≤ GRADED_N_MAX, on a
+        half-space, or on a layer with constant tensions (its kernels: nonlinear/graded/layer.py)."""
+        return (self.gel is None and self.n <= GRADED_N_MAX
+                and (math.isinf(self.thickness) or not self.has_shuttleworth))
 
     @property
     def neumann_closes(self) -> bool:
@@ -352,7 +354,7 @@ class Scene:
     def fingerprint(self) -> str:
         """SHA-256 of every resolved parameter that can change a result (not the file's path or the
         description): two scenes with the same fingerprint give the same numbers."""
-        skip = {"source", "settings", "description"}
+        skip = {"source", "settings", "description", "warnings"}
         data = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}
 
         def plain(x):
@@ -403,6 +405,66 @@ class Scene:
                 "upsilon": self.upsilon * g, "upsilon_units": "N/m",
             })
         return attrs
+
+
+# ---------------------------------------------------------------------------
+# plausibility: values accepted, but orders of magnitude from any liquid or gel (a unit slip)
+# ---------------------------------------------------------------------------
+
+# quantity -> (low, high, SI units, what the range is); a value outside [low, high] is warned about
+PLAUSIBLE = {
+    "gamma": (1e-3, 1.0, "N/m", "the liquid-vapour tension of liquids (about 0.01 to 0.5 N/m; water: 0.072 N/m)"),
+    "G": (1.0, 1e9, "Pa", "the shear modulus of gels and soft solids (about 1 Pa to 1 GPa)"),
+    "tau": (1e-9, 1e6, "s", "the rheological time of gels (about 1e-9 to 1e6 s)"),
+    "thickness": (1e-9, 0.1, "m", "gel layers (nanometres to some centimetres)"),
+    "upsilon": (1e-3, 0.5, "N/m", "the surface stress of gels (about 0.001 to 0.5 N/m)"),
+}
+SMALL_IN_GAMMA = 0.2   # surface coefficients all below this many gamma (units not given): they look like N/m
+
+
+def implausible(quantity: str, value: float) -> str | None:
+    """Why an SI value of ``quantity`` (a PLAUSIBLE key) is far from any liquid or gel, or None: the
+    value, the range warned outside, what real values are, and the likely slip of units."""
+    low, high, units, span = PLAUSIBLE[quantity]
+    if low <= value <= high:
+        return None
+    hint = ""
+    if quantity == "gamma" and low <= value * 1e-3 <= high:
+        hint = f"; is it in mN/m? {value:g} mN/m = {value * 1e-3:g} N/m"
+    elif quantity == "thickness" and low <= value * 1e-3 <= high:
+        hint = f"; is it in mm? {value:g} mm = {value * 1e-3:g} m"
+    elif quantity == "G" and value < low <= value * 1e3 <= high:
+        hint = f"; is it in kPa? {value:g} kPa = {value * 1e3:g} Pa"
+    return f"{value:g} {units} is outside {low:g} to {high:g} {units}, far from {span}{hint}"
+
+
+def _plausibility(t: dict, merged: dict, where: str, gamma: float, rheo: dict, gel) -> list[str]:
+    """Warnings, one line each, for values accepted but orders of magnitude from any liquid or gel."""
+    out = []
+
+    def check(key, quantity, value):
+        why = implausible(quantity, value)
+        if why:
+            out.append(f"{where}: {key} = {why}")
+
+    check("liquid.gamma", "gamma", gamma)
+    if gel is None:
+        check("rheology.G", "G", rheo["G"])
+        check("rheology.tau", "tau", rheo["tau"])
+    else:
+        check("rheology.table (its G)", "G", rheo["G"])
+        check("rheology.table (its tau)", "tau", rheo["tau"])
+    if math.isfinite(t["substrate"]["thickness"]):
+        check("substrate.thickness", "thickness", t["substrate"]["thickness"])
+    surf = t["surface"]
+    given = "units" in (merged.get("surface") or {})
+    coeffs = [*surf["SV"], *surf["SL"]]
+    if not given and max(surf["SV"][0], surf["SL"][0]) > 0.0 and max(abs(c) for c in coeffs) < SMALL_IN_GAMMA:
+        sv, sl = (", ".join(f"{c:g}" for c in surf[k]) for k in ("SV", "SL"))
+        out.append(f"{where}: surface.units: not given, so surface.SV = [{sv}] and surface.SL = [{sl}] are read as "
+                   f"multiples of gamma ({surf['SV'][0]:g} gamma = {surf['SV'][0] * gamma:.3g} N/m), far below any "
+                   f"solid's (of order gamma); they look like N/m: set surface.units = \"N/m\"")
+    return out
 
 
 # ---------------------------------------------------------------------------
@@ -559,10 +621,10 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
         raise _fail(where, "solver.discretisation", '"graded" needs the power-law gel (its kernel is the closed-form '
                     'transform of (i omega)^n); this scene has rheology.table; allowed: "auto" or "periodic"')
     if method == "nonlinear" and math.isfinite(t["substrate"]["thickness"]):
-        if t["solver"]["discretisation"] == "graded":
-            raise _fail(where, "solver.discretisation", '"graded" solves the half-space (its kernel is the '
-                        'half-space\'s in real space); this scene has a finite substrate.thickness; allowed: "auto" '
-                        'or "periodic"')
+        if t["solver"]["discretisation"] == "graded" and any(x.has_shuttleworth for x in (sv, sl)):
+            raise _fail(where, "solver.discretisation", '"graded" solves a layer with constant tensions only (a '
+                        "Shuttleworth effect needs the tangential balance's layer kernel too); this scene has a finite "
+                        'substrate.thickness and strain-dependent tensions; allowed: "auto" or "periodic"')
         from .nonlinear.isolated import thinnest_layer
 
         h_hat = t["substrate"]["thickness"] * rheo["G"] / gamma
@@ -606,6 +668,7 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
         description=t["description"] or "", source=source, settings=merged, fft=t["solver"]["fft"],
         chain=t["solver"]["chain"], tolerance=t["solver"]["tolerance"],
         discretisation=t["solver"]["discretisation"], gel=gel,
+        warnings=tuple(_plausibility(t, merged, where, gamma, rheo, gel)),
     )
 
 

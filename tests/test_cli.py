@@ -452,3 +452,74 @@ def test_the_linear_theory_outside_its_range_is_warned_of(tmp_path):
     write(tmp_path, SMALL)   # Upsilon = 10 gamma: small slopes, no warning
     quiet = softridge("sweep", "scene.toml", "-o", "small.h5", "-q", cwd=tmp_path)
     assert quiet.returncode == 0 and "warning" not in quiet.stderr, quiet.stderr
+
+
+def warning_lines(stderr: str) -> list[str]:
+    return [ln for ln in stderr.splitlines() if ln.startswith("softridge: warning: ")]
+
+
+def test_implausible_scene_values_are_warned_of_by_every_command_that_loads_scenes(tmp_path):
+    # gamma = 72 "N/m" (water is 0.072 N/m): accepted, one warning line on stderr, the exit status unchanged
+    write(tmp_path, SMALL.replace("gamma = 0.072", "gamma = 72"))
+    info = CliRunner().invoke(main, ["info", str(tmp_path / "scene.toml")])
+    assert info.exit_code == 0, info.output
+    (line,) = warning_lines(info.stderr)
+    assert "scene.toml: liquid.gamma = 72 N/m is outside 0.001 to 1 N/m" in line and "mN/m" in line, line
+    proc = softridge("sweep", "scene.toml", "-o", "out.h5", "-q", "--set", "solver.method=\"linear\"", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert [ln for ln in warning_lines(proc.stderr) if "liquid.gamma" in ln] == [line.replace(str(tmp_path) + "/", "")]
+    write(tmp_path, SMALL)
+    clean = CliRunner().invoke(main, ["info", str(tmp_path / "scene.toml")])
+    assert clean.exit_code == 0 and warning_lines(clean.stderr) == []
+
+
+def test_the_progress_bar_is_weighed_by_the_tasks_expected_costs():
+    from types import SimpleNamespace
+
+    from softridge_cli.cli import _Progress
+
+    class Bar:   # tqdm's part that _Progress uses
+        def __init__(self, total, initial, **kw):
+            self.total, self.n, self.desc = total, initial, ""
+
+        def set_description_str(self, text, refresh=True):
+            self.desc = text
+
+        def update(self, k):
+            self.n += k
+
+        def close(self):
+            pass
+
+    cheap = SimpleNamespace(kind="points", views=((0.1, ""), (1.0, "")), cost=1.0, scene_index=0, key="a")
+    dear = SimpleNamespace(kind="points", views=((10.0, ""),), cost=8.0, scene_index=0, key="b")
+    bar = _Progress([cheap, dear], 3, 0, [], Bar)
+    for v in (0.1, 1.0):
+        bar.update(cheap, SimpleNamespace(velocity=v, line=""), 1)
+    assert bar.bar.desc == "2/3 pt" and bar.fraction == pytest.approx(1.0 / 9.0)   # 2 of 3 points, 1/9 of the work
+    bar.update(dear, SimpleNamespace(velocity=10.0, line=""), 1)
+    assert bar.fraction == pytest.approx(1.0) and bar.bar.n == pytest.approx(9.0)
+    bar.update(dear, SimpleNamespace(velocity=10.0, line=""), 0)   # a point counted twice adds nothing
+    assert bar.fraction == pytest.approx(1.0)
+    resumed = _Progress([cheap, dear], 3, 1, [SimpleNamespace(key="b", points=[SimpleNamespace(velocity=10.0, line="")])],
+                        Bar)
+    assert resumed.fraction == pytest.approx(8.0 / 9.0) and resumed.bar.desc == "1/3 pt"
+
+
+def test_plot_warns_of_and_marks_a_linear_run_outside_its_range(tmp_path):
+    configs = Path(__file__).resolve().parents[1] / "configs"
+    proc = softridge("sweep", str(configs / "pdms-water.toml"), "-o", "out.h5", "-q", "--set",
+                     "velocity.values=[1e-7, 1e-5]", "--set", "velocity.profiles=[]", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    (swept,) = warning_lines(proc.stderr)
+    plotted = softridge("plot", "out.h5", "-o", "figs", cwd=tmp_path)
+    assert plotted.returncode == 0, plotted.stderr
+    (line,) = warning_lines(plotted.stderr)
+    assert line.startswith("softridge: warning: out.h5: scene pdms-water: the linear theory is outside its range"), line
+    assert line.split("outside its range", 1)[1] == swept.split("outside its range", 1)[1]   # the sweep's words
+    small = softridge("sweep", str(write(tmp_path, SMALL.replace("values = [0.01, 1, 100]", "values = [0.01, 1]")
+                                         .replace("[output]", '[solver]\nmethod = "linear"\n[output]'))),
+                      "-o", "small.h5", "-q", cwd=tmp_path)
+    assert small.returncode == 0, small.stderr
+    quiet = softridge("plot", "small.h5", "-o", "figs2", cwd=tmp_path)
+    assert quiet.returncode == 0 and warning_lines(quiet.stderr) == [], quiet.stderr

@@ -16,7 +16,8 @@ from softridge_cli.scene import load_scenes
 CONFIGS = sorted((Path(__file__).resolve().parents[1] / "configs").glob("*.toml"))  # stress/: test_stress.py
 SMOKE = ["--set", "velocity.units=\"v*\"", "--set", "velocity.values=[-0.001, 0.0, 0.001, 0.01]"]
 PROFILES = ["--set", "velocity.profiles=[0.0, 0.01]", "--set", "output.profile_points=16"]
-NO_CONTACT_LINE = {"asymmetric-printed", "asymmetric-printed-nonlinear"}  # Young angle 0 (MODEL.md section 8)
+# Young angle 0 (docs/model.md, "The seed paper's scenes")
+NO_CONTACT_LINE = {"asymmetric-printed", "asymmetric-printed-nonlinear"}
 # order-one slopes on layers run on the periodic grid, whose regime check may refuse a point whose
 # tail-corrected sequence is not yet asymptotic (docs/accuracy.md, Limits): such points are no result
 REGIME_REFUSALS = {"layers-large-deformation"}
@@ -72,7 +73,7 @@ def test_smoke_sweep(config, tmp_path):
         for line in ("front", "rear"):
             for key in ("theta", "delta_theta", "theta_s", "rotation", "phi_minus", "phi_plus"):
                 assert np.all(np.isfinite(s.__dict__[line][key])), (line, key)
-            # error estimates: quadrature (linear) or extrapolation (nonlinear, MODEL.md section 7)
+            # error estimates: quadrature (linear) or extrapolation (nonlinear, docs/model.md, "Linear theory")
             bound = 1e-9 if s.attrs["method"] == "linear" else 5e-2  # accuracy: tests/test_nonlinear.py
             assert np.all(s.__dict__[line]["delta_theta_error"] <= bound * np.abs(s.front["delta_theta"]) + 1e-12)
         v = s.velocity

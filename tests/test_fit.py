@@ -289,3 +289,49 @@ def test_rheology_command(tmp_path):
     (tmp_path / "short.csv").write_text("omega,G1,G2\n1,400,10\n2,410,12\n")
     r = softridge("rheology", "short.csv", cwd=tmp_path)
     assert r.returncode == 2 and "at least 4 distinct frequencies" in one_error_line(r.stderr)
+
+
+def test_implausible_fit_inputs_and_results_are_warned_of(tmp_path):
+    # PDMS data (m/s) with one receding row flipped above theta_eq: fitted, and that row named; the
+    # fitted Upsilon_s = 27 mN/m puts the linear theory's tip angle at 2.6 rad: warned of, in FIT.json
+    # and on the figure
+    v = np.array([1e-8, 1e-7, 1e-6, 1e-5, -1e-8, -1e-7, -1e-6, -1e-5])
+    theta = np.degrees(synthetic(PDMS, v, 0.1, np.random.default_rng(2)))
+    theta[6] = 112.0   # v = -1e-6 m/s, a receding line, above theta_eq = 105 deg
+    data = tmp_path / "d.csv"
+    data.write_text("v,theta\n" + "\n".join(f"{float(a)!r},{float(b)!r}" for a, b in zip(v, theta)) + "\n")
+    r = softridge("fit", str(PDMS), "d.csv", "--free", "linear.upsilon", "-o", "f.json", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    lines = [ln for ln in r.stderr.splitlines() if ln.startswith("softridge: warning: ")]
+    assert len(lines) == 2, r.stderr
+    assert lines[0].startswith("softridge: warning: d.csv: line 8: v = -1e-06 m/s (receding) has theta = 112 deg, "
+                               "above the fitted static angle 105 deg"), lines[0]
+    assert lines[1].startswith(f"softridge: warning: {PDMS}: at the fitted values the linear theory is outside its "
+                               "range (small slopes) at 8 of 8 speeds"), lines[1]
+    doc = json.loads((tmp_path / "f.json").read_text())
+    assert any("the linear theory is outside its range" in w for w in doc["warnings"])
+    assert "outside its range" not in r.stdout   # said once, on stderr
+    # the same speeds taken as v*: every one below 1e-4 v*, a unit slip
+    vstar = tmp_path / "vstar.toml"
+    vstar.write_text(PDMS.read_text().replace('units = "m/s"', 'units = "v*"').replace(
+        "range = { min = 1e-9, max = 1e-5, num = 17, spacing = \"log\" }", "values = [0.01, 1.0]")
+        .replace("profiles = [0.0, 1e-7, 1e-5]", "profiles = []"))
+    slip = softridge("fit", str(vstar), "d.csv", "--free", "linear.upsilon", "-o", "g.json", cwd=tmp_path)
+    assert any("d.csv: the data speeds are 1e-08 to 1e-05 v*" in ln and "every one below 0.0001 v*" in ln
+               and 'velocity.units = "v*"' in ln for ln in slip.stderr.splitlines()), slip.stderr
+
+
+def test_a_fitted_value_far_from_any_gel_is_warned_of():
+    # angles of Upsilon = 0.9 N/m = 12.5 gamma (the linear theory at small slopes): fitted, then warned of
+    text = PDMS.read_text().replace("SV = [0.027, 0.0, 0.0]", "SV = [0.9, 0.0, 0.0]").replace(
+        "SL = [0.027, 0.0, 0.0]", "SL = [0.9, 0.0, 0.0]")
+    v = np.array([1e-7, 1e-6, 1e-5, -1e-7, -1e-6, -1e-5])
+    (scene,) = __import__("softridge_cli.scene", fromlist=["scenes_from_text"]).scenes_from_text(text, "big")
+    theory = LinearTheory(linear_problem(scene))
+    true = np.array([scene.theta_eq + theory.delta_theta(x / scene.v_star).value for x in v])
+    data = Measurements(v, true, np.full(v.size, math.radians(0.1)), ("d.csv",))
+    r = fit(text.replace("SV = [0.9", "SV = [0.03").replace("SL = [0.9", "SL = [0.03"), "big.toml", [],
+            ["linear.upsilon"], data, curve=False)
+    assert r.success and abs(r.value[0] - 0.9) < 1e-3
+    assert r.alerts == ["big.toml: the fitted linear.upsilon = 0.9 N/m is outside 0.001 to 0.5 N/m, far from the "
+                        "surface stress of gels (about 0.001 to 0.5 N/m)"], r.alerts

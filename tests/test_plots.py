@@ -287,3 +287,33 @@ def test_the_overview_converts_each_m_s_scene_with_its_own_v_star(plt, figures, 
     (xa, _), _, (xb, _), _ = errorbar_lines(ax)
     np.testing.assert_allclose(xa, speeds * V_STAR, rtol=1e-12)
     np.testing.assert_allclose(xb, speeds * 6.3 * V_STAR, rtol=1e-12)
+
+
+def test_a_linear_run_outside_its_range_is_shaded_and_says_so(plt, figures, tmp_path):
+    s = synthetic("lin", method="linear")
+    s.front["phi_minus"] = np.array([0.0, 0.01, 0.05, 0.2, 0.7, 1.3])   # beyond 0.5 rad from 1 v*
+    assert plots.linear_range(s) == (1.3, 1.0, 2)
+    assert "at 2 of 6 speeds (the slowest 1 v*): tip angles up to 1.3 rad" in plots.linear_range_issue(s)
+    plots.plot_delta_theta(plt, s, tmp_path / "d.png")
+    plots.plot_theta_s(plt, s, tmp_path / "t.png")
+    for fig in figures:
+        ax = fig.axes[0]
+        texts = [t.get_text() for t in ax.texts]
+        assert "linear theory outside its range (tip angle up to 1.3 rad)" in texts, texts
+        (span,) = [p for p in ax.patches if "outside its range" in (p.get_label() or "")]
+        assert span.get_x() == pytest.approx(1.0)   # from the slowest speed beyond (x in v/v*, the data's units)
+    figures.clear()
+    plots.plot_delta_theta(plt, synthetic("nl"), tmp_path / "n.png")   # the nonlinear solver: no mark
+    assert not any("outside its range" in t.get_text() for t in figures[0].axes[0].texts)
+    assert plots.linear_range(synthetic("small", method="linear")) is None   # tip angles 0.14 rad
+
+
+def test_a_fit_outside_the_linear_range_says_so_on_its_figure(plt, figures, tmp_path):
+    doc = {"kind": "contact-angles", "parameters": {"linear.upsilon": {"value": 0.027, "error": 0.001, "units": "N/m"}},
+           "chi2": 4.0, "dof": 3, "data": {"v": [1e-7, 1e-6, -1e-7, -1e-6], "theta_deg": [106, 108, 104, 102],
+                                             "theta_error_deg": None, "v_units": "m/s"},
+           "residuals_deg": [0.1, -0.1, 0.0, 0.2], "curve": {}, "scene": {"name": "pdms-water", "v_star": V_STAR},
+           "warnings": ["at the fitted values the linear theory is outside its range (small slopes) at 4 of 4 "
+                        "speeds (the slowest 1e-07 m/s (0.0003 v*)): tip angles up to 2.58 rad; ..."]}
+    plots.plot_fit(doc, tmp_path / "f.png")
+    assert "linear theory outside its range (tip angle up to 2.58 rad)" in [t.get_text() for t in figures[0].axes[0].texts]

@@ -663,3 +663,47 @@ def test_too_many_swept_scenes_are_refused_before_they_are_made():
                                    '"rheology.G" = [' + ", ".join(["390.0"] * 101) + "]\n")
     with pytest.raises(SceneError, match=r"sweep: 10201 scenes \(101 x 101 sweep values\); allowed: at most 10000"):
         scenes_from_text(text)
+
+
+# ---------------------------------------------------------------------------
+# plausibility: accepted, but warned about (one line each, naming the file, the key and the range)
+# ---------------------------------------------------------------------------
+
+def test_a_plausible_scene_has_no_warnings():
+    (scene,) = scenes_from_text(scene_toml("ok", extra='[substrate]\nthickness = 1e-3\n'), "ok.toml")
+    assert scene.warnings == ()
+
+
+@pytest.mark.parametrize("old, new, key, words", [
+    ("gamma = 0.072", "gamma = 72", "liquid.gamma", ["72 N/m", "0.001 to 1 N/m", "water: 0.072 N/m", "mN/m"]),
+    ("G = 390.0", "G = 0.39", "rheology.G", ["0.39 Pa", "1 to 1e+09 Pa", "kPa"]),
+    ("G = 390.0", "G = 3.9e10", "rheology.G", ["3.9e+10 Pa", "1 Pa to 1 GPa"]),
+    ("tau = 0.54", "tau = 1e8", "rheology.tau", ["1e+08 s", "1e-09 to 1e+06 s"]),
+    ("tau = 0.54", "tau = 1e-12", "rheology.tau", ["1e-12 s"]),
+])
+def test_a_value_orders_of_magnitude_from_any_liquid_or_gel_is_warned_of(old, new, key, words):
+    (scene,) = scenes_from_text(scene_toml("odd").replace(old, new), "odd.toml")
+    (warning,) = scene.warnings
+    assert warning.startswith(f"odd.toml: {key} = "), warning
+    assert all(w in warning for w in words), warning
+    assert scene.fingerprint() == scenes_from_text(scene_toml("odd").replace(old, new), "x.toml")[0].fingerprint()
+
+
+def test_a_layer_thickness_that_looks_like_mm_is_warned_of():
+    (scene,) = scenes_from_text(scene_toml("thick", extra="[substrate]\nthickness = 2.0\n"), "t.toml")
+    (warning,) = scene.warnings
+    assert warning.startswith("t.toml: substrate.thickness = 2 m is outside 1e-09 to 0.1 m"), warning
+    assert "is it in mm? 2 mm = 0.002 m" in warning
+
+
+def test_surface_values_in_n_per_m_without_units_are_warned_of():
+    text = scene_toml("water", sv="[0.042, 0.0, 0.0]", sl="[0.058, 0.0, 0.0]",
+                      extra="[linear]\ntheta_eq = 90.0\n")
+    (scene,) = scenes_from_text(text, "w.toml")
+    (warning,) = scene.warnings
+    assert warning.startswith("w.toml: surface.units: not given"), warning
+    assert "surface.SV = [0.042, 0, 0]" in warning and "0.042 gamma" in warning
+    assert 'look like N/m: set surface.units = "N/m"' in warning
+    given = text.replace("[surface]\n", '[surface]\nunits = "N/m"\n')   # the same values, said to be N/m: fine
+    assert scenes_from_text(given, "w.toml")[0].warnings == ()
+    assert scenes_from_text(scene_toml("low", sv="[0.49, 0.0, 0.0]"), "l.toml")[0].warnings == ()   # 0.49 gamma

@@ -69,7 +69,8 @@ def test_stress_scene(name, tmp_path):
                         "--set", f"velocity.values={speeds}"], capture_output=True, text=True, timeout=600)
     assert "Traceback" not in r.stderr
     _, (s,) = read_run(out)
-    assert r.returncode == (0 if (s.status == 0).all() else 1), r.stderr
+    # the model's own no_solution is an answer (exit 0); only numerical failures exit 1
+    assert r.returncode == (0 if np.isin(s.status, (int(Status.CONVERGED), int(Status.NO_SOLUTION))).all() else 1), r.stderr
     theory = LinearTheory(LinearProblem(scene.n, scene.upsilon, scene.theta_eq)) if (
         not scene.has_shuttleworth and scene.upsilon_sv0 == scene.upsilon_sl0 >= 10.0) else None
     for i, v in enumerate(s.velocity):

@@ -61,10 +61,13 @@ class SceneRun:
         for sign in (1.0, -1.0):
             side = sorted((p for p in self.points if p.velocity * sign > 0.0), key=lambda p: abs(p.velocity))
             beyond = [p for p in side if math.isfinite(p.diagnostics.get(f"critical_speed_{line}", math.nan))]
-            if beyond:
+            if beyond:   # the reason in this line's own numbers (the point's message quotes whichever line stopped)
                 p = beyond[0]
-                out.append((p.diagnostics[f"critical_speed_{line}"], p.diagnostics[f"critical_speed_{line}_error"],
-                            p.message))
+                value, error = p.diagnostics[f"critical_speed_{line}"], p.diagnostics[f"critical_speed_{line}_error"]
+                role = "advancing" if (line == "front") == (sign > 0.0) else "receding"
+                why = (f"the {line} line ({role} for v {'>' if sign > 0 else '<'} 0) has no travelling wave beyond "
+                       f"|v| = {abs(value):.6g} ± {error:.2g} v*, found from the speed {p.velocity:g} v*")
+                out.append((value, error, why))
                 continue
             ok = [abs(p.velocity) for p in side if p.success]
             if self.scene.nonlinear_discretisation != "graded":
