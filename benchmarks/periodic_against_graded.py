@@ -7,7 +7,8 @@ estimate is exceeded), with the graded estimate over the periodic one beside it 
 something only where that is small), or both statuses where a point did not converge; last the worst
 ratio over all converged points.
 
-The periodic grid is the only route for layers, tabulated gels and n > 0.95; on the half-space its
+The periodic grid is the only route for tabulated gels, layers with a Shuttleworth effect and n > 0.95;
+on the half-space its
 estimates can be checked, and this is that check (docs/method.md, "Honesty of the periodic path").
 Run with `make stress`, or `python benchmarks/periodic_against_graded.py [--n 0.3,0.5,0.7]
 [--upsilon 2,10,100] [--tolerances 1e-2,1e-4] [--speeds 0.01,1,100,1000] [--scene FILE]` (about ten

@@ -1,9 +1,9 @@
-"""Linear theory of the moving wetting ridge (MODEL.md section 7, seed appendix B).
+"""Linear theory of the moving wetting ridge (docs/model.md, "Linear theory"; the seed paper's appendix B).
 
 Small slopes, one constant solid tension Υ on both sides, an isolated contact
 line pulled by the normal force f = γ sin θ. In natural units (lengths γ/G,
 stresses G, speeds v* = γ/(Gτ), tensions γ) and the transform
-f(x) = ∫ f̃(q) e^{iqx} dq/2π of MODEL.md section 4,
+f(x) = ∫ f̃(q) e^{iqx} dq/2π of docs/model.md ("Field equations"),
 
     h̃(q) = f k(q) / (k(q) Υ q² + μ(−qv)),
     Δθ = φ_rot = f ∫ dq/2π q k G''(qv) / |k Υ q² + μ(qv)|².
@@ -36,7 +36,7 @@ _SCALE_CLAMP = (1e-150, 1e150)
 
 EPS_UNDEFINED = (
     "the linear theory has no surface strain: with one constant tension the tangential "
-    "traction is second order in the slope (MODEL.md section 5)"
+    "traction is second order in the slope (docs/model.md, decision 4)"
 )
 
 

@@ -18,7 +18,7 @@ class Status(IntEnum):
     """Outcome of one speed point; 0 is the only one that carries results."""
 
     CONVERGED = 0
-    NO_SOLUTION = 1      # the model has no solution here (MODEL.md section 9)
+    NO_SOLUTION = 1      # the model has no solution here (docs/model.md, "Where the model has no solution")
     NOT_CONVERGED = 2    # the numerics did not reach the requested tolerance
     ERROR = 3            # an unexpected exception or a worker that died; message holds it
     TIMEOUT = 4          # the point ran past the per-point time limit and its worker was stopped

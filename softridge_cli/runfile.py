@@ -130,7 +130,7 @@ def _write_scene(root: h5py.File, run: SceneRun) -> None:
     _data(g, "nfev", np.array([p.nfev for p in run.points], dtype=np.int64), [v], "1",
           "integrand or residual evaluations")
     law = _data(g, "delta_theta_asymptote", [p.delta_theta_asymptote for p in run.points], [v], "rad",
-                "small-speed power law of the front line's delta_theta (MODEL.md section 7)")
+                "small-speed power law of the front line's delta_theta (docs/model.md, \"Linear theory\")")
     if scene.method == "nonlinear":
         law.attrs["note"] = ("the linear theory's law with Upsilon = mean zero-strain stress and theta = "
                              "the static angle of the largest drop: a reference, not a limit of this solver")
@@ -361,7 +361,7 @@ def _atomic_file(path: Path, fmt: str, version: int, scenes: list[str], *, comma
             f.attrs["scene_file"] = scene_file
             f.attrs["scene_file_text"] = scene_text
             f.attrs["conventions"] = (
-                "MODEL.md: f(x) = int f(q) exp(iqx) dq/2pi; drop in |x| < R moving towards +x for v > 0; "
+                "docs/model.md: f(x) = int f(q) exp(iqx) dq/2pi; drop in |x| < R moving towards +x for v > 0; "
                 "angles in rad; lengths in gamma/G; speeds in v* = gamma/(G tau); tensions in gamma"
             )
             f.attrs["scenes"] = np.array(scenes, dtype=object)
@@ -544,7 +544,8 @@ def write_converge(path: str | Path, studies, *, command_line: str = "", scene_f
                 g.attrs[key] = value
             c = g.create_group("converge")
             c.attrs["expected_order"] = study.expected_order
-            c.attrs["expected_order_note"] = "plain spectral truncation at the tip: 1 - n (MODEL.md section 7)"
+            c.attrs["expected_order_note"] = ('plain spectral truncation at the tip: 1 - n '
+                                              '(docs/model.md, "Linear theory")')
             c.attrs["reference"] = ("actual_error: the finest converged level of each speed in the same "
                                     "discretisation; independent_error: the other discretisation's finest")
             cols = as_columns(study)

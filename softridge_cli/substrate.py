@@ -5,7 +5,7 @@ Surface displacement ũ(q) = 𝒦(q) σ̃(q) / (2|q| μ), with the dimensionless
 
     𝒦 = [[K_xx, i sgn(q) K_c], [−i sgn(q) K_c, K_yy]]   (rows ũ_x, ũ_y; columns σ̃_x, σ̃_y),
 
-K_yy = K(q) = 2|q| k(q) the normal factor of MODEL.md section 7. On a half-space 𝒦 = 1; on a
+K_yy = K(q) = 2|q| k(q) the normal factor of docs/model.md, "Linear theory". On a half-space 𝒦 = 1; on a
 layer, with Q = |q| h₀ and D = cosh 2Q + 2Q² + 1,
 
     K_xx = (sinh 2Q + 2Q)/D,  K_yy = (sinh 2Q − 2Q)/D,  K_c = 2Q²/D,

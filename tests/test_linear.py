@@ -1,4 +1,4 @@
-"""The linear theory (MODEL.md section 7) against the model's reference numbers,
+"""The linear theory (docs/model.md, "Linear theory") against the model's reference numbers,
 closed forms, limits and independent extended-precision quadratures written here.
 """
 
@@ -25,7 +25,7 @@ def theory(n=0.5, upsilon=10.0, theta=math.pi / 2, substrate=HalfSpace(), rtol=1
 
 # ---------------------------------------------------------------------------
 # independent reference: tanh-sinh quadrature in s = ln q at 30 digits of the
-# formula exactly as MODEL.md prints it, Δθ = f ∫ dq/2π q k G'' / |kΥq² + μ(qv)|²
+# formula exactly as docs/model.md ("Linear theory") prints it, Δθ = f ∫ dq/2π q k G'' / |kΥq² + μ(qv)|²
 # ---------------------------------------------------------------------------
 
 def reference_delta_theta(n, U, v, theta=math.pi / 2, k=None):
@@ -47,7 +47,7 @@ def reference_delta_theta(n, U, v, theta=math.pi / 2, k=None):
 
 
 def test_reference_numbers_of_the_model():
-    """MODEL.md section 7: half-space, θ = 90°, Υ = 10γ, n = 0.5."""
+    """docs/model.md, "Linear theory": half-space, θ = 90°, Υ = 10γ, n = 0.5."""
     t = theory()
     assert t.delta_theta(1.0).value == pytest.approx(1.3012e-2, abs=5e-7)
     assert t.delta_theta(1e4).value == pytest.approx(0.0498, abs=5e-5)
@@ -271,8 +271,8 @@ def test_profile_one_sided_limits_and_slope():
 
 def quadpack_profile(qh, x, f, U, breaks):
     """φ(x), h(x) − h(0) of the spectrum q h̃ = qh(q) (a scalar function) by QUADPACK, the kink
-    f q/Υ(q² + a²), a = 2/Υ, subtracted as in MODEL: plain quad with the kernel below 10/|x|, split
-    at the break points there; QAWO (weight sin or cos) between the break points above and then by
+    f q/Υ(q² + a²), a = 2/Υ, subtracted as in docs/method.md ("Profiles"): plain quad with the kernel
+    below 10/|x|, split at the break points there; QAWO (weight sin or cos) between the break points above and then by
     decades until |integrand|/|x| < 1e-17; the −1 of cos qx − 1 above 10/|x| by plain quad over
     decades. No QAWF: below 1e-11 its results drift with epsabs while its estimates stay at 1e-17.
     Returns φ, h and the sum of QUADPACK's error estimates (and of the bound on what is left out)."""

@@ -118,8 +118,8 @@ def test_fft_backends_give_the_same_solution():
 
 
 def test_plain_truncation_converges_with_order_one_minus_n_and_the_tail_correction_removes_it():
-    """Raw Δθ(N) − Δθ(2N) shrinks by 2^{n−1} per doubling (MODEL.md section 7); tail-corrected, the
-    differences are over 30 times smaller."""
+    """Raw Δθ(N) − Δθ(2N) shrinks by 2^{n−1} per doubling (docs/model.md, "Linear theory");
+    tail-corrected, the differences are over 30 times smaller."""
     n, v = 0.5, 1.0
     raw, corrected = [], []
     for N in (8192, 16384, 32768):

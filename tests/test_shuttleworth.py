@@ -1,5 +1,5 @@
 """The Shuttleworth effect in the nonlinear solver: coupled strain, strain jumps, the chemical-potential
-condition, and the seed paper's statements (MODEL.md section 8)."""
+condition, and the seed paper's statements (docs/model.md, "The seed paper's scenes")."""
 
 from __future__ import annotations
 
@@ -108,7 +108,7 @@ def test_working_asymmetric_scene_statements_of_the_seed(working_points):
 
 def test_symmetric_shuttleworth_is_the_linear_check():
     """Equal strain laws on both sides: the strain is continuous at the line and small, and Δθ is
-    that of constant tensions Υ = Υ(0) = 10γ (MODEL.md section 8)."""
+    that of constant tensions Υ = Υ(0) = 10γ (docs/model.md, "The seed paper's scenes")."""
     v = 1.0
     sv, sl = SYMMETRIC
     sym = solve_points(IsolatedLineSolver(0.5, sv, sl, auto_ladder(0.5, 10.0, 10.0, v)), [v])[0]
@@ -233,7 +233,8 @@ def test_periodic_resolution_carry_to_large_drops_is_measured_at_n_07():
 
 def test_no_neumann_triangle_at_the_strained_tensions_is_reported():
     """Υ(0) = 0.4γ on both sides with a weak Shuttleworth effect: no triangle closes, and the
-    reason is given per point instead of a bare convergence failure (MODEL.md section 9)."""
+    reason is given per point instead of a bare convergence failure (docs/model.md, "Where the model
+    has no solution")."""
     weak = SurfaceEnergy(0.3, 0.1, 0.2)
     points = solve_points(IsolatedLineSolver(0.5, weak, weak, Ladder(10.0, 0.1, levels=2, refine=0)), [0.0, 1.0])
     assert all(p.status == Status.NO_SOLUTION for p in points)
@@ -241,8 +242,8 @@ def test_no_neumann_triangle_at_the_strained_tensions_is_reported():
 
 
 def test_a_surface_compressed_to_zero_length_is_no_solution():
-    """1 + ε ≤ 0 anywhere is refused (MODEL.md section 9): a converged state with a strain below −1
-    somewhere must not be reported as a result."""
+    """1 + ε ≤ 0 anywhere is refused (docs/model.md, "Where the model has no solution"): a converged
+    state with a strain below −1 somewhere must not be reported as a result."""
     sv, sl = WORKING
     N = 512
     s = ShuttleworthSolver(NonlinearProblem(0.5, sv, sl, 40.0, 160.0, N, "numpy"))

@@ -1,6 +1,7 @@
 """The layer's surface Green's tensor against a boundary-value solve of incompressible elasticity
 written here (Stokes-like equations μ∇²u = ∇p, ∇·u = 0 in 0 < y < h₀, u = 0 on the rigid base,
-tractions on the surface), its limits (half-space, thin film), reciprocity and MODEL's k(q)."""
+tractions on the surface), its limits (half-space, thin film), reciprocity and the linear theory's
+k(q) (docs/model.md, "Linear theory")."""
 
 from __future__ import annotations
 
@@ -48,7 +49,7 @@ def test_the_tensor_solves_the_layer_boundary_value_problem(q, h):
 
 
 def test_the_normal_entry_is_models_k():
-    # MODEL.md section 7: k(q) = [sinh(2qh) − 2qh] / [cosh(2qh) + 2(qh)² + 1] / (2q)
+    # docs/model.md, "Linear theory": k(q) = [sinh(2qh) − 2qh] / [cosh(2qh) + 2(qh)² + 1] / (2q)
     h = 0.8
     q = np.geomspace(1e-3, 40.0, 60)
     kyy = Layer(h).tensor(q)[1]

@@ -1,4 +1,4 @@
-"""The nonlinear solver (MODEL.md sections 3–6), one module per concept:
+"""The nonlinear solver (docs/model.md, "The model"), one module per concept:
 
 - ``periodic``: the line pair on a periodic FFT grid with explicit jumps (constant tensions and the
   Shuttleworth effect), Newton–Krylov, continuation in the parameters;

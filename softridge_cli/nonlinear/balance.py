@@ -1,7 +1,8 @@
-"""The contact line's conditions and the surface stresses, for both discretisations (MODEL.md
-sections 4–5): the Neumann vector balance and the chemical-potential condition at a line, the
-capillary terms of the normal and tangential balances with a strain-dependent Υ(ε), and the strains
-that are no solution (a surface compressed to 1 + ε ≤ 0, or one that wrinkles)."""
+"""The contact line's conditions and the surface stresses, for both discretisations (docs/model.md,
+"Field equations" and "Contact-line conditions"): the Neumann vector balance and the
+chemical-potential condition at a line, the capillary terms of the normal and tangential balances
+with a strain-dependent Υ(ε), and the strains that are no solution (a surface compressed to
+1 + ε ≤ 0, or one that wrinkles)."""
 
 from __future__ import annotations
 
@@ -52,10 +53,12 @@ def surface_stresses(liquid_side, sl: SurfaceEnergy, sv: SurfaceEnergy, eps):
 def inadmissible_strain(sides) -> str | None:
     """Why the strains of ``sides`` = ((surface, strains, name), …), a converged state's on the surface
     and at the lines' one-sided limits, are no solution of the model, or None: the surface compressed
-    to 1 + ε ≤ 0 (MODEL section 9), or a surface that wrinkles (docs/model.md)."""
+    to 1 + ε ≤ 0, or a surface that wrinkles (docs/model.md, "Where the model has no solution" and
+    decision 13)."""
     lowest = min(float(np.min(e)) for _, e, _ in sides)
     if not 1.0 + lowest > 0.0:
-        return f"no solution: the surface is compressed to 1 + eps = {1 + lowest:.3g} <= 0 (MODEL.md section 9)"
+        return (f"no solution: the surface is compressed to 1 + eps = {1 + lowest:.3g} <= 0 "
+                '(docs/model.md, "Where the model has no solution")')
     soft = wrinkling(sides)
     return None if soft is None else f"no solution: {soft[0]}: {soft[1]} (docs/model.md)"
 

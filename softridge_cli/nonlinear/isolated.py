@@ -259,7 +259,7 @@ class IsolatedLineSolver:
 
     def _explain(self, res: NonlinearResult) -> None:
         """A Shuttleworth solve that did not converge because the strained tensions close no Neumann
-        triangle is a point without solution (MODEL.md section 9): say so."""
+        triangle is a point without solution (docs/model.md, "Where the model has no solution"): say so."""
         if not (self.shuttleworth and res.status == Status.NOT_CONVERGED):
             return
         lines = [(name, eps, *_sides(name, self.sv, self.sl)) for name, eps in (("front", res.eps_f),
@@ -593,7 +593,7 @@ class IsolatedLineSolver:
 
 EPS_UNDEFINED_CONSTANT = (
     "without a Shuttleworth effect the strain has no one-sided limits at the line: it diverges "
-    "like log^2|x| at v = 0 and jumps for v > 0 (MODEL.md section 5)"
+    "like log^2|x| at v = 0 and jumps for v > 0 (docs/model.md, \"Contact-line conditions\")"
 )
 
 
@@ -685,7 +685,7 @@ def ambiguous_branch(point, name: str, sv: SurfaceEnergy, sl: SurfaceEnergy, lin
                  f"another root of the chemical-potential condition at the {name} line "
                  f"lies {gap:.2g} from eps+ = {line.eps_plus:.4g}, within ten error "
                  f"estimates ({err:.2g}): the branch is ambiguous and none "
-                 "is chosen (MODEL.md section 9)")
+                 "is chosen (docs/model.md, \"Where the model has no solution\")")
     return True
 
 

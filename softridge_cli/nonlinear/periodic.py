@@ -1,4 +1,4 @@
-"""Nonlinear travelling wetting ridge on a periodic half-space (MODEL.md sections 3–6).
+"""Nonlinear travelling wetting ridge on a periodic half-space (docs/model.md, "The model").
 
 The surface angle (and, with a Shuttleworth effect, the strain) is split into
 explicit jumps at the contact lines x = ±R and a continuous periodic remainder,
