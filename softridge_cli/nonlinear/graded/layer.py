@@ -206,8 +206,11 @@ class LayerKernels:
         n = self.n
         z = 1.0 - 1j * xi
         phase = complex(math.cos(0.5 * math.pi * n), -math.sin(0.5 * math.pi * n))
-        closed = sum(ck * special.gamma(n - 3.0 + k) * np.real(phase * z ** (-(n - 3.0 + k)))
-                     for k, ck in enumerate(self._c[n]))
+        power, inverse = phase * z ** (3.0 - n), 1.0 / z   # z^{−(n−3+k)} by one power and k divisions
+        closed = np.zeros(xi.shape)
+        for k, ck in enumerate(self._c[n]):
+            closed += ck * special.gamma(n - 3.0 + k) * power.real
+            power = power * inverse
         a = np.abs(xi)
         rest = (math.cos(0.5 * math.pi * n) * self._remainder(1, a)
                 + math.sin(0.5 * math.pi * n) * np.sign(xi) * self._remainder(2, a))

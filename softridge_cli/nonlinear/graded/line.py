@@ -48,6 +48,8 @@ def _moment_power(j: int, w, e, n: float, positive: bool):
 
 NEAR = 4.0     # a source panel is near a node closer than NEAR half-widths to its centre: exact moments
 FAR_NODES = 12  # Gauss points of a far panel's integral
+SMOOTH_FAR_NODES = 6   # of a layer's smooth kernels on panels beyond SMOOTH_NEAR half-widths (FAR_NODES nearer)
+SMOOTH_NEAR = 12.0
 KRYLOV_RTOL = 1e-4          # forcing term of the inexact Newton steps on kept factors
 CHORD_CONTRACTION = 1e-2    # the weakest contraction at which Newton keeps its Jacobian (the chord method, GradedLine.solve)
 KRYLOV_PER_ITERATION = 40   # one factorisation costs n/22 … n/42 GMRES iterations (n = 458 … 3594; benchmarks/bench_graded.py)
@@ -467,16 +469,25 @@ class GradedLine:
         changes on scales down to ``scale`` (its far-field polynomial's kink at 0, the logarithm's
         smoothing). With ``jump`` less K(x_i) ∫L_k, the jump's share as in :meth:`_assemble`."""
         p, M = self.mesh.nodes, self.size
-        tq, wq = _gauss(FAR_NODES)
-        basis = np.vander(tq, p, increasing=True) @ self._vinv
         out = np.empty((M, self.panels, p))
-        s = self.centre[:, None] + self.half[:, None] * tq[None, :]     # (panels, FAR_NODES)
+        # panels beyond SMOOTH_NEAR half-widths by SMOOTH_FAR_NODES points (the kernel is smooth there on
+        # the panel's scale), the nearer ones by FAR_NODES
+        tq, wq = _gauss(SMOOTH_FAR_NODES)
+        basis = np.vander(tq, p, increasing=True) @ self._vinv
+        s = self.centre[:, None] + self.half[:, None] * tq[None, :]     # (panels, nodes)
         w = self.half[:, None] * wq[None, :]
         rows = max(1, ASSEMBLY_CHUNK // s.size)
         for i in range(0, M, rows):
             u = self.x[i:i + rows, None, None] - s[None]
             out[i:i + rows] = (kernel(u) * w[None]) @ basis
         d = self.x[:, None] - self.centre[None, :]
+        ii, jj = np.nonzero(np.abs(d) < SMOOTH_NEAR * self.half[None, :])
+        tq, wq = _gauss(FAR_NODES)
+        basis = np.vander(tq, p, increasing=True) @ self._vinv
+        for lo in range(0, ii.size, ASSEMBLY_CHUNK // FAR_NODES):
+            a, b = ii[lo:lo + ASSEMBLY_CHUNK // FAR_NODES], jj[lo:lo + ASSEMBLY_CHUNK // FAR_NODES]
+            u = self.x[a, None] - (self.centre[b, None] + self.half[b, None] * tq[None, :])
+            out[a, b, :] = (kernel(u) * (self.half[b, None] * wq[None, :])) @ basis
         ii, jj = np.nonzero((np.abs(d) < NEAR * self.half[None, :]) & (self.half[None, :] > scale))
         if ii.size:
             top = int(math.ceil(math.log2(2.0 * (NEAR + 1.0) * self.half[jj].max() / scale)))
