@@ -293,8 +293,7 @@ class GradedSolver:
             tip = top.tip_share + self.static[-1].tip_share
             # (on a layer each level reaches farther than the coarser one, so their difference measures the
             # truncation: the slope left at the end, mostly the gel's decaying wake, over-states it ~100×)
-            far = 0.0 if self.mesh.layer else top.far_phi + self.static[-1].far_phi
-            ends = tip + far
+            ends = tip if self.mesh.layer else tip + top.far_phi + self.static[-1].far_phi
             est = {}
             for key, value in fine.items():
                 if v == 0.0 and key.startswith("delta_"):   # zero by definition at rest
