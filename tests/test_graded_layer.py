@@ -16,6 +16,7 @@ from softridge_cli.nonlinear.graded import GradedMesh, GradedSolver
 from softridge_cli.nonlinear.graded import line as graded_line
 from softridge_cli.nonlinear.graded.layer import COUPLING, SERIES, LayerKernels
 from softridge_cli.substrate import Layer
+from scenes import scene_toml
 
 
 def test_the_films_series_at_long_waves():
@@ -104,25 +105,11 @@ def test_without_the_coupling_a_stiff_layer_meets_the_linear_layer_theory(monkey
     assert abs(value - linear.value) < min(1e-6 * abs(linear.value), error + linear.error)
 
 
-LAYER_SCENE = """name = "layer"
-[liquid]
-gamma = 0.072
-[rheology]
-G = 390.0
-tau = 0.54
-n = 0.5
-[surface]
-SV = [1.0, 0.0, 0.0]
-SL = [1.0, 0.0, 0.0]
-[substrate]
-thickness = {thickness}
-[velocity]
-values = [{speeds}]
-[solver]
-method = "nonlinear"
-discretisation = "{discretisation}"
-tolerance = {tolerance}
-"""
+def _layer_scene(thickness: float, speeds: str, discretisation: str, tolerance: float) -> str:
+    """A water-on-PDMS scene at Υ = γ on a layer (tests/scenes.py's template)."""
+    return scene_toml("layer", sv="[1.0, 0.0, 0.0]", velocity=(f"values = [{speeds}]",),
+                      extra=f'[substrate]\nthickness = {thickness}\n[solver]\nmethod = "nonlinear"\n'
+                            f'discretisation = "{discretisation}"\ntolerance = {tolerance}\n')
 
 
 @pytest.mark.parametrize("h0", [0.3, 1.0])
@@ -139,8 +126,7 @@ def test_a_layer_on_the_graded_mesh_meets_the_periodic_grid(tmp_path, h0):
     runs = {}
     for disc, tol in (("graded", 1e-5), ("periodic", 1e-3)):
         path = tmp_path / f"{disc}.toml"
-        path.write_text(LAYER_SCENE.format(thickness=thickness, speeds="-1.0, 0.1, 1.0", discretisation=disc,
-                                           tolerance=tol))
+        path.write_text(_layer_scene(thickness, "-1.0, 0.1, 1.0", disc, tol))
         proc = subprocess.run([sys.executable, "-m", "softridge_cli.cli", "sweep", str(path), "-o",
                                str(tmp_path / f"{disc}.h5"), "-q", "-w", "1"], capture_output=True, text=True)
         assert proc.returncode == 0, proc.stderr
