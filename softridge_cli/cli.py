@@ -338,10 +338,8 @@ class _Sweep:
         if not self.quiet:
             for run in runs:
                 click.echo(_summary(run))
-        for run in runs:   # a warning, not noise: also with -q
-            why = run.linear_range_issue()
-            if why:
-                click.echo(f"softridge: warning: scene {run.scene.name}: {why}", err=True)
+        # a warning, not noise: also with -q
+        _warn(f"scene {run.scene.name}: {why}" for run in runs if (why := run.linear_range_issue()))
         click.echo(f"wrote {self.out}")
         code = _points_verdict([p for r in runs for p in r.points], total)
         if code:
@@ -658,8 +656,10 @@ def _describe(s: Scene) -> str:
     if s.method == "linear":
         lines.append(f"  linear      theta_eq = {math.degrees(s.theta_eq):.6g} deg, Upsilon = {s.upsilon:.6g} gamma"
                      f", static theta_S = {math.degrees(math.pi - math.sin(s.theta_eq) / s.upsilon):.6g} deg")
+        from .sweep.assembly import LINEAR_SLOPE_LIMIT
+
         kink = math.sin(s.theta_eq) / s.upsilon
-        if kink > 0.5:
+        if kink > LINEAR_SLOPE_LIMIT:
             lines.append(f"  warning     gamma sin(theta)/Upsilon = {kink:.3g} rad: the slopes are not small, "
                          "the linear theory is outside its range")
     v = s.velocities

@@ -189,7 +189,7 @@ def linear_range(s: SceneData) -> tuple[float, float, int] | None:
     (SceneRun.linear_range_issue): (the largest tip slope or tip angle |φ±|, |π − θ_S| in rad, the
     slowest |v| in v/v* where one exceeds LINEAR_SLOPE_LIMIT, how many speeds do); None where none
     does, and for the nonlinear solver, which holds at any slope."""
-    from .sweep.assembly import LINEAR_SLOPE_LIMIT
+    from .sweep.assembly import linear_range as criterion
 
     if s.attrs.get("method") != "linear":
         return None
@@ -198,23 +198,19 @@ def linear_range(s: SceneData) -> tuple[float, float, int] | None:
         return None
     tips = [np.abs(d[k][ok]) for d in (s.front, s.rear) for k in ("phi_minus", "phi_plus") if k in d]
     tips += [np.abs(math.pi - d["theta_s"][ok]) for d in (s.front, s.rear) if "theta_s" in d]
-    slope = np.fmax.reduce(np.vstack(tips), axis=0)   # NaN only where every one is
-    beyond = slope > LINEAR_SLOPE_LIMIT
-    if not beyond.any():
-        return None
-    return float(slope[beyond].max()), float(np.min(np.abs(s.velocity[ok][beyond]))), int(beyond.sum())
+    return criterion(np.fmax.reduce(np.vstack(tips), axis=0), s.velocity[ok])   # (NaN only where every one is)
 
 
 def linear_range_issue(s: SceneData) -> str | None:
     """:func:`linear_range` in the words of the sweep's warning, or None."""
+    from .sweep.assembly import linear_range_text
+
     found = linear_range(s)
     if found is None:
         return None
-    worst, slowest, count = found
+    slowest = found[1]
     speed = (f"{slowest * s.v_star:.4g} m/s ({slowest:.4g} v*)" if s.velocity_units == "m/s" else f"{slowest:.4g} v*")
-    return (f"the linear theory is outside its range (small slopes) at {count} of {s.velocity.size} speeds "
-            f"(the slowest {speed}): tip angles up to {worst:.3g} rad; "
-            'solver.method = "nonlinear" holds at any slope')
+    return linear_range_text(found, s.velocity.size, speed)
 
 
 def _range_box(ax, worst: float | None) -> None:

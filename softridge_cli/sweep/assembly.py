@@ -7,6 +7,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Callable
 
+import numpy as np
+
 from ..linear import LinearProblem, LinearTheory
 from ..results import PointResult, Profile, merge_lines, merge_profiles
 from ..scene import Scene
@@ -18,6 +20,26 @@ Progress = Callable[[PointResult], None]
 
 
 LINEAR_SLOPE_LIMIT = 0.5   # rad: a tip slope or tip angle above this is not small (softridge info's static test)
+
+
+def linear_range(tips, speeds) -> tuple[float, float, int] | None:
+    """Where a linear scene's answer leaves the linear theory's range, from each solved speed's largest
+    tip slope or tip angle (|φ±|, |π − θ_S|, rad): (the largest of them, the slowest |v| where one
+    exceeds LINEAR_SLOPE_LIMIT, how many speeds do), or None where none does."""
+    tips, speeds = np.asarray(tips, dtype=float), np.asarray(speeds, dtype=float)
+    beyond = tips > LINEAR_SLOPE_LIMIT
+    if not beyond.any():
+        return None
+    return float(tips[beyond].max()), float(np.min(np.abs(speeds[beyond]))), int(beyond.sum())
+
+
+def linear_range_text(found: tuple[float, float, int], total: int, slowest: str) -> str:
+    """The warning for :func:`linear_range`'s ``found`` among ``total`` speeds, the slowest as a person
+    reads it (the scene's units)."""
+    worst, _, count = found
+    return (f"the linear theory is outside its range (small slopes) at {count} of {total} speeds "
+            f"(the slowest {slowest}): tip angles up to {worst:.3g} rad; "
+            'solver.method = "nonlinear" holds at any slope')
 
 
 @dataclass
@@ -40,19 +62,11 @@ class SceneRun:
         nonlinear solver, which holds at any slope)."""
         if self.scene.method != "linear":
             return None
-        worst, speeds = 0.0, []
-        for p in self.points:
-            if not p.success:
-                continue
-            slope = max(max(abs(ln.phi_minus), abs(ln.phi_plus), abs(math.pi - ln.theta_s)) for ln in (p.front, p.rear))
-            if slope > LINEAR_SLOPE_LIMIT:
-                speeds.append(p.velocity)
-            worst = max(worst, slope)
-        if not speeds:
-            return None
-        return (f"the linear theory is outside its range (small slopes) at {len(speeds)} of {len(self.points)} speeds "
-                f"(the slowest {self.scene.speed_text(min(speeds, key=abs))}): tip angles up to {worst:.3g} rad; "
-                'solver.method = "nonlinear" holds at any slope')
+        solved = [p for p in self.points if p.success]
+        tips = [max(max(abs(ln.phi_minus), abs(ln.phi_plus), abs(math.pi - ln.theta_s)) for ln in (p.front, p.rear))
+                for p in solved]
+        found = linear_range(tips, [p.velocity for p in solved])
+        return None if found is None else linear_range_text(found, len(self.points), self.scene.speed_text(found[1]))
 
     def critical_speed(self, line: str) -> list[tuple[float, float, str]]:
         """(v_c, error, why) of ``line`` for v > 0 and for v < 0: the drop speed beyond which the line

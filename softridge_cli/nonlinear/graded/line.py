@@ -464,14 +464,13 @@ class GradedLine:
 
     def _assemble_smooth(self, kernel, jump: bool, scale: float) -> np.ndarray:
         """∫ K(x_i − s) L_k(s) ds for a kernel analytic within ~2 ``scale`` of the real axis (a layer's
-        smooth parts, scale h₀), by FAR_NODES Gauss points on every panel; a near panel wider than
-        ``scale`` is cut at ±scale·2^m about the node (FAR_NODES points on each piece): there the kernel
-        changes on scales down to ``scale`` (its far-field polynomial's kink at 0, the logarithm's
-        smoothing). With ``jump`` less K(x_i) ∫L_k, the jump's share as in :meth:`_assemble`."""
+        smooth parts, scale h₀), by Gauss points on every panel: SMOOTH_FAR_NODES beyond SMOOTH_NEAR
+        half-widths, FAR_NODES nearer; a near panel wider than ``scale`` is cut at ±scale·2^m about the
+        node (FAR_NODES points on each piece): there the kernel changes on scales down to ``scale`` (its
+        far-field polynomial's kink at 0, the logarithm's smoothing). With ``jump`` less K(x_i) ∫L_k, the
+        jump's share as in :meth:`_assemble`."""
         p, M = self.mesh.nodes, self.size
         out = np.empty((M, self.panels, p))
-        # panels beyond SMOOTH_NEAR half-widths by SMOOTH_FAR_NODES points (the kernel is smooth there on
-        # the panel's scale), the nearer ones by FAR_NODES
         tq, wq = _gauss(SMOOTH_FAR_NODES)
         basis = np.vander(tq, p, increasing=True) @ self._vinv
         s = self.centre[:, None] + self.half[:, None] * tq[None, :]     # (panels, nodes)

@@ -60,16 +60,16 @@ class GradedMesh:
         until a panel would be wider than LAYER_PANEL h₀ × 4/per_decade, then uniform to the level's
         reach (:meth:`reach`)."""
         x_max, x_min = self.reach(per_decade, upsilon), self.x_min(n)
+        k = int(math.ceil(per_decade * math.log10(x_max / x_min)))
+        throughout = x_min * ((x_max / x_min) ** (1.0 / k)) ** np.arange(k + 1.0)   # geometric from x_min to x_max
         if not self.layer:
-            k = int(math.ceil(per_decade * math.log10(x_max / x_min)))
-            return x_min * ((x_max / x_min) ** (1.0 / k)) ** np.arange(k + 1.0)
+            return throughout
         ratio = 10.0 ** (1.0 / per_decade)
         cap = LAYER_PANEL * self.thickness * 4.0 / per_decade
         k = max(1, int(math.floor(math.log(cap / (x_min * (ratio - 1.0))) / math.log(ratio))) + 1)
         geometric = x_min * ratio ** np.arange(k + 1.0)
-        if geometric[-1] >= x_max:
-            k = int(math.ceil(per_decade * math.log10(x_max / x_min)))
-            return x_min * ((x_max / x_min) ** (1.0 / k)) ** np.arange(k + 1.0)
+        if geometric[-1] >= x_max:   # (a layer so thick that its panels never reach the cap)
+            return throughout
         uniform = int(math.ceil((x_max - geometric[-1]) / cap))
         return np.concatenate([geometric, np.linspace(geometric[-1], x_max, uniform + 1)[1:]])
 
