@@ -208,9 +208,7 @@ def linear_range_issue(s: SceneData) -> str | None:
     found = linear_range(s)
     if found is None:
         return None
-    slowest = found[1]
-    speed = (f"{slowest * s.v_star:.4g} m/s ({slowest:.4g} v*)" if s.velocity_units == "m/s" else f"{slowest:.4g} v*")
-    return linear_range_text(found, s.velocity.size, speed)
+    return linear_range_text(found, s.velocity.size, _Speeds(s.velocity_units, s.v_star).text(found[1], digits=4))
 
 
 def _range_box(ax, worst: float | None) -> None:
