@@ -1,8 +1,8 @@
 """The contact line's conditions and the surface stresses, for both discretisations (docs/model.md,
 "Field equations" and "Contact-line conditions"): the Neumann vector balance and the
-chemical-potential condition at a line, the capillary terms of the normal and tangential balances
-with a strain-dependent Υ(ε), and the strains that are no solution (a surface compressed to
-1 + ε ≤ 0, or one that wrinkles)."""
+chemical-potential condition at a line and their linearisation, the capillary terms of the normal
+and tangential balances with a strain-dependent Υ(ε), and the states that are no solution (a liquid
+angle outside (0, π), a surface compressed to 1 + ε ≤ 0, or one that wrinkles)."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from ..results import Status
 from ..surfaces import SurfaceEnergy
 
 
@@ -22,6 +23,58 @@ def line_balance(line: str, plus: SurfaceEnergy, minus: SurfaceEnergy, phi_minus
     return np.array([a * math.cos(phi_plus) - b * math.cos(phi_minus) + sgn * math.cos(theta),
                      a * math.sin(phi_plus) - b * math.sin(phi_minus) + math.sin(theta),
                      float(plus.chemical_potential(eps_plus) - minus.chemical_potential(eps_minus))])
+
+
+def line_balance_linearised(line: str, a: float, b: float, phi_minus: float, phi_plus: float, theta: float,
+                            d_phi_minus: float, d_phi_plus: float, d_theta: float, a_e: float = 0.0, b_e: float = 0.0,
+                            d_eps_minus: float = 0.0, d_eps_plus: float = 0.0, mu_e_plus: float = 0.0,
+                            mu_e_minus: float = 0.0) -> tuple[float, float, float]:
+    """The change of :func:`line_balance`'s three residuals for changes of the line's unknowns (its
+    Jacobian applied to them): a = Υ₊, b = Υ₋ at the one-sided strains, a_e, b_e their dΥ/dε and
+    mu_e_plus, mu_e_minus the sides' dμ/dε (zero, and d_eps zero, with constant tensions, whose
+    chemical-potential row is then zero):
+
+        δx = Υ₊_ε δε⁺ cos φ⁺ − Υ₊ sin φ⁺ δφ⁺ − Υ₋_ε δε⁻ cos φ⁻ + Υ₋ sin φ⁻ δφ⁻ ± sin θ δθ (+ front),
+        δy = Υ₊_ε δε⁺ sin φ⁺ + Υ₊ cos φ⁺ δφ⁺ − Υ₋_ε δε⁻ sin φ⁻ − Υ₋ cos φ⁻ δφ⁻ + cos θ δθ,
+        δμ = μ₊′ δε⁺ − μ₋′ δε⁻."""
+    tx = math.sin(theta) * d_theta
+    dx = (a_e * d_eps_plus * math.cos(phi_plus) - a * math.sin(phi_plus) * d_phi_plus
+          - b_e * d_eps_minus * math.cos(phi_minus) + b * math.sin(phi_minus) * d_phi_minus)
+    dy = (a_e * d_eps_plus * math.sin(phi_plus) + a * math.cos(phi_plus) * d_phi_plus
+          - b_e * d_eps_minus * math.sin(phi_minus) - b * math.cos(phi_minus) * d_phi_minus + math.cos(theta) * d_theta)
+    return (dx + tx if line == "front" else dx - tx), dy, mu_e_plus * d_eps_plus - mu_e_minus * d_eps_minus
+
+
+def liquid_angle_admissible(theta: float) -> bool:
+    """Whether a liquid angle lies in (0, π), where a travelling wave can have it (NaN does not)."""
+    return 0.0 < theta < math.pi
+
+
+def liquid_angles_refusal(theta_front: float, theta_rear: float) -> str | None:
+    """Why a line pair's liquid angles are no travelling wave's (one outside (0, π)), or None."""
+    if liquid_angle_admissible(theta_front) and liquid_angle_admissible(theta_rear):
+        return None
+    return (f"no travelling wave: liquid angles {math.degrees(theta_front):.4g}, {math.degrees(theta_rear):.4g} deg, "
+            "outside (0, 180)")
+
+
+def liquid_angle_refusal(name: str, theta: float, error: float):
+    """(status, why) where an extrapolated liquid angle θ ± error of the ``name`` line lies outside
+    (0, π), else None: no_solution where it lies beyond three error estimates, not_converged within
+    them (an extrapolation gone astray is no evidence against a solution)."""
+    if liquid_angle_admissible(theta):
+        return None
+    outside = max(-theta, theta - math.pi)
+    angle = f"{math.degrees(theta):.4g} ± {math.degrees(error):.2g} deg"
+    if outside > 3.0 * error:
+        return Status.NO_SOLUTION, f"no travelling wave: the {name} liquid angle is {angle}, outside (0, 180)"
+    return (Status.NOT_CONVERGED, f"the {name} liquid angle {angle} is outside (0, 180) by less than three error "
+            "estimates: not resolved")
+
+
+def liquid_angle_margin(theta: float) -> tuple[float, str]:
+    """How far a liquid angle is from leaving (0, π) (rad), and which end it nears."""
+    return min((theta, "the liquid angle reaches 0"), (math.pi - theta, "the liquid angle reaches 180 deg"))
 
 
 def _sides(line: str, sv: SurfaceEnergy, sl: SurfaceEnergy) -> tuple[SurfaceEnergy, SurfaceEnergy]:

@@ -12,7 +12,7 @@ import numpy as np
 from ..results import Status
 from ..substrate import HalfSpace
 from ..surfaces import SurfaceEnergy, neumann_triangle_closes, no_young_angle
-from .balance import _sides, line_balance
+from .balance import _sides, line_balance, liquid_angle_refusal
 from .estimates import (REGIME_FLOOR, STRAIN_UNRESOLVED, LineEstimate, correction_at_large_r, extrapolate_in_r,
                         regime_issue, resolution_correction, resolution_orders,
                         resolution_separable, resolution_third, strain_resolution_correction)
@@ -741,17 +741,8 @@ def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult |
                 if solver.shuttleworth and ambiguous_branch(point, name, solver.sv, solver.sl, line,
                                                             est["eps_plus"].error + est["eps_minus"].error):
                     break
-                if not 0.0 < line.theta < math.pi:
-                    outside = max(-line.theta, line.theta - math.pi)
-                    err = est["theta"].error
-                    angle = f"{math.degrees(line.theta):.4g} ± {math.degrees(err):.2g} deg"
-                    if outside > 3.0 * err:
-                        point.failed(Status.NO_SOLUTION,
-                                     f"no travelling wave: the {name} liquid angle is {angle}, outside (0, 180)")
-                    else:   # an extrapolation gone astray is not evidence against a solution
-                        point.failed(Status.NOT_CONVERGED,
-                                     f"the {name} liquid angle {angle} is outside (0, 180) by less than three "
-                                     "error estimates: not resolved")
+                if (refusal := liquid_angle_refusal(name, line.theta, est["theta"].error)) is not None:
+                    point.failed(*refusal)
                     break
     why = regime_problem(solver, point) if regime_check else None
     if why:

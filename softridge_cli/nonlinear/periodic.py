@@ -36,7 +36,8 @@ from scipy.sparse.linalg import LinearOperator, gmres
 from ..fftplans import plan
 from ..results import Status
 from ..surfaces import SurfaceEnergy, neumann_triangle_closes
-from .balance import balance_coefficients, inadmissible_strain, line_balance, surface_stresses, wrinkling_hint
+from .balance import (balance_coefficients, inadmissible_strain, line_balance, line_balance_linearised,
+                      liquid_angles_refusal, surface_stresses, wrinkling_hint)
 
 
 PRECONDITIONER_REUSE = 2.0   # a Newton solve rebuilds its preconditioner once GMRES needs this many times more iterations
@@ -361,12 +362,9 @@ class NonlinearSolver:
         d_fp = af + dJr * self.S_r_at_f + 0.5 * dJf
         d_rm = ar + dJf * self.S_f_at_r - 0.5 * dJr
         d_rp = ar + dJf * self.S_f_at_r + 0.5 * dJr
-        return np.array([
-            -self.u_sv * math.sin(fp) * d_fp + self.u_sl * math.sin(fm) * d_fm + math.sin(thf) * dthf,
-            self.u_sv * math.cos(fp) * d_fp - self.u_sl * math.cos(fm) * d_fm + math.cos(thf) * dthf,
-            -self.u_sl * math.sin(rp) * d_rp + self.u_sv * math.sin(rm) * d_rm - math.sin(thr) * dthr,
-            self.u_sl * math.cos(rp) * d_rp - self.u_sv * math.cos(rm) * d_rm + math.cos(thr) * dthr,
-        ])
+        front = line_balance_linearised("front", self.u_sv, self.u_sl, fm, fp, thf, d_fm, d_fp, dthf)
+        rear = line_balance_linearised("rear", self.u_sl, self.u_sv, rm, rp, thr, d_rm, d_rp, dthr)
+        return np.array([front[0], front[1], rear[0], rear[1]])
 
     def linearisation(self, u):
         """Quantities of state u that the Jacobian reuses."""
@@ -607,9 +605,8 @@ class NonlinearSolver:
             neumann_residual=float(np.abs(r[N:]).max()), mean_traction=self.mean_traction,
             state=u.copy(),
         )
-        if not (0.0 < thf < math.pi and 0.0 < thr < math.pi) and res.success:
-            res.success, res.status = False, Status.NO_SOLUTION
-            res.message = f"no travelling wave: liquid angles {math.degrees(thf):.4g}, {math.degrees(thr):.4g} deg"
+        if res.success and (why := liquid_angles_refusal(thf, thr)) is not None:
+            res.success, res.status, res.message = False, Status.NO_SOLUTION, why
         return res
 
 
@@ -762,22 +759,15 @@ class ShuttleworthSolver(NonlinearSolver):
         (fm, fp), (rm, rp), (efm, efp), (erm, erp) = c["tips"]
         sv, sl = self.sv, self.sl
 
-        a_p, a_m = float(sv.stress(efp)), float(sl.stress(efm))
-        a_pe, a_me = float(sv.stress_derivative(efp)), float(sl.stress_derivative(efm))
-        b_p, b_m = float(sl.stress(erp)), float(sv.stress(erm))
-        b_pe, b_me = float(sl.stress_derivative(erp)), float(sv.stress_derivative(erm))
-        return np.array([
-            a_pe * d_efp * math.cos(fp) - a_p * math.sin(fp) * d_fp
-            - a_me * d_efm * math.cos(fm) + a_m * math.sin(fm) * d_fm + math.sin(thf) * dthf,
-            a_pe * d_efp * math.sin(fp) + a_p * math.cos(fp) * d_fp
-            - a_me * d_efm * math.sin(fm) - a_m * math.cos(fm) * d_fm + math.cos(thf) * dthf,
-            float(sv.chemical_potential_derivative(efp)) * d_efp - float(sl.chemical_potential_derivative(efm)) * d_efm,
-            b_pe * d_erp * math.cos(rp) - b_p * math.sin(rp) * d_rp
-            - b_me * d_erm * math.cos(rm) + b_m * math.sin(rm) * d_rm - math.sin(thr) * dthr,
-            b_pe * d_erp * math.sin(rp) + b_p * math.cos(rp) * d_rp
-            - b_me * d_erm * math.sin(rm) - b_m * math.cos(rm) * d_rm + math.cos(thr) * dthr,
-            float(sl.chemical_potential_derivative(erp)) * d_erp - float(sv.chemical_potential_derivative(erm)) * d_erm,
-        ])
+        front = line_balance_linearised(
+            "front", float(sv.stress(efp)), float(sl.stress(efm)), fm, fp, thf, d_fm, d_fp, dthf,
+            float(sv.stress_derivative(efp)), float(sl.stress_derivative(efm)), d_efm, d_efp,
+            float(sv.chemical_potential_derivative(efp)), float(sl.chemical_potential_derivative(efm)))
+        rear = line_balance_linearised(
+            "rear", float(sl.stress(erp)), float(sv.stress(erm)), rm, rp, thr, d_rm, d_rp, dthr,
+            float(sl.stress_derivative(erp)), float(sv.stress_derivative(erm)), d_erm, d_erp,
+            float(sl.chemical_potential_derivative(erp)), float(sv.chemical_potential_derivative(erm)))
+        return np.array([*front, *rear])
 
     def preconditioner(self, u, cache):
         """Fourier-diagonal blocks m − iqῩ (φ) and m − iqῩ_ε (ε), exact Schur complement for the 6 scalars."""
@@ -844,10 +834,8 @@ class ShuttleworthSolver(NonlinearSolver):
         if res.success:
             if (why := inadmissible_strain(sides)) is not None:
                 res.success, res.status, res.message = False, Status.NO_SOLUTION, why
-            elif not (0.0 < thf < math.pi and 0.0 < thr < math.pi):
-                res.success, res.status = False, Status.NO_SOLUTION
-                res.message = (f"no travelling wave: liquid angles {math.degrees(thf):.4g}, "
-                               f"{math.degrees(thr):.4g} deg, outside (0, 180)")
+            elif (why := liquid_angles_refusal(thf, thr)) is not None:
+                res.success, res.status, res.message = False, Status.NO_SOLUTION, why
         else:
             res.message = f"{message}{wrinkling_hint(sides)}"
         return res

@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 
 from ...results import Status, line_speed
+from ..balance import liquid_angle_margin
 from .line import GradedLine, GradedSolve
 from .solver import GradedSolver
 
@@ -31,7 +32,7 @@ def _margin(sol: GradedSolve) -> tuple[float, str]:
     distance from vertical and the liquid angle's from 0 and π (rad), and which one it is."""
     tip = 0.5 * math.pi - max(abs(sol.phi_minus), abs(sol.phi_plus))
     return min((tip, "the solid surface at the line turns vertical (docs/model.md decision 16)"),
-               (sol.theta, "the liquid angle reaches 0"), (math.pi - sol.theta, "the liquid angle reaches 180 deg"))
+               liquid_angle_margin(sol.theta))
 
 
 def _bracket(mesh_line: GradedLine, s_line: float, lo: float, z, v_bad: float):
