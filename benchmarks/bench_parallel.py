@@ -288,7 +288,7 @@ def _finer_level(scene):
     factors, as a chain's GMRES uses them."""
     from softridge_cli.nonlinear.graded import GradedSolver
 
-    solver = GradedSolver(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, plan([scene])[0].ladder,
+    solver = GradedSolver(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, plan([scene])[0].domain,
                           (scene.sv, scene.sl))
     assert solver.prepare() is None
     line = solver.lines[-1]

@@ -625,34 +625,10 @@ def _describe(s: Scene) -> str:
         f"  solver      {s.method}" + (f", rtol = {s.rtol:.1e}" if s.method == "linear" else
                                        f", {s.nonlinear_discretisation}, fft = {s.fft}, tolerance = {s.tolerance:.1e}"),
     ]
-    if s.method == "nonlinear" and s.nonlinear_discretisation == "graded":
-        from .nonlinear.graded import GradedMesh
+    if s.method == "nonlinear":
+        from .sweep import discretisation_of
 
-        from .sweep import kernel_thickness
-
-        mesh = GradedMesh(v_max=float(abs(s.velocities).max()) if s.velocities.size else 0.0,
-                          thickness=kernel_thickness(s))
-        upsilon = max(s.upsilon_sv0, s.upsilon_sl0)
-        lines.append(f"  mesh        graded, isolated lines: {mesh.x_min(s.n):.0e} ... {mesh.x_max(upsilon):.0e} gamma/G from "
-                     f"the line, {mesh.per_decade} and {mesh.finest_per_decade} panels per decade, "
-                     f"{mesh.unknowns(s.n, upsilon, s.has_shuttleworth)} unknowns"
-                     + (f"; the layer's kernels, h0 = {mesh.thickness:.4g} gamma/G" if mesh.layer else
-                        "" if math.isinf(s.thickness) else "; the half-space's kernel: the layer changes the linear "
-                        "delta_theta by less than a tenth of the tolerance at every speed"))
-    elif s.method == "nonlinear":
-        from .nonlinear import auto_ladder
-        from .sweep import kernel_thickness
-
-        v_max = float(abs(s.velocities).max()) if s.velocities.size else 0.0
-        h = kernel_thickness(s)
-        lad = auto_ladder(s.n, s.upsilon_sv0, s.upsilon_sl0, v_max, thickness=h)
-        if math.isfinite(s.thickness):
-            lines.append("  kernel      " + (f"the layer's 2x2 Green's tensor, h0 = {h:.4g} gamma/G" if math.isfinite(h)
-                                             else "the half-space's: the layer changes the linear delta_theta by less "
-                                                  "than a tenth of the tolerance at every speed"))
-        sizes = [lad.points(*grid) for grid in lad.grids()[:lad.levels]]
-        lines.append(f"  ladder      line pairs R = {lad.half_width:.4g} x 2^k (k < {lad.levels}) gamma/G, spacing "
-                     f"{lad.spacing:.4g} gamma/G, grids {sizes} + refinements at R0 and one at 2R0")
+        lines += discretisation_of(s).describe(float(abs(s.velocities).max()) if s.velocities.size else 0.0)
     if s.method == "linear":
         lines.append(f"  linear      theta_eq = {math.degrees(s.theta_eq):.6g} deg, Upsilon = {s.upsilon:.6g} gamma"
                      f", static theta_S = {math.degrees(math.pi - math.sin(s.theta_eq) / s.upsilon):.6g} deg")

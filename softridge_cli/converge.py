@@ -30,7 +30,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .nonlinear import IsolatedLineSolver, Ladder
+from .nonlinear import Ladder
 from .scene import Scene
 
 METHODS = ("truncated", "tail", "isolated")   # on the periodic grid's ladder
@@ -79,28 +79,27 @@ class ConvergeStudy:
         return 1.0 - self.scene.n
 
 
-def _solve_level(scene: Scene, v: float, ladder: Ladder):
-    """(rows by method for both lines, or a failure message)."""
-    from .sweep import kernel_substrate
-
-    solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft, gel=scene.gel,
-                                substrate=kernel_substrate(scene))
+def _solve_level(disc, v: float, ladder: Ladder):
+    """(rows by method for both lines, or a failure message) on ``ladder`` of the periodic
+    discretisation ``disc``."""
+    solver = disc.solver(ladder)
     t0 = time.perf_counter()
     failure = solver.prepare()
     if failure is not None:
         return failure.message
     solver.restart()
-    got = solver.solve(v)
+    got = disc.solve(solver, v)
     total = time.perf_counter() - t0
-    if not isinstance(got, tuple):
+    if not got.success:
         return got.message
-    front, rear, levels = got
+    levels = got.solves
     top = solver.ladder.levels - 1
     single = solver.static[top].wall_time + levels[top].result.wall_time
     res, st = levels[top].result, solver.static[top]
     n_pts = ladder.largest_points
     out = {}
-    for line, est, tail in (("front", front, levels[top].front), ("rear", rear, levels[top].rear)):
+    for line, tail in (("front", levels[top].front), ("rear", levels[top].rear)):
+        est = got.lines[line]
         phi = res.phi_f if line == "front" else res.phi_r
         raw_theta = res.theta_f - st.theta_f if line == "front" else res.theta_r - st.theta_r
         out[("truncated", line)] = (single, n_pts, raw_theta, math.pi + phi[1] - phi[0], math.nan, math.nan)
@@ -110,17 +109,15 @@ def _solve_level(scene: Scene, v: float, ladder: Ladder):
     return out
 
 
-def _solve_graded(scene: Scene, v: float, per_decade: int):
-    """(rows of the graded method for both lines, or a failure message) on the mesh a sweep of v would
-    use, with ``per_decade`` panels per decade."""
-    from .nonlinear.graded import GradedMesh, GradedSolver, graded_point
+def _solve_graded(disc, v: float, per_decade: int):
+    """(rows of the graded method for both lines, or a failure message) on the mesh of the graded
+    discretisation ``disc`` for v alone, with ``per_decade`` panels per decade and no passive strain."""
+    from .nonlinear.graded import graded_point
 
-    from .sweep import kernel_thickness
-
-    mesh = GradedMesh(v_max=abs(v), per_decade=per_decade, thickness=kernel_thickness(scene))
+    study = replace(disc, v_max=abs(v), passive_strain=False)
+    mesh = replace(study.domain(v), per_decade=per_decade)
     t0 = time.perf_counter()
-    solver = GradedSolver(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, mesh, (scene.sv, scene.sl),
-                          passive_strain=False)
+    solver = study.solver(mesh)
     failure = solver.prepare()
     if failure is not None:
         return failure.message
@@ -137,14 +134,15 @@ def converge_scene(scene: Scene, speeds, levels: int = 4, progress=None) -> Conv
     """Solve each speed at ``levels`` spacings by every method and measure the errors."""
     study = ConvergeStudy(scene)
     p = 1.0 - scene.n
-    from .sweep import _ladder_of
+    from .sweep import discretisations_of
 
+    discs = discretisations_of(scene)
     for v in (float(x) for x in speeds):
-        base = _ladder_of(replace(scene, discretisation="periodic"), v)
+        base = discs["periodic"].domain(v)
         found: dict = {}
         for k in range(levels):
             ladder = replace(base, spacing=base.spacing * 2.0 ** (2 - k))
-            got = _solve_level(scene, v, ladder)
+            got = _solve_level(discs["periodic"], v, ladder)
             if isinstance(got, str):
                 study.failures.append((v, k, got))
             else:
@@ -152,9 +150,9 @@ def converge_scene(scene: Scene, speeds, levels: int = 4, progress=None) -> Conv
             if progress is not None:
                 progress(v, k)
         graded: dict = {}
-        if scene.graded_mesh_applies:
+        if "graded" in discs:
             for k in range(min(levels, len(GRADED_PER_DECADE))):
-                got = _solve_graded(scene, v, GRADED_PER_DECADE[k])
+                got = _solve_graded(discs["graded"], v, GRADED_PER_DECADE[k])
                 if isinstance(got, str):
                     study.failures.append((v, k, f"graded: {got}"))
                 else:

@@ -109,11 +109,11 @@ def _preload() -> list[str]:
 
 
 def _needs_fft(task: Task) -> bool:
-    """Whether a task solves on a periodic grid, whose solver transforms (the graded mesh and the linear
+    """Whether a task's solver transforms (the periodic grid's does; the graded mesh's and the linear
     theory do not)."""
-    from .sweep import _graded
+    from .sweep import discretisation_of
 
-    return task.scene.method == "nonlinear" and not _graded(task.ladder)
+    return task.scene.method == "nonlinear" and discretisation_of(task.scene).transforms
 
 
 def _fork_worker(fft: bool) -> _Forked:
@@ -430,7 +430,7 @@ class DaskExecutor:
     def submit(self, task: Task) -> None:
         self._submitted += 1   # the order execute() submits in (longest first) is the order to run in
         statics = None
-        if task.statics is not None:   # a ladder's static outcomes go to each worker once
+        if task.statics is not None:   # a shared domain's static outcomes go to each worker once
             if id(task.statics) not in self._scattered:
                 whole = self._client.scatter([task.statics], broadcast=True)[0]   # one future for the tuple
                 self._scattered[id(task.statics)] = (task.statics, whole)
@@ -507,18 +507,18 @@ def execute(tasks: list[Task], executor, records: dict[str, list[TaskRecord]],
             on_record: Callable[[Task, TaskRecord], None] | None = None,
             on_point: Callable[[Task, PointResult], None] | None = None) -> dict[str, list[TaskRecord]]:
     """Run what ``records`` lacks of ``tasks`` on ``executor``; every finished or failed task's
-    record is passed to ``on_record`` (the journal) and added to ``records``. A ladder's static tasks
-    run first; the tasks on that ladder wait for them and carry their outcomes (the same bits as
+    record is passed to ``on_record`` (the journal) and added to ``records``. A shared domain's static tasks
+    run first; the tasks on that domain wait for them and carry their outcomes (the same bits as
     solving them where they run, which they do if a static task failed). Static outcomes are not
     records: a resumed sweep solves them again."""
     todo = [rest for task in tasks if task.kind != "static" if (rest := follow(task, records)[1]) is not None]
-    needed = {(t.scene_index, t.ladder) for t in todo}
-    # per (scene, ladder): its static tasks not finished, their outcomes by level, the tasks held for
+    needed = {(t.scene_index, t.domain) for t in todo}
+    # per (scene, domain): its static tasks not finished, their outcomes by level, the tasks held for
     # them, and whether one failed (the held tasks then solve the static state themselves)
     statics = {}
     for t in tasks:
-        if t.kind == "static" and (t.scene_index, t.ladder) in needed:
-            group = statics.setdefault((t.scene_index, t.ladder),
+        if t.kind == "static" and (t.scene_index, t.domain) in needed:
+            group = statics.setdefault((t.scene_index, t.domain),
                                        {"pending": set(), "outcomes": {}, "held": [], "failed": False})
             group["pending"].add(t)
     live: dict[Task, list] = {}   # the events of each running task (tasks hash by identity)
@@ -527,7 +527,7 @@ def execute(tasks: list[Task], executor, records: dict[str, list[TaskRecord]],
         live[task] = []
         executor.submit(task)
 
-    def release(key) -> None:   # the ladder's static tasks are done: its tasks go, with the outcomes
+    def release(key) -> None:   # the domain's static tasks are done: its tasks go, with the outcomes
         group, n = statics[key], len(key[1].grids())
         out = group["outcomes"]
         whole = None if group["failed"] or any(k not in out for k in range(n)) else tuple(out[k] for k in range(n))
@@ -537,7 +537,7 @@ def execute(tasks: list[Task], executor, records: dict[str, list[TaskRecord]],
 
     ready = []
     for task in todo:
-        group = statics.get((task.scene_index, task.ladder))
+        group = statics.get((task.scene_index, task.domain))
         (group["held"] if group else ready).append(task)
     for group in statics.values():
         ready.extend(group["pending"])
@@ -552,7 +552,7 @@ def execute(tasks: list[Task], executor, records: dict[str, list[TaskRecord]],
             continue
         events = live.pop(task)
         if task.kind == "static":
-            key = (task.scene_index, task.ladder)
+            key = (task.scene_index, task.domain)
             group = statics[key]
             group["pending"].discard(task)
             if kind == "done":

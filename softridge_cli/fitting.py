@@ -196,63 +196,62 @@ class WarmSpeeds:
     afresh, refining as a sweep does."""
 
     def __init__(self):
-        self.memo: dict[float, tuple] = {}   # speed -> (its grid, the solver's states there)
-        self.static: dict = {}                # grid -> its static states
+        self.memo: dict[float, tuple] = {}   # speed -> (its domain, the solver's states there)
+        self.static: dict = {}                # domain -> its static states
         self.warm = 0                         # points solved from a previous evaluation's state
         self.cold = 0                         # points solved from the static state
 
     def theta(self, scene: Scene, vhat) -> np.ndarray:
         """θ_front (rad) at the speeds vhat (v*); FitError where the solver has no converged result."""
-        from .nonlinear import continuation_branches, error_excess, solve_point
-        from .sweep import _graded, _ladder_of, _to_tolerance, with_order_test
+        from .nonlinear import continuation_branches
+        from .sweep import discretisation_of, to_tolerance
 
+        disc = discretisation_of(scene)
         cache = _StartedCache(self.static)
         got: dict[float, float] = {}
         for branch in continuation_branches(np.unique(np.asarray(vhat, dtype=float))):
-            solver = ladder = failure = None
+            solver = domain = failure = None
             for v in branch:
                 point = None
                 if v in self.memo:
-                    ladder, snap = self.memo[v]
-                    solver, failure = cache.get(scene, ladder)
+                    domain, snap = self.memo[v]
+                    solver, failure = cache.get(scene, domain)
                     if failure is None:
                         solver.resume(snap)
-                        if _graded(ladder):   # with the mesh's order test where needed, as a sweep's point
-                            point = with_order_test(scene, solver, v)
-                        else:
-                            point = solve_point(solver, v)
-                        if point.success and error_excess(point, scene.tolerance) <= 1.0:
+                        point = disc.point(solver, v)   # as a sweep's point (the graded mesh's order test where needed)
+                        if point.success and disc.excess(point, solver)[0] <= 1.0:
                             self.warm += 1
                         else:
                             point = None
                 if point is None:   # first time at v, or the warm point missed: as a sweep's chain would
-                    start = _ladder_of(scene, v)
-                    if solver is None or start != ladder:
-                        ladder = start
-                        solver, failure = cache.get(scene, ladder)
+                    start = disc.domain(v)
+                    if solver is None or start != domain:
+                        domain = start
+                        solver, failure = cache.get(scene, domain)
                         if failure is None:
                             solver.restart()
-                    point, ladder, solver = _to_tolerance(scene, v, ladder, solver, failure, cache)
+                    point, domain, solver = to_tolerance(scene, v, domain, solver, failure, cache)
                     self.cold += 1
                 if not point.success:
                     raise FitError(f"the nonlinear solver has no result at v = {v:g} v*: {point.message}")
-                self.memo[v] = (ladder, solver.snapshot())
+                self.memo[v] = (domain, solver.snapshot())
                 got[v] = point.front.theta
         return np.array([got[float(w)] for w in vhat])
 
 
 class _StartedCache:
-    """A SolverCache whose static solves start from those of the previous evaluation on each grid."""
+    """A SolverCache whose static solves start from those of the previous evaluation on each domain."""
 
     def __init__(self, static: dict):
         from .sweep import SolverCache
 
         self._cache, self._static = SolverCache(size=8), static
 
-    def get(self, scene: Scene, ladder):
-        solver, failure = self._cache.get(scene, ladder, self._static.get(ladder))
+    def get(self, scene: Scene, domain):
+        """The solver of (scene, domain) and its static outcome, started from the last evaluation's."""
+        solver, failure = self._cache.get(scene, domain, self._static.get(domain))
         if failure is None:
-            self._static[ladder] = [st.state for st in solver.static]
+            self._static[domain] = [st.state for st in solver.static]
         return solver, failure
 
 

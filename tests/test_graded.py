@@ -989,11 +989,12 @@ def test_a_profile_at_a_point_that_misses_the_tolerance_is_drawn_with_its_status
     is not a result because its estimate stays above the tolerance, the profile is still there, from
     the same solve, with the point's status and message; the converged speed's profile is not."""
     from softridge_cli import sweep
+    from softridge_cli.nonlinear import discretisation
     from softridge_cli.results import Status
     from softridge_cli.scene import load_scenes
     from tests.scenes import scene_toml
 
-    monkeypatch.setattr(sweep.solving, "GRADED_MAX_BYTES", 2**20)   # no refinement: 1 v* misses 1e-6 (as above)
+    monkeypatch.setattr(discretisation, "GRADED_MAX_BYTES", 2**20)   # no refinement: 1 v* misses 1e-6 (as above)
     f = tmp_path / "s.toml"
     f.write_text(scene_toml("capped", sv="[1.0, 0.0, 0.0]", velocity=("values = [0.0, 1.0]", "profiles = [0.0, 1.0]"),
                             extra='[solver]\nmethod = "nonlinear"\ntolerance = 1e-6\n'))
@@ -1006,8 +1007,8 @@ def test_a_profile_at_a_point_that_misses_the_tolerance_is_drawn_with_its_status
     assert rest.status == Status.CONVERGED and (moving.status, moving.message) == (point.status, point.message)
     assert np.all(np.isfinite(moving.phi)) and np.all(np.isfinite(moving.extra["rear"]["phi"]))
     # the same solve as the profile task's, which solves the speed from rest on the default mesh
-    ladder = next(t.ladder for t in sweep.plan_scene(scene) if t.kind == "points")
-    task = sweep.Task(scene, 0, "profile", (1.0,), ladder)
+    domain = next(t.domain for t in sweep.plan_scene(scene) if t.kind == "points")
+    task = sweep.Task(scene, 0, "profile", (1.0,), domain)
     alone = next(p for kind, p in sweep.run_task(task, sweep.SolverCache()) if kind == "profile")
     assert np.max(np.abs(moving.phi - alone.phi)) < 1e-9
 
@@ -1017,8 +1018,9 @@ def test_a_point_is_not_refined_to_a_mesh_beyond_the_memory_cap(tmp_path, monkey
     (a solver at n = 0.9 and 16 panels per decade would take ~14 GiB): beyond it the point is
     not_converged, the message naming the memory the next mesh would take."""
     from softridge_cli import sweep
+    from softridge_cli.nonlinear import discretisation
 
-    monkeypatch.setattr(sweep.solving, "GRADED_MAX_BYTES", 2**20)   # below the first refinement's
+    monkeypatch.setattr(discretisation, "GRADED_MAX_BYTES", 2**20)   # below the first refinement's
     from softridge_cli.scene import load_scenes
     from tests.scenes import scene_toml
 

@@ -21,7 +21,7 @@ from softridge_cli.journal import Journal, OutputLock
 from softridge_cli.results import PointResult, Status
 from softridge_cli.runfile import read_run
 from softridge_cli.scene import load_scenes
-from softridge_cli.sweep import ChainWork, TaskRecord, chain_cut, plan_scene
+from softridge_cli.sweep import ChainWork, TaskRecord, chain_cut, discretisation_of, plan_scene
 from scenes import scene_toml
 
 # Upsilon = 10 gamma, constant tensions: ~0.3 s per nonlinear point; chains of two speeds
@@ -109,7 +109,7 @@ def test_a_periodic_profile_from_its_chain_is_the_profile_tasks():
     run = run_scene(scene)
     assert [p.velocity for p in run.profiles] == [1.0, 3.0]
     from_chain = run.profiles[0]
-    alone = next(p for kind, p in run_task(Task(scene, 0, "profile", (1.0,), chain.ladder), SolverCache())
+    alone = next(p for kind, p in run_task(Task(scene, 0, "profile", (1.0,), chain.domain), SolverCache())
                  if kind == "profile")
     a, b = from_chain.extra["attrs"], alone.extra["attrs"]   # the same drops; their tip heights are solved
     assert {k: a[k] for k in ("half_width", "period", "spacing")} == {k: b[k] for k in ("half_width", "period", "spacing")}
@@ -165,7 +165,7 @@ def test_a_graded_scene_is_front_line_solves_each_once_with_the_halves_they_give
         assert len({s > 0 for s in t.line_speeds if s != 0.0}) == 1   # one sign of the solves a chain
         order = [v if line == "front" or v == 0.0 else -v for v, line in t.views]   # the solve each half reads
         assert order == sorted(order, key=abs)   # in continuation order, a solve's halves together
-        work = ChainWork.of(scene, t.ladder)
+        work = discretisation_of(scene).work(t.domain)
         assert t.cost == 0.5 * work.cost(t.line_speeds)   # a front-line solve is half a point's work
     # 0.1 and −0.1: one solve gives the front at 0.1 and the rear at −0.1
     shared = next(t for t in chains if (0.1, "front") in t.views)
@@ -198,7 +198,7 @@ def test_the_halves_of_shared_solves_are_those_of_each_lines_own_chain():
     for t in shared:
         both, _ = points(t)
         for line in ("front", "rear"):
-            alone = Task(scene, 0, "points", tuple(v for v, ln in t.views if ln == line), t.ladder,
+            alone = Task(scene, 0, "points", tuple(v for v, ln in t.views if ln == line), t.domain,
                          lines=(line,) * sum(ln == line for _, ln in t.views))
             own, _ = points(alone)
             assert own.keys() <= both.keys() and own
@@ -214,7 +214,7 @@ def test_the_halves_of_shared_solves_are_those_of_each_lines_own_chain():
         if 1.0 in t.profiles:
             halves.update(points(t)[1])
     merged = merge_profiles(halves["front"], halves["rear"])
-    ladder = next(t.ladder for t in tasks if t.kind == "points")
+    ladder = next(t.domain for t in tasks if t.kind == "points")
     task_profile = next(p for kind, p in run_task(Task(scene, 0, "profile", (1.0,), ladder), SolverCache())
                         if kind == "profile")
     for a, b in ((merged.phi, task_profile.phi), (merged.extra["rear"]["phi"], task_profile.extra["rear"]["phi"]),
@@ -585,14 +585,14 @@ def test_points_keep_their_values_whatever_the_chain_worker(tmp_path):
     shared = SolverCache()
     a = [record_task(t, run_task(t, shared)) for t in tasks]
     b = [record_task(t, run_task(t, SolverCache())) for t in reversed(tasks)][::-1]
-    ladder = tasks[0].ladder
-    parts = [t for t in planned if t.kind == "static" and t.ladder == ladder]
+    ladder = tasks[0].domain
+    parts = [t for t in planned if t.kind == "static" and t.domain == ladder]
     assert len(parts) == 2 and sorted(k for t in parts for k in t.levels) == list(range(len(ladder.grids())))
     outcomes = dict(o for t in parts for _, found in run_task(t, SolverCache()) for o in found)
     statics = tuple(outcomes[k] for k in range(len(outcomes)))
-    c = [record_task(t, run_task(replace(t, statics=statics), SolverCache())) if t.ladder == ladder else rb
+    c = [record_task(t, run_task(replace(t, statics=statics), SolverCache())) if t.domain == ladder else rb
          for t, rb in zip(tasks, b)]
-    assert any(t.ladder == ladder for t in tasks[1:])
+    assert any(t.domain == ladder for t in tasks[1:])
     for ra, rb, rc in zip(a, b, c):
         for pa, pc in zip(ra.points, rc.points):
             for line in ("front", "rear"):

@@ -212,7 +212,7 @@ def test_periodic_resolution_carry_to_large_drops_is_measured_at_n_07():
     from dataclasses import replace
 
     from softridge_cli.scene import load_scenes
-    from softridge_cli.sweep import _ladder_of, run_scene
+    from softridge_cli.sweep import discretisation_of, run_scene
 
     from conftest import CONFIGS
 
@@ -221,7 +221,7 @@ def test_periodic_resolution_carry_to_large_drops_is_measured_at_n_07():
     sets = [f"rheology.n={n}", f"velocity.values=[0.0, {v}]", "velocity.profiles=[]"]
     g = run_scene(load_scenes(path, sets + ['solver.discretisation="graded"', "solver.tolerance=1e-6"])[0]).points[1]
     scene = load_scenes(path, sets + ['solver.discretisation="periodic"'])[0]
-    base = _ladder_of(scene, v)
+    base = discretisation_of(scene).domain(v)
     assert base.cross_spacings == 1
     for ladder in (base, replace(base, refine=3)):
         p = solve_points(IsolatedLineSolver(n, scene.sv, scene.sl, ladder), [v])[0]

@@ -17,6 +17,7 @@ from .estimates import (REGIME_FLOOR, STRAIN_UNRESOLVED, LineEstimate, correctio
                         regime_issue, resolution_correction, resolution_orders,
                         resolution_separable, resolution_third, strain_resolution_correction)
 from .continuation import continuation_branches, solve_with_retries
+from .discretisation import solve_on_ladder
 from .periodic import NonlinearProblem, NonlinearResult, NonlinearSolver, ShuttleworthSolver, static_by_continuation
 
 
@@ -701,13 +702,13 @@ def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult |
     if failure is not None:
         point.failed(failure.status, failure.message)
     else:
-        got, retries = solve_with_retries(solver, float(v))
-        if isinstance(got, NonlinearResult):
+        got, retries = solve_with_retries(solve_on_ladder, solver, float(v))
+        if not got.success:
             point.failed(got.status, f"{got.message} (v = {v:g} v*)")
-        elif vertical := past_vertical(solver, got[2]):
+        elif vertical := past_vertical(solver, got.solves):
             point.failed(Status.NO_SOLUTION, f"{vertical} (v = {v:g} v*)")
         else:
-            front, rear, levels = got
+            front, rear, levels = got.lines["front"], got.lines["rear"], got.solves
             point.nfev = sum(l.result.nit for l in levels)
             top = levels[solver.ladder.levels - 1]
             fields = solver.solvers[solver.ladder.levels - 1].surface_fields(top.result.state)

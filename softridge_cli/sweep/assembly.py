@@ -13,7 +13,7 @@ from ..linear import LinearProblem, LinearTheory
 from ..results import PointResult, Profile, merge_lines, merge_profiles
 from ..scene import Scene
 from .tasks import Task, plan_scene
-from .problems import _coarse_first, _ladder_of, substrate_of
+from .problems import discretisation_of, substrate_of
 from .solving import SolverCache, run_task
 
 Progress = Callable[[PointResult], None]
@@ -84,8 +84,9 @@ class SceneRun:
                 out.append((value, error, why))
                 continue
             ok = [abs(p.velocity) for p in side if p.success]
-            if self.scene.nonlinear_discretisation != "graded":
-                why = "not computed on the periodic grid (the graded mesh computes it, docs/method.md)"
+            unknown = discretisation_of(self.scene).critical_speeds   # why its points cannot find one, or None
+            if unknown is not None:
+                why = unknown
             elif not side:
                 why = "no speed of this sign asked"
             else:
@@ -102,7 +103,7 @@ class TaskRecord:
     key: str
     points: list[PointResult] = field(default_factory=list)
     profiles: list[Profile] = field(default_factory=list)
-    static_theta: tuple[float, float] | None = None   # (front, rear) at v = 0 on the task's ladder
+    static_theta: tuple[float, float] | None = None   # (front, rear) at v = 0 on the task's domain
 
 
 def record_task(task: Task, events) -> TaskRecord:
@@ -135,9 +136,9 @@ def assemble(scene: Scene, tasks: list[Task], records: dict[str, list[TaskRecord
     """The SceneRun of one scene from the records of its tasks (each task may have several records:
     what it did before a failure, and its remainder's)."""
     found: dict[float, PointResult] = {}
-    halves: dict[float, dict[str, PointResult]] = {}   # a graded speed's lines, solved apart
+    halves: dict[float, dict[str, PointResult]] = {}   # a speed's lines, where solved apart
     profiles: dict[float, Profile] = {}
-    profile_halves: dict[float, dict[str, Profile]] = {}   # a graded profile's lines, from their chains
+    profile_halves: dict[float, dict[str, Profile]] = {}   # a profile's lines solved apart, from their chains
     static: dict = {}
     for task in tasks:
         for rec in follow(task, records)[0]:
@@ -151,8 +152,8 @@ def assemble(scene: Scene, tasks: list[Task], records: dict[str, list[TaskRecord
                     profile_halves.setdefault(prof.velocity, {})[prof.line] = prof
                 else:
                     profiles[prof.velocity] = prof
-            if rec.static_theta is not None and task.ladder is not None:
-                static[task.ladder] = rec.static_theta
+            if rec.static_theta is not None and task.domain is not None:
+                static[task.domain] = rec.static_theta
     for v, pair in halves.items():
         found[v] = merge_lines(pair["front"], pair["rear"])
     for v, pair in profile_halves.items():
@@ -160,9 +161,10 @@ def assemble(scene: Scene, tasks: list[Task], records: dict[str, list[TaskRecord
             profiles[v] = merge_profiles(pair["front"], pair["rear"])
     points = [found[float(v)] for v in scene.velocities]
     if scene.method == "nonlinear":
-        ladders = sorted({t.ladder for t in tasks}, key=_coarse_first)
-        ref = _ladder_of(scene, 0.0)
-        ref = ref if ref in ladders else (ladders[0] if ladders else None)
+        disc = discretisation_of(scene)
+        domains = sorted({t.domain for t in tasks}, key=disc.order)
+        ref = disc.domain(0.0)
+        ref = ref if ref in domains else (domains[0] if domains else None)
         if ref in static:   # the reference law: the linear theory's small-speed asymptote at Υ(0), θ(0)
             upsilon = 0.5 * (scene.upsilon_sv0 + scene.upsilon_sl0)
             law = LinearTheory(LinearProblem(scene.n, upsilon, 0.5 * sum(static[ref]), substrate_of(scene),

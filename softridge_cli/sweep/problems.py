@@ -1,5 +1,6 @@
 """A scene's solver problems: its substrate, its linear-theory problem, the nonlinear solver's
-domain at each speed (a graded mesh or a periodic ladder) and the thickness its kernel uses."""
+discretisation (:func:`discretisation_of`, the one place where a scene's choice of it is read) and
+the thickness its kernel uses."""
 
 from __future__ import annotations
 
@@ -33,28 +34,33 @@ def profile_grid(half_width: float, points: int) -> np.ndarray:
     return half_width * np.sinh(beta * s) / math.sinh(beta)
 
 
-def _graded(domain) -> bool:
-    """Whether a task's numerical domain is a graded mesh (else a periodic grid's ladder)."""
-    from ..nonlinear.graded import GradedMesh
+def discretisation_of(scene: Scene, kind: str | None = None):
+    """The nonlinear discretisation of a scene (:mod:`~softridge_cli.nonlinear.discretisation`): the
+    scene's own (``Scene.nonlinear_discretisation``), or ``kind`` ("graded" or "periodic": a
+    convergence study's other one). The graded mesh is one per scene, reaching past the largest
+    speed's wake, its profiles at the linear theory's window and points; the periodic grid has a
+    ladder per speed."""
+    from ..nonlinear.discretisation import GradedIsolatedLine, PeriodicLinePairs
 
-    return isinstance(domain, GradedMesh)
+    kind = kind or scene.nonlinear_discretisation
+    layer = math.isfinite(scene.thickness)
+    if kind == "graded":
+        width = scene.profile_window or 6.0 * max(0.5 * max(scene.upsilon_sv0, scene.upsilon_sl0), 0.5)
+        v = np.abs(scene.velocities)
+        return GradedIsolatedLine(scene.n, scene.sv, scene.sl, scene.upsilon_sv0, scene.upsilon_sl0, scene.tolerance,
+                                  v_max=float(np.max(v)) if v.size else 0.0, thickness=kernel_thickness(scene),
+                                  layer=layer, strained=scene.has_shuttleworth, passive_strain=scene.passive_strain,
+                                  profile_x=tuple(profile_grid(width, scene.profile_points)))
+    return PeriodicLinePairs(scene.n, scene.sv, scene.sl, scene.upsilon_sv0, scene.upsilon_sl0, scene.tolerance,
+                             fft=scene.fft, gel=scene.gel, substrate=kernel_substrate(scene),
+                             thickness=kernel_thickness(scene), layer=layer)
 
 
-def _coarse_first(domain) -> float:
-    """Sort key of domains: ladders by decreasing spacing (a scene's graded mesh is its only one)."""
-    return 0.0 if _graded(domain) else -domain.spacing
-
-
-def _ladder_of(scene: Scene, v: float):
-    """The numerical domain of speed v: a graded mesh (one per scene, reaching past the largest
-    speed's wake) or the periodic grid's ladder for that speed."""
-    if scene.nonlinear_discretisation == "graded":
-        from ..nonlinear.graded import GradedMesh
-
-        return GradedMesh(v_max=float(np.max(np.abs(scene.velocities))), thickness=kernel_thickness(scene))
-    from ..nonlinear import auto_ladder
-
-    return auto_ladder(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, abs(v), thickness=kernel_thickness(scene))
+def discretisations_of(scene: Scene) -> dict:
+    """Every nonlinear discretisation that takes the scene, by name: the periodic grid always, the
+    graded mesh where it applies (``Scene.graded_mesh_applies``)."""
+    kinds = ("periodic", "graded") if scene.graded_mesh_applies else ("periodic",)
+    return {kind: discretisation_of(scene, kind) for kind in kinds}
 
 
 THICK_LAYER_SHARE = 0.1   # a layer whose effect on the linear Δθ is below this share of the tolerance is a half-space

@@ -6,6 +6,7 @@ import time
 
 from ...results import LINES, Status
 from ..continuation import solve_with_retries
+from ..discretisation import solve_on_mesh
 from ..balance import _sides
 from .critical import critical_speed
 from .line import GradedSolve
@@ -33,9 +34,10 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
                       key=lambda c: abs(c.value))
 
     known = beyond()
-    got, retries = (None, 0) if known else solve_with_retries(solver, float(v), tested=tested, lines=lines)
+    got, retries = (None, 0) if known else solve_with_retries(solve_on_mesh, solver, float(v), tested=tested,
+                                                              lines=lines)
     # where does each line stop? (not asked of the order test's extra solve: the plain point has answered)
-    if not known and not tested and not isinstance(got, tuple) and getattr(got, "line", ""):
+    if not known and not tested and not got.success and got.line:
         for name in lines:
             found = critical_speed(solver, name, float(v))
             if found is not None:
@@ -50,20 +52,19 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
             point.diagnostics.update({f"critical_speed_{c.line}": c.value, f"critical_speed_{c.line}_error": c.error})
         point.wall_time = time.perf_counter() - t0
         return point
-    if not isinstance(got, tuple):
+    if not got.success:
         point.failed(got.status, f"{got.message} (v = {v:g} v*)")
         point.wall_time = time.perf_counter() - t0
         return point
-    ests, solves = got
-    halves = [_line_half(solver, v, name, ests[name], solves, retries) for name in lines]
+    halves = [_line_half(solver, v, name, got.lines[name], got.solves, retries) for name in lines]
     point = halves[0] if len(halves) == 1 else merge_lines(*halves)
     point.wall_time = time.perf_counter() - t0
     return point
 
 
 def _line_half(solver: GradedSolver, v: float, name: str, est: dict, solves: dict, retries: int):
-    """One line's half of a point (``line`` = name) from its estimates and solves; its delta_theta_p
-    is the line's share of the drop's Δθ_P."""
+    """One line's half of a point (``line`` = name) from its estimates (quantity → LineEstimate) and
+    solves; its delta_theta_p is the line's share of the drop's Δθ_P."""
     from ...results import LineResult, PointResult
 
     point = PointResult(velocity=float(v), line=name)
@@ -83,24 +84,24 @@ def _line_half(solver: GradedSolver, v: float, name: str, est: dict, solves: dic
     }
     if "middle" in solves:
         point.diagnostics["per_decade_middle"] = float(solver.mesh.middle_per_decade)
-    point.diagnostics["tip_share"] = est["tip_share"][0]   # the part of the estimate the first panels make
+    point.diagnostics["tip_share"] = est["tip_share"].value   # the part of the estimate the first panels make
     point.diagnostics["tip_digits"] = float(solver.mesh.tip_digits)
     tension = (solver.u_sl, solver.u_sv) if name == "front" else (solver.u_sv, solver.u_sl)   # (minus, plus)
     strain = {}
     if solver.surfaces is not None:   # Υ at the strained one-sided limits: SL inside the drop, SV outside
         plus, minus = _sides(name, *solver.surfaces)
-        em, ep = est["eps_minus"][0], est["eps_plus"][0]
+        em, ep = est["eps_minus"].value, est["eps_plus"].value
         strain = dict(eps_minus=em, eps_plus=ep, upsilon_minus=float(minus.stress(em)),
                       upsilon_plus=float(plus.stress(ep)))
         tension = (strain["upsilon_minus"], strain["upsilon_plus"])
     line = LineResult(
-        theta=est["theta"][0], delta_theta=est["delta_theta"][0],
-        delta_theta_error=est["delta_theta"][1] + 1e-13,
-        theta_s=est["theta_s"][0], delta_theta_s=est["delta_theta_s"][0],
-        theta_s_error=est["theta_s"][1] + 1e-13,
-        rotation=est["rotation"][0], delta_rotation=est["delta_rotation"][0],
-        delta_theta_p=est["delta_theta_p"][0], delta_theta_p_error=est["delta_theta_p"][1] + 1e-13,
-        phi_minus=est["phi_minus"][0], phi_plus=est["phi_plus"][0],
+        theta=est["theta"].value, delta_theta=est["delta_theta"].value,
+        delta_theta_error=est["delta_theta"].error + 1e-13,
+        theta_s=est["theta_s"].value, delta_theta_s=est["delta_theta_s"].value,
+        theta_s_error=est["theta_s"].error + 1e-13,
+        rotation=est["rotation"].value, delta_rotation=est["delta_rotation"].value,
+        delta_theta_p=est["delta_theta_p"].value, delta_theta_p_error=est["delta_theta_p"].error + 1e-13,
+        phi_minus=est["phi_minus"].value, phi_plus=est["phi_plus"].value,
         upsilon_minus=tension[0], upsilon_plus=tension[1],
         **{k: strain[k] for k in ("eps_minus", "eps_plus") if k in strain},
     )
@@ -108,5 +109,5 @@ def _line_half(solver: GradedSolver, v: float, name: str, est: dict, solves: dic
     if strain:   # the chemical-potential condition's other roots: an ambiguous branch is not a result
         from ..isolated import ambiguous_branch
 
-        ambiguous_branch(point, name, *solver.surfaces, line, est["eps_plus"][1] + est["eps_minus"][1])
+        ambiguous_branch(point, name, *solver.surfaces, line, est["eps_plus"].error + est["eps_minus"].error)
     return point
