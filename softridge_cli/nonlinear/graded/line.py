@@ -50,6 +50,8 @@ NEAR = 4.0     # a source panel is near a node closer than NEAR half-widths to i
 FAR_NODES = 12  # Gauss points of a far panel's integral
 SMOOTH_FAR_NODES = 6   # of a layer's smooth kernels on panels beyond SMOOTH_NEAR half-widths (FAR_NODES nearer)
 SMOOTH_NEAR = 12.0
+TIP_PIECE_RATIO = 1.25   # an enriched tip's quadrature pieces (GradedLine._tip_columns): their ratio,
+TIP_PIECE_NODES = 8      # and Gauss nodes each (the interpolated density's error ~1e-10)
 KRYLOV_RTOL = 1e-4          # forcing term of the inexact Newton steps on kept factors
 CHORD_CONTRACTION = 1e-2    # the weakest contraction at which Newton keeps its Jacobian (the chord method, GradedLine.solve)
 KRYLOV_PER_ITERATION = 40   # one factorisation costs n/22 … n/42 GMRES iterations (n = 458 … 3594; benchmarks/bench_graded.py)
@@ -96,6 +98,7 @@ class Linearisation:
         self.scale = scale
         # a layer's: the first balance gains B (through_b δφ + at_b δφ′), B the line's coupling matrix
         self.coupling = coupling
+        self.c_rows = None   # the rows' factors of the constants (None: 1; GradedLine._tip_nodes)
         self._smoother = None
 
     def __matmul__(self, x) -> np.ndarray:
@@ -109,7 +112,10 @@ class Linearisation:
             yr = y[r * M:(r + 1) * M]
             np.matmul(line.A, U[r], out=yr)
             yr *= 2.0
-            yr -= u[F * M + self.constant[r]]
+            if self.c_rows is None:
+                yr -= u[F * M + self.constant[r]]
+            else:
+                yr -= self.c_rows * u[F * M + self.constant[r]]
             for c in range(F):
                 yr += self.through[r][c] * CU[c] + self.at[r][c] * U[c]
         if self.coupling is not None:
@@ -202,7 +208,7 @@ class Linearisation:
                 rows_b = line.B[i:i + hi - lo]
                 out[:, :M] += line.integrate_rows(rows_b * through_b[None, :]) + rows_b * at_b[None, :]
             out[:, F * M:] = 0.0
-            out[:, F * M + self.constant[r]] = -1.0
+            out[:, F * M + self.constant[r]] = -1.0 if self.c_rows is None else -self.c_rows[i:i + hi - lo]
         if self.scale is not None:
             out *= self.scale[None, :]
         return out
@@ -276,8 +282,10 @@ class GradedLine:
         self._two_grid: TwoGrid | None = None
         pd = per_decade or mesh.per_decade
         x_max = mesh.x_max(max(self.ul, self.uv))
-        x_min = mesh.x_min(n)
-        right = np.concatenate([[0.0], mesh.edges(pd, n, max(self.ul, self.uv))])
+        # first panels carrying the tip's cusp (_enrich_tip; a strain line's stay polynomial)
+        self.enriched = mesh.enriched(n) and self.FIELDS == 1
+        x_min = mesh.x_min(n, max(self.ul, self.uv), self.enriched)
+        right = np.concatenate([[0.0], mesh.edges(pd, n, max(self.ul, self.uv), self.enriched)])
         # of neighbouring panels' widths beyond the first (near the line; mesh.edges)
         self.ratio = 10.0 ** (1.0 / pd) if mesh.layer else (x_max / x_min) ** (1.0 / (right.size - 2))
         self.edges = np.concatenate([-right[::-1], right[1:]])
@@ -302,6 +310,9 @@ class GradedLine:
         self._unscale = np.concatenate([1.0 / self.weights, [1.0, 1.0]])   # scaled unknowns → (g, θ, c)
         self.row_minus = np.where(self.left, self.weights, 0.0)     # φ⁻ = ∫_{x<0} g
         self.row_plus = np.where(~self.left, -self.weights, 0.0)    # φ⁺ = −∫_{x>0} g
+        self._c_rows = None   # the balance rows' factors of c (None: all 1; an enriched tip's rows: dx/dξ)
+        if self.enriched:
+            self._tip_nodes()
         if math.isfinite(self.thickness):
             self._layer_kernels()
         else:
@@ -380,15 +391,17 @@ class GradedLine:
         """Each panel's polynomial through the node values g, as coefficients of tᵏ (panels, nodes)."""
         return self._panels(g) @ self._vinv.T
 
-    def _integrals(self, x, centre, half, moment, kernel) -> np.ndarray:
+    def _integrals(self, x, centre, half, moment, kernel, nodes: int | None = None) -> np.ndarray:
         """out[i, b, k] = ∫ K(x_i − s) L_k(s) ds over the panels b of centres ``centre`` and half-widths
-        ``half`` (L_k: the Lagrange polynomial of node k of the panel): Gauss quadrature where the
-        panel is far from x_i, the kernel's exact moments where it is near."""
-        p = self.mesh.nodes
+        ``half`` (L_k: the Lagrange polynomial of node k of the panel; ``nodes`` Gauss nodes a panel,
+        default the mesh's): Gauss quadrature where the panel is far from x_i, the kernel's exact
+        moments where it is near."""
+        p = self.mesh.nodes if nodes is None else nodes
+        vinv = self._vinv if nodes is None else np.linalg.inv(np.vander(_gauss(p)[0], p, increasing=True))
         d = x[:, None] - centre[None, :]
         eta = np.broadcast_to(half[None, :], d.shape)
         tq, wq = _gauss(FAR_NODES)
-        basis_q = np.vander(tq, p, increasing=True) @ self._vinv
+        basis_q = np.vander(tq, p, increasing=True) @ vinv
         out = np.empty((x.size, centre.size, p))
         rows = max(1, ASSEMBLY_CHUNK // (centre.size * FAR_NODES))   # a block of rows at a time
         for i in range(0, x.size, rows):
@@ -401,7 +414,7 @@ class GradedLine:
         moments = [moment(j, r + 1.0, en) - moment(j, r - 1.0, en) for j in range(p)]
         for k in range(p):
             mono[:, k] = sum(math.comb(k, j) * r ** (k - j) * (-1.0) ** j * moments[j] for j in range(k + 1))
-        out[ii, jj, :] = mono @ self._vinv
+        out[ii, jj, :] = mono @ vinv
         return out
 
     def _assemble(self, moment, kernel, power: float | None = None) -> np.ndarray:
@@ -426,7 +439,7 @@ class GradedLine:
         rest = np.delete(np.arange(M), first_rows)
         A[rest[:, None], first_cols[None, :]] -= kernel(self.x[rest])[:, None] * self.weights[None, first_cols]
         if k == 0:
-            return A
+            return self._enrich_tip(A, moment, kernel) if self.enriched else A
         q, t, wt = self.ratio, self._t, self._wt
         c_ref, h_ref = 0.5 * (q + 1.0), 0.5 * (q - 1.0)
         scales = q ** np.arange(-(k - 1), k, dtype=float)      # the offsets −(k − 1) … k − 1
@@ -452,7 +465,81 @@ class GradedLine:
             rows = out[g * p:(g + 1) * p]
             np.multiply(sources[0][s_a, :, j_a - 1:j_a - 1 + k], f, out=rows[:, spans[0]])
             np.multiply(sources[1][s_a, :, k - j_a:2 * k - j_a], f, out=rows[:, spans[1]])
+        return self._enrich_tip(A, moment, kernel) if self.enriched else A
+
+    def _tip_nodes(self) -> None:
+        """An enriched tip's first panels: on [0, x_min] (and its mirror image) the panel's coordinate
+        is ξ = x_min (x/x_min)^{1−n} and the unknown dφ/dξ, a polynomial in ξ: φ′ = (1−n)(x_min/x)ⁿ dφ/dξ
+        is the tip's cusp |x|^{−n} times a power series in x^{1−n} (docs/method.md), so the panel holds
+        all of it down to the line. ``x`` keeps the nodes' ξ (what the integration, the levels' transfer
+        and the panel polynomials use); ``_tip_x`` holds where they are, the collocation points, and
+        ``_c_rows`` their balance rows' factor dx/dξ (the rows are multiplied by it: in dφ/dξ the
+        capillary term is Υ cos²φ × the unknown, as on every other node)."""
+        first, x_min = self._first_nodes, self.edges[self.panels // 2 + 1]
+        xi = self.x[first]
+        self._tip_x = np.sign(xi) * x_min * (np.abs(xi) / x_min) ** (1.0 / (1.0 - self.n))
+        self._c_rows = np.ones(self.size)
+        self._c_rows[first] = (np.abs(self._tip_x) / x_min) ** self.n / (1.0 - self.n)
+
+    def _enrich_tip(self, A: np.ndarray, moment, kernel) -> np.ndarray:
+        """A with the enriched first panels' rows and columns (:meth:`_tip_nodes`): their rows at the
+        nodes' true places, against every other panel as in :meth:`_integrals`, multiplied by dx/dξ;
+        every row against their basis functions by :meth:`_tip_columns`."""
+        first, p = self._first_nodes, self.mesh.nodes
+        k = self.panels // 2 - 1
+        X = self.x.copy()
+        X[first] = self._tip_x
+        others = np.delete(np.arange(self.panels), [k, k + 1])
+        columns = np.delete(np.arange(self.size), first)
+        rows = self._integrals(X[first], self.centre[others], self.half[others], moment, kernel).reshape(2 * p, -1)
+        A[first[:, None], columns[None, :]] = rows - kernel(X[first])[:, None] * self.weights[None, columns]
+        A[:, first] = self._tip_columns(X, moment, kernel)
+        A[first] *= self._c_rows[first, None]
         return A
+
+    def _tip_columns(self, X, moment, kernel) -> np.ndarray:
+        """∫ (K(X_i − s) − K(X_i)) f_k(s) ds for the enriched first panels' basis functions, f_k = L_k(ξ(s))
+        dξ/ds their densities in x (left panel's, then right's): f_k interpolated on pieces geometric in
+        |s| (ratio TIP_PIECE_RATIO, TIP_PIECE_NODES Gauss nodes each; |s|^{−n} times a polynomial in
+        |s|^{1−n} is analytic in each) from 1e-16 of the deepest node to x_min, and integrated against
+        K exactly where near as in :meth:`_integrals`; the interpolant's own integral is what K(X_i)
+        multiplies, so the entry vanishes with the kernel's variation; below the pieces the entries' part
+        is below 1e-16 × |K′(X_i)| of theirs."""
+        n, p, P = self.n, self.mesh.nodes, TIP_PIECE_NODES
+        x_min = self.edges[self.panels // 2 + 1]
+        low = np.abs(self._tip_x).min() * 1e-16
+        pieces = int(math.ceil(math.log(x_min / low) / math.log(TIP_PIECE_RATIO)))
+        e = x_min * (low / x_min) ** (np.arange(pieces, -1.0, -1.0) / pieces)
+        e[-1] = x_min
+        centre, half = 0.5 * (e[1:] + e[:-1]), 0.5 * (e[1:] - e[:-1])
+        ts, ws = _gauss(P)
+        s = (centre[:, None] + half[:, None] * ts[None, :]).ravel()
+        lagrange = np.vander(2.0 * (s / x_min) ** (1.0 - n) - 1.0, p, increasing=True) @ self._vinv
+        f = lagrange * ((1.0 - n) * (x_min / s) ** n)[:, None]          # (sub-nodes, p): the right panel's
+        f_left = f.reshape(pieces, P, p)[:, ::-1, ::-1].reshape(-1, p)   # the mirror image's, at −s
+        weight = (half[:, None] * ws[None, :]).ravel()
+        mass = weight @ f                                                # ∫ f_k of the interpolants
+        out = np.empty((X.size, 2 * p))
+        near = np.flatnonzero(np.abs(X) < NEAR * x_min)   # rows some piece is near: exact moments
+        for i in range(0, near.size, max(1, ASSEMBLY_CHUNK // (s.size * FAR_NODES))):
+            rows = near[i:i + max(1, ASSEMBLY_CHUNK // (s.size * FAR_NODES))]
+            for side, cols, dens in ((-1.0, slice(0, p), f_left), (1.0, slice(p, 2 * p), f)):
+                raw = self._integrals(X[rows], side * centre, half, moment, kernel, P).reshape(rows.size, -1)
+                out[rows, cols] = raw @ dens
+        out[near] -= kernel(X[near])[:, None] * np.concatenate([mass[::-1], mass])[None, :]
+        # the other rows: every piece ≥ 3 x_min away, ≥ 30 of its half-widths, by its own Gauss nodes; those
+        # below 1e-13 x_min left out (K(X − s) − K(X) ~ s K′(X) there: < 1e-13 × |X K′(X)| of the entry)
+        far = np.flatnonzero(np.abs(X) >= NEAR * x_min)
+        keep = s >= 1e-13 * x_min
+        s, weight, f = s[keep], weight[keep], f[keep]
+        mass = weight @ f
+        for i in range(0, far.size, max(1, ASSEMBLY_CHUNK // s.size)):
+            rows = far[i:i + max(1, ASSEMBLY_CHUNK // s.size)]
+            x = X[rows, None]
+            out[rows, :p] = (kernel(x + s[None, :]) * weight) @ f[:, ::-1]   # (at −s: the mirrored basis)
+            out[rows, p:] = (kernel(x - s[None, :]) * weight) @ f
+            out[rows] -= kernel(X[rows])[:, None] * np.concatenate([mass[::-1], mass])[None, :]
+        return out
 
     def _assemble_direct(self, moment, kernel, power=None) -> np.ndarray:
         """:meth:`_assemble`'s matrix with every entry integrated directly (a mesh whose panels are not
@@ -582,7 +669,8 @@ class GradedLine:
         phi = self.integrate(g)
         pm, pp = self.row_minus @ g, self.row_plus @ g
         out = np.empty(self.size + 2)
-        out[: self.size] = 2.0 * (self.A @ g) + self.upsilon * np.cos(phi) ** 2 * g - c
+        out[: self.size] = 2.0 * (self.A @ g) + self.upsilon * np.cos(phi) ** 2 * g - (
+            c if self._c_rows is None else c * self._c_rows)
         if self.B is not None:   # a layer: the tangential traction σ_x = −Υ cos φ sin φ φ′ moves the surface normally
             out[: self.size] -= self.B @ (self.upsilon * np.cos(phi) * np.sin(phi) * g)
         out[self.size] = self.uv * math.cos(pp) - self.ul * math.cos(pm) - math.cos(theta)
@@ -600,8 +688,10 @@ class GradedLine:
         coupling = None
         if self.B is not None:   # δσ_x = −Υ (cos 2φ φ′ δφ + cos φ sin φ δφ′)
             coupling = (-self.upsilon * np.cos(2.0 * phi) * g, -self.upsilon * np.cos(phi) * np.sin(phi))
-        return Linearisation(self, [[-self.upsilon * np.sin(2.0 * phi) * g]], [[self.upsilon * np.cos(phi) ** 2]],
-                             border, corner, (1,), scale, coupling)
+        jac = Linearisation(self, [[-self.upsilon * np.sin(2.0 * phi) * g]], [[self.upsilon * np.cos(phi) ** 2]],
+                            border, corner, (1,), scale, coupling)
+        jac.c_rows = self._c_rows
+        return jac
 
     def jacobian(self, z, scale=None) -> np.ndarray:
         """The exact Jacobian of :meth:`residual` as a dense matrix (``scale``: its columns multiplied by it)."""
@@ -792,9 +882,20 @@ class GradedLine:
         what a pure cusp c|x|^{−n} fitted to the second panel's integral I₂ puts below x_min,
         I₂/(r^{1−n} − 1) with r the panels' ratio (n → 1: the cusp's content below x_min grows)."""
         mid = self.panels // 2   # panels mid − 1 and mid touch the line
+        if self.enriched:
+            return self._enriched_share(g)
         panel = self._panel_integrals(self._panels(g))
         below = (abs(panel[mid - 2]) + abs(panel[mid + 1])) / (self.ratio ** (1.0 - self.n) - 1.0)
         return float(abs(panel[mid - 1]) + abs(panel[mid]) + below)
+
+    def _enriched_share(self, g) -> float:
+        """What an enriched tip's first panels could miss, both sides: the top Legendre coefficient of
+        dφ/dξ on each times its width in ξ, the size of its last mode (the power series in x^{1−n} that
+        the cubic truncates falls by ε per term: the bound is ~1/ε of the error)."""
+        mid, p = self.panels // 2, self.mesh.nodes
+        G = self._panels(g)[..., [mid - 1, mid], :]
+        top = np.polynomial.legendre.legvander(self._t, p - 1)[:, -1] * self._wt * (p - 0.5)
+        return float(np.sum(np.abs(G @ top) * 2.0 * self.half[[mid - 1, mid]]))
 
     def passive_strain(self, z) -> tuple[np.ndarray, float]:
         """(ε′ at the nodes, c_x) of constant tensions at state z and the line's speed: their strain is
@@ -869,6 +970,9 @@ class GradedLine:
     def _integral_at(self, g, x) -> np.ndarray:
         """The field whose slope is g (from the far end of each side) at points x ≠ 0."""
         x = np.asarray(x, dtype=float)
+        if self.enriched:   # an enriched tip's panels: at ξ (_tip_nodes)
+            x_min = self.edges[self.panels // 2 + 1]
+            x = np.where(np.abs(x) < x_min, np.sign(x) * x_min * (np.abs(x) / x_min) ** (1.0 - self.n), x)
         coef = self._monomials(g)
         i, t = self._locate(x)
         part = (self._primitives(t) * coef[i]).sum(axis=1) * self.half[i]

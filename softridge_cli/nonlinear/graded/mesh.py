@@ -19,6 +19,7 @@ class GradedMesh:
     levels: int = 2            # per_decade, 2·per_decade, …: the finest is the result, the change the error
     v_max: float = 0.0         # the largest speed solved on it (the wake's extent, |v| γ/G)
     thickness: float = math.inf  # a layer's h₀ (γ/G): panels no wider than LAYER_PANEL h₀, to LAYER_ZONE ridges
+    enrich: bool | None = None   # first panels carrying the tip's cusp; None: above ENRICHED_N (:meth:`enriched`)
 
     def __post_init__(self) -> None:
         if self.levels < 2:
@@ -35,10 +36,27 @@ class GradedMesh:
         h = self.thickness
         return max(h, (upsilon * h**3 / 3.0) ** 0.25)
 
-    def x_min(self, n: float) -> float:
-        """End of the first panel at the line: what lies below it, ∝ x_min^{1−n} of the tip's
-        |x|^{−n} cusp, is a part in 10^tip_digits (n = 0.5: 1e-16; 0.75: 1e-32; 0.9: 1e-80)."""
-        return min(1e-14, 10.0 ** (-self.tip_digits / (1.0 - n)))
+    def enriched(self, n: float) -> bool:
+        """Whether the first panels carry the tip's cusp (n > ENRICHED_N on a half-space; GradedLine):
+        below x_min = 10^(−tip_digits/(1−n)) nothing is resolved, and at n → 1 that depth is not a double."""
+        return (n > ENRICHED_N if self.enrich is None else self.enrich) and not self.layer
+
+    def x_min(self, n: float, upsilon: float = 1.0, enriched: bool = True) -> float:
+        """End of the first panel at the line. A polynomial first panel: what lies below it, ∝ x_min^{1−n}
+        of the tip's |x|^{−n} cusp, is a part in 10^tip_digits (n = 0.5: 1e-16; 0.75: 1e-32; 0.9: 1e-80).
+        An enriched one (:meth:`enriched`, with ``enriched``): where the tip's expansion parameter
+        ε = 2Γ(n)|v|ⁿ x^{1−n}/(π Υ (1−n)) (the cusp's content over J) is 10^(−tip_digits/4), so that its
+        cubic in x^{1−n} leaves ~ε⁴ (docs/method.md), at v_max (at least v*) and ``upsilon``; no deeper than
+        a first node at TIP_FLOOR, no shallower than 1e-14."""
+        if not (enriched and self.enriched(n)):   # (a strain line's or a layer's at n > 0.95: no deeper than PLAIN_FLOOR)
+            return min(1e-14, max(10.0 ** (-self.tip_digits / (1.0 - n)), PLAIN_FLOOR))
+        from scipy.special import gamma
+
+        rate = 2.0 * gamma(n) * max(1.0, self.v_max) ** n / (math.pi * upsilon * (1.0 - n))
+        wanted = (-self.tip_digits / 4.0 - math.log10(rate)) / (1.0 - n)
+        first = 0.5 * (1.0 + float(np.polynomial.legendre.leggauss(self.nodes)[0][0]))   # its first node's ξ/x_min
+        deepest = math.log10(TIP_FLOOR) - math.log10(first) / (1.0 - n)
+        return 10.0 ** min(-14.0, max(wanted, deepest))
 
     def x_max(self, upsilon: float) -> float:
         """Outer end of the mesh: far beyond the ridge (Υ) and the viscoelastic wake (v_max); on a layer
@@ -54,12 +72,12 @@ class GradedMesh:
         x_max = self.x_max(upsilon)
         return x_max * math.sqrt(per_decade / 4.0) if self.layer else x_max
 
-    def edges(self, per_decade: int, n: float, upsilon: float) -> np.ndarray:
+    def edges(self, per_decade: int, n: float, upsilon: float, enriched: bool = True) -> np.ndarray:
         """The panels' edges x > 0 on one side of the line, x_min first: geometric, per_decade a decade,
         up to x_max; on a layer geometric (ratio 10^{1/per_decade}, the coarser levels' edges a subset)
         until a panel would be wider than LAYER_PANEL h₀ × 4/per_decade, then uniform to the level's
-        reach (:meth:`reach`)."""
-        x_max, x_min = self.reach(per_decade, upsilon), self.x_min(n)
+        reach (:meth:`reach`). ``enriched``: x_min of an enriched first panel where the mesh has one."""
+        x_max, x_min = self.reach(per_decade, upsilon), self.x_min(n, upsilon, enriched)
         k = int(math.ceil(per_decade * math.log10(x_max / x_min)))
         throughout = x_min * ((x_max / x_min) ** (1.0 / k)) ** np.arange(k + 1.0)   # geometric from x_min to x_max
         if not self.layer:
@@ -122,6 +140,9 @@ class GradedMesh:
 
 
 TIP_DEEPER = 4.0   # digits a deeper mesh adds to tip_digits
+ENRICHED_N = 0.95  # above this n a half-space's first panels carry the tip's cusp (GradedMesh.enriched)
+PLAIN_FLOOR = 1e-300  # the deepest end of a polynomial first panel (n = 0.97, tip_digits 12: 1e-400 is no double)
+TIP_FLOOR = 1e-280  # the deepest first node of an enriched first panel (its quadrature reaches 1e-16 below)
 LAYER_ZONE = 24.0    # a layer's mesh ends this many ridges (GradedMesh.ridge) from the line at 4 panels per decade
 LAYER_PANEL = 1.0    # a layer's panels are at most this × h₀ wide at 4 panels per decade (halved with each level):
 #                      the layer's kernels are analytic within 2h₀ of the real axis
