@@ -246,7 +246,7 @@ _ALTERNATIVES = {"velocity.values": "velocity.range", "velocity.range": "velocit
 # the resolved scene
 # ---------------------------------------------------------------------------
 
-GRADED_N_MAX = 0.95     # up to this n: the mesh must reach x_min = 10^(−8/(1−n)), 1e-160 at 0.95
+GRADED_N_MAX = 0.97     # up to this n: above 0.95 an enriched first panel (GradedMesh.enriched); at 0.99 it cannot reach deep enough
 
 
 @dataclass(frozen=True)

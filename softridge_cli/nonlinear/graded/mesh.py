@@ -14,7 +14,7 @@ class GradedMesh:
 
     per_decade: int = 2        # panels per decade of distance from the line
     nodes: int = 4             # Gauss collocation nodes per panel (polynomials of degree nodes − 1)
-    tip_digits: float = 8.0    # the first panel ends at x_min, where x_min^(1−n) = 10^−tip_digits (≤ 1e-14)
+    tip_digits: float = 8.0    # the first panel ends at x_min, where x_min^(1−n) = 10^−tip_digits (≤ 1e-14; enriched: ε = 10^(−tip_digits/4))
     decades_far: float = 10.0  # the mesh reaches x_max = 10^decades_far · max(1, Υ, v_max)
     levels: int = 2            # per_decade, 2·per_decade, …: the finest is the result, the change the error
     v_max: float = 0.0         # the largest speed solved on it (the wake's extent, |v| γ/G)
