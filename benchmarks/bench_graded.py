@@ -1,7 +1,8 @@
 """The graded mesh's Newton solves: what a factorisation of the dense Jacobian costs against a GMRES
 iteration preconditioned with kept factors (the break-even that sets KRYLOV_PER_ITERATION), and the
 time per point of a continuation chain with kept factors against exact Newton (a factorisation at
-every iterate), both lines, on the meshes a 1e-4 and a 1e-6 sweep of the large-deformation scene use.
+every iterate), both lines, on the meshes a 1e-4 and a 1e-6 sweep of the large-deformation scene use;
+and the time per point as n → 1 (n = 0.97, 0.99, the enriched tip: GradedMesh.enriched) at Υ = 10γ.
 
 All timings come from this one run (the machine is shared): compare them with each other only.
 Run with `make bench`, or `python benchmarks/bench_graded.py [--repeat N]`.
@@ -90,6 +91,7 @@ def chain(per_decade: int, speeds, exact: bool) -> tuple[float, float, int, list
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--high-n-once", action="store_true", help="the n → 1 rows once (each takes minutes)")
     args = ap.parse_args()
     print("graded mesh, Υ = γ, n = ½: a factorisation against a GMRES iteration (medians of "
           f"{args.repeat}); the break-even is KRYLOV_PER_ITERATION's")
@@ -110,6 +112,28 @@ def main() -> None:
         gap = max(abs(a - b) for pa, pb in zip(v_e, v_k) for a, b in zip(pa, pb))
         print(f"{f'{pd}, {2 * pd}':>10} {len(speeds):>6} {s_e:>7.3f} → {s_k:>6.3f} s {p_e:>7.3f} → {p_k:>6.3f} s"
               f" {f_e:>6} → {f_k:>5} {gap:>11.1e}   ({p_e / p_k:.2f}x per point)", flush=True)
+    high_n(1 if args.high_n_once else args.repeat)
+
+
+def high_n(repeat: int) -> None:
+    """The median s per point of a chain 0.01 … 1 v* (both lines, the default mesh, Υ = 10γ) at n = 0.97
+    and 0.99, where the first panels carry the tip's cusp (GradedMesh.enriched), and the static solve."""
+    print("\nn → 1, the enriched tip: Υ = 10γ, chain 0.01 … 1 v* (both lines, both levels; median s per point)")
+    print(f"{'n':>5} {'x_min':>9} {'unknowns':>8} {'static s':>9} {'s per point':>11}")
+    speeds = [0.01, 0.03, 0.1, 0.3, 1.0]
+    for n in (0.97, 0.99):
+        statics, points = [], []
+        for _ in range(repeat):
+            mesh = GradedMesh(v_max=1.0)
+            solver = GradedSolver(n, 10.0, 10.0, mesh)
+            t0 = time.perf_counter()
+            assert solver.prepare() is None
+            statics.append(time.perf_counter() - t0)
+            got = [graded_point(solver, v) for v in speeds]
+            assert all(p.success for p in got)
+            points.append(statistics.median(p.wall_time for p in got))
+        print(f"{n:>5} {mesh.x_min(n, 10.0):>9.2g} {solver.unknowns:>8} {statistics.median(statics):>9.2f} "
+              f"{statistics.median(points):>11.2f}", flush=True)
 
 
 if __name__ == "__main__":
