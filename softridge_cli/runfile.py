@@ -186,13 +186,9 @@ def _no_passive_strain(scene) -> str:
     """Why the graded mesh did not solve a constant-tension scene's passive strain (whose dissipation is
     part of P), or "" where it did or the scene has a Shuttleworth effect."""
     from .nonlinear.graded.solver import PASSIVE_N_MAX
-    from .sweep import kernel_thickness
 
     if scene.has_shuttleworth:
         return ""
-    if math.isfinite(kernel_thickness(scene)):
-        return ("on a layer the graded mesh does not solve the passive strain (it answers to the tangential "
-                "balance's own layer kernel); the periodic grid computes eps and delta_theta_p there")
     if not scene.passive_strain:
         return "output.passive_strain = false: the graded mesh did not solve the passive strain of constant tensions"
     if scene.n > PASSIVE_N_MAX:

@@ -14,8 +14,8 @@ from scipy import integrate
 from softridge_cli.linear import LinearProblem, LinearTheory
 from softridge_cli.nonlinear.graded import GradedMesh, GradedSolver
 from softridge_cli.nonlinear.graded import line as graded_line
-from softridge_cli.nonlinear.graded.layer import COUPLING, SERIES, LayerKernels
-from softridge_cli.substrate import Layer
+from softridge_cli.nonlinear.graded.layer import COUPLING, SERIES, LayerKernels, TangentialKernels, _tangential_series
+from softridge_cli.substrate import HalfSpace, Layer
 from scenes import scene_toml
 
 
@@ -116,7 +116,7 @@ def _layer_scene(thickness: float, speeds: str, discretisation: str, tolerance: 
 def test_a_layer_on_the_graded_mesh_meets_the_periodic_grid(tmp_path, h0):
     # the same scene (Upsilon = gamma, order-one slopes) on the periodic grid, an independent
     # discretisation (Fourier, the layer's tensor mode by mode, a ladder of line pairs extrapolated to
-    # R -> inf): Δθ and θ_S agree within the two estimates at both lines
+    # R -> inf): Δθ, θ_S and Δθ_P (with the passive strain's share) agree within the two estimates at both lines
     import subprocess
     import sys
 
@@ -135,7 +135,7 @@ def test_a_layer_on_the_graded_mesh_meets_the_periodic_grid(tmp_path, h0):
         runs[disc] = run
     g, p = runs["graded"], runs["periodic"]
     for line in ("front", "rear"):
-        for key in ("delta_theta", "theta_s"):
+        for key in ("delta_theta", "theta_s", "delta_theta_p"):
             diff = np.abs(g.__getattribute__(line)[key] - p.__getattribute__(line)[key])
             both = g.__getattribute__(line)[key + "_error"] + p.__getattribute__(line)[key + "_error"]
             assert np.all(diff <= both), (line, key, diff, both)
@@ -148,3 +148,147 @@ def test_the_integral_operators_rows_in_linear_time():
     X = np.random.default_rng(1).normal(size=(9, line.size))
     np.testing.assert_allclose(line.integrate_rows(X), X @ line.C, rtol=0, atol=1e-12 * np.abs(X @ line.C).max())
 
+
+
+def test_the_films_tangential_series_at_long_waves():
+    # Q/K_xx's Taylor coefficients (layer.py's exact series division) against mpmath's own series of the
+    # substrate's tensor written out here: ½ + (5/6)Q² + … (the film's simple shear)
+    mp.mp.dps = 40
+    g = mp.taylor(lambda q: q * (mp.cosh(2 * q) + 2 * q**2 + 1) / (mp.sinh(2 * q) + 2 * q) if q != 0 else mp.mpf(0.5),
+                  mp.mpf("1e-12"), 14, method="quad", radius=mp.mpf("0.5"))
+    series = _tangential_series(7)
+    assert series[:2] == pytest.approx([0.5, 5.0 / 6.0], rel=1e-15)
+    for k, coeff in enumerate(series):
+        assert float(mp.re(g[2 * k])) == pytest.approx(coeff, rel=1e-10, abs=1e-12)
+        assert float(abs(g[2 * k + 1])) < 1e-9
+
+
+def _inv_kxx_less_one_direct(q: float) -> float:
+    """1/K_xx − 1 from substrate.py's tensor (independent of layer.py)."""
+    kxx = Layer(1.0).tensor(np.array([q]))[0][0]
+    return 1.0 / kxx - 1.0
+
+
+def _direct_tangential(beta: float, x: float, kind: str) -> float:
+    """(1/π) ∫ Q^{β−1} (1/K_xx − 1) [cos Qx − 1 or sin Qx] dQ by quadrature: convergent at Q → 0, where
+    1/K_xx − 1 ≈ ½/Q (the constant removed from the cosine is the regularisation's, which the assembly cancels)."""
+    def bracket(y):
+        if kind == "sin":
+            return math.sin(y)
+        if y < 0.5:   # cos y − 1 without cancellation
+            return sum((-1.0) ** (j // 2) * y**j / math.factorial(j) for j in range(2, 30, 2))
+        return math.cos(y) - 1.0
+    f = lambda q: q ** (beta - 1.0) * _inv_kxx_less_one_direct(q) * bracket(q * x)  # noqa: E731
+    return integrate.quad(f, 0.0, 60.0, limit=2000, epsabs=1e-14, epsrel=1e-13, points=[0.5 / x, 1.0, 5.0])[0] / math.pi
+
+
+@pytest.mark.parametrize("n", [0.3, 0.7])
+def test_tangential_kernels_against_their_transforms(n):
+    # G₀ and G_n's even part are the cosine transforms of Q^{β−1} f_x up to a constant (the regularisation of
+    # ½Q^{β−2}, cancelled by the jump's subtraction); G_n's odd part and F_ε are convergent sine transforms
+    # and meet theirs exactly; spline (ξ ≤ 32, degree 7) and series (beyond) alike, to 1e-10
+    tk = TangentialKernels(n)
+    assert tk.error < 1e-10
+    xs = np.array([0.2, 0.7, 1.5, 4.0, 11.0, 30.0, 45.0])
+    zero = np.array([0.0])
+    e0 = tk.elastic(xs) - tk.elastic(zero)
+    np.testing.assert_allclose(e0, [_direct_tangential(0.0, x, "cos") for x in xs], rtol=1e-10, atol=1e-10)
+    fv, fm = tk.viscous(xs), tk.viscous(-xs)
+    even, odd = 0.5 * (fv + fm) - tk.viscous(zero), 0.5 * (fv - fm)
+    c, s = math.cos(0.5 * math.pi * n), math.sin(0.5 * math.pi * n)
+    np.testing.assert_allclose(even, [c * _direct_tangential(n, x, "cos") for x in xs], rtol=1e-10, atol=1e-10)
+    np.testing.assert_allclose(odd, [s * _direct_tangential(n, x, "sin") for x in xs], rtol=1e-10, atol=1e-10)
+    # F_ε: K_c/K_xx = 2Q²/(sinh 2Q + 2Q) from the tensor, QUADPACK's sine rule
+    ratio = lambda q: (lambda t: t[2][0] / t[0][0])(Layer(1.0).tensor(np.array([q])))  # noqa: E731
+    direct = [integrate.quad(ratio, 1e-12, 60.0, weight="sin", wvar=x, limit=2000)[0] / math.pi for x in xs]
+    np.testing.assert_allclose(tk.coupling(xs), direct, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(tk.coupling(-xs), -tk.coupling(xs), rtol=0, atol=0)
+    assert abs(direct[2]) > 0.05 and abs(direct[-1]) < 1e-12   # (decays exponentially: 0 beyond ξ = 32)
+
+
+def _layer_solve(n, upsilon, h, v):
+    """Both levels' front-line solves of a layer at v (with their passive strain) and the solver."""
+    solver = GradedSolver(n, upsilon, upsilon, GradedMesh(v_max=abs(v), thickness=h))
+    assert solver.prepare() is None
+    out, solves = solver.solve(v)
+    return solver, out, solves["front"]
+
+
+@pytest.fixture(scope="module")
+def layer_strain_point():
+    return _layer_solve(0.5, 10.0, 1.0, 1.0)
+
+
+def test_a_layers_passive_strain_meets_the_layers_tensor_mode_by_mode(layer_strain_point):
+    # the solved ε(x) and φ(x) of each level, Fourier transformed here by 24 Gauss points on every panel
+    # (the panel polynomials themselves), against substrate.py's tensor mode by mode: (m/K_xx) ε̃ = σ̃_x +
+    # i K_c/K_xx σ̃_y with the capillary tractions of the solved state (docs/method.md, "Layers on the
+    # periodic grid"), independent of the real-space kernels; at 0.5 ≤ qh ≤ 30 (longer waves feel the
+    # mesh's end) the finer level meets it to 2e-3 of its terms and 4× closer than the coarser one; without
+    # the normal traction's share the relation misses by tens of percent
+    solver, _, solves = layer_strain_point
+    n, U, h, v = 0.5, 10.0, 1.0, 1.0
+    q = np.geomspace(0.5, 30.0, 24) / h
+    kxx, _, kc = Layer(h).tensor(q)
+    m = -2j * (1.0 + (-1j * q * v) ** n)
+    t, w = np.polynomial.legendre.leggauss(24)
+    worst = []
+    for line, sol in zip(solver.lines, solves):
+        g, strain = sol.state[:line.size], sol.strain
+        x = (line.centre[:, None] + line.half[:, None] * t).ravel()
+        weights = (line.half[:, None] * w).ravel()
+        i, tt = line._locate(x)
+        slope = np.einsum("ij,ij->i", line._monomials(g)[i], tt[:, None] ** np.arange(line.mesh.nodes))
+        phi, eps = line._integral_at(g, x), line._integral_at(strain, x)
+        fourier = np.exp(-1j * np.outer(q, x)) * weights
+        sx = fourier @ (-U * np.cos(phi) * np.sin(phi) * slope)
+        sy = fourier @ (U * np.cos(phi) ** 2 * slope)
+        stiff = m / kxx * (fourier @ eps)
+        share = 1j * kc / kxx * sy
+        size = np.abs(sx) + np.abs(share)
+        worst.append(float(np.max(np.abs(stiff - sx - share) / size)))
+        if line is solver.lines[-1]:
+            assert np.max(np.abs(stiff - sx) / size) > 0.1
+    assert worst[1] < 2e-3 and worst[1] < 0.25 * worst[0], worst
+
+
+@pytest.mark.parametrize("h", [1.0, math.inf])
+def test_the_dissipation_by_the_tractions(layer_strain_point, h):
+    # P = −v ∫ (σ_x ε + σ_y φ) dx with the solved state's elastic tractions, which the balances make the
+    # capillary ones less the uniform stresses (σ_x = −Υ cos φ sin φ φ′ − c_x, σ_y = Υ cos²φ φ′ − c), by the
+    # panels' weights, against GradedLine.dissipation (the viscous kernels, a layer's couplings): the two
+    # differ by the elastic parts' discrete leak only, which falls with the mesh, and within Δθ_P's estimate
+    if math.isfinite(h):
+        solver, out, solves = layer_strain_point
+    else:
+        solver, out, solves = _layer_solve(0.5, 10.0, h, 1.0)
+    U, v = 10.0, 1.0
+    apart = []
+    for line, sol in zip(solver.lines, solves):
+        g, strain = sol.state[:line.size], sol.strain
+        phi, eps = line.integrate(g), line.integrate(strain)
+        sx = -U * np.cos(phi) * np.sin(phi) * g - sol.far_tangential
+        sy = U * np.cos(phi) ** 2 * g - sol.far_stress
+        traction = -v * float(line.weights @ (sx * eps + sy * phi))
+        kernel = line.dissipation(sol)[0]
+        apart.append(abs(traction - kernel) / kernel)
+    value, error = out["front"]["delta_theta_p"]
+    assert apart[1] < 1e-6 and apart[1] < 0.1 * apart[0], apart
+    assert apart[1] * value < 0.01 * error
+
+
+def test_a_thick_layers_dissipation_tends_to_the_half_spaces():
+    # h₀ → ∞: at h₀ = 1000 γ/G (Υ = 10γ, v*) the layer's Δθ_P, passive strain included, lies below the
+    # half-space's graded value by the linear layer theory's relative effect (4.4e-4, ten times the
+    # two estimates together), within those estimates, at both lines
+    h, U, v = 1000.0, 10.0, 1.0
+    _, layer, _ = _layer_solve(0.5, U, h, v)
+    _, half, _ = _layer_solve(0.5, U, math.inf, v)
+    linear = [LinearTheory(LinearProblem(0.5, U, 0.5 * math.pi, substrate=s, rtol=1e-12)).delta_theta(v).value
+              for s in (Layer(h), HalfSpace())]
+    effect = linear[0] / linear[1] - 1.0
+    assert -5e-4 < effect < -4e-4
+    for line in ("front", "rear"):
+        (a, ea), (b, eb) = layer[line]["delta_theta_p"], half[line]["delta_theta_p"]
+        assert abs(a - b) > 5.0 * (ea + eb)
+        assert abs(a - b * (1.0 + effect)) <= ea + eb, (line, a, b, effect)

@@ -29,7 +29,7 @@ import math
 
 import numpy as np
 from scipy import special
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import CubicSpline, make_interp_spline
 
 from ...substrate import Layer
 
@@ -220,6 +220,173 @@ class LayerKernels:
         """F_c(ξ): h × the kernel C(x) through which the tangential traction moves the surface normally."""
         xi = np.asarray(xi, dtype=float)
         return COUPLING * np.arctan(xi) / math.pi + np.sign(xi) * self._remainder(3, np.abs(xi))
+
+
+def _tangential_series(terms: int) -> list[float]:
+    """t_k of Q/K_xx = Σ_k t_k Q^{2k} = (cosh 2Q + 2Q² + 1)/((sinh 2Q + 2Q)/Q), by exact series division
+    (t₀ = ½, t₁ = 5/6; radius ≈ 2.4, the first complex zero of sinh 2Q + 2Q)."""
+    from fractions import Fraction
+
+    num = [Fraction(2), Fraction(4)] + [Fraction(2 ** (2 * k), math.factorial(2 * k)) for k in range(2, terms)]
+    den = [Fraction(4)] + [Fraction(2 ** (2 * k + 1), math.factorial(2 * k + 1)) for k in range(1, terms)]
+    out: list[Fraction] = []
+    for k in range(terms):
+        out.append((num[k] - sum(den[k - i] * out[i] for i in range(k))) / den[0])
+    return [float(t) for t in out]
+
+
+def _inv_kxx_less_one(Q) -> np.ndarray:
+    """1/K_xx(Q) − 1 for Q > 0, without cancellation at large Q (it decays as 4Q² e^{−2Q})."""
+    Q = np.asarray(Q, dtype=float)
+    out = np.empty_like(Q)
+    big = Q > 2.0
+    x = Q[big]
+    e = np.exp(-2.0 * x)
+    s = 1.0 - e * e + 4.0 * x * e              # (sinh 2Q + 2Q) 2e^{−2Q}
+    out[big] = (2.0 * e * e + (4.0 * x * x - 4.0 * x + 2.0) * e) / s
+    x = Q[~big]
+    out[~big] = (np.cosh(2.0 * x) + 2.0 * x * x + 1.0) / (np.sinh(2.0 * x) + 2.0 * x) - 1.0
+    return out
+
+
+class TangentialKernels:
+    """The kernels of a layer's tangential balance for exponent n, as functions of ξ = x/h: the strain's
+    stiffness m/K_xx and the normal traction's share of it, c_ε = i sgn(q) K_c/K_xx (docs/method.md,
+    "Layers on the graded mesh"). With f_x = 1/K_xx − 1, which decays as 4Q² e^{−2Q} and is
+    ½Q⁻¹ − 1 + (5/6)Q + … at Q → 0 (the film's simple shear),
+
+        K_X(x) = K_half(x) + G₀(ξ) + |v|ⁿ h⁻ⁿ G_n(±ξ),   E(x) = −F_ε(ξ)/h,
+
+        G_β(ξ) = (1/π) ∫₀^∞ Q^{β−1} f_x(Q) [cos(βπ/2) cos Qξ + sin(βπ/2) sin Qξ] dQ   (β = 0, n),
+        F_ε(ξ) = (1/π) ∫₀^∞ (K_c/K_xx)(Q) sin Qξ dQ.
+
+    G_β is the closed-form transforms of e^{−Q}(½Q^{β−2} − ½Q^{β−1}) (the Laurent part, which makes G
+    grow like |ξ|) plus a remainder that is O(Q^β) at 0 and decays as e^{−Q}, tabulated as
+    :class:`LayerKernels` tabulates its own (but by splines of degree 7 through the same knots); K_c/K_xx = Q/2 + O(Q³) is odd and analytic within 2.1 of the
+    real axis, so F_ε needs no closed part and decays as e^{−2.1ξ} (0 beyond XI_MAX, checked there)."""
+
+    TERMS = 16   # of Q/K_xx's series: the remainders' series beyond XI_MAX to ~1e-16
+    SPLINE_DEGREE = 7
+
+    def __init__(self, n: float):
+        self.n = float(n)
+        self._c = (0.5, -0.5)   # e^{−Q}(½ Q^{β−2} − ½ Q^{β−1}) matches Q^{β−1} f_x to O(Q^β)
+        t = _tangential_series(self.TERMS)
+        # Q/K_xx − Q − e^{−Q}(½ − ½Q) = Σ_j d_j Q^j, d₀ = d₁ = 0, d₂ = 1/12
+        self._d = [(t[j // 2] if j % 2 == 0 else 0.0) - (1.0 if j == 1 else 0.0)
+                   - 0.5 * (-1.0) ** j / math.factorial(j) + (0.5 * (-1.0) ** (j - 1) / math.factorial(j - 1) if j else 0.0)
+                   for j in range(2 * self.TERMS)]
+        knots = np.arange(0.0, XI_MAX + 0.5 * UNIFORM_STEP, UNIFORM_STEP)
+        self.knots = knots
+        values = self._transforms(knots)     # (4, knots): β = 0 cos, β = n cos, β = n sin, coupling sin
+        # splines of degree SPLINE_DEGREE: at the knots' midpoints 1e-11 of the kernels (cubic ones: 8e-8)
+        self._splines = [make_interp_spline(knots, row, k=self.SPLINE_DEGREE) for row in values]
+        mid = 0.5 * (knots[1:] + knots[:-1])
+        checks = np.array(CHECKS)
+        series = np.stack([self._series(i, checks) for i in range(4)])
+        self.error = max(float(np.max(np.abs(np.stack([s(mid) for s in self._splines]) - self._transforms(mid)))),
+                         float(np.max(np.abs(series - self._transforms(checks)))))
+
+    def _rem(self, beta: float, Q: np.ndarray) -> np.ndarray:
+        """Q^{β−1} f_x(Q) − e^{−Q}(½ Q^{β−2} − ½ Q^{β−1}): O(Q^β) at 0, e^{−Q} at ∞."""
+        out = np.empty_like(Q)
+        small = Q < SERIES_BELOW
+        q = Q[small]
+        out[small] = q ** (beta - 2.0) * sum(dj * q**j for j, dj in enumerate(self._d) if j >= 2)
+        q = Q[~small]
+        out[~small] = q ** (beta - 1.0) * _inv_kxx_less_one(q) - np.exp(-q) * (0.5 * q ** (beta - 2.0) - 0.5 * q ** (beta - 1.0))
+        return out
+
+    @staticmethod
+    def _ratio(Q: np.ndarray) -> np.ndarray:
+        """K_c/K_xx = 2Q²/(sinh 2Q + 2Q), without overflow."""
+        out = np.empty_like(Q)
+        big = Q > 2.0
+        x = Q[big]
+        e = np.exp(-2.0 * x)
+        out[big] = 4.0 * x * x * e / (1.0 - e * e + 4.0 * x * e)
+        x = Q[~big]
+        out[~big] = 2.0 * x * x / (np.sinh(2.0 * x) + 2.0 * x)
+        return out
+
+    def _transforms(self, xi: np.ndarray) -> np.ndarray:
+        """(R₀ cos, R_n cos, R_n sin, F_ε sin) at ξ ≥ 0, each (1/π) × its integral (LayerKernels._transforms)."""
+        out = np.empty((4, xi.size))
+        edges = [0.0, 4.0, 16.0, 80.0]
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            sel = (xi >= lo) & (xi < hi)
+            if not sel.any():
+                continue
+            Q, w = LayerKernels._rule(float(xi[sel].max()))
+            rows = [w * self._rem(0.0, Q), w * self._rem(self.n, Q), w * self._ratio(Q)]
+            index = np.flatnonzero(sel)
+            step = max(1, 2**21 // Q.size)
+            for start in range(0, index.size, step):
+                block = index[start:start + step]
+                phase = np.outer(xi[block], Q)
+                cos, sin = np.cos(phase), np.sin(phase)
+                out[0, block] = cos @ rows[0]
+                out[1, block] = cos @ rows[1]
+                out[2, block] = sin @ rows[1]
+                out[3, block] = sin @ rows[2]
+        return out / math.pi
+
+    def _series(self, i: int, a: np.ndarray) -> np.ndarray:
+        """Remainder i at large |ξ| = a from its integrand's series at Q = 0 (LayerKernels._series): the
+        terms d_j Q^{β−2+j} = d_j Q^{p−1}, p = β − 1 + j; F_ε's series (odd powers, sine) vanishes term by
+        term: it decays exponentially."""
+        total = np.zeros_like(a)
+        if i == 3:
+            return total
+        beta = 0.0 if i == 0 else self.n
+        for j, d in enumerate(self._d):
+            p = beta - 1.0 + j
+            if j < 2 or d == 0.0:
+                continue
+            trig = math.cos(0.5 * math.pi * p) if i in (0, 1) else math.sin(0.5 * math.pi * p)
+            if abs(trig) > 1e-15:
+                total += d * special.gamma(p) * trig / a**p
+        return total / math.pi
+
+    def _remainder(self, i: int, a: np.ndarray) -> np.ndarray:
+        """Remainder i at |ξ| = a: the spline up to XI_MAX, the series beyond."""
+        out = np.empty_like(a)
+        inside = a <= XI_MAX
+        out[inside] = self._splines[i](a[inside])
+        out[~inside] = self._series(i, a[~inside])
+        return out
+
+    def elastic(self, xi) -> np.ndarray:
+        """G₀(ξ): the layer's tangential elastic kernel less the half-space's −ln|x|/π."""
+        xi = np.asarray(xi, dtype=float)
+        a2, a1 = _integer_transforms(xi)[2:]
+        return (self._c[0] * a2 + self._c[1] * a1) / math.pi + self._remainder(0, np.abs(xi))
+
+    def viscous(self, xi) -> np.ndarray:
+        """G_n(ξ) at v > 0 (LayerKernels.viscous): the tangential viscous kernel at |v| = h = 1 less the
+        half-space's."""
+        xi = np.asarray(xi, dtype=float)
+        n = self.n
+        z = 1.0 - 1j * xi
+        phase = complex(math.cos(0.5 * math.pi * n), -math.sin(0.5 * math.pi * n))
+        closed = (self._c[0] * special.gamma(n - 1.0) * (phase * z ** (1.0 - n)).real
+                  + self._c[1] * special.gamma(n) * (phase * z ** (-n)).real)
+        a = np.abs(xi)
+        rest = (math.cos(0.5 * math.pi * n) * self._remainder(1, a)
+                + math.sin(0.5 * math.pi * n) * np.sign(xi) * self._remainder(2, a))
+        return closed / math.pi + rest
+
+    def coupling(self, xi) -> np.ndarray:
+        """F_ε(ξ): −h × the kernel E(x) through which the normal traction strains the surface."""
+        xi = np.asarray(xi, dtype=float)
+        return np.sign(xi) * self._remainder(3, np.abs(xi))
+
+
+@functools.lru_cache(maxsize=4)
+def tangential_kernels(n: float) -> TangentialKernels:
+    """The tangential kernels of exponent n, tabulated once per process where a layer's passive strain is
+    solved."""
+    return TangentialKernels(n)
 
 
 @functools.lru_cache(maxsize=4)

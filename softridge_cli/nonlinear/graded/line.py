@@ -217,9 +217,10 @@ class StrainSystem:
     in one pass over A, a block of rows at a time in cache (instead of forming, scaling and
     converting a double matrix)."""
 
-    def __init__(self, line: "GradedLine"):
+    def __init__(self, line: "GradedLine", kernel: np.ndarray | None = None):
         M = line.size
-        self.A, self.first, self.size = line.A, line._first_nodes, M
+        # the tangential balance's kernel at the line's speed: the normal one's on a half-space (given on a layer)
+        self.A, self.first, self.size = line.A if kernel is None else kernel, line._first_nodes, M
         self.columns = 2.0 * line._unscale[:M]   # 2A in the scaled unknowns (weight × ε′)
         self.rows, self._single = self._formed(np.float32)
 
@@ -557,12 +558,48 @@ class GradedLine:
                 self._kernel += h ** (-n) * self._assemble_smooth(lambda u: smooth(u / h), jump=True, scale=h)
         return self._kernel if positive else self._kernel[::-1, ::-1]
 
-    def _viscous_product(self, positive: bool, f) -> np.ndarray:
+    def _viscous_product(self, positive: bool, f, tangential: bool = False) -> np.ndarray:
         """The viscous kernel of v's sign times the node values f (v < 0: v > 0's product with the
-        mirrored f, mirrored back)."""
+        mirrored f, mirrored back); ``tangential``: a layer's tangential one (:meth:`_tangential`)."""
+        kernel = self._tangential()[1] if tangential else self._viscous(True)
         if positive:
-            return self._viscous(True) @ f
-        return (self._viscous(True) @ np.ascontiguousarray(f[::-1]))[::-1]
+            return kernel @ f
+        return (kernel @ np.ascontiguousarray(f[::-1]))[::-1]
+
+    def _tangential(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A layer's tangential balance (layer.py's TangentialKernels), assembled at the first call: the
+        elastic kernel K_X at rest and its viscous part at v > 0 (|v| = 1), each the normal one's plus
+        the smooth difference of the two layer kernels (the half-space's singular parts are common),
+        and E, the normal traction's share, E(x) = −F_ε(x/h)/h. The viscous part mirrors as the normal
+        one's (:meth:`_viscous`)."""
+        if getattr(self, "_tangential_kernels", None) is None:
+            from .layer import layer_kernels, tangential_kernels
+
+            h, n = self.thickness, self.n
+            lk, tk = layer_kernels(n), tangential_kernels(n)
+            elastic = self._elastic + self._assemble_smooth(lambda u: tk.elastic(u / h) - lk.elastic(u / h),
+                                                            jump=True, scale=h)
+            viscous = self._viscous(True) + h ** (-n) * self._assemble_smooth(
+                lambda u: tk.viscous(u / h) - lk.viscous(u / h), jump=True, scale=h)
+            E = self._assemble_smooth(lambda u: -tk.coupling(u / h) / h, jump=False, scale=h)
+            self._tangential_kernels = (elastic, viscous, E)
+            self._tangential_speed = (None, None)
+        return self._tangential_kernels
+
+    def _tangential_at(self) -> np.ndarray:
+        """A layer's tangential kernel at the line's speed, elastic plus |v|ⁿ × the viscous part of v's
+        sign (formed once per speed, as :meth:`set_velocity` forms the normal one)."""
+        elastic, viscous, _ = self._tangential()
+        v, kept = self._tangential_speed
+        if v == self.v:
+            return kept
+        if self.v == 0.0:
+            kept = elastic
+        else:
+            part = viscous if self.v > 0.0 else viscous[::-1, ::-1]
+            kept = elastic + abs(self.v) ** self.n * part
+        self._tangential_speed = (self.v, kept)
+        return kept
 
     def same_mesh(self, other: "GradedLine") -> bool:
         """Whether ``other`` is this line on the same mesh level (the same equations and nodes): its
@@ -799,7 +836,8 @@ class GradedLine:
     def passive_strain(self, z) -> tuple[np.ndarray, float]:
         """(ε′ at the nodes, c_x) of constant tensions at state z and the line's speed: their strain is
         passive (docs/model.md, "Contact-line conditions"), the tangential balance 2 K ⋆ ε′ − Υ φ′ sin φ cos φ = c_x with the
-        kernel of the normal one. That system alone is singular to rounding on every mesh: a mode of ε′
+        kernel of the normal one on a half-space; on a layer 2 K_X ⋆ ε′ − Υ φ′ sin φ cos φ + E ⋆ (Υ cos²φ φ′) = c_x,
+        the tangential kernel K_X of m/K_xx and E of the normal traction's share c_ε (:meth:`_tangential`). That system alone is singular to rounding on every mesh: a mode of ε′
         inside the first panels, which no node outside them sees, pairs with a uniform stress at the far
         ends. So c_x is an unknown, as c is in the normal balance, and ε′ carries no net integral over
         the first panels, below the resolved scales (ε has no one-sided limits at the line). Solved
@@ -809,8 +847,13 @@ class GradedLine:
         M = self.size
         g = z[:M]
         phi = self.integrate(g)
-        system = StrainSystem(self)
-        b = np.append(self.upsilon * g * np.sin(phi) * np.cos(phi), 0.0) * system.rows
+        rhs = self.upsilon * g * np.sin(phi) * np.cos(phi)
+        if self.B is None:
+            system = StrainSystem(self)
+        else:   # a layer: the tangential kernel at this speed, and the normal traction's share
+            system = StrainSystem(self, self._tangential_at())
+            rhs -= self._tangential()[2] @ (self.upsilon * np.cos(phi) ** 2 * g)
+        b = np.append(rhs, 0.0) * system.rows
         y = refined_solve(system, b)
         return y[:M] * self._unscale[:M], float(y[M])
 
@@ -823,17 +866,28 @@ class GradedLine:
         "Linear theory"), the power the solid dissipates at this line in a converged solve: per field f (φ and
         ε, one kernel serving both), 2v|v|ⁿ ∫ f (K_v ⋆ f′_tot) dx, the viscous part of the kernel's
         response at the nodes against f by the panels' Gauss weights (the elastic part stores,
-        dissipating nothing). The first panels' share bounds what the passive strain's unresolved tip
+        dissipating nothing). On a layer P = −v ∫ (σ_x ε + σ_y φ) dx with σ_y = −2K_L ⋆ φ′ − C ⋆ σ_x and
+        σ_x = −2K_X ⋆ ε′ − E ⋆ σ_y (the two balances), so the strain's viscous response is K_X's and the
+        couplings add v ∫ (φ C ⋆ σ_x + ε E ⋆ σ_y) dx with the capillary tractions σ_x = −Υ cos φ sin φ φ′,
+        σ_y = Υ cos²φ φ′ (the uniform stresses c, c_x, truncation's ~1e-13, left out); these are zero at rest
+        in the continuum, and dissipate at v ≠ 0. The first panels' share bounds what the passive strain's unresolved tip
         could add (see :meth:`passive_strain`); with a Shuttleworth effect the strain is resolved
         there and the share is 0."""
         v = sol.velocity
         if v == 0.0:
             return 0.0, 0.0
         rate = 2.0 * v * abs(v) ** self.n
+        g, strain = sol.state[: self.size], self.strain_of(sol)
         # per field: f against its viscous response at the nodes, by the panels' weights
-        parts = [(rate * (self.weights * self.integrate(f)), self._viscous_product(v > 0.0, f))
-                 for f in (sol.state[: self.size], self.strain_of(sol))]
+        parts = [(rate * (self.weights * self.integrate(g)), self._viscous_product(v > 0.0, g)),
+                 (rate * (self.weights * self.integrate(strain)),
+                  self._viscous_product(v > 0.0, strain, tangential=self.B is not None))]
         total = float(sum(a @ b for a, b in parts))
+        if self.B is not None:   # a layer's couplings: v ∫ φ C ⋆ σ_x + v ∫ ε E ⋆ σ_y (see the docstring)
+            phi = self.integrate(g)
+            sx, sy = -self.upsilon * np.cos(phi) * np.sin(phi) * g, self.upsilon * np.cos(phi) ** 2 * g
+            total += v * float((self.weights * phi) @ (self.B @ sx)
+                               + (self.weights * self.integrate(strain)) @ (self._tangential()[2] @ sy))
         tip = 0.0
         if sol.strain is not None:
             a, b = parts[1]

@@ -47,8 +47,8 @@ class GradedSolver:
         self.u_sv, self.u_sl = float(upsilon_sv), float(upsilon_sl)
         self.surfaces = surfaces if surfaces is not None and any(x.has_shuttleworth for x in surfaces) else None
         # constant tensions: solve their passive strain (ε, its share of P), where its closure is checked
-        # (not on a layer: its strain answers to the tangential balance's own layer kernel, not solved here)
-        self.passive_strain = passive_strain and self.surfaces is None and n <= PASSIVE_N_MAX and not mesh.layer
+        # (on a layer with the tangential balance's own layer kernels, GradedLine._tangential)
+        self.passive_strain = passive_strain and self.surfaces is None and n <= PASSIVE_N_MAX
         if mesh.layer and self.surfaces is not None:
             raise ValueError("the graded mesh solves layers with constant tensions only")
         # a layer's tabulated kernels: their largest error relative to the kernel, carried into the estimates
@@ -58,6 +58,12 @@ class GradedSolver:
             from .layer import layer_kernels
 
             self._kernel_error = layer_kernels(n).error
+        # and the tangential kernels' (layer.py), carried into ε's and Δθ_P's estimates alike
+        self._strain_kernel_error = self._kernel_error
+        if mesh.layer and self.passive_strain:
+            from .layer import tangential_kernels
+
+            self._strain_kernel_error = max(self._kernel_error, tangential_kernels(n).error)
         self.lines = [self._line(pd) for pd in mesh.level_per_decades]
         for coarse, fine in zip(self.lines, self.lines[1:]):
             fine.coarser = coarse
@@ -304,7 +310,8 @@ class GradedSolver:
                                          (finest // 2, self.mesh.middle_per_decade, finest), self.mesh.nodes)
                 else:
                     change = abs(value - coarse[key])
-                est[key] = (value, change + ends + self._kernel_error * abs(value))
+                kernel = self._strain_kernel_error if key == "delta_theta_p" else self._kernel_error
+                est[key] = (value, change + ends + kernel * abs(value))
             if v != 0.0:   # and what the passive strain's first panels could add to the dissipation (0: resolved)
                 est["delta_theta_p"] = (est["delta_theta_p"][0], est["delta_theta_p"][1] + abs(strain_tip[L - 1]))
             est["tip_share"] = (tip, 0.0)
