@@ -140,6 +140,16 @@ def test_a_layer_on_the_graded_mesh_meets_the_periodic_grid(tmp_path, h0):
             both = g.__getattribute__(line)[key + "_error"] + p.__getattribute__(line)[key + "_error"]
             assert np.all(diff <= both), (line, key, diff, both)
     assert np.all(np.abs(g.front["delta_theta"][1:]) > 0.05)   # order-one slopes: far from the linear theory
+    # the graded run file carries Δθ_P with its estimate on a layer, no longer NaN with a reason
+    import h5py
+
+    with h5py.File(tmp_path / "graded.h5") as f:
+        (group,) = [f[k] for k in f if isinstance(f[k], h5py.Group) and "front" in f[k]]
+        for line in ("front", "rear"):
+            for key in ("delta_theta_p", "delta_theta_p_error"):
+                ds = group[line][key]
+                assert "undefined" not in ds.attrs and np.all(np.isfinite(ds[()])), (line, key)
+            assert np.all(group[line]["delta_theta_p_error"][()][group[line]["velocity"][()] != 0.0] > 0.0)
 
 
 def test_the_integral_operators_rows_in_linear_time():

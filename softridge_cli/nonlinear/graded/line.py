@@ -869,8 +869,9 @@ class GradedLine:
         dissipating nothing). On a layer P = −v ∫ (σ_x ε + σ_y φ) dx with σ_y = −2K_L ⋆ φ′ − C ⋆ σ_x and
         σ_x = −2K_X ⋆ ε′ − E ⋆ σ_y (the two balances), so the strain's viscous response is K_X's and the
         couplings add v ∫ (φ C ⋆ σ_x + ε E ⋆ σ_y) dx with the capillary tractions σ_x = −Υ cos φ sin φ φ′,
-        σ_y = Υ cos²φ φ′ (the uniform stresses c, c_x, truncation's ~1e-13, left out); these are zero at rest
-        in the continuum, and dissipate at v ≠ 0. The first panels' share bounds what the passive strain's unresolved tip
+        σ_y = Υ cos²φ φ′ (the uniform stresses c, c_x that the truncated far field leaves are left out: on a
+        layer they fall as the mesh reaches farther, like 1/x_max and 1/x_max², and P with them, by 2e-9 of
+        itself from 24 to 48 ridges); these are zero at rest in the continuum, and dissipate at v ≠ 0. The first panels' share bounds what the passive strain's unresolved tip
         could add (see :meth:`passive_strain`); with a Shuttleworth effect the strain is resolved
         there and the share is 0."""
         v = sol.velocity
