@@ -246,7 +246,16 @@ _ALTERNATIVES = {"velocity.values": "velocity.range", "velocity.range": "velocit
 # the resolved scene
 # ---------------------------------------------------------------------------
 
-GRADED_N_MAX = 0.97     # up to this n: above 0.95 an enriched first panel (GradedMesh.enriched); at 0.99 it cannot reach deep enough
+GRADED_N_MAX = 0.97     # up to this n on a half-space with constant tensions: above 0.95 an enriched first panel
+                        # (GradedMesh.enriched); at 0.99 it cannot reach deep enough
+GRADED_N_PLAIN = 0.95   # up to this n elsewhere (layers, Shuttleworth lines): their polynomial first panel ends at
+                        # 10^(-8/(1-n)) gamma/G, which needs ~7 GiB at n = 0.97
+
+
+def graded_n_limit(half_space: bool, shuttleworth: bool) -> float:
+    """The largest n the graded mesh takes: GRADED_N_MAX where its first panel carries the tip's cusp (a
+    half-space with constant tensions), GRADED_N_PLAIN elsewhere."""
+    return GRADED_N_MAX if half_space and not shuttleworth else GRADED_N_PLAIN
 
 
 @dataclass(frozen=True)
@@ -336,10 +345,12 @@ class Scene:
 
     @property
     def graded_mesh_applies(self) -> bool:
-        """Whether the graded mesh can solve the scene: the power-law gel with n ≤ GRADED_N_MAX, on a
-        half-space, or on a layer with constant tensions (its kernels: nonlinear/graded/layer.py)."""
-        return (self.gel is None and self.n <= GRADED_N_MAX
-                and (math.isinf(self.thickness) or not self.has_shuttleworth))
+        """Whether the graded mesh can solve the scene: the power-law gel on a half-space, or on a layer
+        with constant tensions (its kernels: nonlinear/graded/layer.py), with n up to
+        :func:`graded_n_limit`."""
+        half_space = math.isinf(self.thickness)
+        return (self.gel is None and self.n <= graded_n_limit(half_space, self.has_shuttleworth)
+                and (half_space or not self.has_shuttleworth))
 
     @property
     def neumann_closes(self) -> bool:
@@ -613,10 +624,12 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
                 raise _fail(where, key, "the surface stress falls with stretching (dUpsilon/deps = 2 g1 + g2 = "
                             f"{float(surface.stress_derivative(0.0)):.4g} gamma at zero strain): the flat surface "
                             "wrinkles, and the nonlinear solver has no solution; allowed: 2 g1 + g2 > 0")
-    if t["solver"]["discretisation"] == "graded" and rheo["n"] > GRADED_N_MAX:
-        raise _fail(where, "solver.discretisation", f'"graded" needs n <= {GRADED_N_MAX} (its first panel ends at '
-                    f'10^(-8/(1-n)) gamma/G, below the smallest double at n = {rheo["n"]:g}); allowed: "auto" or '
-                    '"periodic"')
+    limit = graded_n_limit(math.isinf(t["substrate"]["thickness"]), sv.has_shuttleworth or sl.has_shuttleworth)
+    if t["solver"]["discretisation"] == "graded" and rheo["n"] > limit:
+        why = ("above it the tip's structure lies deeper than 1e-280 gamma/G" if limit == GRADED_N_MAX else
+               "on a layer or with a Shuttleworth effect its first panel ends at 10^(-8/(1-n)) gamma/G")
+        raise _fail(where, "solver.discretisation", f'"graded" needs n <= {limit} here ({why}; n = {rheo["n"]:g}); '
+                    'allowed: "auto" or "periodic"')
     if t["solver"]["discretisation"] == "graded" and gel is not None:
         raise _fail(where, "solver.discretisation", '"graded" needs the power-law gel (its kernel is the closed-form '
                     'transform of (i omega)^n); this scene has rheology.table; allowed: "auto" or "periodic"')

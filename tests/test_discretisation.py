@@ -77,13 +77,14 @@ def test_both_discretisations_through_one_call_agree_within_their_estimates():
 
 
 def test_the_factory_makes_the_scenes_choice_once():
-    # "auto" takes the graded mesh where it applies (the power-law gel, n <= 0.95), the periodic grid
+    # "auto" takes the graded mesh where it applies (the power-law gel, n <= 0.97 here), the periodic grid
     # elsewhere; a set discretisation is taken as it is; the graded mesh is one domain for every speed
     from softridge_cli.sweep import discretisation_of
 
     assert discretisation_of(_scene()).code == 1.0
     assert discretisation_of(_scene(['solver.discretisation="periodic"'])).code == 0.0
-    assert discretisation_of(_scene(["rheology.n=0.97"])).code == 0.0
+    assert discretisation_of(_scene(["rheology.n=0.97"])).code == 1.0
+    assert discretisation_of(_scene(["rheology.n=0.98"])).code == 0.0
     graded = discretisation_of(_scene())
     assert graded.domain(0.01) == graded.domain(1.0)
     periodic = discretisation_of(_scene(['solver.discretisation="periodic"']))

@@ -133,3 +133,30 @@ def test_auto_sends_n_up_to_graded_n_max_to_the_graded_mesh():
         scene = load_scenes(f)[0]
     assert replace(scene, n=GRADED_N_MAX).nonlinear_discretisation == "graded"
     assert replace(scene, n=0.5 * (GRADED_N_MAX + 1.0)).nonlinear_discretisation == "periodic"
+
+
+def test_above_0_95_only_constant_tensions_on_a_half_space_take_the_graded_mesh(tmp_path):
+    # the enriched tip is the constant-tension half-space's; a strain line or a layer keeps the polynomial
+    # first panel, 10^(-8/(1-n)) deep (1e-267 at 0.97): such scenes stay on the periodic grid, and asking for
+    # "graded" is refused with the limit that applies
+    from dataclasses import replace
+
+    from softridge_cli.scene import GRADED_N_PLAIN, SceneError, load_scenes
+    from softridge_cli.surfaces import SurfaceEnergy
+    from tests.scenes import scene_toml
+
+    f = tmp_path / "s.toml"
+    f.write_text(scene_toml("lc", velocity=("values = [0.0, 1.0]",),
+                            extra='[solver]\nmethod = "nonlinear"\ntolerance = 1e-4\n'))
+    scene = load_scenes(f)[0]
+    n = 0.96
+    assert replace(scene, n=n).nonlinear_discretisation == "graded"
+    assert replace(scene, n=n, thickness=1e-3).nonlinear_discretisation == "periodic"
+    strained = SurfaceEnergy(10.0, 0.0, 1.0)
+    assert replace(scene, n=n, sv=strained, sl=strained).nonlinear_discretisation == "periodic"
+    assert replace(scene, n=GRADED_N_PLAIN, thickness=1e-3).nonlinear_discretisation == "graded"
+    f.write_text(scene_toml("lc", sv="[10.0, 0.0, 1.0]", velocity=("values = [0.0, 1.0]",),
+                            extra='[solver]\nmethod = "nonlinear"\ndiscretisation = "graded"\n').replace(
+                                "n = 0.5", f"n = {n}"))
+    with pytest.raises(SceneError, match=r'"graded" needs n <= 0.95 here'):
+        load_scenes(f)

@@ -19,7 +19,9 @@ holds at every collocation node (Gauss points of each panel); c is the uniform s
 far field leaves (→ 0 as x_max → ∞, reported). The exact Neumann balance at the line closes the
 system for θ and c. Nothing is modelled below the mesh: the tip's |x|^{−n} cusp and the ridge at
 every scale from x_min to x_max are resolved with the same relative resolution, which is why this
-discretisation holds at slopes of order one. Newton's method on the exact Jacobian: GMRES with its
+discretisation holds at slopes of order one. Above n = 0.95 on a half-space the first panels carry
+the cusp itself (their unknown a polynomial in |x|^{1−n}, ``mesh.GradedMesh.enriched``), since the
+depth a polynomial panel needs, 10^{−8/(1−n)}, is no double there. Newton's method on the exact Jacobian: GMRES with its
 products from the blocks' fields (:class:`Linearisation`), preconditioned by kept single-precision
 LU factors of the dense matrix.
 

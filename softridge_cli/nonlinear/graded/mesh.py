@@ -101,9 +101,10 @@ class GradedMesh:
         """Panels per decade of the finest level, the one whose values are stored."""
         return self.level_per_decades[-1]
 
-    def node_count(self, per_decade: int, n: float, upsilon: float) -> int:
-        """Nodes of a level with ``per_decade`` panels per decade (both sides of the line)."""
-        return 2 * self.nodes * self.edges(per_decade, n, upsilon).size
+    def node_count(self, per_decade: int, n: float, upsilon: float, enriched: bool = True) -> int:
+        """Nodes of a level with ``per_decade`` panels per decade (both sides of the line; ``enriched``
+        False: a strain line's, whose first panel stays polynomial)."""
+        return 2 * self.nodes * self.edges(per_decade, n, upsilon, enriched).size
 
     def unknowns(self, n: float, upsilon: float, strain: bool = False) -> int:
         """Unknowns of the finest level (both sides of the line): φ′ at the nodes, θ and c; with
@@ -115,12 +116,13 @@ class GradedMesh:
         """The most memory a solver on this mesh holds, every level and the order test's mesh: per line
         of M nodes and F fields (2 with ``strain``), four dense M × M doubles (the elastic kernel, the
         viscous one, A at the speed, the integration matrix), single-precision Jacobian
-        factors for each sign of v and one being formed (12 F² M² bytes), and with F = 1 the passive
-        strain's matrix and factors (8 M²)."""
+        factors for each sign of v and one being formed (12 F² M² bytes), with F = 1 the passive
+        strain's matrix and factors (8 M²), and on a layer its coupling and the strain's tangential
+        and coupling kernels (four more doubles, 32 M²)."""
         per_decades = self.level_per_decades + [pd for pd in (self.middle_per_decade,) if pd is not None]
         fields = 2 if strain else 1
-        per_node_pair = 32 + 12 * fields**2 + (8 if fields == 1 else 0)
-        return float(sum(per_node_pair * self.node_count(pd, n, upsilon) ** 2 for pd in per_decades))
+        per_node_pair = 32 + 12 * fields**2 + (8 if fields == 1 else 0) + (32 if self.layer else 0)
+        return float(sum(per_node_pair * self.node_count(pd, n, upsilon, not strain) ** 2 for pd in per_decades))
 
     @property
     def middle_per_decade(self) -> int | None:
