@@ -120,7 +120,7 @@ def _solve_graded(scene: Scene, v: float, per_decade: int):
     mesh = GradedMesh(v_max=abs(v), per_decade=per_decade, thickness=kernel_thickness(scene))
     t0 = time.perf_counter()
     solver = GradedSolver(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, mesh, (scene.sv, scene.sl),
-                          passive_strain=False)
+                          passive_strain=False, gel=scene.gel)
     failure = solver.prepare()
     if failure is not None:
         return failure.message

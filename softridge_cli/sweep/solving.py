@@ -50,7 +50,7 @@ class SolverCache:
                 self._kept.pop(next(iter(self._kept)))
             if _graded(ladder):
                 solver = GradedSolver(scene.n, scene.upsilon_sv0, scene.upsilon_sl0, ladder, (scene.sv, scene.sl),
-                                      passive_strain=scene.passive_strain)
+                                      passive_strain=scene.passive_strain, gel=scene.gel)
             else:
                 solver = IsolatedLineSolver(scene.n, scene.sv, scene.sl, ladder, scene.fft, gel=scene.gel,
                                             substrate=kernel_substrate(scene))

@@ -307,6 +307,7 @@ class GradedLine:
         else:
             self._elastic = -(1.0 / math.pi) * self._assemble(_moment_log, lambda u: np.log(np.abs(u)))
         self._kernel: np.ndarray | None = None      # v > 0's viscous part: weight 1 ahead of the line, cos nπ behind
+        self.table = None   # a tabulated gel's kernel (table.py): its correction is added at each speed
         self._moving: np.ndarray | None = None       # A at the line's speed v ≠ 0
         self.forget_factors()
         self.v = 0.0
@@ -532,6 +533,8 @@ class GradedLine:
             self._moving = np.empty_like(self._elastic)
         np.multiply(self._viscous(v > 0.0), abs(v) ** self.n, out=self._moving)
         self._moving += self._elastic
+        if self.table is not None:
+            self._moving += self.table.correction(self, v)
         self.A = self._moving
 
     def _viscous(self, positive: bool) -> np.ndarray:

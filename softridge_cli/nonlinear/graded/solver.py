@@ -42,8 +42,17 @@ class GradedSolver:
     front lines at −v."""
 
     def __init__(self, n: float, upsilon_sv: float, upsilon_sl: float, mesh: GradedMesh, surfaces=None,
-                 passive_strain: bool = True):
+                 passive_strain: bool = True, gel=None):
         self.n, self.mesh = n, mesh
+        # a tabulated gel (rheology.TabulatedGel): its kernel's correction to the power law's (table.py)
+        self.table = None
+        if gel is not None:
+            from .table import table_kernel
+
+            if mesh.layer or (surfaces is not None and any(x.has_shuttleworth for x in surfaces)):
+                raise ValueError("the graded mesh takes a tabulated gel on a half-space with constant tensions only")
+            self.table = table_kernel(gel)
+            passive_strain = False   # (P needs the table's loss part, not the power law's viscous kernel)
         self.u_sv, self.u_sl = float(upsilon_sv), float(upsilon_sl)
         self.surfaces = surfaces if surfaces is not None and any(x.has_shuttleworth for x in surfaces) else None
         # constant tensions: solve their passive strain (ε, its share of P), where its closure is checked
@@ -58,6 +67,8 @@ class GradedSolver:
             from .layer import layer_kernels
 
             self._kernel_error = layer_kernels(n).error
+        if self.table is not None:
+            self._kernel_error = self.table.error
         self.lines = [self._line(pd) for pd in mesh.level_per_decades]
         for coarse, fine in zip(self.lines, self.lines[1:]):
             fine.coarser = coarse
@@ -74,7 +85,9 @@ class GradedSolver:
     def _line(self, per_decade: int) -> GradedLine:
         """The line of one mesh level."""
         if self.surfaces is None:
-            return GradedLine(self.n, self.u_sl, self.u_sv, self.mesh, per_decade)
+            line = GradedLine(self.n, self.u_sl, self.u_sv, self.mesh, per_decade)
+            line.table = self.table
+            return line
         sv, sl = self.surfaces
         return GradedStrainLine(self.n, sl, sv, self.mesh, per_decade)
 
