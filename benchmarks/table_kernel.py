@@ -3,13 +3,17 @@ power law's closed form plus a tabulated remainder, and how well a spline of tha
 
     python benchmarks/table_kernel.py [TABLE.csv]   # default configs/data/pdms-rheometry-synthetic.csv
 
-prints the spline's largest error against the direct transform in zones of ω_hi|ξ|, for the table as
-interpolated today (PCHIP, decision 17) and with its end slopes matched to the extensions (C¹ joins).
+prints R's largest error against the direct transform in zones of ω_hi|ξ|, for the table as
+interpolated today (PCHIP, decision 17) and with its end slopes matched to the extensions (C¹ joins),
+each as a plain spline of R and as a spline of R less each knot's ripple series (``RippleRemainder``).
 The finding (docs/method.md, "Tabulated rheology"): R ripples at every scale above 1/ω_hi, with
-period 2π/p_k from each knot p_k of the table (the interpolant's derivative jumps), so a spline of R
-in real space stalls near 1e-4 (PCHIP) or 5e-5 (C¹ ends) however its knots are placed in log ξ;
-a tabulated remainder is not the route to 1e-6. Known limitation of this sketch: ``primitive`` for
-j ≥ 1 loses digits (the spline's antiderivative starts at −10⁶/ω_lo, not at 0).
+period 2π/p_k from each knot p_k of the table (the interpolant's derivative jumps), so a plain spline
+of R in real space stalls near 1e-4 (PCHIP) or 5e-5 (C¹ ends) however its knots are placed in log ξ.
+The ripples are the by-parts series of the knots' derivative jumps, known in closed form from the
+interpolant's cubics: with them taken out, the spline of the rest reaches ~1e-7 (the table unchanged).
+Known limitations of this sketch: ``primitive`` for j ≥ 1 loses digits (the spline's antiderivative
+starts at −10⁶/ω_lo, not at 0) and leaves the subtracted ripples out; nothing here integrates the
+ripples against a panel wider than their period (the graded mesh's far panels), which a kernel needs.
 
 The graded mesh needs K_v(x) = ∫ μ̂(−qv)/|q| e^{iqx} dq/2π (up to a constant, which the assembly
 cancels). For the power-law gel it is closed form (``line``). A table's μ̂ (rheology.TabulatedGel)
@@ -95,16 +99,18 @@ class TableRemainder:
         self.s, self.b = gel.low_frequency_law()
         self.D = 1.0 - self.elastic
         self._edges = np.exp(np.array(gel._knots))
-        self.head, self.tail = 10.0**-HEAD_DECADES / self.hi, 10.0**TAIL_DECADES / self.lo
+        self.head, self.tail = 10.0**-HEAD_DECADES / self.hi, 10.0**self.tail_decades / self.lo
         side = self._side_knots()
         knots = np.concatenate([-side[::-1], [0.0], side])
-        self._spline = CubicSpline(knots, self.direct(knots), bc_type="not-a-knot")
+        self._spline = CubicSpline(knots, self.direct(knots) - self.subtracted(knots), bc_type="not-a-knot")
         mid = 0.5 * (knots[1:] + knots[:-1])
         sample = mid[::3]
-        self.error = float(np.max(np.abs(self._spline(sample) - self.direct(sample))))
+        self.error = float(np.max(np.abs(self._spline(sample) + self.subtracted(sample) - self.direct(sample))))
         self._primitives: dict[int, PPoly] = {}
         self._at_tail = {(j, sgn): float(self._moment_spline(j, np.array([sgn * self.tail]))[0])
                          for j in range(8) for sgn in (-1.0, 1.0)}
+
+    tail_decades = TAIL_DECADES   # the asymptote from |ξ| = 10^tail_decades/ω_lo
 
     def _side_knots(self) -> np.ndarray:
         """ξ > 0 of the spline's knots: log-spaced, with the ripple's uniform spacing near 1/ω_hi."""
@@ -114,6 +120,10 @@ class TableRemainder:
         uniform = np.arange(step, RIPPLE_EXTENT / self.hi, step)
         keep = log[(log < step) | (log > RIPPLE_EXTENT / self.hi)]
         return np.sort(np.concatenate([keep, uniform]))
+
+    def subtracted(self, xi) -> np.ndarray:
+        """What the spline leaves out of R and :meth:`values` adds back in closed form (here nothing)."""
+        return np.zeros_like(np.asarray(xi, dtype=float))
 
     # -- the direct transform -------------------------------------------------------------
     def _r(self, p: float) -> complex:
@@ -184,8 +194,8 @@ class TableRemainder:
         xi = np.asarray(xi, dtype=float)
         inside = np.abs(xi) <= self.tail
         out = np.empty_like(xi)
-        out[inside] = self._spline(xi[inside])
-        out[~inside] = self.asymptote(xi[~inside])
+        out[inside] = self._spline(xi[inside]) + self.subtracted(xi[inside])
+        out[~inside] = self.asymptote(xi[~inside]) + self.subtracted(xi[~inside])
         return out
 
     def _primitive_poly(self, j: int) -> PPoly:
@@ -224,6 +234,117 @@ class TableRemainder:
         return out
 
 
+# -- the knots' ripples in closed form ---------------------------------------------------------
+# With f(p) = conj r̂(p)/p, πR(ξ) = Re ∫₀^∞ f e^{ipξ} dp (less the constant the Cin term removes), and f
+# is smooth between the table's knots p_k, continuous at them, its derivatives jumping by
+# Δ_m = f⁽ᵐ⁾(p_k⁻) − f⁽ᵐ⁾(p_k⁺) (above ω_hi f = 0; below ω_lo the low extension's). Integrating by parts
+# piece by piece, each knot adds to πR the ripple Re Σ_m (−1)^m Δ_m e^{ip_kξ}/(iξ)^{m+1}, an asymptotic
+# series in 1/(p_k ξ) (f⁽ᵐ⁾ ~ m! f/p_kᵐ): where p_k|ξ| ≥ ONSET its first ORDER terms leave ~ORDER!/ONSET^ORDER
+# of f. The spline takes R less these ripples, each faded in by a smooth window over ONSET/2 … ONSET,
+# so what it interpolates ripples only where its knots resolve the period 2π/p_k.
+ORDER = 6         # terms of each knot's ripple series
+ONSET = 40.0      # p_k|ξ| from which a knot's series replaces its ripple in full (faded in from ONSET/2)
+DENSE_PER_DECADE = 200   # knots per decade from 0.5/ω_hi to the asymptote (some knot's ripple is in the spline)
+RIPPLE_TAIL_DECADES = 2.0   # asymptote plus series from |ξ| = 10^this/ω_lo (its rest (ω_lo ξ)⁻² and ORDER!/(ω_lo ξ)^ORDER)
+
+
+def _s_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Product of two truncated Taylor series (coefficients of h^0 … h^{M−1})."""
+    return np.array([np.sum(a[: j + 1] * b[j::-1]) for j in range(a.size)])
+
+
+def _s_exp(a: np.ndarray) -> np.ndarray:
+    """exp of a truncated Taylor series (g′ = a′g, coefficient by coefficient)."""
+    g = np.zeros(a.size, dtype=a.dtype)
+    g[0] = np.exp(a[0])
+    for j in range(1, a.size):
+        g[j] = sum(k * a[k] * g[j - k] for k in range(1, j + 1)) / j
+    return g
+
+
+def _s_power(p0: float, beta: float, M: int) -> np.ndarray:
+    """(p0 + h)^β as a truncated Taylor series in h."""
+    c = np.zeros(M, dtype=complex)
+    c[0] = p0**beta
+    for j in range(1, M):
+        c[j] = c[j - 1] * (beta - j + 1) / (j * p0)
+    return c
+
+
+def _s_piece(gel, i: int, p0: float, M: int) -> np.ndarray:
+    """conj(G′ + iG″) of the table's interpolant's piece i (cubics in ln ω̂ − knot_i) about ω̂ = p0."""
+    t = np.array([math.log(p0) - gel._knots[i]] + [(-1.0) ** (j + 1) / (j * p0**j) for j in range(1, M)])
+
+    def cubic(coef):
+        out = np.zeros(M)
+        out[0] = coef[0]
+        for c in coef[1:]:
+            out = _s_mul(out, t)
+            out[0] += c
+        return out
+
+    return _s_exp(cubic(gel._c1[i])) - 1j * _s_exp(cubic(gel._c2[i]))
+
+
+def knot_jumps(gel, order: int = ORDER) -> list[tuple[float, np.ndarray]]:
+    """(p_k, Δ_0 … Δ_{order−1}) at each knot of the table: the jumps of the derivatives of f = conj r̂/p."""
+    knots = np.exp(np.array(gel._knots))
+    K, M = knots.size, order
+    T, n = float(gel._top.real), gel.n
+    s, b = gel.low_frequency_law()
+    factorial = np.array([math.factorial(m) for m in range(M)], dtype=float)
+    out = []
+    for k, p0 in enumerate(knots):
+        if k == 0:          # the low extension 1 + s(iω)^b against the first piece (T, (iω)ⁿ cancel)
+            d = s * np.conj(1j**b) * _s_power(p0, b, M) - _s_piece(gel, 0, p0, M)
+            d[0] += 1.0
+        elif k == K - 1:    # the last piece less T + (iω)ⁿ against 0
+            d = _s_piece(gel, K - 2, p0, M) - np.conj(1j**n) * _s_power(p0, n, M)
+            d[0] -= T
+        else:
+            d = _s_piece(gel, k - 1, p0, M) - _s_piece(gel, k, p0, M)
+        inverse = np.array([(-1.0) ** j / p0 ** (j + 1) for j in range(M)], dtype=complex)   # 1/(p0 + h)
+        out.append((float(p0), _s_mul(d, inverse) * factorial))
+    return out
+
+
+def _fade(t: np.ndarray, onset: float) -> np.ndarray:
+    """0 below onset/2, 1 above onset, a C³ polynomial between."""
+    u = np.clip((t - 0.5 * onset) / (0.5 * onset), 0.0, 1.0)
+    return u**4 * (35.0 - 84.0 * u + 70.0 * u**2 - 20.0 * u**3)
+
+
+class RippleRemainder(TableRemainder):
+    """:class:`TableRemainder` with each knot's ripple series (above) taken out of the spline and added
+    back in closed form; knots at DENSE_PER_DECADE per decade from 0.5/ω_hi on, where some knot's ripple
+    is still in the spline (p_k|ξ| < ONSET for some k). Beyond |ξ| = 10^RIPPLE_TAIL_DECADES/ω_lo, R is the asymptote plus
+    every knot's series (there it meets the direct transform to 1e-13), no spline."""
+
+    tail_decades = RIPPLE_TAIL_DECADES
+
+    def __init__(self, gel, order: int = ORDER, onset: float = ONSET, dense: int = DENSE_PER_DECADE):
+        self.order, self.onset, self.dense = order, onset, dense
+        self.jumps = knot_jumps(gel, order)
+        super().__init__(gel)
+
+    def _side_knots(self) -> np.ndarray:
+        base = super()._side_knots()
+        lo, hi = 0.5 / self.hi, self.tail
+        fine = np.geomspace(lo, hi, int(math.ceil(self.dense * math.log10(hi / lo))) + 1)
+        return np.unique(np.concatenate([base[(base < lo) | (base > hi)], fine,
+                                         np.arange(RIPPLE_SPACING, RIPPLE_EXTENT, RIPPLE_SPACING) / self.hi]))
+
+    def subtracted(self, xi) -> np.ndarray:
+        """The knots' ripple series, each faded in over ONSET/2 … ONSET of p_k|ξ|."""
+        xi = np.asarray(xi, dtype=float)
+        out = np.zeros_like(xi)
+        safe = np.where(xi == 0.0, 1.0, xi)
+        for p0, d in self.jumps:
+            series = sum((-1.0) ** m * d[m] / (1j * safe) ** (m + 1) for m in range(d.size))
+            out += _fade(p0 * np.abs(xi), self.onset) * (np.exp(1j * p0 * xi) * series).real
+        return out / math.pi
+
+
 def _c1_ends(gel):
     """The same gel with its interpolant's end slopes set to the extensions' (C¹ joins at ω_lo, ω_hi)."""
     from scipy.interpolate import CubicHermiteSpline
@@ -253,15 +374,23 @@ def main(argv=None) -> None:
     argv = sys.argv[1:] if argv is None else argv
     path = Path(argv[0]) if argv else Path(__file__).resolve().parents[1] / "configs/data/pdms-rheometry-synthetic.csv"
     data = np.column_stack(read_rheometry(path))
-    zones = {"<1": (0, 1), "1-40": (1, 40), "40-1e3": (40, 1e3), "1e3-1e6": (1e3, 1e6), ">1e6": (1e6, np.inf)}
-    print(f"{path.name}: largest |spline − direct transform| of R by zone of ω_hi|ξ| (every third knot midpoint)")
-    for label, make in (("PCHIP (today)", lambda g: g), ("C1 ends", _c1_ends)):
+    zones = {"<1": (0, 1), "1-40": (1, 40), "40-1e3": (40, 1e3), "1e3-1e6": (1e3, 1e6), "1e6-1e8": (1e6, 1e8),
+             ">1e8": (1e8, np.inf)}
+    print(f"{path.name}: largest |R − direct transform| by zone of ω_hi|ξ| (every third knot midpoint, "
+          f"26 points at ω_lo|ξ| = 1e2 … 1e6)")
+    table = lambda: TabulatedGel(data[:, 0], data[:, 1], data[:, 2])   # noqa: E731
+    for label, make in (("PCHIP (today)", lambda: TableRemainder(table())),
+                        ("C1 ends", lambda: TableRemainder(_c1_ends(table()))),
+                        ("PCHIP, ripples", lambda: RippleRemainder(table())),
+                        ("C1, ripples", lambda: RippleRemainder(_c1_ends(table())))):
         start = time.perf_counter()
-        R = TableRemainder(make(TabulatedGel(data[:, 0], data[:, 1], data[:, 2])))
-        mid = 0.5 * (R._spline.x[1:] + R._spline.x[:-1])[::3]
-        err, where = np.abs(R._spline(mid) - R.direct(mid)), np.abs(mid) * R.hi
+        R = make()
+        far = np.geomspace(1e2 / R.lo, 1e6 / R.lo, 13)
+        mid = np.concatenate([0.5 * (R._spline.x[1:] + R._spline.x[:-1])[::3], far, -1.37 * far])
+        err, where = np.abs(R.values(mid) - R.direct(mid)), np.abs(mid) * R.hi
         cells = "  ".join(f"{z}: {err[(where >= a) & (where < b)].max():.1e}" for z, (a, b) in zones.items())
-        print(f"  {label:14s} T = {R.elastic:.4f}, {R._spline.x.size} knots, {time.perf_counter() - start:.1f} s   {cells}")
+        print(f"  {label:15s} T = {R.elastic:.4f}, {R._spline.x.size} knots, {time.perf_counter() - start:.1f} s   {cells}",
+              flush=True)
 
 
 if __name__ == "__main__":

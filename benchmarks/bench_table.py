@@ -1,0 +1,52 @@
+"""A tabulated gel on the graded mesh: configs/pdms-water-table.toml with Υ_SV = Υ_SL = γ (its own
+tensions, 0.375γ each, close no Neumann triangle: the nonlinear model has no solution there) and the
+speeds 1e-9 … 1e-5 m/s at solver.tolerance = 1e-4, one core, one process, on the graded mesh ("auto")
+and on the periodic grid; how many points converge, the median and largest seconds a point (its
+refinements included, the static solve and the kernel's one-time tabulation not), the whole run.
+
+All timings come from this one run (the machine is shared): compare them with each other only.
+Run with `python benchmarks/bench_table.py [--discretisations auto,periodic] [--tolerance 1e-4]`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+from softridge_cli.worker import pin_single_thread
+
+pin_single_thread()
+
+from softridge_cli.scene import load_scenes  # noqa: E402
+from softridge_cli.sweep import run_scene  # noqa: E402
+
+CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+SPEEDS = [1e-9, 1e-8, 1e-7, 1e-6, 1e-5]   # m/s (v* = 0.311 mm/s for the table's τ)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--discretisations", default="auto,periodic")
+    ap.add_argument("--tolerance", default="1e-4")
+    args = ap.parse_args()
+    sets = [f"velocity.values={SPEEDS}", "velocity.profiles=[]", 'solver.method="nonlinear"',
+            f"solver.tolerance={args.tolerance}", "surface.SV=[0.072,0.0,0.0]", "surface.SL=[0.072,0.0,0.0]"]
+    print(f"pdms-water-table, Upsilon = gamma, 1e-9 ... 1e-5 m/s, tolerance {args.tolerance}, one core")
+    print(f"{'discretisation':>14} {'ok':>5} {'median s':>9} {'max s':>8} {'run s':>8}   dtheta_adv (error)")
+    for disc in args.discretisations.split(","):
+        (scene,) = load_scenes(CONFIGS / "pdms-water-table.toml", sets + [f'solver.discretisation="{disc}"'])
+        start = time.perf_counter()
+        run = run_scene(scene)
+        seconds = time.perf_counter() - start
+        moving = [p for p in run.points if p.velocity != 0.0]
+        times = [p.wall_time for p in moving]
+        values = "  ".join(f"{p.front.delta_theta:.7g} ({p.front.delta_theta_error:.1e})" if p.success
+                           else p.status.name for p in moving)
+        print(f"{disc:>14} {sum(p.success for p in moving):>2}/{len(moving):<2} {statistics.median(times):>9.2f} "
+              f"{max(times):>8.2f} {seconds:>8.1f}   {values}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
