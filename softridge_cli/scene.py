@@ -336,12 +336,10 @@ class Scene:
 
     @property
     def graded_mesh_applies(self) -> bool:
-        """Whether the graded mesh can solve the scene: n ≤ GRADED_N_MAX and the power-law gel on a
-        half-space, or on a layer with constant tensions (its kernels: nonlinear/graded/layer.py), or a
-        tabulated gel on a half-space with constant tensions (its kernel: nonlinear/graded/table.py)."""
-        if self.gel is not None:
-            return self.n <= GRADED_N_MAX and math.isinf(self.thickness) and not self.has_shuttleworth
-        return self.n <= GRADED_N_MAX and (math.isinf(self.thickness) or not self.has_shuttleworth)
+        """Whether the graded mesh can solve the scene: the power-law gel with n ≤ GRADED_N_MAX, on a
+        half-space, or on a layer with constant tensions (its kernels: nonlinear/graded/layer.py)."""
+        return (self.gel is None and self.n <= GRADED_N_MAX
+                and (math.isinf(self.thickness) or not self.has_shuttleworth))
 
     @property
     def neumann_closes(self) -> bool:
