@@ -388,7 +388,8 @@ class GradedIsolatedLine:
     the tolerance each point is refined to. ``upsilon_sv``, ``upsilon_sl``: the zero-strain tensions;
     ``thickness``: the kernel's (inf: the half-space's); ``layer``: whether the scene's substrate is a
     layer; ``strained``: whether a surface has a Shuttleworth effect; ``passive_strain``: constant
-    tensions' passive strain solved; ``profile_x``: the points its profiles are drawn at."""
+    tensions' passive strain solved; ``profile_x``: the points its profiles are drawn at; ``gel``: a
+    tabulated gel (rheology.TabulatedGel; None: the power law of exponent n)."""
 
     n: float
     sv: SurfaceEnergy
@@ -402,6 +403,7 @@ class GradedIsolatedLine:
     strained: bool = False
     passive_strain: bool = True
     profile_x: tuple = ()
+    gel: object = None
 
     code = 1.0
     lines_apart = True
@@ -424,7 +426,7 @@ class GradedIsolatedLine:
         from .graded import GradedSolver
 
         return GradedSolver(self.n, self.upsilon_sv, self.upsilon_sl, mesh, (self.sv, self.sl),
-                            passive_strain=self.passive_strain)
+                            passive_strain=self.passive_strain, gel=self.gel)
 
     def work(self, mesh) -> ChainWork:
         """A continued speed ~1 + 0.2 log₁₀|v|, the start (n/1500)², a unit ~n² (:class:`ChainWork`)."""

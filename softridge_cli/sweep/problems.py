@@ -50,7 +50,7 @@ def discretisation_of(scene: Scene, kind: str | None = None):
         return GradedIsolatedLine(scene.n, scene.sv, scene.sl, scene.upsilon_sv0, scene.upsilon_sl0, scene.tolerance,
                                   v_max=float(np.max(v)) if v.size else 0.0, thickness=kernel_thickness(scene),
                                   layer=layer, strained=scene.has_shuttleworth, passive_strain=scene.passive_strain,
-                                  profile_x=tuple(profile_grid(width, scene.profile_points)))
+                                  profile_x=tuple(profile_grid(width, scene.profile_points)), gel=scene.gel)
     return PeriodicLinePairs(scene.n, scene.sv, scene.sl, scene.upsilon_sv0, scene.upsilon_sl0, scene.tolerance,
                              fft=scene.fft, gel=scene.gel, substrate=kernel_substrate(scene),
                              thickness=kernel_thickness(scene), layer=layer)
