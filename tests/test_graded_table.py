@@ -124,6 +124,10 @@ def test_matrix_meets_a_fine_quadrature_of_the_remainder(pdms, v):
     i = int(np.argmin(np.abs(line.x - 1e2)))
     row = K._rows(line, line.x[i:i + 1], v)[0].ravel() - K.values(np.array([line.x[i] / v]))[0] * line.weights
     assert np.array_equal(A[i], row)
+    # the correction at the other sign is the mirrored assembly (node i ↔ M − 1 − i): the direct one to rounding
+    mirrored = K.correction(line, -v)
+    direct = K.matrix(line, -v) - K.D * line._elastic
+    assert np.max(np.abs(mirrored - direct) / line.weights[None, :]) < 1e-12
 
 
 def test_a_table_sampled_from_the_power_law_gives_its_graded_numbers():

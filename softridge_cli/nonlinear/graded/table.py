@@ -16,13 +16,19 @@ its own: S jumps at the cuts) and beyond TAIL/ω_lo the low- and high-frequency 
 matrix (:meth:`TableKernel.matrix`) integrates S by Gauss points on pieces of each panel cut at the
 cuts and geometrically in |ξ|, and each ripple by Gauss points where its phase changes little over a
 piece, else by parts against the piece's polynomial (exact in the polynomial, the envelope's series
-to BY_PARTS terms), with no pointwise representation of the ripples on wide panels.
+to BY_PARTS terms), with no pointwise representation of the ripples on wide panels. The by-parts terms
+are a polynomial in 1/ξ per knot, evaluated only at the ends of runs of consecutive pieces (the terms at
+an end two pieces share cancel); the Gauss points' sums are moments of the panel's coordinate, turned
+into the basis once a piece; R's matrix at −v is the mirrored one at v, so one assembly serves the
+front's and the rear's solves at a speed.
 """
 
 from __future__ import annotations
 
+import bisect
 import functools
 import math
+import weakref
 
 import numpy as np
 from scipy import integrate, special
@@ -182,6 +188,7 @@ class TableKernel:
         far = top * FAR_RATIO ** np.arange(1.0, math.log(1e300 / top) / math.log(FAR_RATIO))
         pos = np.unique(np.concatenate([geo, self.cut, [self.tail], far]))
         self._breaks = np.concatenate([-pos[::-1], [0.0], pos])
+        self._kept = weakref.WeakKeyDictionary()   # line → (|v|, R's matrix at |v|): :meth:`correction`
 
     def _side_knots(self) -> np.ndarray:
         """ξ > 0 of the spline's knots: log-spaced, uniform near 1/ω_hi, and every cut."""
@@ -196,6 +203,32 @@ class TableKernel:
     def _r(self, p: float) -> complex:
         """r̂(p) = μ̂(p) − T − (ip)ⁿ inside the table."""
         return self.gel.modulus_at(p) - self.elastic - (1j * p) ** self.n
+
+    @functools.cached_property
+    def _integrands(self):
+        """(Re r̂(p)/p, Im r̂(p)/p) as scalar functions for QUADPACK: :meth:`_r` with TabulatedGel.modulus_at
+        written out (the same operations, so the same numbers), each part computing only its own."""
+        gel, T, n = self.gel, self.elastic, self.n
+        (lo, hi), knots, c1s, c2s = gel._ends, gel._knots, gel._c1, gel._c2
+        low, n_low, top, last = gel._low, gel.n_low, gel._top, len(gel._knots) - 2
+        exp, log, bisect_right = math.exp, math.log, bisect.bisect_right
+
+        def part(p: float, real: bool) -> float:
+            z = (1j * p) ** n
+            if p < lo:
+                m = 1.0 + low * (1j * p) ** n_low
+                return ((m.real - T) - z.real) / p if real else (m.imag - z.imag) / p
+            if p > hi:
+                m = top + z
+                return ((m.real - T) - z.real) / p if real else (m.imag - z.imag) / p
+            lx = log(p)
+            i = min(max(bisect_right(knots, lx) - 1, 0), last)
+            d = lx - knots[i]
+            c = c1s[i] if real else c2s[i]
+            m = exp(((c[0] * d + c[1]) * d + c[2]) * d + c[3])
+            return ((m - T) - z.real) / p if real else (m - z.imag) / p
+
+        return (lambda p: part(p, True)), (lambda p: part(p, False))
 
     def direct(self, xi) -> np.ndarray:
         """R(ξ) by the transform itself, point by point (module docstring)."""
@@ -230,8 +263,7 @@ class TableKernel:
         w = (ph[:, None] * wq[None, :]).ravel() / pq
         even = float(np.sum(w * r.real * np.cos(a * pq)))
         odd = float(np.sum(w * r.imag * np.sin(a * pq)))
-        re = lambda p: self._r(p).real / p   # noqa: E731
-        im = lambda p: self._r(p).imag / p   # noqa: E731
+        re, im = self._integrands
         for q0, q1 in zip(p0[~short], p1[~short]):
             even += integrate.quad(re, q0, q1, weight="cos", wvar=a, epsabs=QUAD_EPS, epsrel=QUAD_EPS, limit=200)[0]
             odd += integrate.quad(im, q0, q1, weight="sin", wvar=a, epsabs=QUAD_EPS, epsrel=QUAD_EPS, limit=200)[0]
@@ -299,10 +331,16 @@ class TableKernel:
 
     def correction(self, line, v: float) -> np.ndarray:
         """What the table's kernel at speed v ≠ 0 adds to the power law's matrix on ``line`` (elastic plus
-        |v|ⁿ viscous): R's matrix less (1 − T) times the elastic one."""
-        A = self.matrix(line, v)
-        A -= self.D * line._elastic
-        return A
+        |v|ⁿ viscous): R's matrix less (1 − T) times the elastic one. R's matrix at −v is the one at v with
+        rows and columns reversed (x → −x takes node i to node M − 1 − i and each panel's polynomial to the
+        mirrored one's, as in GradedLine._viscous), so the front's and the rear's solves at ±v share one
+        assembly, kept per line for its last |v|."""
+        kept = self._kept.get(line)
+        if kept is None or kept[0] != abs(v):
+            kept = (abs(v), self.matrix(line, abs(v)))
+            self._kept[line] = kept
+        A = kept[1] if v > 0.0 else kept[1][::-1, ::-1]
+        return A - self.D * line._elastic
 
     def _rows(self, line, x: np.ndarray, v: float) -> np.ndarray:
         """The entries of the rows at nodes x: (rows, panels, nodes per panel). A pair's pieces are cut in
@@ -326,76 +364,107 @@ class TableKernel:
         b_p, x0 = beta[pair], xi0[pair]
         ta = np.where(first, t_lo[pair], (x0 - left) / b_p)       # t at the piece's ends, ξ = left and right
         tb = np.where(last, t_hi[pair], (x0 - right) / b_p)
-        tq, wq = np.polynomial.legendre.leggauss(PIECE_NODES)
+        tq, wq = _gauss_pieces()
         tm, th = 0.5 * (ta + tb), 0.5 * np.abs(tb - ta)
         t = tm[:, None] + th[:, None] * tq[None, :]                # (pieces, nodes): panel coordinates
         xq = x0[:, None] - b_p[:, None] * t
-        lag = (t[..., None] ** np.arange(p)) @ vinv                # (pieces, nodes, basis)
         f = self.smooth(xq)
         width, amin = right - left, np.minimum(np.abs(left), np.abs(right))
-        extra = []
+        by_parts = []
         for k in range(self.p.size):
-            on = amin >= self.cut[k] * (1.0 - 1e-12)              # the piece lies beyond knot k's cut
-            if not on.any():
+            on = np.nonzero(amin >= self.cut[k] * (1.0 - 1e-12))[0]   # the pieces beyond knot k's cut
+            if not on.size:
                 continue
-            envelope = np.zeros(amin.shape)
-            safe = np.where(on, amin, 1.0)
-            for m in range(ORDER):
-                envelope += abs(self.a[k, m]) * safe ** (-(m + 1.0))
+            inv = 1.0 / amin[on]
+            envelope = np.zeros(on.size)
+            for m in range(ORDER - 1, -1, -1):                     # Σ_m |a_km| |ξ|^{−(m+1)}, by Horner
+                envelope = (envelope + abs(self.a[k, m])) * inv
             envelope /= math.pi
-            phase = self.p[k] * width
-            keep = on & (envelope * np.minimum(1.0, 4.0 / np.maximum(phase, 1e-300)) > NEGLIGIBLE)
-            gauss = keep & (phase <= RESOLVED_PHASE)
-            if gauss.any():
+            phase = self.p[k] * width[on]
+            keep = envelope * np.minimum(1.0, 4.0 / np.maximum(phase, 1e-300)) > NEGLIGIBLE
+            gauss = on[keep & (phase <= RESOLVED_PHASE)]
+            if gauss.size:
                 f[gauss] += self._ripple(k, xq[gauss])
-            parts = np.nonzero(keep & (phase > RESOLVED_PHASE))[0]
-            if parts.size:   # (in ξ, from left to right: ∫ dx = |v| ∫ dξ)
-                got = self._by_parts(k, left[parts], right[parts], ta[parts], tb[parts], b_p[parts], vinv)
-                extra.append((parts, abs(v) * got))
-        vals = np.einsum("an,ank->ak", f * (h[pair % c.size] * th)[:, None] * wq[None, :], lag)
-        for parts, got in extra:
-            vals[parts] += got
+            parts = on[keep & (phase > RESOLVED_PHASE)]
+            if parts.size:   # by parts: the ends' terms, less those two consecutive pieces share (they cancel)
+                pp = pair[parts]
+                chained = (parts[1:] == parts[:-1] + 1) & (pp[1:] == pp[:-1])
+                r_end, l_end = parts[np.append(~chained, True)], parts[np.insert(~chained, 0, True)]
+                by_parts.append((np.full(r_end.size + l_end.size, k), np.concatenate([r_end, l_end]),
+                                 np.concatenate([right[r_end], left[l_end]]), np.concatenate([tb[r_end], ta[l_end]]),
+                                 np.repeat([1.0, -1.0], [r_end.size, l_end.size])))
+        # Σ_n f w t^j over each piece's nodes, then monomials → the panel's basis: ∫ f L_k
+        fw = f * (h[pair % c.size] * th)[:, None] * wq[None, :]
+        moments = np.empty((fw.shape[0], p))
+        for j in range(p):
+            moments[:, j] = fw.sum(axis=1)
+            if j + 1 < p:
+                fw *= t
+        vals = moments @ vinv
+        if by_parts:   # (in ξ, from left to right: ∫ dx = |v| ∫ dξ)
+            ks, pieces, ends, t_ends, sign = (np.concatenate(z) for z in zip(*by_parts))
+            got = self._by_parts(ks, ends, t_ends, b_p[pieces], vinv)
+            np.add.at(vals, pieces, (abs(v) * sign)[:, None] * got)
         out = np.zeros((lo.size, p))
         for k in range(p):
             out[:, k] = np.bincount(pair, weights=vals[:, k], minlength=lo.size)
         return out.reshape(x.size, c.size, p)
 
-    def _by_parts(self, k: int, left, right, t_left, t_right, beta, vinv) -> np.ndarray:
-        """∫ ripple_k(ξ) L(t(ξ)) dξ over [left, right] (pieces beyond knot k's cut; t_left, t_right the
-        panel coordinates of the ends, dt/dξ = −1/β) for each basis polynomial L: Σ_j (−1)^j
-        [(G L)^{(j)} e^{ipξ}/(ip)^{j+1}] between the ends, Re, /π; L's derivatives end at the third, G's
-        are its series' (the neglected term ~BY_PARTS!/(p_k ξ)^BY_PARTS of the first)."""
-        pk, a = self.p[k], self.a[k]
+    @functools.cached_property
+    def _by_parts_poly(self) -> np.ndarray:
+        """h[k, l, e]: H_l of knot k (:meth:`_by_parts`) as a polynomial Σ_e h[k, l, e] ξ^{−e}, from
+        G^{(q)}/(ip)^q = Σ_m a_m (m+1)_q (−1/(ip))^q ξ^{−(m+1+q)} (l, q < BY_PARTS; e < ORDER + BY_PARTS)."""
+        h = np.zeros((self.p.size, BY_PARTS, ORDER + BY_PARTS), dtype=complex)
+        for l_ in range(BY_PARTS):
+            for q in range(BY_PARTS - l_):
+                for m in range(ORDER):
+                    h[:, l_, m + 1 + q] += ((-1.0) ** (q + l_) * math.comb(q + l_, l_) * math.perm(m + q, q)
+                                            * self.a[:, m] * (-1.0 / (1j * self.p)) ** q)
+        return h
+
+    def _by_parts(self, ks, end, t, beta, vinv) -> np.ndarray:
+        """The end terms of ∫ ripple_k(ξ) L(t(ξ)) dξ by parts at ξ = ``end`` (pieces beyond the cut of their
+        knot ks; t the panel coordinate there, dt/dξ = −1/β) for each basis polynomial L:
+        Σ_j (−1)^j (G L)^{(j)} e^{ipξ}/(ip)^{j+1}, Re, /π (a piece's integral: its right end's less its
+        left end's); L's derivatives end at the third, G's are its series' (the neglected term
+        ~BY_PARTS!/(p_k ξ)^BY_PARTS of the first). Summed as Σ_l L^{(l)}/(ip)^l H_l,
+        H_l = Σ_{j≥l} (−1)^j C(j, l) G^{(j−l)}/(ip)^{j−l}, a polynomial in 1/ξ per knot
+        (:attr:`_by_parts_poly`), by Horner in real arithmetic, all ends at once."""
         nodes = vinv.shape[0]
-        end = np.concatenate([right, left])
-        t = np.concatenate([t_right, t_left])
-        beta = np.concatenate([beta, beta])
+        pk = self.p[ks]
         inv = 1.0 / end
-        # G^{(r)}(ξ) = Σ_m a_m (−1)^r (m+1)_r ξ^{−(m+1+r)}, divided by (ip)^r: each term's share
-        G = np.zeros((BY_PARTS, end.size), dtype=complex)
-        step = -inv / (1j * pk)
-        for m in range(ORDER):
-            term = a[m] * inv ** (m + 1)
-            for r_ in range(BY_PARTS):
-                G[r_] += term
-                term = term * step * (m + 1 + r_)
-        T = np.stack([t**q for q in range(nodes)], axis=1)                  # (ends, q)
-        scale = -1.0 / (beta * 1j * pk)                                      # d/dξ = −(1/β) d/dt, over ip
-        # L^{(l)}/(ip)^l = T @ Q_l · scale^l, Q_l[r, k] = V[r + l, k] (r + l)!/r!
-        Ls = []
+        poly = self._by_parts_poly   # (knots, l, e): each end's coefficients by gathers
+        H_re, H_im = np.empty((nodes, end.size)), np.empty((nodes, end.size))
         for l_ in range(nodes):
-            Q = np.zeros((nodes, nodes))
-            for r_ in range(nodes - l_):
-                Q[r_] = vinv[r_ + l_] * math.perm(r_ + l_, l_)
-            Ls.append((T @ Q) * (scale**l_)[:, None])
+            c_re, c_im = poly[:, l_].real, poly[:, l_].imag
+            re, im = c_re[ks, -1], c_im[ks, -1]
+            for e in range(poly.shape[2] - 2, -1, -1):
+                re *= inv
+                re += c_re[ks, e]
+                im *= inv
+                im += c_im[ks, e]
+            H_re[l_], H_im[l_] = re, im
+        H = H_re + 1j * H_im
+        scale = -1.0 / (beta * 1j * pk)   # d/dξ = −(1/β) d/dt, over ip
+        # L^{(l)}/(ip)^l = Σ_r t^r Q_l[r] · scale^l, Q_l[r, k] = V[r + l, k] (r + l)!/r!
         acc = np.zeros((end.size, nodes), dtype=complex)
-        for j in range(BY_PARTS):
-            sign = 1.0 if j % 2 == 0 else -1.0
-            for l_ in range(min(j, nodes - 1) + 1):
-                acc += (sign * math.comb(j, l_)) * G[j - l_][:, None] * Ls[l_]
+        factor = np.ones(end.size, dtype=complex)
+        for l_ in range(nodes):
+            Tq = np.ones(end.size)
+            Lq = np.zeros((end.size, nodes))
+            for r_ in range(nodes - l_):
+                Lq += Tq[:, None] * (vinv[r_ + l_] * math.perm(r_ + l_, l_))[None, :]
+                Tq = Tq * t
+            acc += (H[l_] * factor)[:, None] * Lq
+            factor = factor * scale
         acc *= (np.exp(1j * pk * end) / (1j * pk))[:, None]
-        n = right.size
-        return (acc[:n] - acc[n:]).real / math.pi
+        return acc.real / math.pi
+
+
+@functools.lru_cache(maxsize=None)
+def _gauss_pieces() -> tuple[np.ndarray, np.ndarray]:
+    """PIECE_NODES Gauss–Legendre points and weights on [−1, 1]."""
+    return np.polynomial.legendre.leggauss(PIECE_NODES)
 
 
 @functools.lru_cache(maxsize=None)
