@@ -1,10 +1,9 @@
 """A tabulated gel on the graded mesh: configs/pdms-water-table.toml with Υ_SV = Υ_SL = γ (its own
 tensions, 0.375γ each, close no Neumann triangle: the nonlinear model has no solution there) and the
-speeds 1e-9 … 1e-5 m/s at solver.tolerance = 1e-4, one core, one process, on the graded mesh and on
-the periodic grid ("auto" still sends tables to the periodic grid, and the scene file refuses "graded"
-for them: the "graded" row routes this one scene there in this process, as Scene.graded_mesh_applies
-would with tables admitted); how many points converge, the median and largest seconds a point (its
-refinements included, the static solve and the kernel's one-time tabulation not), the whole run.
+speeds 1e-9 … 1e-5 m/s at solver.tolerance = 1e-4, one core, one process, on the graded mesh (where
+"auto" sends it) and on the periodic grid; how many points converge, the median and largest seconds a
+point (its refinements included, the static solve and the kernel's one-time tabulation not), the
+whole run, and the kernel's tabulation.
 
 All timings come from this one run (the machine is shared): compare them with each other only.
 Run with `python benchmarks/bench_table.py [--discretisations graded,periodic] [--tolerance 1e-4]`.
@@ -21,7 +20,8 @@ from softridge_cli.worker import pin_single_thread
 
 pin_single_thread()
 
-from softridge_cli.scene import Scene, load_scenes  # noqa: E402
+from softridge_cli.nonlinear.graded.table import table_kernel  # noqa: E402
+from softridge_cli.scene import load_scenes  # noqa: E402
 from softridge_cli.sweep import run_scene  # noqa: E402
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
@@ -39,8 +39,11 @@ def main() -> None:
     print(f"{'discretisation':>14} {'ok':>5} {'median s':>9} {'max s':>8} {'run s':>8}   dtheta_adv (error)")
     for disc in args.discretisations.split(","):
         (scene,) = load_scenes(CONFIGS / "pdms-water-table.toml",
-                               sets + [f'solver.discretisation="{"auto" if disc == "graded" else disc}"'])
-        Scene.graded_mesh_applies = property(lambda s, on=disc == "graded": on)   # this process only
+                               sets + [f'solver.discretisation="{disc}"'])
+        if disc == "graded":
+            start = time.perf_counter()
+            table_kernel(scene.gel)   # (once per process: the points' times leave it out)
+            print(f"{'':>14} the table's kernel tabulated in {time.perf_counter() - start:.1f} s", flush=True)
         start = time.perf_counter()
         run = run_scene(scene)
         seconds = time.perf_counter() - start

@@ -189,6 +189,9 @@ def _no_passive_strain(scene) -> str:
 
     if scene.has_shuttleworth:
         return ""
+    if scene.gel is not None:
+        return ("rheology.table: the graded mesh does not solve the passive strain of constant tensions for a "
+                "tabulated gel (its share of P needs the table's loss part, not the power law's viscous kernel)")
     if not scene.passive_strain:
         return "output.passive_strain = false: the graded mesh did not solve the passive strain of constant tensions"
     if scene.n > PASSIVE_N_MAX:

@@ -337,8 +337,9 @@ class Scene:
         """The nonlinear solver's discretisation: as set, or with "auto" the graded real-space mesh where
         it applies (:attr:`graded_mesh_applies`), which resolves the tip at every slope (checked against
         the linear theory, the periodic path and brute force, docs/accuracy.md); the periodic FFT grid
-        otherwise (n → 1, tabulated gels, layers with a Shuttleworth effect). The periodic grid does not
-        resolve the strain at the tip, nor, at 1e3 v*, its own error (docs/method.md, "Choice")."""
+        otherwise (n → 1, layers with a Shuttleworth effect, tabulated gels on layers or with a Shuttleworth
+        effect). The periodic grid does not resolve the strain at the tip, nor, at 1e3 v*, its own error
+        (docs/method.md, "Choice")."""
         if self.discretisation != "auto":
             return self.discretisation
         return "graded" if self.graded_mesh_applies else "periodic"
@@ -346,10 +347,12 @@ class Scene:
     @property
     def graded_mesh_applies(self) -> bool:
         """Whether the graded mesh can solve the scene: the power-law gel on a half-space, or on a layer
-        with constant tensions (its kernels: nonlinear/graded/layer.py), with n up to
-        :func:`graded_n_limit`."""
+        with constant tensions (its kernels: nonlinear/graded/layer.py), a tabulated gel on a half-space
+        with constant tensions (its kernel: nonlinear/graded/table.py), with n up to :func:`graded_n_limit`."""
         half_space = math.isinf(self.thickness)
-        return (self.gel is None and self.n <= graded_n_limit(half_space, self.has_shuttleworth)
+        if self.gel is not None and not (half_space and not self.has_shuttleworth):
+            return False
+        return (self.n <= graded_n_limit(half_space, self.has_shuttleworth)
                 and (half_space or not self.has_shuttleworth))
 
     @property
@@ -630,9 +633,11 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
                "on a layer or with a Shuttleworth effect its first panel ends at 10^(-8/(1-n)) gamma/G")
         raise _fail(where, "solver.discretisation", f'"graded" needs n <= {limit} here ({why}; n = {rheo["n"]:g}); '
                     'allowed: "auto" or "periodic"')
-    if t["solver"]["discretisation"] == "graded" and gel is not None:
-        raise _fail(where, "solver.discretisation", '"graded" needs the power-law gel (its kernel is the closed-form '
-                    'transform of (i omega)^n); this scene has rheology.table; allowed: "auto" or "periodic"')
+    if t["solver"]["discretisation"] == "graded" and gel is not None and (
+            math.isfinite(t["substrate"]["thickness"]) or sv.has_shuttleworth or sl.has_shuttleworth):
+        raise _fail(where, "solver.discretisation", '"graded" takes rheology.table on a half-space with constant '
+                    "tensions only (the table's kernel is built for the half-space's normal balance alone); this "
+                    'scene has a finite substrate.thickness or strain-dependent tensions; allowed: "auto" or "periodic"')
     if method == "nonlinear" and math.isfinite(t["substrate"]["thickness"]):
         if t["solver"]["discretisation"] == "graded" and any(x.has_shuttleworth for x in (sv, sl)):
             raise _fail(where, "solver.discretisation", '"graded" solves a layer with constant tensions only (a '

@@ -14,6 +14,7 @@ from scipy import integrate
 from softridge_cli.linear import LinearProblem, LinearTheory
 from softridge_cli.results import Status
 from softridge_cli.rheology import PowerLawGel, TableError, TabulatedGel, power_law_moduli
+from softridge_cli.runfile import _no_passive_strain
 from softridge_cli.scene import SceneError, load_scenes
 from softridge_cli.substrate import Layer
 from softridge_cli.sweep import linear_problem, run_scene
@@ -115,16 +116,17 @@ def test_linear_theory_of_a_two_mode_gel_against_a_quadrature_written_here():
 def test_the_nonlinear_solver_on_a_sampled_power_law_matches_the_power_law_scene(tmp_path):
     write_csv(tmp_path / "gel.csv", *power_law_table(4))
     (table,) = load_scenes(scene_file(tmp_path, 'table = "gel.csv"'))
-    # the power law on the grid the table takes (the periodic one): the same solver, the gel alone differs
+    # the table on the graded mesh ("auto" on a half-space with constant tensions) against the power law it
+    # was sampled from on the periodic grid: the other discretisation and the closed-form gel
     (power,) = load_scenes(scene_file(tmp_path, f"G = {G}\ntau = {TAU}\nn = {N}", extra='discretisation = "periodic"'))
-    assert table.gel is not None and table.nonlinear_discretisation == "periodic"
+    assert table.gel is not None and table.nonlinear_discretisation == "graded"
     assert table.v_star == pytest.approx(power.v_star, rel=1e-9)
     a, b = run_scene(table), run_scene(power)
     for p, q in zip(a.points[1:], b.points[1:]):
-        assert p.success and q.success
-        err = p.front.delta_theta_error + q.front.delta_theta_error
-        assert abs(p.front.delta_theta - q.front.delta_theta) < 0.2 * err, (p.velocity, p.front.delta_theta,
-                                                                            q.front.delta_theta, err)
+        assert p.success and q.success and p.diagnostics["discretisation"] == 1.0
+        for x, y in ((p.front, q.front), (p.rear, q.rear)):
+            err = x.delta_theta_error + y.delta_theta_error
+            assert abs(x.delta_theta - y.delta_theta) <= err, (p.velocity, x.delta_theta, y.delta_theta, err)
     # the linear theory of the same scene, through linear_problem
     (lin,) = load_scenes(scene_file(tmp_path, 'table = "gel.csv"', method="linear"))
     assert LinearTheory(linear_problem(lin)).delta_theta(1.0).value == pytest.approx(
@@ -175,13 +177,29 @@ def test_a_table_that_defines_no_gel_is_refused(tmp_path, kind, fragment):
     ('table = "gel.csv"\nn = 0.5', "", "rheology.n: given with rheology.table"),
     ('table = "missing.csv"', "", "rheology.table: "),
     ("G = 1000.0\ntau = 0.01", "", "rheology.n: missing; required: G (Pa), tau (s) and n, or rheology.table"),
-    ('table = "gel.csv"', 'discretisation = "graded"', 'solver.discretisation: "graded" needs the power-law gel'),
+    ('table = "gel.csv"\n[substrate]\nthickness = 1e-4', 'discretisation = "graded"',
+     'solver.discretisation: "graded" takes rheology.table on a half-space with constant tensions only'),
 ])
 def test_bad_rheology_keys_are_one_line(tmp_path, rheology, extra, fragment):
     write_csv(tmp_path / "gel.csv", *power_law_table(2))
     with pytest.raises(SceneError) as info:
         load_scenes(scene_file(tmp_path, rheology, extra=extra))
     assert fragment in str(info.value) and "\n" not in str(info.value)
+
+
+def test_tables_take_the_graded_mesh_on_half_spaces_with_constant_tensions_only(tmp_path):
+    write_csv(tmp_path / "gel.csv", *power_law_table(2))
+    path = scene_file(tmp_path, 'table = "gel.csv"')
+    (half,) = load_scenes(path)
+    (layer,) = load_scenes(scene_file(tmp_path, 'table = "gel.csv"\n[substrate]\nthickness = 1e-4'))
+    path.write_text(path.read_text().replace("SV = [10.0, 0.0, 0.0]", "SV = [10.0, 1.0, 0.0]"))
+    (strained,) = load_scenes(path)
+    assert strained.has_shuttleworth and math.isfinite(layer.thickness)
+    assert [s.nonlinear_discretisation for s in (half, layer, strained)] == ["graded", "periodic", "periodic"]
+    # the run file's reason for Δθ_P, NaN at a table's graded points (its passive strain is not solved there)
+    assert _no_passive_strain(half).startswith("rheology.table: ") and _no_passive_strain(strained) == ""
+    with pytest.raises(SceneError, match="on a half-space with constant tensions only"):
+        load_scenes(path, ['solver.discretisation="graded"'])
 
 
 def test_a_fit_refuses_rheology_keys_of_a_table_scene(tmp_path):
