@@ -756,7 +756,9 @@ def test_auto_puts_constant_tensions_at_small_slopes_on_the_graded_mesh(tmp_path
     from dataclasses import replace
     assert replace(scene, thickness=5.0).nonlinear_discretisation == "graded"
     assert replace(scene, thickness=5.0, sv=SurfaceEnergy(10.0, 1.0, 0.0)).nonlinear_discretisation == "periodic"
-    assert replace(scene, gel=object()).nonlinear_discretisation == "periodic"
+    # a tabulated gel: the graded mesh on a half-space with constant tensions, the periodic grid on a layer
+    assert replace(scene, gel=object()).nonlinear_discretisation == "graded"
+    assert replace(scene, gel=object(), thickness=5.0).nonlinear_discretisation == "periodic"
 
 
 # -- the Shuttleworth effect on the graded mesh (GradedStrainLine) ------------------------------------
