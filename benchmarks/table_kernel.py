@@ -49,6 +49,9 @@ import numpy as np
 from scipy import integrate, special
 from scipy.interpolate import CubicSpline, PPoly
 
+# the series and special functions the solver's kernel uses (one copy)
+from softridge_cli.nonlinear.graded.table import _cin, _j_unit, _s_mul, _s_piece, _s_power  # noqa: F401
+
 SERIES_BELOW = 4.0       # J_β by its power series up to ω_lo|ξ| = this (terms below 4⁴/4! · 30: no digits lost)
 TAIL_DECADES = 6.0       # the asymptote from |ξ| = 10^TAIL_DECADES/ω_lo (its oscillating rest (ω_lo ξ)⁻² ≤ 1e-12)
 HEAD_DECADES = 6.0       # the spline from |ξ| = 10^−HEAD_DECADES/ω_hi (R is linear below, to (ω_hi ξ)² ≤ 1e-12)
@@ -58,32 +61,8 @@ RIPPLE_EXTENT = 40.0
 QUAD_EPS = 1e-13
 
 
-def _cin(y: np.ndarray) -> np.ndarray:
-    """Cin(y) = ∫₀^y (1 − cos t)/t dt = γ + ln y − Ci(y) (y ≥ 0; its series below ½, no cancellation)."""
-    y = np.asarray(y, dtype=float)
-    out = np.empty_like(y)
-    small = y < 0.5
-    ys = y[small]
-    term, acc = np.ones_like(ys), np.zeros_like(ys)
-    for k in range(1, 12):
-        term = term * ys * ys / ((2 * k - 1) * (2 * k)) if k > 1 else ys * ys / 2.0
-        acc += (-1.0) ** (k + 1) * term / (2 * k)
-    out[small] = acc
-    yl = y[~small]
-    out[~small] = np.euler_gamma + np.log(yl) - special.sici(yl)[1]
-    return out
 
 
-def _j_unit(beta: float, y: float) -> complex:
-    """∫₀^y t^{β−1} e^{it} dt for y ≥ 0, 0 < β < 1."""
-    if y <= SERIES_BELOW:
-        k = np.arange(48)
-        terms = (1j) ** k * np.exp((k + beta) * math.log(y) - special.gammaln(k + 1.0)) / (k + beta) if y > 0 else 0.0
-        return complex(np.sum(terms))
-    f = lambda t: t ** (beta - 1.0)  # noqa: E731
-    c = integrate.quad(f, y, np.inf, weight="cos", wvar=1.0, limlst=200)[0]
-    s = integrate.quad(f, y, np.inf, weight="sin", wvar=1.0, limlst=200)[0]
-    return special.gamma(beta) * complex(math.cos(0.5 * math.pi * beta), math.sin(0.5 * math.pi * beta)) - complex(c, s)
 
 
 class TableRemainder:
@@ -248,42 +227,12 @@ DENSE_PER_DECADE = 200   # knots per decade from 0.5/ω_hi to the asymptote (som
 RIPPLE_TAIL_DECADES = 2.0   # asymptote plus series from |ξ| = 10^this/ω_lo (its rest (ω_lo ξ)⁻² and ORDER!/(ω_lo ξ)^ORDER)
 
 
-def _s_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Product of two truncated Taylor series (coefficients of h^0 … h^{M−1})."""
-    return np.array([np.sum(a[: j + 1] * b[j::-1]) for j in range(a.size)])
 
 
-def _s_exp(a: np.ndarray) -> np.ndarray:
-    """exp of a truncated Taylor series (g′ = a′g, coefficient by coefficient)."""
-    g = np.zeros(a.size, dtype=a.dtype)
-    g[0] = np.exp(a[0])
-    for j in range(1, a.size):
-        g[j] = sum(k * a[k] * g[j - k] for k in range(1, j + 1)) / j
-    return g
 
 
-def _s_power(p0: float, beta: float, M: int) -> np.ndarray:
-    """(p0 + h)^β as a truncated Taylor series in h."""
-    c = np.zeros(M, dtype=complex)
-    c[0] = p0**beta
-    for j in range(1, M):
-        c[j] = c[j - 1] * (beta - j + 1) / (j * p0)
-    return c
 
 
-def _s_piece(gel, i: int, p0: float, M: int) -> np.ndarray:
-    """conj(G′ + iG″) of the table's interpolant's piece i (cubics in ln ω̂ − knot_i) about ω̂ = p0."""
-    t = np.array([math.log(p0) - gel._knots[i]] + [(-1.0) ** (j + 1) / (j * p0**j) for j in range(1, M)])
-
-    def cubic(coef):
-        out = np.zeros(M)
-        out[0] = coef[0]
-        for c in coef[1:]:
-            out = _s_mul(out, t)
-            out[0] += c
-        return out
-
-    return _s_exp(cubic(gel._c1[i])) - 1j * _s_exp(cubic(gel._c2[i]))
 
 
 def knot_jumps(gel, order: int = ORDER) -> list[tuple[float, np.ndarray]]:

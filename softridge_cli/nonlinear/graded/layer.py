@@ -348,13 +348,7 @@ class TangentialKernels:
                 total += d * special.gamma(p) * trig / a**p
         return total / math.pi
 
-    def _remainder(self, i: int, a: np.ndarray) -> np.ndarray:
-        """Remainder i at |ξ| = a: the spline up to XI_MAX, the series beyond."""
-        out = np.empty_like(a)
-        inside = a <= XI_MAX
-        out[inside] = self._splines[i](a[inside])
-        out[~inside] = self._series(i, a[~inside])
-        return out
+    _remainder = LayerKernels._remainder   # the spline up to XI_MAX, the series beyond
 
     def elastic(self, xi) -> np.ndarray:
         """G₀(ξ): the layer's tangential elastic kernel less the half-space's −ln|x|/π."""
