@@ -30,8 +30,9 @@ def synthetic(path: Path, v, sigma_deg: float, rng):
     return true + math.radians(sigma_deg) * rng.standard_normal(len(v))
 
 
+@pytest.mark.stress
 def test_coverage_of_the_linear_fit_over_noise_draws():
-    # 200 draws of 12 points (0.3 deg noise) around Upsilon_s = 27 mN/m, theta_eq = 105 deg: each fitted
+    # (a long statistical test, ~1 min: make stress) 200 draws of 12 points (0.3 deg noise) around Upsilon_s = 27 mN/m, theta_eq = 105 deg: each fitted
     # value within 1 and 2 of its standard errors about as often as a Gaussian says, and the errors
     # equal to the scatter of the fitted values across draws (to 20 %)
     text = PDMS.read_text()
