@@ -51,6 +51,7 @@ from scipy.interpolate import CubicSpline, PPoly
 
 # the series and special functions the solver's kernel uses (one copy)
 from softridge_cli.nonlinear.graded.table import _cin, _j_unit, _s_mul, _s_piece, _s_power  # noqa: F401
+from softridge_cli.nonlinear.graded.table import knot_jumps as _knot_jumps
 
 SERIES_BELOW = 4.0       # J_β by its power series up to ω_lo|ξ| = this (terms below 4⁴/4! · 30: no digits lost)
 TAIL_DECADES = 6.0       # the asymptote from |ξ| = 10^TAIL_DECADES/ω_lo (its oscillating rest (ω_lo ξ)⁻² ≤ 1e-12)
@@ -236,25 +237,10 @@ RIPPLE_TAIL_DECADES = 2.0   # asymptote plus series from |ξ| = 10^this/ω_lo (i
 
 
 def knot_jumps(gel, order: int = ORDER) -> list[tuple[float, np.ndarray]]:
-    """(p_k, Δ_0 … Δ_{order−1}) at each knot of the table: the jumps of the derivatives of f = conj r̂/p."""
-    knots = np.exp(np.array(gel._knots))
-    K, M = knots.size, order
-    T, n = float(gel._top.real), gel.n
-    s, b = gel.low_frequency_law()
-    factorial = np.array([math.factorial(m) for m in range(M)], dtype=float)
-    out = []
-    for k, p0 in enumerate(knots):
-        if k == 0:          # the low extension 1 + s(iω)^b against the first piece (T, (iω)ⁿ cancel)
-            d = s * np.conj(1j**b) * _s_power(p0, b, M) - _s_piece(gel, 0, p0, M)
-            d[0] += 1.0
-        elif k == K - 1:    # the last piece less T + (iω)ⁿ against 0
-            d = _s_piece(gel, K - 2, p0, M) - np.conj(1j**n) * _s_power(p0, n, M)
-            d[0] -= T
-        else:
-            d = _s_piece(gel, k - 1, p0, M) - _s_piece(gel, k, p0, M)
-        inverse = np.array([(-1.0) ** j / p0 ** (j + 1) for j in range(M)], dtype=complex)   # 1/(p0 + h)
-        out.append((float(p0), _s_mul(d, inverse) * factorial))
-    return out
+    """(p_k, Δ_0 … Δ_{order−1}) at each knot of the table: the jumps of the derivatives of f = conj r̂/p
+    (the kernel's own, graded/table.py, as a list of pairs)."""
+    knots, jumps = _knot_jumps(gel, order)
+    return [(float(p0), d) for p0, d in zip(knots, jumps)]
 
 
 def _fade(t: np.ndarray, onset: float) -> np.ndarray:
