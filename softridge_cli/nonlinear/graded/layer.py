@@ -125,6 +125,10 @@ class LayerKernels:
         out[~small] = q ** (beta - 1.0) * _inv_kyy_less_one(q) - closed
         return out
 
+    def _sine_remainder(self, Q: np.ndarray) -> np.ndarray:
+        """The integrand of the sine transform in :meth:`_transforms`: the coupling's remainder."""
+        return self._rem_coupling(Q)
+
     def _rem_coupling(self, Q: np.ndarray) -> np.ndarray:
         """K_c/K_yy − 1.5 e^{−Q}/Q: 1.5 + O(Q) at 0, e^{−Q} at ∞."""
         _, kyy, kc = Layer(1.0).tensor(Q)
@@ -154,8 +158,8 @@ class LayerKernels:
             sel = (xi >= lo) & (xi < hi)
             if not sel.any():
                 continue
-            Q, w = self._rule(float(xi[sel].max()))
-            rows = [w * self._rem(0.0, Q), w * self._rem(self.n, Q), w * self._rem_coupling(Q)]
+            Q, w = LayerKernels._rule(float(xi[sel].max()))
+            rows = [w * self._rem(0.0, Q), w * self._rem(self.n, Q), w * self._sine_remainder(Q)]
             index = np.flatnonzero(sel)
             step = max(1, 2**21 // Q.size)   # rows of cos(ξQ) at once (16 MiB)
             for start in range(0, index.size, step):
@@ -309,27 +313,11 @@ class TangentialKernels:
         out[~big] = 2.0 * x * x / (np.sinh(2.0 * x) + 2.0 * x)
         return out
 
-    def _transforms(self, xi: np.ndarray) -> np.ndarray:
-        """(R₀ cos, R_n cos, R_n sin, F_ε sin) at ξ ≥ 0, each (1/π) × its integral (LayerKernels._transforms)."""
-        out = np.empty((4, xi.size))
-        edges = [0.0, 4.0, 16.0, 80.0]
-        for lo, hi in zip(edges[:-1], edges[1:]):
-            sel = (xi >= lo) & (xi < hi)
-            if not sel.any():
-                continue
-            Q, w = LayerKernels._rule(float(xi[sel].max()))
-            rows = [w * self._rem(0.0, Q), w * self._rem(self.n, Q), w * self._ratio(Q)]
-            index = np.flatnonzero(sel)
-            step = max(1, 2**21 // Q.size)
-            for start in range(0, index.size, step):
-                block = index[start:start + step]
-                phase = np.outer(xi[block], Q)
-                cos, sin = np.cos(phase), np.sin(phase)
-                out[0, block] = cos @ rows[0]
-                out[1, block] = cos @ rows[1]
-                out[2, block] = sin @ rows[1]
-                out[3, block] = sin @ rows[2]
-        return out / math.pi
+    _transforms = LayerKernels._transforms   # (R₀ cos, R_n cos, R_n sin, F_ε sin) at ξ ≥ 0, (1/π) × each integral
+
+    def _sine_remainder(self, Q: np.ndarray) -> np.ndarray:
+        """The integrand of the sine transform in :meth:`_transforms`: F_ε's ratio."""
+        return self._ratio(Q)
 
     def _series(self, i: int, a: np.ndarray) -> np.ndarray:
         """Remainder i at large |ξ| = a from its integrand's series at Q = 0 (LayerKernels._series): the
