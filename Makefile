@@ -52,8 +52,8 @@ bench: $(STAMP)
 
 # every stiff and extreme scene of configs/stress/ in full, then their table, then the
 # graded mesh's order test against meshes four times finer, then the periodic grid's estimates against
-# the graded mesh, then the graded mesh's estimates on layers against finer levels, then the long statistical tests (marked stress: the linear and nonlinear fits' coverage over
-# noise draws) (about an hour and a half)
+# the graded mesh, then the graded mesh's estimates on layers against finer levels, then the long tests (marked stress: the linear and nonlinear fits' coverage over
+# noise draws, a layer's periodic comparison at h0 = 1, the symmetric Shuttleworth convergence study) (about an hour and a half)
 STRESS := $(basename $(notdir $(wildcard configs/stress/*.toml)))
 stress: $(STAMP)
 	mkdir -p runs/stress

@@ -252,6 +252,12 @@ GRADED_N_PLAIN = 0.95   # up to this n elsewhere (layers, Shuttleworth lines): t
                         # 10^(-8/(1-n)) gamma/G, which needs ~7 GiB at n = 0.97
 
 
+def table_on_layer(gel) -> bool:
+    """Whether the graded mesh takes the tabulated gel on a layer: its low-frequency law's exponent b in
+    (0, 1), the range of the layer kernels F_b it is built of (nonlinear/graded/table_layer.py)."""
+    return 0.0 < gel.n_low < 1.0
+
+
 def graded_n_limit(half_space: bool, shuttleworth: bool) -> float:
     """The largest n the graded mesh takes: GRADED_N_MAX where its first panel carries the tip's cusp (a
     half-space with constant tensions), GRADED_N_PLAIN elsewhere."""
@@ -347,10 +353,11 @@ class Scene:
     @property
     def graded_mesh_applies(self) -> bool:
         """Whether the graded mesh can solve the scene: the power-law gel on a half-space, or on a layer
-        with constant tensions (its kernels: nonlinear/graded/layer.py), a tabulated gel on a half-space
-        with constant tensions (its kernel: nonlinear/graded/table.py), with n up to :func:`graded_n_limit`."""
+        with constant tensions (its kernels: nonlinear/graded/layer.py), a tabulated gel with constant
+        tensions (its kernel: nonlinear/graded/table.py; on a layer table_layer.py, whose low-frequency
+        exponent must lie in (0, 1)), with n up to :func:`graded_n_limit`."""
         half_space = math.isinf(self.thickness)
-        if self.gel is not None and not (half_space and not self.has_shuttleworth):
+        if self.gel is not None and (self.has_shuttleworth or not (half_space or table_on_layer(self.gel))):
             return False
         return (self.n <= graded_n_limit(half_space, self.has_shuttleworth)
                 and (half_space or not self.has_shuttleworth))
@@ -633,11 +640,14 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
                "on a layer or with a Shuttleworth effect its first panel ends at 10^(-8/(1-n)) gamma/G")
         raise _fail(where, "solver.discretisation", f'"graded" needs n <= {limit} here ({why}; n = {rheo["n"]:g}); '
                     'allowed: "auto" or "periodic"')
-    if t["solver"]["discretisation"] == "graded" and gel is not None and (
-            math.isfinite(t["substrate"]["thickness"]) or sv.has_shuttleworth or sl.has_shuttleworth):
-        raise _fail(where, "solver.discretisation", '"graded" takes rheology.table on a half-space with constant '
-                    "tensions only (the table's kernel is built for the half-space's normal balance alone); this "
-                    'scene has a finite substrate.thickness or strain-dependent tensions; allowed: "auto" or "periodic"')
+    if t["solver"]["discretisation"] == "graded" and gel is not None and (sv.has_shuttleworth or sl.has_shuttleworth):
+        raise _fail(where, "solver.discretisation", '"graded" takes rheology.table with constant tensions only '
+                    "(the table's kernel is built for the normal balance alone); this scene has strain-dependent "
+                    'tensions; allowed: "auto" or "periodic"')
+    if (t["solver"]["discretisation"] == "graded" and gel is not None and math.isfinite(t["substrate"]["thickness"])
+            and not table_on_layer(gel)):
+        raise _fail(where, "solver.discretisation", '"graded" takes rheology.table on a layer where its lowest decade '
+                    f"of G'' grows as omega^b with 0 < b < 1 (here b = {gel.n_low:.3g}); allowed: \"auto\" or \"periodic\"")
     if method == "nonlinear" and math.isfinite(t["substrate"]["thickness"]):
         if t["solver"]["discretisation"] == "graded" and any(x.has_shuttleworth for x in (sv, sl)):
             raise _fail(where, "solver.discretisation", '"graded" solves a layer with constant tensions only (a '

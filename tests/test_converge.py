@@ -28,7 +28,12 @@ STUDIES = {
 }
 
 
-@pytest.fixture(scope="module", params=sorted(STUDIES))
+# (the symmetric Shuttleworth study, ~10 s, runs with make stress: CI's 15 minutes are nearly full)
+LONG = {"symmetric-shuttleworth"}
+
+
+@pytest.fixture(scope="module", params=[pytest.param(k, marks=pytest.mark.stress) if k in LONG else k
+                                        for k in sorted(STUDIES)])
 def study(request):
     config, speeds, *overrides = STUDIES[request.param]
     (scene,) = load_scenes(CONFIGS / config, *overrides)

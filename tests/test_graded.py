@@ -756,9 +756,12 @@ def test_auto_puts_constant_tensions_at_small_slopes_on_the_graded_mesh(tmp_path
     from dataclasses import replace
     assert replace(scene, thickness=5.0).nonlinear_discretisation == "graded"
     assert replace(scene, thickness=5.0, sv=SurfaceEnergy(10.0, 1.0, 0.0)).nonlinear_discretisation == "periodic"
-    # a tabulated gel: the graded mesh on a half-space with constant tensions, the periodic grid on a layer
-    assert replace(scene, gel=object()).nonlinear_discretisation == "graded"
-    assert replace(scene, gel=object(), thickness=5.0).nonlinear_discretisation == "periodic"
+    # a tabulated gel with constant tensions: the graded mesh, on a layer where its low-frequency exponent
+    # b lies in (0, 1) (table_layer.py), else the periodic grid
+    from types import SimpleNamespace
+    assert replace(scene, gel=SimpleNamespace(n_low=0.5)).nonlinear_discretisation == "graded"
+    assert replace(scene, gel=SimpleNamespace(n_low=0.5), thickness=5.0).nonlinear_discretisation == "graded"
+    assert replace(scene, gel=SimpleNamespace(n_low=1.0), thickness=5.0).nonlinear_discretisation == "periodic"
 
 
 # -- the Shuttleworth effect on the graded mesh (GradedStrainLine) ------------------------------------

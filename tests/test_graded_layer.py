@@ -112,7 +112,7 @@ def _layer_scene(thickness: float, speeds: str, discretisation: str, tolerance: 
                             f'discretisation = "{discretisation}"\ntolerance = {tolerance}\n')
 
 
-@pytest.mark.parametrize("h0", [0.3, 1.0])
+@pytest.mark.parametrize("h0", [0.3, pytest.param(1.0, marks=pytest.mark.stress)])   # (1.0: ~12 s, make stress)
 def test_a_layer_on_the_graded_mesh_meets_the_periodic_grid(tmp_path, h0):
     # the same scene (Upsilon = gamma, order-one slopes) on the periodic grid, an independent
     # discretisation (Fourier, the layer's tensor mode by mode, a ladder of line pairs extrapolated to

@@ -13,11 +13,13 @@ import numpy as np
 import pytest
 from scipy import integrate, special
 
+from softridge_cli.linear import LinearProblem, LinearTheory
 from softridge_cli.measurements import read_rheometry
 from softridge_cli.nonlinear.graded import GradedMesh, GradedSolver, graded_point
 from softridge_cli.nonlinear.graded.line import GradedLine
 from softridge_cli.nonlinear.graded.table import NEGLIGIBLE, TableKernel
 from softridge_cli.rheology import TabulatedGel, power_law_moduli
+from softridge_cli.substrate import Layer
 
 PDMS = Path(__file__).resolve().parents[1] / "configs/data/pdms-rheometry-synthetic.csv"
 
@@ -147,3 +149,99 @@ def test_a_table_sampled_from_the_power_law_gives_its_graded_numbers():
     for x, y in ((a.front, b.front), (a.rear, b.rear)):
         assert x.delta_theta_error < 1e-6 * abs(x.delta_theta)
         assert abs(x.delta_theta - y.delta_theta) <= x.delta_theta_error + y.delta_theta_error
+
+
+def _test_wave(sigma: float):
+    """ψ = d⁴/ds⁴ exp(−s²/2σ²) and its transform ψ̂(q) = q⁴ √(2π) σ exp(−q²σ²/2): its moments 0 … 3 vanish,
+    so its convolution with a layer's kernel (which grows like |x|³, defined up to a constant and an even
+    quadratic) is defined, and its transform is finite at q = 0 against the kernel's q⁻⁴."""
+    def psi(s):
+        y = s / sigma
+        return (y**4 - 6.0 * y**2 + 3.0) / sigma**4 * np.exp(-0.5 * y * y)
+
+    def hat(q):
+        return q**4 * math.sqrt(2.0 * math.pi) * sigma * math.exp(-0.5 * (q * sigma) ** 2)
+
+    return psi, hat
+
+
+@pytest.mark.parametrize("v", [0.3, 0.03])
+def test_layer_share_meets_a_transform_of_the_layer_written_here(pdms, v):
+    # what a 1 mm film adds to the PDMS table's kernel, F₀ + s a^b F_b + W_r (table_layer.py), convolved with a
+    # smooth test wave in real space, against (1/π) Re ∫ conj μ̂(qv) f(qh)/q ψ̂(q) e^{iqx} dq with the table's
+    # own μ̂ and the layer's own 1/K_yy − 1 (substrate.Layer): no part of the kernels' split enters it. At
+    # 0.3 (~ 1e-4 m/s) W_r is ~ −700 (the film's long waves at frequencies above the table's lowest)
+    from softridge_cli.nonlinear.graded.table_layer import LayerTable
+
+    h, sigma = 5.43, 2.0
+    layer = LayerTable(pdms, h)
+    a = v / h
+    rest, err = layer.rest(v, 40.0 / h + 2.0)
+    assert rest is not None and err < 1e-10
+
+    def share(xi):
+        return layer.power.elastic(xi) + layer.s * a**layer.b * layer.low.viscous(xi) + rest(xi)
+
+    psi, hat = _test_wave(sigma)
+    t, w = np.polynomial.legendre.leggauss(8)
+    grid = np.linspace(-40.0, 40.0, 80001)
+    # the share's error bound (its splines', kernel units) times ∫|ψ|
+    bound = (layer.power.error + layer.s * a**layer.b * layer.low.error + err) * float(np.sum(np.abs(psi(grid)))) * 1e-3
+    assert bound < 5e-8
+    film = Layer(h)
+    knots = np.exp(np.array(pdms.gel._knots)) / v
+    breaks = np.unique(np.concatenate([[1e-9], knots[knots < 7.0], [7.0]]))
+    for x in (0.0, 2.5, -4.0, 12.0):
+        edges = np.linspace(x - 40.0, x + 40.0, 321)
+        s = (0.5 * (edges[1:] + edges[:-1]))[:, None] + (0.5 * np.diff(edges))[:, None] * t[None, :]
+        real = float(np.sum(share((x - s) / h) * psi(s) * (0.5 * np.diff(edges))[:, None] * w[None, :]))
+
+        def part(q):
+            f = 1.0 / float(film.compliance_factor(np.array([q]))[0]) - 1.0
+            return (np.conj(pdms.gel.modulus_at(q * v)) * f / q * hat(q) * complex(math.cos(q * x), math.sin(q * x))).real
+
+        fourier = sum(integrate.quad(part, q0, q1, limit=200, epsabs=1e-13, epsrel=1e-12)[0]
+                      for q0, q1 in zip(breaks[:-1], breaks[1:])) / math.pi
+        assert abs(real - fourier) <= bound, (x, real, fourier, bound)
+
+
+def test_a_table_on_a_stiff_layer_meets_the_linear_layer_theory(pdms, monkeypatch):
+    # the PDMS table on a 1 mm film (5.43 γ/G) at Υ = 1000γ with the tangential traction's coupling removed
+    # (the linear theory has none, decision 18): Δθ tends to the table's linear layer theory (Fourier
+    # quadrature of μ̂ and the film's compliance, no real-space kernel) like Υ⁻² (~1e-7 relative here); at
+    # 0.01 v* (W_r in the kernel: ω_lo h/v = 0.32) within the estimate. A finer mesh
+    # (benchmarks/layer_table_checks.py) agrees at 0.001 … 0.3 v* to 1.2e-7 … 4e-6
+    built = GradedLine._layer_kernels
+
+    def uncoupled(self):
+        built(self)
+        self.B[:] = 0.0
+
+    monkeypatch.setattr(GradedLine, "_layer_kernels", uncoupled)
+    h, U, v = 5.43, 1000.0, 0.01
+    gel = pdms.gel
+    linear = LinearTheory(LinearProblem(gel.n, U, 0.5 * math.pi, Layer(h), rtol=1e-10, gel=gel)).delta_theta(v)
+    solver = GradedSolver(gel.n, U, U, GradedMesh(v_max=v, thickness=h), gel=gel)
+    assert solver.prepare() is None
+    point = graded_point(solver, v)
+    assert point.success
+    for got, sign in ((point.front, 1.0), (point.rear, -1.0)):
+        assert got.delta_theta_error < 1e-4 * abs(got.delta_theta)
+        assert abs(got.delta_theta - sign * linear.value) <= got.delta_theta_error + linear.error
+
+
+def test_a_wide_panel_about_its_own_node_keeps_its_fine_pieces(pdms):
+    # Υ = 1000γ at 0.001 v*: the mesh reaches 1e13 γ/G, and a far node's own panel spans ~1e16 in ξ = x/v, where
+    # t cannot place the pieces at ξ ≈ 0 (0.5/ω_hi wide): placed in ξ, its row is finite and meets the fine
+    # quadrature (rounding had put a ripple's Gauss point at ξ = 0: a NaN row)
+    K, v = pdms, 1e-3
+    line = GradedLine(K.n, 1000.0, 1000.0, GradedMesh(v_max=v, per_decade=2), 2)
+    p = line.mesh.nodes
+    W = line.weights.reshape(line.panels, p)
+    for i in (0, line.size - 1):
+        with np.errstate(divide="raise", invalid="raise"):
+            got = K._rows(line, line.x[i:i + 1], v)[0]
+        ref = _reference_row(K, line, i, v)
+        ok = np.isfinite(ref[:, 0])
+        assert np.all(np.isfinite(got)) and ok.sum() > 0.5 * line.panels
+        assert float(np.max(np.abs(got[ok] - ref[ok]) / W[ok])) <= K.error + NEGLIGIBLE

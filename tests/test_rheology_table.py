@@ -177,8 +177,6 @@ def test_a_table_that_defines_no_gel_is_refused(tmp_path, kind, fragment):
     ('table = "gel.csv"\nn = 0.5', "", "rheology.n: given with rheology.table"),
     ('table = "missing.csv"', "", "rheology.table: "),
     ("G = 1000.0\ntau = 0.01", "", "rheology.n: missing; required: G (Pa), tau (s) and n, or rheology.table"),
-    ('table = "gel.csv"\n[substrate]\nthickness = 1e-4', 'discretisation = "graded"',
-     'solver.discretisation: "graded" takes rheology.table on a half-space with constant tensions only'),
 ])
 def test_bad_rheology_keys_are_one_line(tmp_path, rheology, extra, fragment):
     write_csv(tmp_path / "gel.csv", *power_law_table(2))
@@ -187,7 +185,7 @@ def test_bad_rheology_keys_are_one_line(tmp_path, rheology, extra, fragment):
     assert fragment in str(info.value) and "\n" not in str(info.value)
 
 
-def test_tables_take_the_graded_mesh_on_half_spaces_with_constant_tensions_only(tmp_path):
+def test_tables_take_the_graded_mesh_with_constant_tensions_only(tmp_path):
     write_csv(tmp_path / "gel.csv", *power_law_table(2))
     path = scene_file(tmp_path, 'table = "gel.csv"')
     (half,) = load_scenes(path)
@@ -195,11 +193,28 @@ def test_tables_take_the_graded_mesh_on_half_spaces_with_constant_tensions_only(
     path.write_text(path.read_text().replace("SV = [10.0, 0.0, 0.0]", "SV = [10.0, 1.0, 0.0]"))
     (strained,) = load_scenes(path)
     assert strained.has_shuttleworth and math.isfinite(layer.thickness)
-    assert [s.nonlinear_discretisation for s in (half, layer, strained)] == ["graded", "periodic", "periodic"]
+    assert [s.nonlinear_discretisation for s in (half, layer, strained)] == ["graded", "graded", "periodic"]
     # the run file's reason for Δθ_P, NaN at a table's graded points (its passive strain is not solved there)
     assert _no_passive_strain(half).startswith("rheology.table: ") and _no_passive_strain(strained) == ""
-    with pytest.raises(SceneError, match="on a half-space with constant tensions only"):
+    with pytest.raises(SceneError, match="takes rheology.table with constant tensions only"):
         load_scenes(path, ['solver.discretisation="graded"'])
+
+
+def test_a_table_whose_lowest_decade_is_viscous_stays_on_the_periodic_grid_on_a_layer(tmp_path):
+    # G'' ~ omega at the lowest frequencies (b = 1): the layer kernel F_b has no closed form there
+    # (table_layer.py), so "auto" keeps the periodic grid on a layer and "graded" is refused with b named
+    w = np.geomspace(1e-3, 1e3, 61)
+    x = w * TAU
+    g1, g2 = G * (1.0 + 0.3 * x**N / (1.0 + x**0.5)), G * (x + x * x) / (1.0 + x**1.5)
+    write_csv(tmp_path / "gel.csv", w, g1, g2)
+    (half,) = load_scenes(scene_file(tmp_path, 'table = "gel.csv"'))
+    (layer,) = load_scenes(scene_file(tmp_path, 'table = "gel.csv"\n[substrate]\nthickness = 1e-4'))
+    assert 1.0 <= half.gel.n_low < 1.001 and 0.0 < half.gel.n < 1.0
+    assert [s.nonlinear_discretisation for s in (half, layer)] == ["graded", "periodic"]
+    with pytest.raises(SceneError) as info:
+        load_scenes(scene_file(tmp_path, 'table = "gel.csv"\n[substrate]\nthickness = 1e-4',
+                               extra='discretisation = "graded"'))
+    assert "solver.discretisation" in str(info.value) and "0 < b < 1" in str(info.value)
 
 
 def test_a_fit_refuses_rheology_keys_of_a_table_scene(tmp_path):

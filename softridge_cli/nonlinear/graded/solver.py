@@ -44,14 +44,19 @@ class GradedSolver:
     def __init__(self, n: float, upsilon_sv: float, upsilon_sl: float, mesh: GradedMesh, surfaces=None,
                  passive_strain: bool = True, gel=None):
         self.n, self.mesh = n, mesh
-        # a tabulated gel (rheology.TabulatedGel): its kernel's correction to the power law's (table.py)
+        # a tabulated gel (rheology.TabulatedGel): its kernel's correction to the power law's (table.py; on a
+        # layer with the layer's share, table_layer.py)
         self.table = None
         if gel is not None:
             from .table import table_kernel
 
-            if mesh.layer or (surfaces is not None and any(x.has_shuttleworth for x in surfaces)):
-                raise ValueError("the graded mesh takes a tabulated gel on a half-space with constant tensions only")
+            if surfaces is not None and any(x.has_shuttleworth for x in surfaces):
+                raise ValueError("the graded mesh takes a tabulated gel with constant tensions only")
             self.table = table_kernel(gel)
+            if mesh.layer:
+                from .table_layer import LayerTable
+
+                self.table = LayerTable(self.table, mesh.thickness)
             passive_strain = False   # (P needs the table's loss part, not the power law's viscous kernel)
         self.u_sv, self.u_sl = float(upsilon_sv), float(upsilon_sl)
         self.surfaces = surfaces if surfaces is not None and any(x.has_shuttleworth for x in surfaces) else None
@@ -67,8 +72,7 @@ class GradedSolver:
             from .layer import layer_kernels
 
             self._kernel_error = layer_kernels(n).error
-        if self.table is not None:
-            self._kernel_error = self.table.error
+        # (a table's: its own, per speed on a layer, added in solve: TableKernel.error_at)
         # and the tangential kernels' (layer.py), carried into ε's and Δθ_P's estimates alike
         self._strain_kernel_error = self._kernel_error
         if mesh.layer and self.passive_strain:
@@ -324,6 +328,8 @@ class GradedSolver:
                 else:
                     change = abs(value - coarse[key])
                 kernel = self._strain_kernel_error if key == "delta_theta_p" else self._kernel_error
+                if self.table is not None:
+                    kernel += self.table.error_at(v)
                 est[key] = (value, change + ends + kernel * abs(value))
             if v != 0.0:   # and what the passive strain's first panels could add to the dissipation (0: resolved)
                 est["delta_theta_p"] = (est["delta_theta_p"][0], est["delta_theta_p"][1] + abs(strain_tip[L - 1]))

@@ -49,6 +49,8 @@ RESOLVED_PHASE = 8.0  # a ripple whose phase changes by less than this over a pi
 BY_PARTS = 8         # terms of a ripple's by-parts series on a piece (the neglected one ~8!/ONSET⁸ ≈ 6e-9)
 NEGLIGIBLE = 1e-9    # a ripple whose mean over a piece is below this (kernel units) is left out
 ROWS = 32            # rows of the matrix integrated at once
+KEPT_BYTES = 64 * 2**20   # of matrices kept per line (kept_matrix)
+FINE = 1e-4          # a piece narrower than this × its panel's half-width in ξ has its nodes placed in ξ
 
 
 def _cin(y: np.ndarray) -> np.ndarray:
@@ -188,7 +190,11 @@ class TableKernel:
         far = top * FAR_RATIO ** np.arange(1.0, math.log(1e300 / top) / math.log(FAR_RATIO))
         pos = np.unique(np.concatenate([geo, self.cut, [self.tail], far]))
         self._breaks = np.concatenate([-pos[::-1], [0.0], pos])
-        self._kept = weakref.WeakKeyDictionary()   # line → (|v|, R's matrix at |v|): :meth:`correction`
+        self._kept = weakref.WeakKeyDictionary()   # line → {|v|: R's matrix at |v|}: :meth:`correction`
+
+    def error_at(self, v: float) -> float:
+        """The kernel's error at speed v (kernel units): :attr:`error`, the same at every speed."""
+        return self.error
 
     def _side_knots(self) -> np.ndarray:
         """ξ > 0 of the spline's knots: log-spaced, uniform near 1/ω_hi, and every cut."""
@@ -334,13 +340,9 @@ class TableKernel:
         |v|ⁿ viscous): R's matrix less (1 − T) times the elastic one. R's matrix at −v is the one at v with
         rows and columns reversed (x → −x takes node i to node M − 1 − i and each panel's polynomial to the
         mirrored one's, as in GradedLine._viscous), so the front's and the rear's solves at ±v share one
-        assembly, kept per line for its last |v|."""
-        kept = self._kept.get(line)
-        if kept is None or kept[0] != abs(v):
-            kept = (abs(v), self.matrix(line, abs(v)))
-            self._kept[line] = kept
-        A = kept[1] if v > 0.0 else kept[1][::-1, ::-1]
-        return A - self.D * line._elastic
+        assembly, kept per line for its last speeds (:func:`kept_matrix`)."""
+        A = kept_matrix(self._kept, line, v, lambda a: self.matrix(line, a))
+        return (A if v > 0.0 else A[::-1, ::-1]) - self.D * line._elastic
 
     def _rows(self, line, x: np.ndarray, v: float) -> np.ndarray:
         """The entries of the rows at nodes x: (rows, panels, nodes per panel). A pair's pieces are cut in
@@ -368,6 +370,13 @@ class TableKernel:
         tm, th = 0.5 * (ta + tb), 0.5 * np.abs(tb - ta)
         t = tm[:, None] + th[:, None] * tq[None, :]                # (pieces, nodes): panel coordinates
         xq = x0[:, None] - b_p[:, None] * t
+        # a piece narrower than ξ's rounding in t, of a wide panel about its own node (at small v, the
+        # pieces at ξ ≈ 0): its nodes placed in ξ, t from them
+        fine = np.nonzero((right - left < FINE * b_p) & (np.abs(x0) <= 2.0 * b_p))[0]
+        if fine.size:
+            xq[fine] = 0.5 * (left[fine] + right[fine])[:, None] - 0.5 * (right[fine] - left[fine])[:, None] * tq[None, :]
+            t[fine] = (x0[fine, None] - xq[fine]) / b_p[fine, None]
+            th[fine] = 0.5 * (right[fine] - left[fine]) / b_p[fine]
         f = self.smooth(xq)
         width, amin = right - left, np.minimum(np.abs(left), np.abs(right))
         by_parts = []
@@ -459,6 +468,23 @@ class TableKernel:
             factor = factor * scale
         acc *= (np.exp(1j * pk * end) / (1j * pk))[:, None]
         return acc.real / math.pi
+
+
+def kept_matrix(store, line, v: float, build) -> np.ndarray:
+    """The matrix at |v| on ``line`` from ``store`` (line → {|v|: matrix}), built by ``build(|v|)`` and kept
+    if absent: a line's last speeds, at most KEPT_BYTES of them (the oldest dropped first), so that the
+    rear line's chain finds the matrices of the front line's (a mirrored matrix is the same assembly)."""
+    speeds = store.get(line)
+    if speeds is None:
+        speeds = store[line] = {}
+    a = abs(float(v))
+    A = speeds.get(a)
+    if A is None:
+        A = build(a)
+        while speeds and len(speeds) >= max(1, KEPT_BYTES // A.nbytes):
+            del speeds[next(iter(speeds))]
+        speeds[a] = A
+    return A
 
 
 @functools.lru_cache(maxsize=None)
