@@ -98,6 +98,9 @@ DIAGNOSTICS = {
     "root_gap_front": ("1", "distance from eps+ to the next root of the chemical-potential condition, front "
                        "(inf: none; Shuttleworth scenes)"),
     "root_gap_rear": ("1", "distance from eps+ to the next root of the chemical-potential condition, rear"),
+    "passive_strain_amplitude": ("(gamma/G)^(1/2)", "a Shuttleworth effect on one surface: A of the passive side's "
+                                 "singular strain A|x|^(-1/2) at the line, pi A^2 = mu of the active side there "
+                                 "(docs/model.md, decision 19; graded mesh, static)"),
 }
 
 

@@ -28,6 +28,7 @@ import numpy as np
 from . import __version__
 from .linear import EPS_UNDEFINED
 from .nonlinear import EPS_UNDEFINED_CONSTANT
+from .nonlinear.graded.onesided import EPS_UNDEFINED_PASSIVE
 from .outputs import temporary_beside
 from .results import DIAGNOSTICS, LineResult, Status
 from .sweep import SceneRun
@@ -148,6 +149,8 @@ def _write_scene(root: h5py.File, run: SceneRun) -> None:
                 ds.attrs["undefined"] = EPS_UNDEFINED
             elif name in ("eps_minus", "eps_plus") and not scene.has_shuttleworth:
                 ds.attrs["undefined"] = EPS_UNDEFINED_CONSTANT
+            elif name in ("eps_minus", "eps_plus") and scene.one_sided and _passive_limit(scene, line) == name:
+                ds.attrs["undefined"] = EPS_UNDEFINED_PASSIVE
             elif name in ("delta_theta_p", "delta_theta_p_error") and no_strain and graded_points:
                 ds.attrs["undefined"] = no_strain + ": NaN at the points solved on the graded mesh (discretisation = 1)"
             if name == "theta_s_error" and scene.method == "linear":
@@ -180,6 +183,14 @@ def _coordinate(group: h5py.Group, name: str, dim: str) -> None:
         if ds.is_scale or dim not in ds.dims[0].keys():
             continue
         ds.attrs["coordinates"] = name
+
+
+def _passive_limit(scene, line: str) -> str:
+    """The one-sided limit (eps_minus or eps_plus) of ``line`` on a one-sided scene's passive surface: SV is
+    right of the front line and left of the rear one."""
+    sv_right = line == "front"
+    passive_sv = not scene.sv.has_shuttleworth
+    return "eps_plus" if sv_right == passive_sv else "eps_minus"
 
 
 def _no_passive_strain(scene) -> str:

@@ -365,6 +365,11 @@ class Scene:
         """Whether either solid surface stress depends on strain."""
         return self.sv.has_shuttleworth or self.sl.has_shuttleworth
 
+    @property
+    def one_sided(self) -> bool:
+        """Whether exactly one solid surface stress depends on strain (docs/model.md, decision 19)."""
+        return self.sv.has_shuttleworth != self.sl.has_shuttleworth
+
     def fingerprint(self) -> str:
         """SHA-256 of every resolved parameter that can change a result (not the file's path or the
         description): two scenes with the same fingerprint give the same numbers."""

@@ -348,7 +348,10 @@ class IsolatedLineSolver:
         return self.adopt(outcomes)
 
     def no_young_angle(self) -> NonlinearResult | None:
-        """The failure of a scene whose zero-strain tensions have no Young angle, else None."""
+        """The failure of a scene whose zero-strain tensions have no Young angle, or that this grid does not
+        represent (a Shuttleworth effect on one surface only: :data:`ONE_SIDED_REFUSAL`), else None."""
+        if self.sv.has_shuttleworth != self.sl.has_shuttleworth:
+            return NonlinearResult(0.0, False, Status.NOT_CONVERGED, ONE_SIDED_REFUSAL)
         why = no_young_angle(self.sv.g0 - self.sl.g0)
         return None if why is None else NonlinearResult(0.0, False, Status.NO_SOLUTION, why)
 
@@ -591,6 +594,11 @@ class IsolatedLineSolver:
                                 "tip_height_front": fb["h_f"], "tip_height_rear": fb["h_r"]}}
         return prof
 
+
+ONE_SIDED_REFUSAL = (
+    "not solved: the periodic grid does not represent a Shuttleworth effect on one surface only (the passive "
+    "side's singular strain at the line, docs/model.md decision 19); on a half-space the graded mesh solves its "
+    "static line (solver.discretisation = \"auto\" or \"graded\"), a layer is not solved yet")
 
 EPS_UNDEFINED_CONSTANT = (
     "without a Shuttleworth effect the strain has no one-sided limits at the line: it diverges "

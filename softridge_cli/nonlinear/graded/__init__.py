@@ -31,6 +31,7 @@ One module per concept:
 - ``line``: one front line on one level: the kernel's product integration, the residual, its
   Jacobian (:class:`Linearisation`) and Newton's method with kept factors (:class:`GradedLine`);
 - ``strain``: the same with strain-dependent tensions (:class:`GradedStrainLine`);
+- ``onesided``: the static line with a Shuttleworth effect on one surface only (:class:`OneSidedStrainLine`);
 - ``krylov``: GMRES on the left-preconditioned system;
 - ``twogrid``: the coarser level's factors and block Jacobi as a level's preconditioner at rest
   (:class:`TwoGrid`);
@@ -46,13 +47,14 @@ from .krylov import _gmres
 from .line import (ASSEMBLY_CHUNK, EQUILIBRATE_ROWS, FAR_NODES, KRYLOV_PER_ITERATION, KRYLOV_RTOL, NEAR,
                    GradedLine, GradedSolve, Linearisation)
 from .mesh import TIP_DEEPER, GradedMesh
+from .onesided import EPS_UNDEFINED_PASSIVE, MOVING_REFUSAL, OneSidedStrainLine, one_sided
 from .orders import NEWTON_ATOL, ORDER_TEST_SAFETY, order_bound, order_ratio
 from .point import graded_point
 from .solver import GradedSolver, _line_values
 from .strain import GradedStrainLine
 from .twogrid import TWO_GRID_CAP, TwoGrid
 
-__all__ = ["ASSEMBLY_CHUNK", "CRITICAL_HALVINGS", "CRITICAL_MARCH", "CRITICAL_RTOL", "EQUILIBRATE_ROWS", "FAR_NODES",
+__all__ = ["EPS_UNDEFINED_PASSIVE", "MOVING_REFUSAL", "OneSidedStrainLine", "one_sided", "ASSEMBLY_CHUNK", "CRITICAL_HALVINGS", "CRITICAL_MARCH", "CRITICAL_RTOL", "EQUILIBRATE_ROWS", "FAR_NODES",
            "KRYLOV_PER_ITERATION", "KRYLOV_RTOL", "NEAR", "NEWTON_ATOL", "ORDER_TEST_SAFETY", "TIP_DEEPER",
            "TWO_GRID_CAP", "CriticalSpeed", "GradedLine", "GradedMesh", "GradedSolve", "GradedSolver", "GradedStrainLine",
            "Linearisation", "TwoGrid", "_gmres", "_line_values", "critical_speed", "graded_point", "order_bound", "order_ratio"]

@@ -81,6 +81,7 @@ class GradedSolve:
     eps_plus: float = math.nan
     far_tangential: float = math.nan  # c_x: the uniform tangential stress the truncated far field leaves
     strain: np.ndarray | None = field(default=None, repr=False)   # ε′ at the nodes: constant tensions' passive strain
+    strain_amplitude: float = math.nan   # A of a one-sided line's singular passive strain A|x|^{-1/2} (onesided.py)
 
 
 class Linearisation:
@@ -964,6 +965,10 @@ class GradedLine:
     def strain_of(self, sol: GradedSolve) -> np.ndarray | None:
         """ε′ at the nodes of a solve: the passive strain of constant tensions (None where not solved)."""
         return sol.strain
+
+    def strain_at(self, sol: GradedSolve, strain, x) -> np.ndarray:
+        """ε at points x ≠ 0 of a solve whose ε′ at the nodes is ``strain`` (:meth:`strain_of`)."""
+        return self._integral_at(strain, x)
 
     def dissipation(self, sol: GradedSolve) -> tuple[float, float]:
         """(P, its passive strain's share on the first panels). P = ∫ σ·u̇ dx with u̇ = −v (ε, φ) (docs/model.md,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 
 from ...results import LINES, Status
@@ -10,6 +11,7 @@ from ..discretisation import solve_on_mesh
 from ..balance import _sides
 from .critical import critical_speed
 from .line import GradedSolve
+from .onesided import MOVING_REFUSAL
 from .solver import GradedSolver
 
 
@@ -26,6 +28,11 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
     point = PointResult(velocity=float(v), line="" if len(lines) > 1 else lines[0])
     if failure is not None:
         point.failed(failure.status, failure.message)
+        return point
+    refused = [name for name in lines if solver.refused(v, name)]
+    if refused:   # (no critical speed to look for: the line is not represented)
+        point.failed(Status.NOT_CONVERGED, f"{refused[0]} line: {MOVING_REFUSAL} (v = {v:g} v*)")
+        point.wall_time = time.perf_counter() - t0
         return point
     sign = 1.0 if v > 0.0 else -1.0
 
@@ -86,13 +93,17 @@ def _line_half(solver: GradedSolver, v: float, name: str, est: dict, solves: dic
         point.diagnostics["per_decade_middle"] = float(solver.mesh.middle_per_decade)
     point.diagnostics["tip_share"] = est["tip_share"].value   # the part of the estimate the first panels make
     point.diagnostics["tip_digits"] = float(solver.mesh.tip_digits)
+    if solver.one_sided:
+        point.diagnostics["passive_strain_amplitude"] = top.strain_amplitude
     tension = (solver.u_sl, solver.u_sv) if name == "front" else (solver.u_sv, solver.u_sl)   # (minus, plus)
     strain = {}
     if solver.surfaces is not None:   # Υ at the strained one-sided limits: SL inside the drop, SV outside
         plus, minus = _sides(name, *solver.surfaces)
-        em, ep = est["eps_minus"].value, est["eps_plus"].value
-        strain = dict(eps_minus=em, eps_plus=ep, upsilon_minus=float(minus.stress(em)),
-                      upsilon_plus=float(plus.stress(ep)))
+        # (a one-sided line's passive side has no limit, and its constant Υ = γ⁰: docs/model.md, decision 19)
+        em, ep = (est[k].value if k in est else math.nan for k in ("eps_minus", "eps_plus"))
+        strain = dict(eps_minus=em, eps_plus=ep,
+                      upsilon_minus=float(minus.stress(em)) if minus.has_shuttleworth else minus.g0,
+                      upsilon_plus=float(plus.stress(ep)) if plus.has_shuttleworth else plus.g0)
         tension = (strain["upsilon_minus"], strain["upsilon_plus"])
     line = LineResult(
         theta=est["theta"].value, delta_theta=est["delta_theta"].value,
@@ -106,7 +117,7 @@ def _line_half(solver: GradedSolver, v: float, name: str, est: dict, solves: dic
         **{k: strain[k] for k in ("eps_minus", "eps_plus") if k in strain},
     )
     setattr(point, name, line)
-    if strain:   # the chemical-potential condition's other roots: an ambiguous branch is not a result
+    if strain and not solver.one_sided:   # the chemical-potential condition's other roots: an ambiguous branch is not a result
         from ..isolated import ambiguous_branch
 
         ambiguous_branch(point, name, *solver.surfaces, line, est["eps_plus"].error + est["eps_minus"].error)

@@ -10,6 +10,7 @@ from ...results import LINES, Status, line_speed
 from ...surfaces import neumann_triangle_closes, no_young_angle
 from .line import GradedLine, GradedSolve
 from .mesh import GradedMesh
+from .onesided import OneSidedStrainLine, one_sided
 from .orders import order_bound
 from .strain import GradedStrainLine
 
@@ -21,8 +22,8 @@ def _line_values(sol: GradedSolve, line: str) -> dict:
     em, ep = (sol.eps_minus, sol.eps_plus) if line == "front" else (sol.eps_plus, sol.eps_minus)
     rotation = -0.5 * (pm + pp) if line == "front" else 0.5 * (pm + pp)
     out = dict(theta=sol.theta, phi_minus=pm, phi_plus=pp, theta_s=math.pi - (pm - pp), rotation=rotation)
-    if math.isfinite(em):
-        out.update(eps_minus=em, eps_plus=ep)
+    # (a one-sided line's passive side has none: its strain is singular there, docs/model.md decision 19)
+    out.update({name: e for name, e in (("eps_minus", em), ("eps_plus", ep)) if math.isfinite(e)})
     return out
 
 
@@ -60,6 +61,8 @@ class GradedSolver:
         self.passive_strain = passive_strain and self.surfaces is None and n <= PASSIVE_N_MAX
         if mesh.layer and self.surfaces is not None:
             raise ValueError("the graded mesh solves layers with constant tensions only")
+        # a Shuttleworth effect on one surface only: its static line (OneSidedStrainLine); moving lines refused
+        self.one_sided = self.surfaces is not None and one_sided(*self.surfaces)
         # a layer's tabulated kernels: their largest error relative to the kernel, carried into the estimates
         # to first order (δΔθ/Δθ ≲ δK/K)
         self._kernel_error = 0.0
@@ -95,7 +98,14 @@ class GradedSolver:
             line.table = self.table
             return line
         sv, sl = self.surfaces
+        if self.one_sided:
+            return OneSidedStrainLine(self.n, sl, sv, self.mesh, per_decade)
         return GradedStrainLine(self.n, sl, sv, self.mesh, per_decade)
+
+    def refused(self, v: float, line: str) -> bool:
+        """Whether ``line`` at drop speed v is a one-sided line moving away from its passive side, which
+        is not represented (docs/model.md, decision 19)."""
+        return self.one_sided and self.lines[-1].refused(line_speed(v, line))
 
     @property
     def unknowns(self) -> int:
@@ -368,7 +378,7 @@ class GradedSolver:
                 phi = sign * self.lines[k].phi_at(solves[line][k].state, sign * x)
                 mesh_line, sol = self.lines[k], solves[line][k]   # ε is even under the mirror, φ odd
                 strain = self._strain_of(k, sol)
-                eps = np.full_like(x, np.nan) if strain is None else mesh_line._integral_at(strain, sign * x)
+                eps = np.full_like(x, np.nan) if strain is None else mesh_line.strain_at(sol, strain, sign * x)
                 fields_.append((phi, _height(x, phi), eps))
             (phi, h, eps), (phi_c, h_c, eps_c) = fields_
             out[line] = dict(x=x, phi=phi, h=h, eps=eps, phi_error=np.abs(phi - phi_c),

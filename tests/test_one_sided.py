@@ -1,0 +1,112 @@
+"""A Shuttleworth effect on one surface only (docs/model.md, decision 19): the one-sided line against the
+limit of two-sided scenes computed here, Neumann's balance and the tip's energy balance at the line, the
+mirror image, a moving line's estimate against a finer mesh, and the refusals."""
+
+import math
+
+import numpy as np
+import pytest
+
+from softridge_cli.nonlinear.graded import GradedMesh, GradedSolver, GradedStrainLine, OneSidedStrainLine, graded_point
+from softridge_cli.nonlinear.isolated import ONE_SIDED_REFUSAL
+from softridge_cli.results import Status
+from softridge_cli.surfaces import SurfaceEnergy
+
+GAMMA = 0.072                                 # water on PDMS (issue 37), tensions in units of γ
+SV = SurfaceEnergy(0.042 / GAMMA)             # constant: the passive side
+SL = SurfaceEnergy(0.058 / GAMMA, 0.0, 0.01 / GAMMA)
+N = 0.58
+
+
+@pytest.fixture(scope="module")
+def static():
+    line = OneSidedStrainLine(N, SL, SV, GradedMesh(v_max=1.0), 2)
+    got = line.solve(0.0)
+    assert got.success, got.message
+    return line, got
+
+
+def test_static_line_is_the_limit_of_two_sided_ones(static):
+    """θ and ε⁻ of the one-sided line against two-sided scenes with γ_SV² → 0, continued from 0.1 γ and
+    extrapolated in (γ_SV²)^{1/3} (Aitken on the last three decades), on the same mesh; and the limit's
+    μ_SL(ε⁻) against the energy release πA² of the one-sided line's singular passive strain."""
+    _, one = static
+    state, theta, eps, mu = None, [], [], []
+    for k in range(1, 10):
+        two = GradedStrainLine(N, SL, SurfaceEnergy(SV.g0, 0.0, 10.0 ** -k), GradedMesh(v_max=1.0), 2)
+        got = two.solve(0.0, state)
+        assert got.success, got.message
+        state = got.state
+        theta.append(got.theta), eps.append(got.eps_minus), mu.append(float(SL.chemical_potential(got.eps_minus)))
+
+    def limit(f):
+        d1, d2 = f[-2] - f[-3], f[-1] - f[-2]
+        aitken = f[-1] + d2 * d2 / (d1 - d2)
+        power = f[-1] + d2 * 10 ** (-1 / 3) / (1 - 10 ** (-1 / 3))   # the law (γ²)^{1/3} itself
+        return aitken, abs(aitken - power)
+
+    (t_lim, t_err), (e_lim, e_err), (m_lim, m_err) = limit(theta), limit(eps), limit(mu)
+    # the limit's spread (7e-6 rad here) and the coarse mesh's error at γ² = 1e-9 (its boundary layer)
+    assert abs(one.theta - t_lim) < 3.0 * t_err + 1e-5, (math.degrees(one.theta), math.degrees(t_lim))
+    assert abs(one.eps_minus - e_lim) < 3.0 * e_err + 1e-5
+    assert abs(math.pi * one.strain_amplitude**2 - m_lim) < 3.0 * m_err + 1e-5
+    # and the reading that drops the condition with no singular strain (A = 0) is far off: 118.30 deg
+    assert abs(math.degrees(one.theta) - 108.652) < 0.01
+
+
+def test_neumann_and_energy_balance_at_the_line(static):
+    _, got = static
+    a, b = SV.g0, float(SL.stress(got.eps_minus))   # the passive side's Υ is γ⁰
+    pm, pp, th = got.phi_minus, got.phi_plus, got.theta
+    assert abs(a * math.cos(pp) - b * math.cos(pm) - math.cos(th)) < 1e-10
+    assert abs(a * math.sin(pp) - b * math.sin(pm) + math.sin(th)) < 1e-10
+    assert math.pi * got.strain_amplitude**2 == pytest.approx(float(SL.chemical_potential(got.eps_minus)), abs=1e-12)
+    assert math.isnan(got.eps_plus)
+
+
+def test_mirror_image():
+    """Swapping the surfaces of a scene with equal γ⁰ mirrors the line: θ → π − θ, φ^∓ → −φ^±, the same
+    strain at the line and the same singular amplitude (a passive side on the left, then on the right)."""
+    plain, strained = SurfaceEnergy(5.0), SurfaceEnergy(5.0, 0.0, 10.0)
+    sl_only = OneSidedStrainLine(N, strained, plain, GradedMesh(v_max=1.0), 2).solve(0.0)
+    sv_only = OneSidedStrainLine(N, plain, strained, GradedMesh(v_max=1.0), 2).solve(0.0)
+    assert sl_only.success and sv_only.success
+    assert sv_only.theta == pytest.approx(math.pi - sl_only.theta, abs=1e-9)
+    assert (sv_only.phi_minus, sv_only.phi_plus) == pytest.approx((-sl_only.phi_plus, -sl_only.phi_minus), abs=1e-9)
+    assert sv_only.eps_plus == pytest.approx(sl_only.eps_minus, abs=1e-9)
+    assert sv_only.strain_amplitude == pytest.approx(sl_only.strain_amplitude, abs=1e-9)
+    assert math.isnan(sv_only.eps_minus)
+
+
+def test_moving_into_the_passive_side_estimate_brackets_a_finer_mesh():
+    """The advancing front line (into the constant SV side) on coarse levels (1 and 2 panels per decade):
+    its θ and Δθ estimates contain the 4-panel mesh's values."""
+    v = 3e-3
+    solver = GradedSolver(N, SV.g0, SL.g0, GradedMesh(per_decade=1, v_max=v), (SV, SL))
+    assert solver.prepare() is None
+    est, _ = solver.solve(v, lines=("front",))
+    fine = OneSidedStrainLine(N, SL, SV, GradedMesh(v_max=v), 4)
+    rest = fine.solve(0.0)
+    moving = fine.solve(v, rest.state)
+    assert rest.success and moving.success, moving.message
+    for key, value in (("theta", moving.theta), ("delta_theta", moving.theta - rest.theta)):
+        got, error = est["front"][key]
+        assert abs(got - value) <= error, (key, got, value, error)
+        assert error < 1e-2 * abs(got)   # (a coarse estimate, not a vacuous one)
+    assert moving.strain_amplitude == 0.0
+
+
+def test_refusals():
+    """Moving away from the passive side (the receding line of an SL-only scene) is refused at once with
+    the reason, as is a one-sided scene on the periodic grid."""
+    solver = GradedSolver(N, SV.g0, SL.g0, GradedMesh(per_decade=1, v_max=1e-3), (SV, SL))
+    assert solver.prepare() is None
+    assert solver.refused(1e-3, "rear") and not solver.refused(1e-3, "front")
+    assert solver.refused(-1e-3, "front") and not solver.refused(0.0, "front")
+    point = graded_point(solver, 1e-3, lines=("rear",))
+    assert point.status == Status.NOT_CONVERGED and "moving away from its constant-tension side" in point.message
+    from softridge_cli.nonlinear.isolated import IsolatedLineSolver
+
+    refusal = IsolatedLineSolver.no_young_angle(type("Grid", (), {"sv": SV, "sl": SL})())
+    assert refusal.status == Status.NOT_CONVERGED and refusal.message == ONE_SIDED_REFUSAL
+    assert np.isfinite(solver.static[-1].theta)
