@@ -12,8 +12,8 @@ What it shows (docs/model.md, decision 19): at rest ε⁺ grows as (μ_SL(ε⁻)
 layer on the SV side absorbs the chemical-potential condition, Υ_SV(ε⁺) → γ⁰_SV, μ_SL(ε⁻) tends to a
 non-zero value, and the SV strain outside the layer tends to A x^{−1/2} with πA² = μ_SL(ε⁻): the one-sided
 line's θ (8 panels per decade: 108.652219°) is the limit's (108.652220°, γ² = 1e-13 … 1e-15). Moving into
-the SV side (``--speed 0.01 --path g1``) the limit has A = 0; moving away (``--speed -0.01 --path g1``)
-μ_SL(ε⁻) → 0, which the one-sided line does not solve. The scene: water on PDMS, n = 0.58,
+the SV side (``--speed 0.01 --path g1``) the limit has A = 0; moving away (``--speed=-1e-4 --path g1``)
+μ_SL(ε⁻) → 0 and the one-sided line adds the bounded mode x^{n−1/2}. The scene: water on PDMS, n = 0.58,
 SV = [0.042, γ_SV¹, γ_SV²], SL = [0.058, 0, 0.01] N/m, γ = 0.072 N/m. The γ² path fails at v ≠ 0 once the
 passive SV strain is compressed below −1/3, where dΥ_SV/dε = γ²(1 + 3ε) < 0 (the γ¹ path has no such
 bound).
@@ -85,8 +85,9 @@ def main(argv=None) -> None:
         if got.success and v != 0.0:
             got = one.solve(v, got.state)
         if got.success:
+            energy = f", pi A^2 = {math.pi * got.strain_amplitude**2:.5g}" if v == 0.0 else ""
             print(f"{pd:10d}  one-sided    {math.degrees(got.theta):11.7f}  {got.eps_minus:9.6f}  (A = "
-                  f"{got.strain_amplitude:.6f}, pi A^2 = {math.pi * got.strain_amplitude**2:.5g})")
+                  f"{got.strain_amplitude:.6f}{energy})")
         else:
             print(f"{pd:10d}  one-sided    {got.message}")
 

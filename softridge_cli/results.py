@@ -98,9 +98,10 @@ DIAGNOSTICS = {
     "root_gap_front": ("1", "distance from eps+ to the next root of the chemical-potential condition, front "
                        "(inf: none; Shuttleworth scenes)"),
     "root_gap_rear": ("1", "distance from eps+ to the next root of the chemical-potential condition, rear"),
-    "passive_strain_amplitude": ("(gamma/G)^(1/2)", "a Shuttleworth effect on one surface: A of the passive side's "
-                                 "singular strain A|x|^(-1/2) at the line, pi A^2 = mu of the active side there "
-                                 "(docs/model.md, decision 19; graded mesh, static)"),
+    "passive_strain_amplitude": ("1", "a Shuttleworth effect on one surface only: the amplitude of the passive side's "
+                                 "mode at the line (docs/model.md, decision 19): at rest A of A|x|^(-1/2) (units "
+                                 "(gamma/G)^(1/2); pi A^2 = mu of the active side), moving into the passive side 0, "
+                                 "moving away B of B (x/|v|)^(n-1/2)/(1 + x/|v|)^2"),
 }
 
 

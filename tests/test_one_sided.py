@@ -1,6 +1,7 @@
-"""A Shuttleworth effect on one surface only (docs/model.md, decision 19): the one-sided line against the
-limit of two-sided scenes computed here, Neumann's balance and the tip's energy balance at the line, the
-mirror image, a moving line's estimate against a finer mesh, and the refusals."""
+"""A Shuttleworth effect on one surface only (docs/model.md, decision 19): the one-sided line at rest and
+moving away from its passive side against the limit of two-sided scenes computed here, Neumann's balance
+and the tip's energy balance at the line, the mirror image, a line moving into its passive side against a
+finer mesh, and the refusals."""
 
 import math
 
@@ -96,15 +97,40 @@ def test_moving_into_the_passive_side_estimate_brackets_a_finer_mesh():
     assert moving.strain_amplitude == 0.0
 
 
+def test_moving_away_from_the_passive_side_is_the_limit_of_two_sided_ones():
+    """The receding front line (away from the constant SV side) at −1e-4 v* against two-sided scenes with
+    γ_SV¹ → 0 (γ_SV² = 0: its stiffness 2γ¹ stays positive under compression), continued from rest: the
+    active strain pinned to the root of γ_SL′ (μ_SL(ε⁻) → 0) and the same θ."""
+    v, mesh = -1e-4, GradedMesh(v_max=1.0)
+    one = OneSidedStrainLine(N, SL, SV, mesh, 2)
+    got = one.solve(v, one.solve(0.0).state)
+    assert got.success, got.message
+    state, theta = None, []
+    for k in range(2, 11):
+        two = GradedStrainLine(N, SL, SurfaceEnergy(SV.g0, 10.0 ** -k, 0.0), mesh, 2)
+        if state is None:
+            state = two.solve(0.0).state
+            for f in (1e-2, 0.1, 0.3, 0.6):
+                state = two.solve(f * v, state).state
+        lim = two.solve(v, state)
+        assert lim.success, lim.message
+        state = lim.state
+        theta.append(lim.theta)
+    assert abs(theta[-1] - theta[-2]) < 1e-7   # (converged: the limit's steps fall twentyfold a decade)
+    assert abs(got.theta - theta[-1]) < 1e-6, (math.degrees(got.theta), math.degrees(theta[-1]))
+    assert abs(got.eps_minus) < 1e-12 and abs(float(SL.chemical_potential(lim.eps_minus))) < 1e-5
+
+
 def test_refusals():
-    """Moving away from the passive side (the receding line of an SL-only scene) is refused at once with
-    the reason, as is a one-sided scene on the periodic grid."""
-    solver = GradedSolver(N, SV.g0, SL.g0, GradedMesh(per_decade=1, v_max=1e-3), (SV, SL))
+    """A line moving away from its passive side at n <= 1/2 (its mode is not bounded there) is refused at
+    once with the reason, as is a one-sided scene on the periodic grid."""
+    solver = GradedSolver(0.5, SV.g0, SL.g0, GradedMesh(per_decade=1, v_max=1e-3), (SV, SL))
     assert solver.prepare() is None
     assert solver.refused(1e-3, "rear") and not solver.refused(1e-3, "front")
     assert solver.refused(-1e-3, "front") and not solver.refused(0.0, "front")
     point = graded_point(solver, 1e-3, lines=("rear",))
     assert point.status == Status.NOT_CONVERGED and "moving away from its constant-tension side" in point.message
+    assert not GradedSolver(N, SV.g0, SL.g0, GradedMesh(v_max=1e-3), (SV, SL)).refused(1e-3, "rear")
     from softridge_cli.nonlinear.isolated import IsolatedLineSolver
 
     refusal = IsolatedLineSolver.no_young_angle(type("Grid", (), {"sv": SV, "sl": SL})())

@@ -81,7 +81,7 @@ class GradedSolve:
     eps_plus: float = math.nan
     far_tangential: float = math.nan  # c_x: the uniform tangential stress the truncated far field leaves
     strain: np.ndarray | None = field(default=None, repr=False)   # ε′ at the nodes: constant tensions' passive strain
-    strain_amplitude: float = math.nan   # A of a one-sided line's singular passive strain A|x|^{-1/2} (onesided.py)
+    strain_amplitude: float = math.nan   # a one-sided line's passive strain mode's amplitude (onesided.py)
 
 
 class Linearisation:
