@@ -117,7 +117,8 @@ def _line_half(solver: GradedSolver, v: float, name: str, est: dict, solves: dic
         **{k: strain[k] for k in ("eps_minus", "eps_plus") if k in strain},
     )
     setattr(point, name, line)
-    if strain and not solver.one_sided:   # the chemical-potential condition's other roots: an ambiguous branch is not a result
+    # the chemical-potential condition's other roots: an ambiguous branch is not a result (a one-sided line has none)
+    if strain and not solver.one_sided:
         from ..isolated import ambiguous_branch
 
         ambiguous_branch(point, name, *solver.surfaces, line, est["eps_plus"].error + est["eps_minus"].error)
