@@ -100,11 +100,14 @@ def test_moving_into_the_passive_side_estimate_brackets_a_finer_mesh():
 def test_moving_away_from_the_passive_side_is_the_limit_of_two_sided_ones():
     """The receding front line (away from the constant SV side) at −1e-4 v* against two-sided scenes with
     γ_SV¹ → 0 (γ_SV² = 0: its stiffness 2γ¹ stays positive under compression), continued from rest: the
-    active strain pinned to the root of γ_SL′ (μ_SL(ε⁻) → 0) and the same θ."""
+    active strain pinned to the root of γ_SL′ (μ_SL(ε⁻) → 0) and the same θ; and no solution, its passive
+    strain's limit at the line below −1."""
     v, mesh = -1e-4, GradedMesh(v_max=1.0)
     one = OneSidedStrainLine(N, SL, SV, mesh, 2)
     got = one.solve(v, one.solve(0.0).state)
-    assert got.success, got.message
+    assert got.status == Status.NO_SOLUTION and "compressed past zero length" in got.message, got.message
+    e0 = float(one.row_plus @ got.state[one.size:2 * one.size])
+    assert e0 < -1.0 and f"eps = {e0:.4g}" in got.message
     state, theta = None, []
     for k in range(2, 11):
         two = GradedStrainLine(N, SL, SurfaceEnergy(SV.g0, 10.0 ** -k, 0.0), mesh, 2)

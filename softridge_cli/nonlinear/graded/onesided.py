@@ -295,6 +295,15 @@ class OneSidedStrainLine(GradedStrainLine):
         return wrinkling_hint(self._strains(z))
 
     def _inadmissible(self, z) -> str | None:
+        regime = self.regime(self.v)
+        if regime != "rest":   # the passive strain's limit at the line, the regular part's (A = 0, or ε_c(0) = 0)
+            h = z[self.size:2 * self.size]
+            e0 = float((self.row_plus if self.passive_right else self.row_minus) @ h)
+            if not 1.0 + e0 > 0.0:
+                way = "away from" if regime == "away" else "into"
+                return (f"no solution: moving {way} its constant-tension side, the passive surface's strain tends to "
+                        f"eps = {e0:.4g} at the line (1 + eps <= 0: compressed past zero length at the tip; "
+                        "docs/model.md, decision 19)")
         why = inadmissible_strain(self._strains(z))
         if why is None and self.regime(self.v) == "rest" and self.amplitude(z) < 0.0:
             mu = float(self.active.chemical_potential(self._active_limit(z[self.size:2 * self.size])))

@@ -44,7 +44,8 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
     got, retries = (None, 0) if known else solve_with_retries(solve_on_mesh, solver, float(v), tested=tested,
                                                               lines=lines)
     # where does each line stop? (not asked of the order test's extra solve: the plain point has answered)
-    if not known and not tested and not got.success and got.line:
+    # (a one-sided line moving away from its passive side fails at every speed where it fails: no v_c to seek)
+    if not known and not tested and not got.success and got.line and not solver.away(v, got.line):
         for name in lines:
             found = critical_speed(solver, name, float(v))
             if found is not None:

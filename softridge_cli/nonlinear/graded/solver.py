@@ -102,6 +102,10 @@ class GradedSolver:
             return OneSidedStrainLine(self.n, sl, sv, self.mesh, per_decade)
         return GradedStrainLine(self.n, sl, sv, self.mesh, per_decade)
 
+    def away(self, v: float, line: str) -> bool:
+        """Whether ``line`` at drop speed v is a one-sided line moving away from its passive side."""
+        return self.one_sided and self.lines[-1].regime(line_speed(v, line)) == "away"
+
     def refused(self, v: float, line: str) -> bool:
         """Whether ``line`` at drop speed v is a one-sided line moving away from its passive side, which
         is not represented (docs/model.md, decision 19)."""
