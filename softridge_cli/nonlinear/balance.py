@@ -14,14 +14,32 @@ from ..results import Status
 from ..surfaces import SurfaceEnergy
 
 
+def neumann_residual(line: str, a: float, b: float, phi_minus: float, phi_plus: float,
+                     theta: float) -> tuple[float, float]:
+    """Neumann's (x, y) residuals of one line, a = Υ₊ and b = Υ₋ the stresses at its sides:
+    Υ₊ t(φ⁺) − Υ₋ t(φ⁻) + γ t_LV, t_LV = (−cos θ, sin θ) at the front and (cos θ, sin θ) at the rear."""
+    sgn = -1.0 if line == "front" else 1.0
+    return (a * math.cos(phi_plus) - b * math.cos(phi_minus) + sgn * math.cos(theta),
+            a * math.sin(phi_plus) - b * math.sin(phi_minus) + math.sin(theta))
+
+
+def neumann_coefficients(line: str, a: float, b: float, phi_minus: float, phi_plus: float, theta: float,
+                         a_e: float = 0.0, b_e: float = 0.0) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """:func:`neumann_residual`'s derivatives, rows x and y, each (∂/∂φ⁻, ∂/∂φ⁺, ∂/∂ε⁻, ∂/∂ε⁺, ∂/∂θ), a_e and
+    b_e the sides' dΥ/dε (zero with constant tensions): the Jacobian rows of a discretisation whose
+    unknowns give φ^± and ε^± linearly (the graded lines: rows of their integrals)."""
+    sgn = 1.0 if line == "front" else -1.0
+    cm, sm, cp, sp = math.cos(phi_minus), math.sin(phi_minus), math.cos(phi_plus), math.sin(phi_plus)
+    return ((b * sm, -a * sp, -b_e * cm, a_e * cp, sgn * math.sin(theta)),
+            (-b * cm, a * cp, -b_e * sm, a_e * sp, math.cos(theta)))
+
+
 def line_balance(line: str, plus: SurfaceEnergy, minus: SurfaceEnergy, phi_minus: float, phi_plus: float,
                  eps_minus: float, eps_plus: float, theta: float) -> np.ndarray:
     """Neumann (x, y) and chemical-potential residuals of one line: Υ₊ t(φ⁺) − Υ₋ t(φ⁻) + γ t_LV and
     μ₊(ε⁺) − μ₋(ε⁻), with t_LV = (−cos θ, sin θ) at the front and (cos θ, sin θ) at the rear."""
     a, b = float(plus.stress(eps_plus)), float(minus.stress(eps_minus))
-    sgn = -1.0 if line == "front" else 1.0
-    return np.array([a * math.cos(phi_plus) - b * math.cos(phi_minus) + sgn * math.cos(theta),
-                     a * math.sin(phi_plus) - b * math.sin(phi_minus) + math.sin(theta),
+    return np.array([*neumann_residual(line, a, b, phi_minus, phi_plus, theta),
                      float(plus.chemical_potential(eps_plus) - minus.chemical_potential(eps_minus))])
 
 
@@ -48,6 +66,13 @@ def line_balance_linearised(line: str, a: float, b: float, phi_minus: float, phi
 def liquid_angle_admissible(theta: float) -> bool:
     """Whether a liquid angle lies in (0, π), where a travelling wave can have it (NaN does not)."""
     return 0.0 < theta < math.pi
+
+
+def liquid_angle_refusal_of(theta: float) -> str | None:
+    """Why a solved line's liquid angle is no travelling wave's (outside (0, π)), or None."""
+    if liquid_angle_admissible(theta):
+        return None
+    return f"no travelling wave: the liquid angle is {math.degrees(theta):.4g} deg, outside (0, 180)"
 
 
 def liquid_angles_refusal(theta_front: float, theta_rear: float) -> str | None:

@@ -13,6 +13,7 @@ from scipy.special import gamma
 
 from ...floatenv import flush_subnormals_for
 from ...results import Status
+from ..balance import liquid_angle_refusal_of, neumann_coefficients, neumann_residual
 from .krylov import _gmres, refined_solve
 from .mesh import GradedMesh
 from .orders import NEWTON_ATOL
@@ -714,8 +715,7 @@ class GradedLine:
             c if self._c_rows is None else c * self._c_rows)
         if self.B is not None:   # a layer: the tangential traction σ_x = −Υ cos φ sin φ φ′ moves the surface normally
             out[: self.size] -= self.B @ (self.upsilon * np.cos(phi) * np.sin(phi) * g)
-        out[self.size] = self.uv * math.cos(pp) - self.ul * math.cos(pm) - math.cos(theta)
-        out[self.size + 1] = self.uv * math.sin(pp) - self.ul * math.sin(pm) + math.sin(theta)
+        out[self.size:] = neumann_residual("front", self.uv, self.ul, pm, pp, theta)
         return out
 
     def linearise(self, z, scale=None) -> "Linearisation":
@@ -723,9 +723,9 @@ class GradedLine:
         g, theta, _ = self.unpack(z)
         phi = self.integrate(g)
         pm, pp = self.row_minus @ g, self.row_plus @ g
-        border = np.stack([-self.uv * math.sin(pp) * self.row_plus + self.ul * math.sin(pm) * self.row_minus,
-                           self.uv * math.cos(pp) * self.row_plus - self.ul * math.cos(pm) * self.row_minus])
-        corner = np.array([[math.sin(theta), 0.0], [math.cos(theta), 0.0]])
+        rows = neumann_coefficients("front", self.uv, self.ul, pm, pp, theta)
+        border = np.stack([r[1] * self.row_plus + r[0] * self.row_minus for r in rows])
+        corner = np.array([[r[4], 0.0] for r in rows])
         coupling = None
         if self.B is not None:   # δσ_x = −Υ (cos 2φ φ′ δφ + cos φ sin φ δφ′)
             coupling = (-self.upsilon * np.cos(2.0 * phi) * g, -self.upsilon * np.cos(phi) * np.sin(phi))
@@ -887,9 +887,8 @@ class GradedLine:
         tip = max(abs(out.phi_minus), abs(out.phi_plus))
         if (why := self._inadmissible(z)) is not None:
             out.success, out.status, out.message = False, Status.NO_SOLUTION, why
-        elif not 0.0 < theta < math.pi:
-            out.success, out.status = False, Status.NO_SOLUTION
-            out.message = f"no travelling wave: the liquid angle is {math.degrees(theta):.4g} deg, outside (0, 180)"
+        elif (why := liquid_angle_refusal_of(theta)) is not None:
+            out.success, out.status, out.message = False, Status.NO_SOLUTION, why
         elif tip >= 0.5 * math.pi:
             out.success, out.status = False, Status.NO_SOLUTION
             out.message = (f"no travelling wave: the solid surface at the line would turn past vertical (|phi| = "

@@ -8,7 +8,8 @@ import numpy as np
 
 from ...results import Status
 from ...surfaces import SurfaceEnergy
-from ..balance import balance_coefficients, inadmissible_strain, line_balance, surface_stresses, wrinkling_hint
+from ..balance import (balance_coefficients, inadmissible_strain, line_balance, neumann_coefficients, surface_stresses,
+                       wrinkling_hint)
 from .line import GradedLine, GradedSolve, Linearisation
 from .mesh import GradedMesh
 
@@ -81,14 +82,12 @@ class GradedStrainLine(GradedLine):
         a, b = float(self.vapour.stress(ep)), float(self.liquid.stress(em))
         da, db = float(self.vapour.stress_derivative(ep)), float(self.liquid.stress_derivative(em))
         rm, rp = self.row_minus, self.row_plus
-        border = np.stack([np.concatenate([-a * math.sin(pp) * rp + b * math.sin(pm) * rm,
-                                           da * math.cos(pp) * rp - db * math.cos(pm) * rm]),
-                           np.concatenate([a * math.cos(pp) * rp - b * math.cos(pm) * rm,
-                                           da * math.sin(pp) * rp - db * math.sin(pm) * rm]),
-                           np.concatenate([0.0 * rp, float(self.vapour.chemical_potential_derivative(ep)) * rp
-                                           - float(self.liquid.chemical_potential_derivative(em)) * rm])])
+        neumann = neumann_coefficients("front", a, b, pm, pp, theta, da, db)
+        border = np.stack([np.concatenate([r[1] * rp + r[0] * rm, r[3] * rp + r[2] * rm]) for r in neumann]
+                          + [np.concatenate([0.0 * rp, float(self.vapour.chemical_potential_derivative(ep)) * rp
+                                             - float(self.liquid.chemical_potential_derivative(em)) * rm])])
         corner = np.zeros((3, 3))
-        corner[0, 0], corner[1, 0] = math.sin(theta), math.cos(theta)
+        corner[0, 0], corner[1, 0] = neumann[0][4], neumann[1][4]
         return Linearisation(self, [list(r[:2]) for r in local], [list(r[2:]) for r in local], border, corner,
                              (1, 2), scale)
 
