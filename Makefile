@@ -52,7 +52,7 @@ bench: $(STAMP)
 
 # every stiff and extreme scene of configs/stress/ in full, then their table, then the
 # graded mesh's order test against meshes four times finer, then the periodic grid's estimates against
-# the graded mesh, then the graded mesh's estimates on layers against finer levels, then the long tests (marked stress: the linear and nonlinear fits' coverage over
+# the graded mesh, then the graded mesh's estimates on layers against finer levels and a Shuttleworth effect on layers against the periodic grid, then the long tests (marked stress: the linear and nonlinear fits' coverage over
 # noise draws, a layer's periodic comparison at h0 = 1, the symmetric Shuttleworth convergence study) (about an hour and a half)
 STRESS := $(basename $(notdir $(wildcard configs/stress/*.toml)))
 stress: $(STAMP)
@@ -63,6 +63,7 @@ stress: $(STAMP)
 	$(BIN)/python benchmarks/graded_order.py
 	$(BIN)/python benchmarks/periodic_against_graded.py
 	$(BIN)/python benchmarks/layers_graded_honesty.py
+	$(BIN)/python benchmarks/layers_shuttleworth_graded.py
 	$(BIN)/python -m pytest -q -s -m stress
 
 # the example fit: synthetic angles of water on PDMS (linear theory, Upsilon_s = 27 mN/m, 0.3 deg noise)

@@ -343,24 +343,27 @@ class Scene:
         """The nonlinear solver's discretisation: as set, or with "auto" the graded real-space mesh where
         it applies (:attr:`graded_mesh_applies`), which resolves the tip at every slope (checked against
         the linear theory, the periodic path and brute force, docs/accuracy.md); the periodic FFT grid
-        otherwise (n → 1, layers with a Shuttleworth effect, tabulated gels on layers or with a Shuttleworth
-        effect). The periodic grid does not resolve the strain at the tip, nor, at 1e3 v*, its own error
+        otherwise (n → 1, tabulated gels with a Shuttleworth effect) and, for now, on layers with a
+        Shuttleworth effect, where the graded mesh agrees with it but costs more on thin layers (its
+        strain line's layer kernels, assembled per solver: docs/method.md, "A Shuttleworth effect on
+        layers"). The periodic grid does not resolve the strain at the tip, nor, at 1e3 v*, its own error
         (docs/method.md, "Choice")."""
         if self.discretisation != "auto":
             return self.discretisation
-        return "graded" if self.graded_mesh_applies else "periodic"
+        strained_layer = math.isfinite(self.thickness) and self.has_shuttleworth
+        return "graded" if self.graded_mesh_applies and not strained_layer else "periodic"
 
     @property
     def graded_mesh_applies(self) -> bool:
         """Whether the graded mesh can solve the scene: the power-law gel on a half-space, or on a layer
-        with constant tensions (its kernels: nonlinear/graded/layer.py), a tabulated gel with constant
-        tensions (its kernel: nonlinear/graded/table.py; on a layer table_layer.py, whose low-frequency
-        exponent must lie in (0, 1)), with n up to :func:`graded_n_limit`."""
+        (its kernels: nonlinear/graded/layer.py; a Shuttleworth effect on one surface only on a half-space
+        alone, decision 19), a tabulated gel with constant tensions (its kernel: nonlinear/graded/table.py;
+        on a layer table_layer.py, whose low-frequency exponent must lie in (0, 1)), with n up to
+        :func:`graded_n_limit`."""
         half_space = math.isinf(self.thickness)
         if self.gel is not None and (self.has_shuttleworth or not (half_space or table_on_layer(self.gel))):
             return False
-        return (self.n <= graded_n_limit(half_space, self.has_shuttleworth)
-                and (half_space or not self.has_shuttleworth))
+        return self.n <= graded_n_limit(half_space, self.has_shuttleworth) and (half_space or not self.one_sided)
 
     @property
     def neumann_closes(self) -> bool:
@@ -654,10 +657,10 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
         raise _fail(where, "solver.discretisation", '"graded" takes rheology.table on a layer where its lowest decade '
                     f"of G'' grows as omega^b with 0 < b < 1 (here b = {gel.n_low:.3g}); allowed: \"auto\" or \"periodic\"")
     if method == "nonlinear" and math.isfinite(t["substrate"]["thickness"]):
-        if t["solver"]["discretisation"] == "graded" and any(x.has_shuttleworth for x in (sv, sl)):
-            raise _fail(where, "solver.discretisation", '"graded" solves a layer with constant tensions only (a '
-                        "Shuttleworth effect needs the tangential balance's layer kernel too); this scene has a finite "
-                        'substrate.thickness and strain-dependent tensions; allowed: "auto" or "periodic"')
+        if t["solver"]["discretisation"] == "graded" and sv.has_shuttleworth != sl.has_shuttleworth:
+            raise _fail(where, "solver.discretisation", '"graded" solves a Shuttleworth effect on one surface only '
+                        "on a half-space (docs/model.md, decision 19); this scene has a finite substrate.thickness; "
+                        'allowed: "auto" (which refuses it with the reason) or a half-space')
         from .nonlinear.isolated import thinnest_layer
 
         h_hat = t["substrate"]["thickness"] * rheo["G"] / gamma

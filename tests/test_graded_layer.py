@@ -5,6 +5,7 @@ discretisation) within the combined estimates."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import mpmath as mp
 import numpy as np
@@ -16,6 +17,7 @@ from softridge_cli.nonlinear.graded import GradedMesh, GradedSolver
 from softridge_cli.nonlinear.graded import line as graded_line
 from softridge_cli.nonlinear.graded.layer import COUPLING, SERIES, LayerKernels, TangentialKernels, _tangential_series
 from softridge_cli.substrate import HalfSpace, Layer
+from softridge_cli.surfaces import SurfaceEnergy
 from scenes import scene_toml
 
 
@@ -302,3 +304,50 @@ def test_a_thick_layers_dissipation_tends_to_the_half_spaces():
         (a, ea), (b, eb) = layer[line]["delta_theta_p"], half[line]["delta_theta_p"]
         assert abs(a - b) > 5.0 * (ea + eb)
         assert abs(a - b * (1.0 + effect)) <= ea + eb, (line, a, b, effect)
+
+
+# -- a Shuttleworth effect on a layer (GradedStrainLine with the layer's kernels and couplings) ---------
+
+WORKING = (SurfaceEnergy(5.5, 5.5, 10.0), SurfaceEnergy(5.0, 4.5, 10.0))   # the seed's asymmetric working scene
+
+
+@pytest.mark.parametrize("v", [0.0, 2.0, -2.0])
+def test_a_layers_strain_jacobian_against_central_differences(v):
+    # the normal balance gains B ⋆ (the tangential traction), the tangential one E ⋆ (the normal traction)
+    # and K_X in place of K: the exact Jacobian (dense, and as GMRES's products) against central differences
+    from softridge_cli.nonlinear.graded import GradedStrainLine
+
+    sv, sl = WORKING
+    line = GradedStrainLine(0.5, sl, sv, GradedMesh(v_max=10.0, thickness=0.3))
+    line.set_velocity(v)
+    rng = np.random.default_rng(2)
+    z = line.initial_state() + 3e-2 * rng.standard_normal(2 * line.size + 3) * line._unscale
+    jac = line.jacobian(z, line._unscale)
+    product = line.linearise(z, line._unscale)
+    for d in rng.standard_normal((3, z.size)):
+        h = 1e-6 / np.linalg.norm(d)
+        fd = (line.residual(z + h * d * line._unscale) - line.residual(z - h * d * line._unscale)) / (2.0 * h)
+        assert np.linalg.norm(jac @ d - fd) < 1e-6 * np.linalg.norm(fd)
+        assert np.linalg.norm(product @ d - jac @ d) < 1e-13 * np.linalg.norm(jac @ d)
+
+
+@pytest.mark.stress   # (~20 s: make stress; benchmarks/layers_shuttleworth_graded.py runs h0 = 0.03 ... 30)
+def test_a_shuttleworth_layer_on_the_graded_mesh_meets_the_periodic_grid():
+    # the working scene on h0 = 1 gamma/G at 0.1 and 1 v*: the periodic grid (Fourier, the layer's tensor mode
+    # by mode, line pairs extrapolated) and the graded mesh agree within their summed estimates, both lines
+    from dataclasses import replace
+
+    from softridge_cli.scene import load_scenes
+    from softridge_cli.sweep import run_scene
+
+    (scene,) = load_scenes(Path(__file__).resolve().parents[1] / "configs/seed-asymmetric-working-nonlinear.toml",
+                           ["substrate.thickness=1.846e-4", 'velocity.units="v*"', "velocity.values=[0.0, 0.1, 1.0]",
+                            "velocity.profiles=[]", "solver.tolerance=1e-3"])
+    assert scene.graded_mesh_applies and scene.nonlinear_discretisation == "periodic"   # ("auto": for now)
+    runs = [run_scene(replace(scene, discretisation=d)) for d in ("graded", "periodic")]
+    g, p = ([q for q in r.points if q.velocity != 0.0] for r in runs)
+    assert all(q.success for q in g + p)
+    for a, b in zip(g, p):
+        for x, y in ((a.front, b.front), (a.rear, b.rear)):
+            assert abs(x.delta_theta - y.delta_theta) <= x.delta_theta_error + y.delta_theta_error
+            assert abs(x.theta_s - y.theta_s) <= x.theta_s_error + y.theta_s_error

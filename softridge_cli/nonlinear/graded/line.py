@@ -94,12 +94,17 @@ class Linearisation:
     products take one matrix-vector product with A per field and O(nodes) more (GMRES's iterations
     read A, not the Jacobian, F² times its size); the dense matrix is formed only where it is factored."""
 
-    def __init__(self, line: "GradedLine", through, at, border, corner, constant, scale=None, coupling=None):
+    def __init__(self, line: "GradedLine", through, at, border, corner, constant, scale=None, coupling=None,
+                 kernels=None, cross=()):
         self.line, self.through, self.at = line, through, at
         self.border, self.corner, self.constant = border, corner, constant
         self.scale = scale
         # a layer's: the first balance gains B (through_b δφ + at_b δφ′), B the line's coupling matrix
         self.coupling = coupling
+        # each balance's kernel (None: the line's A for every one); ``cross``: (r, X, s), balance r gains X
+        # times balance s's local part (a layer's strain line: the tractions' couplings B and E)
+        self.kernels = kernels
+        self.cross = tuple(cross)
         self.c_rows = None   # the rows' factors of the constants (None: 1; GradedLine._tip_nodes)
         self._smoother = None
 
@@ -112,7 +117,7 @@ class Linearisation:
         y = np.empty_like(u)
         for r in range(F):   # a matrix-vector product per field: BLAS's product with F columns is 2–3× slower
             yr = y[r * M:(r + 1) * M]
-            np.matmul(line.A, U[r], out=yr)
+            np.matmul(line.A if self.kernels is None else self.kernels[r], U[r], out=yr)
             yr *= 2.0
             if self.c_rows is None:
                 yr -= u[F * M + self.constant[r]]
@@ -120,6 +125,8 @@ class Linearisation:
                 yr -= self.c_rows * u[F * M + self.constant[r]]
             for c in range(F):
                 yr += self.through[r][c] * CU[c] + self.at[r][c] * U[c]
+        for r, X, src in self.cross:
+            y[r * M:(r + 1) * M] += X @ sum(self.through[src][c] * CU[c] + self.at[src][c] * U[c] for c in range(F))
         if self.coupling is not None:
             through_b, at_b = self.coupling
             y[:M] += line.B @ (through_b * CU[0] + at_b * U[0])
@@ -134,14 +141,14 @@ class Linearisation:
             M, p = line.size, line.mesh.nodes
             nodes = np.arange(M).reshape(-1, p)
             pairs = (nodes[:, :, None], nodes[:, None, :])
-            C, A = line.C[pairs], line.A[pairs]
+            C = line.C[pairs]
             blocks = np.empty((nodes.shape[0], F * p, F * p))
             diagonal = np.arange(p)
             for r in range(F):
                 for c in range(F):
                     b = C * self.through[r][c][nodes][:, :, None]
                     if r == c:
-                        b += 2.0 * A
+                        b += 2.0 * (line.A if self.kernels is None else self.kernels[r])[pairs]
                     b[:, diagonal, diagonal] += self.at[r][c][nodes]
                     if self.scale is not None:
                         b *= self.scale[c * M + nodes][:, None, :]
@@ -198,13 +205,20 @@ class Linearisation:
         else:
             r, i = divmod(lo, M)
             local = np.arange(i, i + hi - lo)
+            kernel = line.A if self.kernels is None else self.kernels[r]
             for c in range(F):
                 block = out[:, c * M:(c + 1) * M]
                 np.multiply(line.C[i:i + hi - lo], self.through[r][c][i:i + hi - lo, None], out=block)
                 if r == c:
-                    block += line.A[i:i + hi - lo]
-                    block += line.A[i:i + hi - lo]
+                    block += kernel[i:i + hi - lo]
+                    block += kernel[i:i + hi - lo]
                 block[np.arange(hi - lo), local] += self.at[r][c][local]
+            for target, X, src in self.cross:
+                if target == r:
+                    rows_x = X[i:i + hi - lo]
+                    for c in range(F):
+                        out[:, c * M:(c + 1) * M] += (line.integrate_rows(rows_x * self.through[src][c][None, :])
+                                                      + rows_x * self.at[src][c][None, :])
             if self.coupling is not None and r == 0:
                 through_b, at_b = self.coupling
                 rows_b = line.B[i:i + hi - lo]
@@ -994,7 +1008,7 @@ class GradedLine:
         total = float(sum(a @ b for a, b in parts))
         if self.B is not None:   # a layer's couplings: v ∫ φ C ⋆ σ_x + v ∫ ε E ⋆ σ_y (see the docstring)
             phi = self.integrate(g)
-            sx, sy = -self.upsilon * np.cos(phi) * np.sin(phi) * g, self.upsilon * np.cos(phi) ** 2 * g
+            sx, sy = self._tractions(sol.state)
             total += v * float((self.weights * phi) @ (self.B @ sx)
                                + (self.weights * self.integrate(strain)) @ (self._tangential()[2] @ sy))
         tip = 0.0
@@ -1002,6 +1016,12 @@ class GradedLine:
             a, b = parts[1]
             tip = float(a[self._first_nodes] @ b[self._first_nodes])
         return total, tip
+
+    def _tractions(self, z) -> tuple[np.ndarray, np.ndarray]:
+        """The capillary tractions (σ_x, σ_y) at the nodes of state z: −Υ cos φ sin φ φ′, Υ cos²φ φ′."""
+        g = z[: self.size]
+        phi = self.integrate(g)
+        return -self.upsilon * np.cos(phi) * np.sin(phi) * g, self.upsilon * np.cos(phi) ** 2 * g
 
     @property
     def _first_nodes(self) -> np.ndarray:

@@ -64,10 +64,10 @@ class GradedSolver:
         # constant tensions: solve their passive strain (ε, its share of P), where its closure is checked
         # (on a layer with the tangential balance's own layer kernels, GradedLine._tangential)
         self.passive_strain = passive_strain and self.surfaces is None and n <= PASSIVE_N_MAX
-        if mesh.layer and self.surfaces is not None:
-            raise ValueError("the graded mesh solves layers with constant tensions only")
         # a Shuttleworth effect on one surface only: its static line (OneSidedStrainLine); moving lines refused
         self.one_sided = self.surfaces is not None and one_sided(*self.surfaces)
+        if mesh.layer and self.one_sided:
+            raise ValueError("the graded mesh solves a Shuttleworth effect on one surface only on a half-space")
         # a layer's tabulated kernels: their largest error relative to the kernel, carried into the estimates
         # to first order (δΔθ/Δθ ≲ δK/K)
         self._kernel_error = 0.0
@@ -78,10 +78,12 @@ class GradedSolver:
         # (a table's: its own, per speed on a layer, added in solve: TableKernel.error_at)
         # and the tangential kernels' (layer.py), carried into ε's and Δθ_P's estimates alike
         self._strain_kernel_error = self._kernel_error
-        if mesh.layer and self.passive_strain:
+        if mesh.layer and (self.passive_strain or self.surfaces is not None):
             from .layer import tangential_kernels
 
             self._strain_kernel_error = max(self._kernel_error, tangential_kernels(n).error)
+            if self.surfaces is not None:   # (a strain line's balances couple both kernels: every estimate)
+                self._kernel_error = self._strain_kernel_error
         self.lines = [self._line(pd) for pd in mesh.level_per_decades]
         for coarse, fine in zip(self.lines, self.lines[1:]):
             fine.coarser = coarse

@@ -63,10 +63,23 @@ class GradedStrainLine(GradedLine):
         ups, ups_e, _ = self._surf(eps)
         cp, sp = np.cos(phi), np.sin(phi)
         out = np.empty(2 * M + 3)
-        out[:M] = 2.0 * (self.A @ g) + cp * (ups * g * cp + ups_e * h * sp) - cy
-        out[M:2 * M] = 2.0 * (self.A @ h) + cp * (-ups * g * sp + ups_e * h * cp) - cx
+        normal, tangential = cp * (ups * g * cp + ups_e * h * sp), cp * (-ups * g * sp + ups_e * h * cp)
+        out[:M] = 2.0 * (self.A @ g) + normal - cy
+        if self.B is None:
+            out[M:2 * M] = 2.0 * (self.A @ h) + tangential - cx
+        else:   # a layer: each traction moves the surface the other way too (B, E), K_X resists the strain
+            out[:M] += self.B @ tangential
+            out[M:2 * M] = 2.0 * (self._tangential_at() @ h) + tangential - cx + self._tangential()[2] @ normal
         out[2 * M:] = line_balance("front", self.vapour, self.liquid, *self._limits(g, h), theta)
         return out
+
+    def _tractions(self, z) -> tuple[np.ndarray, np.ndarray]:
+        """The capillary tractions (σ_x, σ_y) at the nodes of state z: the local parts of the two balances."""
+        g, h, *_ = self.unpack_all(z)
+        phi, eps = self.integrate(np.stack([g, h]))
+        ups, ups_e, _ = self._surf(eps)
+        cp, sp = np.cos(phi), np.sin(phi)
+        return cp * (-ups * g * sp + ups_e * h * cp), cp * (ups * g * cp + ups_e * h * sp)
 
     def linearise(self, z, scale=None) -> "Linearisation":
         """The exact Jacobian of :meth:`residual` at z (``scale``: its columns multiplied by it)."""
@@ -88,8 +101,10 @@ class GradedStrainLine(GradedLine):
                                              - float(self.liquid.chemical_potential_derivative(em)) * rm])])
         corner = np.zeros((3, 3))
         corner[0, 0], corner[1, 0] = neumann[0][4], neumann[1][4]
+        layer = {} if self.B is None else dict(kernels=(self.A, self._tangential_at()),
+                                                cross=((0, self.B, 1), (1, self._tangential()[2], 0)))
         return Linearisation(self, [list(r[:2]) for r in local], [list(r[2:]) for r in local], border, corner,
-                             (1, 2), scale)
+                             (1, 2), scale, **layer)
 
     def _change(self, step) -> float:
         """The largest change of φ, ε (at the nodes) and θ that a step makes."""
