@@ -180,10 +180,15 @@ def test_the_thinnest_layer_is_where_the_grid_runs_out():
 
 
 def test_refusals_that_say_what_is_allowed():
-    # the graded mesh takes a layer with constant tensions, not one with a Shuttleworth effect
+    # the graded mesh takes a layer with constant tensions, and one with a Shuttleworth effect on both surfaces
+    # where asked ("auto" keeps the periodic grid there), not one with it on one surface only (decision 19)
     (constant,) = scenes_from_text(scene("7.2e-5", extra='discretisation = "graded"'), "x")
     assert constant.nonlinear_discretisation == "graded"
-    with pytest.raises(SceneError, match='"graded" solves a layer with constant tensions only'):
+    both = scene("7.2e-5", surface="[10.0, 1.0, 0.0]").replace("SL = [10.0, 0.0, 0.0]", "SL = [10.0, 1.0, 0.0]")
+    (auto,) = scenes_from_text(both, "x")
+    (asked,) = scenes_from_text(both + 'discretisation = "graded"', "x")
+    assert (auto.nonlinear_discretisation, asked.nonlinear_discretisation) == ("periodic", "graded")
+    with pytest.raises(SceneError, match='"graded" solves a Shuttleworth effect on one surface only on a half-space'):
         scenes_from_text(scene("7.2e-5", extra='discretisation = "graded"', surface="[10.0, 1.0, 0.0]"), "x")
 
 
