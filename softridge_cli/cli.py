@@ -433,8 +433,11 @@ def converge(scene_file: str, speeds: str | None, levels: int, output: str | Non
 @click.option("--set", "overrides", multiple=True, metavar="KEY.PATH=VALUE", help="Override a scene key.")
 @click.option("-o", "--output", metavar="FIT.json", help="Fit file to write [default: runs/<SCENE>-fit.json].")
 def fit(scene_file: str, data_files: tuple[str, ...], free: tuple[str, ...], overrides, output: str | None) -> None:
-    """Fit scene parameters to measured contact angles: DATA.csv has columns v (the scene's velocity
-    units; negative = receding), theta (degrees) and optionally theta_error (degrees, 1 sigma)."""
+    """Fit scene parameters to measured contact lines: DATA.csv has columns v (the scene's velocity
+    units; negative = receding) and any of theta (the liquid angle), theta_s (the solid's opening
+    angle), rotation (the ridge rotation), in degrees, each optionally with its error column
+    theta_error, theta_s_error, rotation_error (degrees, 1 sigma; for all of them or none). An empty
+    cell is a value not measured. The fit minimises the joint chi2 of all values given."""
     from .fitfile import fit_document, write_fit
     from .fitting import FitError, fit as run_fit
     from .measurements import DataError, read_measurements
@@ -506,14 +509,21 @@ def rheology(data_file: str, output: str | None) -> None:
 
 def _fit_table(r) -> str:
     count = len(r.parameters)
-    lines = [f"fit of {r.n_points} points, {count} free parameter{'' if count == 1 else 's'}: {r.message}"]
+    if r.chi2_parts or r.observables != ("theta",):
+        lines = [f"joint fit of {r.n_points} measured values ({', '.join(r.observables)}), {count} free "
+                 f"parameter{'' if count == 1 else 's'}: {r.message}"]
+    else:
+        lines = [f"fit of {r.n_points} points, {count} free parameter{'' if count == 1 else 's'}: {r.message}"]
     if r.success:
         width = max(len(p.key) for p in r.parameters)
         for p, v, e in zip(r.parameters, r.value, r.error):
             lines.append(f"  {p.key:<{width}}  {v:.6g} ± {e:.2g} {p.units}")
         red = r.chi2 / r.dof if r.dof > 0 else math.nan
         lines.append(f"  chi2 = {r.chi2:.4g}, dof = {r.dof}, chi2/dof = {red:.3g}"
-                     + ("" if r.weighted else " (no theta_error: errors scaled by chi2/dof)"))
+                     + ("" if r.weighted else " (no theta_error: errors scaled by chi2/dof)" if not r.chi2_parts
+                        else " (no errors: errors scaled by chi2/dof, one scatter for all observables)"))
+        if r.chi2_parts:
+            lines.append("  chi2 by observable: " + ", ".join(f"{k} {v:.4g}" for k, v in r.chi2_parts.items()))
         if len(r.parameters) > 1:
             lines.append("  correlation: " + "; ".join(
                 f"{r.parameters[i].key}–{r.parameters[j].key} {r.correlation[i, j]:+.3f}"

@@ -36,20 +36,42 @@ def _plain(x):
     return x
 
 
+def _degrees(values):
+    return None if values is None else [math.degrees(x) for x in values]
+
+
 def fit_document(result: FitResult, data, provenance: dict) -> dict:
-    """The FIT.json content of a converged fit to the Measurements ``data``."""
+    """The FIT.json content of a converged fit to the Measurements ``data``. Data with more than
+    theta at every row add the fields of the joint fit (``observables``, the residuals and χ² of
+    each observable, their data columns); theta-only data give the plain contact-angle document."""
     params = {p.key: {"value": float(v), "error": float(e), "units": p.units}
               for p, v, e in zip(result.parameters, result.value, result.error)}
-    return _plain({
+    joint = not data.theta_only
+    if not joint:
+        note = ("standard errors from the Jacobian with the data's theta_error" if result.weighted else
+                "standard errors from the Jacobian, scaled by chi2/dof (the data have no theta_error)")
+    else:
+        given = ", ".join(f"{name}_error" for name in result.observables)
+        note = (f"standard errors from the Jacobian of the joint chi2 with the data's {given}" if result.weighted
+                else "standard errors from the Jacobian of the joint chi2, scaled by chi2/dof (the data have no "
+                     "errors: one common scatter for every observable)")
+    doc = {
         "format": FORMAT, "format_version": FORMAT_VERSION, "kind": "contact-angles",
         "success": result.success, "status": result.status, "message": result.message, "nfev": result.nfev,
         "parameters": params,
         "correlation": result.correlation,
         "chi2": result.chi2, "dof": result.dof, "n_points": result.n_points,
         "weighted": result.weighted,
-        "errors_note": ("standard errors from the Jacobian with the data's theta_error" if result.weighted else
-                        "standard errors from the Jacobian, scaled by chi2/dof (the data have no theta_error)"),
+        "errors_note": note,
         "residuals_deg": [math.degrees(r) for r in result.residuals],
+    }
+    if joint:
+        doc["observables"] = list(result.observables)
+        doc["residuals_by_observable_deg"] = {name: _degrees(result.residual_parts[name])
+                                              for name in result.observables}
+        doc["chi2_by_observable"] = dict(result.chi2_parts)
+        doc["n_by_observable"] = {name: int(data.measured(name).sum()) for name in result.observables}
+    doc.update({
         "warnings": result.warnings,
         "neumann": result.neumann,
         "curve": result.curve,
@@ -60,6 +82,11 @@ def fit_document(result: FitResult, data, provenance: dict) -> dict:
                  "v_units": result.scene.settings.get("velocity", {}).get("units", "v*")},
         "provenance": provenance,
     })
+    if joint:
+        for name in ("theta_s", "rotation"):
+            doc["data"][f"{name}_deg"] = _degrees(getattr(data, name))
+            doc["data"][f"{name}_error_deg"] = _degrees(data.error(name))
+    return _plain(doc)
 
 
 def rheology_document(fit, data_file, omega, g1, g2, provenance: dict) -> dict:

@@ -1,5 +1,5 @@
-"""Least-squares fits of a scene's parameters to measured contact angles θ(v): the reverse of a
-sweep. The model curve is the scene's own solver (the linear theory, or the nonlinear solver); the
+"""Least-squares fits of a scene's parameters to what a ridge experiment measures, θ(v), θ_S(v)
+and the ridge rotation, one joint χ² over all of them: the reverse of a sweep. The model curve is the scene's own solver (the linear theory, or the nonlinear solver); the
 free parameters are scene keys, in the scene file's units; the result carries standard errors and
 correlations from the Jacobian (scaled by the residual variance when the data have no errors), χ²,
 and warnings where the data cannot tell a parameter or a bound holds it. Knows nothing of files or
@@ -52,12 +52,16 @@ class FitResult:
     correlation: np.ndarray
     chi2: float
     dof: int
-    n_points: int
-    weighted: bool                      # True: χ² from the data's theta_error; False: errors scaled by χ²/dof
+    n_points: int                       # measured values (rows times the observables each measures)
+    weighted: bool                      # True: χ² from the data's errors; False: errors scaled by χ²/dof
     nfev: int
     scene: Scene | None = None          # the scene at the fitted values
-    residuals: np.ndarray | None = None  # θ_model − θ_data at the data points, rad
+    residuals: np.ndarray | None = None  # θ_model − θ_data at the data points, rad (NaN where θ is not measured)
     warnings: list[str] = field(default_factory=list)
+    observables: tuple[str, ...] = ("theta",)   # the observables fitted (measurements.OBSERVABLES)
+    residual_parts: dict = field(default_factory=dict)   # observable -> model − data at every row (rad, NaN: not
+    #                                                     measured); empty for theta-only data (see residuals)
+    chi2_parts: dict = field(default_factory=dict)       # observable -> its share of chi2; empty for theta-only data
     neumann: str | None = None          # a line when the fitted tensions close no Neumann triangle
     curve: dict = field(default_factory=dict)   # the fitted θ(v) and the small-speed law over the data's range
     alerts: list[str] = field(default_factory=list)   # implausible data or fitted values, one line each (the CLI's
@@ -166,6 +170,12 @@ class Model:
 
     def theta(self, x, v) -> np.ndarray:
         """θ of the front line at the data speeds v (negative: receding), rad."""
+        return self.lines(x, v)["theta"]
+
+    def lines(self, x, v) -> dict[str, np.ndarray]:
+        """The front line's θ, θ_S and rotation (rad; keys of measurements.OBSERVABLES) at the data
+        speeds v, one solve for all three. At v < 0 the front line recedes: it is the run file's
+        rear line at |v|, with the rear line's sign of the rotation (docs/model.md, "Outputs")."""
         key = (tuple(float(a) for a in x), tuple(float(a) for a in v))
         if key not in self._cache:
             scene = self.scene(x)
@@ -175,15 +185,17 @@ class Model:
                 self.progress(self.nfev, x)
         return self._cache[key]
 
-    def _solve(self, scene: Scene, vhat) -> np.ndarray:
+    def _solve(self, scene: Scene, vhat) -> dict[str, np.ndarray]:
         from .sweep import linear_problem
 
         if scene.method != "nonlinear":
             theory = LinearTheory(linear_problem(scene))
-            return np.array([scene.theta_eq + theory.delta_theta(float(w)).value for w in vhat])
+            rotation = np.array([theory.delta_theta(float(w)).value for w in vhat])
+            return {"theta": np.array([scene.theta_eq + d for d in rotation]),
+                    "theta_s": np.full(rotation.size, theory.theta_s), "rotation": rotation}
         if self._warm is None:
             self._warm = WarmSpeeds()
-        return self._warm.theta(scene, vhat)
+        return self._warm.lines(scene, vhat)
 
 
 class WarmSpeeds:
@@ -201,8 +213,9 @@ class WarmSpeeds:
         self.warm = 0                         # points solved from a previous evaluation's state
         self.cold = 0                         # points solved from the static state
 
-    def theta(self, scene: Scene, vhat) -> np.ndarray:
-        """θ_front (rad) at the speeds vhat (v*); FitError where the solver has no converged result."""
+    def lines(self, scene: Scene, vhat) -> dict[str, np.ndarray]:
+        """θ, θ_S and the rotation of the front line (rad) at the speeds vhat (v*); FitError where the
+        solver has no converged result."""
         from .nonlinear import continuation_branches
         from .sweep import discretisation_of, to_tolerance
 
@@ -235,8 +248,9 @@ class WarmSpeeds:
                 if not point.success:
                     raise FitError(f"the nonlinear solver has no result at v = {v:g} v*: {point.message}")
                 self.memo[v] = (domain, solver.snapshot())
-                got[v] = point.front.theta
-        return np.array([got[float(w)] for w in vhat])
+                got[v] = (point.front.theta, point.front.theta_s, point.front.rotation)
+        values = np.array([got[float(w)] for w in vhat]).reshape(-1, 3)
+        return {"theta": values[:, 0].copy(), "theta_s": values[:, 1].copy(), "rotation": values[:, 2].copy()}
 
 
 class _StartedCache:
@@ -257,12 +271,14 @@ class _StartedCache:
 
 def _check_data(model: Model, data: Measurements, params) -> None:
     k = len(params)
-    if data.size < k or (data.theta_error is None and data.size <= k):
-        need = k if data.theta_error is not None else k + 1
-        raise FitError(f"{data.files[0]}: {data.size} points for {k} free parameters; allowed: at least {need} "
-                       "points (one more than the parameters without theta_error, to estimate the scatter)")
+    size, weighted = data.n_values, data.weighted
+    if size < k or (not weighted and size <= k):
+        need = k if weighted else k + 1
+        what = "points" if data.theta_only else "measured values"
+        raise FitError(f"{data.files[0]}: {size} {what} for {k} free parameters; allowed: at least {need} "
+                       f"{what} (one more than the parameters without errors, to estimate the scatter)")
     theta0 = model.theta(np.array([current_value(model.base, p.key) for p in params]), np.zeros(1))[0]
-    moving = data.v != 0.0
+    moving = (data.v != 0.0) & np.isfinite(data.theta)
     if moving.any() and np.all(np.sign(data.theta[moving] - theta0) == -np.sign(data.v[moving])):
         raise FitError(f"{data.files[0]}: every angle lies on the wrong side of the static angle "
                        f"{math.degrees(theta0):.4g} deg for its speed's sign; allowed: v > 0 for advancing lines "
@@ -283,9 +299,10 @@ def _stopped(res) -> str:
 def fit(text: str, where: str, overrides, keys, data: Measurements, progress=None,
         max_nfev: int | None = None, curve: bool = True) -> FitResult:
     """Fit the free ``keys`` of the scene (its text, ``where`` for messages, ``--set`` overrides) to
-    ``data``, from the scene's values; least squares in θ (weighted by theta_error when given), at
+    ``data``, from the scene's values; least squares in θ, θ_S and the rotation together, each value
+    weighted by its error when the data have errors (one common scatter when they have none), at
     most ``max_nfev`` evaluations of the residual (default 2000, nonlinear solver 200). ``curve``:
-    also the fitted θ(v) over the data's range, for figures."""
+    also the fitted θ(v) (and θ_S, rotation where measured) over the data's range, for figures."""
     base = _one_scene(text, where, overrides)
     params = free_parameters(base, keys)
     model = Model(text, where, overrides, params, progress)
@@ -293,15 +310,22 @@ def fit(text: str, where: str, overrides, keys, data: Measurements, progress=Non
     x0 = np.array([current_value(base, p.key) for p in params])
     lower = np.array([p.lower for p in params])
     upper = np.array([p.upper for p in params])
-    sigma = data.theta_error if data.theta_error is not None else np.ones(data.size)
+    names = data.observables
+    picks = [data.measured(name) for name in names]
+    measured = [getattr(data, name)[pick] for name, pick in zip(names, picks)]
+    weighted = data.weighted
+    sigmas = [data.error(name)[pick] if weighted else np.ones(int(pick.sum())) for name, pick in zip(names, picks)]
+    size = data.n_values
     failure: list[str] = []
 
     def residual(x):
         try:
-            return (model.theta(x, data.v) - data.theta) / sigma
+            got = model.lines(x, data.v)
+            return np.concatenate([(got[name][pick] - value) / sigma
+                                   for name, pick, value, sigma in zip(names, picks, measured, sigmas)])
         except (SceneError, FitError) as exc:   # outside what the scene allows: a wall the search turns at
             failure[:] = [str(exc)]
-            return np.full(data.size, 1e6)
+            return np.full(size, 1e6)
 
     nonlinear = base.method == "nonlinear"
     res = least_squares(residual, x0, bounds=(lower, upper), method="trf", x_scale="jac",
@@ -310,7 +334,7 @@ def fit(text: str, where: str, overrides, keys, data: Measurements, progress=Non
                         max_nfev=max_nfev or (200 if nonlinear else 2000))
     r = residual(res.x)
     chi2 = float(r @ r)
-    dof = data.size - len(params)
+    dof = size - len(params)
     ok = bool(res.success) and chi2 < 1e10
     message = _stopped(res) if ok else (f"the fit did not converge: {failure[0] if failure else res.message}")
     jac = _jacobian(residual, res.x, lower, upper, 1e-5 if nonlinear else 1e-6)
@@ -318,11 +342,15 @@ def fit(text: str, where: str, overrides, keys, data: Measurements, progress=Non
     warnings = []
     if s.size and s[-1] <= UNIDENTIFIABLE * s[0]:
         weak = [params[i].key for i in np.argsort(-np.abs(vt[-1]))[:2]]
-        warnings.append(f"not identifiable from these data: {' and '.join(weak)} change theta(v) the same way "
-                        f"(singular values {s[-1]:.2g} of {s[0]:.2g}); fix one or add speeds")
+        what = "theta(v)" if names == ("theta",) else ", ".join(f"{name}(v)" for name in names)
+        combination = " + ".join(f"{vt[-1][i]:+.3g} {params[i].key}" for i in np.argsort(-np.abs(vt[-1]))
+                                 if abs(vt[-1][i]) > 1e-3)
+        warnings.append(f"not identifiable from these data: {' and '.join(weak)} change {what} the same way "
+                        f"(singular values {s[-1]:.2g} of {s[0]:.2g}"
+                        + (f"; the combination {combination} is not constrained" if not data.theta_only else "")
+                        + "); fix one or add speeds" + ("" if data.theta_only else " or observables"))
     inv = np.where(s > UNIDENTIFIABLE * s[0], 1.0 / np.maximum(s, 1e-300) ** 2, np.inf) if s.size else s
     cov = (vt.T * inv) @ vt if np.all(np.isfinite(inv)) else np.full((len(params),) * 2, np.nan)
-    weighted = data.theta_error is not None
     if not weighted and dof > 0:
         cov = cov * chi2 / dof
     err = np.sqrt(np.diag(cov))
@@ -338,11 +366,19 @@ def fit(text: str, where: str, overrides, keys, data: Measurements, progress=Non
         if a != 0:
             warnings.append(f"{p.key} = {value:.6g} sits on its bound ({p.lower if a < 0 else p.upper:g}); "
                             "its error is not meaningful")
-    out = FitResult(ok, int(res.status), message, params, res.x, err, corr, chi2, dof, data.size, weighted,
-                    model.nfev, warnings=warnings)
+    out = FitResult(ok, int(res.status), message, params, res.x, err, corr, chi2, dof, size, weighted,
+                    model.nfev, warnings=warnings, observables=names)
     if ok:
         out.scene = model.scene(res.x)
-        out.residuals = model.theta(res.x, data.v) - data.theta
+        got = model.lines(res.x, data.v)
+        out.residuals = got["theta"] - data.theta
+        if not data.theta_only:
+            for name, pick, sigma in zip(names, picks, sigmas):
+                full = np.full(data.size, math.nan)
+                full[pick] = got[name][pick] - getattr(data, name)[pick]
+                out.residual_parts[name] = full
+                wr = full[pick] / sigma
+                out.chi2_parts[name] = float(wr @ wr)
         out.neumann = neumann_line(out.scene)
         out.curve = _curve(model, res.x, data) if curve else {}
         linear = _linear_range(model, out.scene, data)
@@ -456,17 +492,20 @@ def neumann_line(scene: Scene) -> str | None:
 
 
 def _curve(model: Model, x, data: Measurements) -> dict:
-    """The fitted θ(v) and the linear theory's small-speed law over the data's speeds, for figures."""
+    """The fitted θ(v) and the linear theory's small-speed law over the data's speeds, for figures;
+    θ_S(v) and the rotation too where the data measure them."""
     out = {}
+    others = [name for name in data.observables if name != "theta"]
     for sign, name in ((1.0, "advancing"), (-1.0, "receding")):
         vs = np.abs(data.v[np.sign(data.v) == sign])
         if vs.size == 0:
             continue
         grid = sign * np.geomspace(vs.min() / 1.5, vs.max() * 1.5, 9 if model.base.method == "nonlinear" else 60)
         try:
-            theta = model.theta(x, grid)
+            got = model.lines(x, grid)
         except (SceneError, FitError):
             continue
+        theta = got["theta"]
         scene = model.scene(x)
         law = np.full(grid.size, np.nan)
         if scene.method != "nonlinear":
@@ -475,4 +514,6 @@ def _curve(model: Model, x, data: Measurements) -> dict:
             theory = LinearTheory(linear_problem(scene))
             law = scene.theta_eq + np.array([theory.delta_theta_asymptote(float(w)) for w in model.speeds(scene, grid)])
         out[name] = {"v": grid.tolist(), "theta": theta.tolist(), "law": law.tolist()}
+        for other in others:
+            out[name][other] = got[other].tolist()
     return out

@@ -653,10 +653,13 @@ def _parameter_text(key: str, p: dict) -> str:
 def plot_fit(doc: dict, path: Path) -> Path:
     """A FIT.json: the data with error bars against |v| (advancing and receding), the fitted θ(v) and
     the linear theory's small-speed law, the residuals underneath (rheometry: G′, G″ and the power-law
-    gel). Speeds in the data's units, v/v* on top where those are m/s."""
+    gel). A joint fit (θ, θ_S, the rotation) has one column per observable, its residuals underneath.
+    Speeds in the data's units, v/v* on top where those are m/s."""
     plt = _pyplot()
     if doc.get("kind") == "rheometry":
         return _plot_rheometry(plt, doc, path)
+    if doc.get("observables"):
+        return _plot_joint_fit(plt, doc, path)
     fig, (ax, axr) = _figure(plt, 2, 1, figsize=(6.0, 6.0), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
     data = doc.get("data", {})
     v = np.asarray(data.get("v", []), dtype=float)
@@ -699,6 +702,62 @@ def plot_fit(doc: dict, path: Path) -> Path:
         sp.secondary(ax)
     else:
         axr.set_xlabel(r"contact-line speed $|v|/v^*$")
+    return _save(plt, fig, path)
+
+
+_OBSERVABLE_LABEL = {"theta": r"liquid angle $\theta$ (deg)", "theta_s": r"solid opening angle $\theta_S$ (deg)",
+                     "rotation": r"ridge rotation $\varphi_\mathrm{rot}$ (deg)"}
+
+
+def _column(values) -> np.ndarray:
+    return np.asarray([np.nan if x is None else x for x in values], dtype=float)
+
+
+def _plot_joint_fit(plt, doc: dict, path: Path) -> Path:
+    """A joint fit's figure: per observable, the data with error bars against |v| (advancing and
+    receding), the fitted curve, and its residuals (data − fit) in the panel below."""
+    names = list(doc["observables"])
+    fig, axes = _figure(plt, 2, len(names), figsize=(4.6 * len(names) + 0.6, 6.0), sharex="col", squeeze=False,
+                        gridspec_kw={"height_ratios": [3, 1]})
+    data = doc.get("data", {})
+    v = np.asarray(data.get("v", []), dtype=float)
+    sp = _Speeds(data.get("v_units", "v*"), (doc.get("scene") or {}).get("v_star"))
+    for col, name in enumerate(names):
+        ax, axr = axes[0, col], axes[1, col]
+        values = _column(data.get(f"{name}_deg") or [])
+        errors = data.get(f"{name}_error_deg")
+        res = _column(doc.get("residuals_by_observable_deg", {}).get(name) or [])
+        for sign, branch, colour, marker in ((1.0, "advancing", _ADV, "o"), (-1.0, "receding", _REC, "s")):
+            pick = (np.sign(v) == sign) & np.isfinite(values)
+            if pick.any():
+                e = None if errors is None else _column(errors)[pick]
+                ax.errorbar(np.abs(v[pick]), values[pick], yerr=e, fmt=marker, ms=3.5, color=colour, mfc="none",
+                            lw=0.8, label=f"data, {branch}")
+                axr.errorbar(np.abs(v[pick]), -res[pick], yerr=e, fmt=marker, ms=3.0, color=colour, mfc="none",
+                             lw=0.8)
+            curve = doc.get("curve", {}).get(branch)
+            if curve and name in curve:
+                ax.plot(np.abs(np.asarray(curve["v"], dtype=float)), np.degrees(_column(curve[name])), "-",
+                        color=colour, lw=1.2, label=f"fit, {branch}")
+        ax.set_xscale("log")
+        ax.set_ylabel(_OBSERVABLE_LABEL.get(name, name))
+        chi2 = (doc.get("chi2_by_observable") or {}).get(name)
+        count = (doc.get("n_by_observable") or {}).get(name)
+        if chi2 is not None:
+            ax.set_title(rf"{name}: {count} values, $\chi^2$ = {chi2:.3g}", fontsize=8)
+        _legend(ax, fontsize=7)
+        axr.axhline(0.0, color="0.6", lw=0.6)
+        axr.set_ylabel("data − fit (deg)")
+        if sp.si or data.get("v_units", "v*") == "m/s":
+            axr.set_xlabel("contact-line speed $|v|$ (m/s)")
+            sp.secondary(ax)
+        else:
+            axr.set_xlabel(r"contact-line speed $|v|/v^*$")
+    red = doc["chi2"] / doc["dof"] if doc.get("dof") else float("nan")
+    pieces = [f"{doc.get('scene', {}).get('name', '')}:"] + [_parameter_text(k, p) + ","
+                                                            for k, p in doc["parameters"].items()]
+    pieces.append(rf"joint $\chi^2$/dof = {red:.3g}")
+    _suptitle(fig, pieces, fontsize=8, sep=" ")
     return _save(plt, fig, path)
 
 
