@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.installed
 SCENE  ?= configs/seed-asymmetric-working-nonlinear.toml
 RUN    := runs/$(basename $(notdir $(SCENE))).h5
 
-.PHONY: all sweep seed converge test smoke bench stress brute fit venv clean
+.PHONY: all sweep seed converge test smoke bench stress brute fit fit-shuttleworth venv clean
 
 all: test
 
@@ -70,6 +70,13 @@ stress: $(STAMP)
 fit: $(STAMP)
 	$(BIN)/softridge fit configs/pdms-water.toml configs/data/pdms-water-synthetic.csv --free linear.upsilon --free linear.theta_eq -o runs/pdms-water-fit.json
 	$(BIN)/softridge plot runs/pdms-water-fit.json
+
+# the joint fit: synthetic theta and theta_S (0.3 and 0.5 deg noise) of water on PDMS with a Shuttleworth
+# effect on both surfaces (nonlinear solver, gamma_SL^1 = 4.4 mN/m, gamma_SL^2 = 0.3 N/m), fitted back for
+# both from 0 and 0.2 N/m, with its figure (about half a minute)
+fit-shuttleworth: $(STAMP)
+	$(BIN)/softridge fit configs/pdms-water-shuttleworth.toml configs/data/pdms-water-shuttleworth-synthetic.csv --free 'surface.SL[1]' --free 'surface.SL[2]' --set 'surface.SL=[0.0536, 0.0, 0.2]' -o runs/pdms-water-shuttleworth-fit.json
+	$(BIN)/softridge plot runs/pdms-water-shuttleworth-fit.json
 
 # the isolated line at Upsilon = gamma by brute force (raw periodic solves, no tail or far-field model)
 # beside the graded mesh's value and estimate (a few minutes a speed)

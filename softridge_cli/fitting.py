@@ -276,7 +276,8 @@ def _check_data(model: Model, data: Measurements, params) -> None:
         need = k if weighted else k + 1
         what = "points" if data.theta_only else "measured values"
         raise FitError(f"{data.files[0]}: {size} {what} for {k} free parameters; allowed: at least {need} "
-                       f"{what} (one more than the parameters without errors, to estimate the scatter)")
+                       f"{what} (one more than the parameters without {'theta_error' if data.theta_only else 'errors'}, "
+                       "to estimate the scatter)")
     theta0 = model.theta(np.array([current_value(model.base, p.key) for p in params]), np.zeros(1))[0]
     moving = (data.v != 0.0) & np.isfinite(data.theta)
     if moving.any() and np.all(np.sign(data.theta[moving] - theta0) == -np.sign(data.v[moving])):
@@ -343,13 +344,15 @@ def fit(text: str, where: str, overrides, keys, data: Measurements, progress=Non
     if s.size and s[-1] <= UNIDENTIFIABLE * s[0]:
         weak = [params[i].key for i in np.argsort(-np.abs(vt[-1]))[:2]]
         what = "theta(v)" if names == ("theta",) else ", ".join(f"{name}(v)" for name in names)
-        combination = " + ".join(f"{vt[-1][i]:+.3g} {params[i].key}" for i in np.argsort(-np.abs(vt[-1]))
-                                 if abs(vt[-1][i]) > 1e-3)
+        null = vt[-1] / vt[-1][np.argmax(np.abs(vt[-1]))]   # the direction the data do not see, largest step 1
+        combination = ", ".join(f"{params[i].key} by {null[i]:+.3g}" for i in np.argsort(-np.abs(null)))
         warnings.append(f"not identifiable from these data: {' and '.join(weak)} change {what} the same way "
                         f"(singular values {s[-1]:.2g} of {s[0]:.2g}"
-                        + (f"; the combination {combination} is not constrained" if not data.theta_only else "")
+                        + (f"; moving {combination} (scene units) leaves them unchanged" if not data.theta_only
+                           else "")
                         + "); fix one or add speeds" + ("" if data.theta_only else " or observables"))
-    inv = np.where(s > UNIDENTIFIABLE * s[0], 1.0 / np.maximum(s, 1e-300) ** 2, np.inf) if s.size else s
+    with np.errstate(divide="ignore", over="ignore"):   # a singular value of 0: not identifiable, said above
+        inv = np.where(s > UNIDENTIFIABLE * s[0], 1.0 / np.maximum(s, 1e-300) ** 2, np.inf) if s.size else s
     cov = (vt.T * inv) @ vt if np.all(np.isfinite(inv)) else np.full((len(params),) * 2, np.nan)
     if not weighted and dof > 0:
         cov = cov * chi2 / dof

@@ -724,6 +724,7 @@ def _plot_joint_fit(plt, doc: dict, path: Path) -> Path:
     sp = _Speeds(data.get("v_units", "v*"), (doc.get("scene") or {}).get("v_star"))
     for col, name in enumerate(names):
         ax, axr = axes[0, col], axes[1, col]
+        laws = False
         values = _column(data.get(f"{name}_deg") or [])
         errors = data.get(f"{name}_error_deg")
         res = _column(doc.get("residuals_by_observable_deg", {}).get(name) or [])
@@ -737,8 +738,14 @@ def _plot_joint_fit(plt, doc: dict, path: Path) -> Path:
                              lw=0.8)
             curve = doc.get("curve", {}).get(branch)
             if curve and name in curve:
-                ax.plot(np.abs(np.asarray(curve["v"], dtype=float)), np.degrees(_column(curve[name])), "-",
-                        color=colour, lw=1.2, label=f"fit, {branch}")
+                cv = np.abs(np.asarray(curve["v"], dtype=float))
+                ax.plot(cv, np.degrees(_column(curve[name])), "-", color=colour, lw=1.2, label=f"fit, {branch}")
+                law = _column(curve.get("law") or []) if name == "theta" else np.zeros(0)
+                if np.isfinite(law).any():
+                    ax.plot(cv, np.degrees(law), ":", color=_LAW, lw=1.0)
+                    laws = True
+        if laws:
+            ax.plot([], [], ":", color=_LAW, label=r"linear theory's small-speed asymptote $\propto |v|^n$")
         ax.set_xscale("log")
         ax.set_ylabel(_OBSERVABLE_LABEL.get(name, name))
         chi2 = (doc.get("chi2_by_observable") or {}).get(name)
@@ -753,6 +760,11 @@ def _plot_joint_fit(plt, doc: dict, path: Path) -> Path:
             sp.secondary(ax)
         else:
             axr.set_xlabel(r"contact-line speed $|v|/v^*$")
+    for w in doc.get("warnings") or ():   # the fit's own test of the linear theory's range (fitting._linear_range)
+        if "the linear theory is outside its range" in w:
+            m = re.search(r"tip angles up to ([-+0-9.eE]+) rad", w)
+            _range_box(axes[0, 0], float(m.group(1)) if m else None)
+            break
     red = doc["chi2"] / doc["dof"] if doc.get("dof") else float("nan")
     pieces = [f"{doc.get('scene', {}).get('name', '')}:"] + [_parameter_text(k, p) + ","
                                                             for k, p in doc["parameters"].items()]

@@ -336,3 +336,274 @@ def test_a_fitted_value_far_from_any_gel_is_warned_of():
     assert r.success and abs(r.value[0] - 0.9) < 1e-3
     assert r.alerts == ["big.toml: the fitted linear.upsilon = 0.9 N/m is outside 0.001 to 0.5 N/m, far from the "
                         "surface stress of gels (about 0.001 to 0.5 N/m)"], r.alerts
+
+
+# --- joint fits: theta, theta_s and the ridge rotation ------------------------------------------
+
+SHUTTLEWORTH = CONFIGS / "pdms-water-shuttleworth.toml"
+
+
+def _linear_lines(scene_text: str, sets, v):
+    """theta, theta_s and the rotation of the linear theory at speeds v (the scene's units), computed
+    here from LinearTheory.solve: the advancing line (front) for v > 0, the receding one (rear, at
+    |v|) for v < 0, theta_s = pi - sin(theta_eq)/Upsilon."""
+    from softridge_cli.scene import scenes_from_text
+
+    (scene,) = scenes_from_text(scene_text, "x", sets)
+    theory = LinearTheory(linear_problem(scene))
+    out = {"theta": [], "theta_s": [], "rotation": []}
+    for x in v:
+        point = theory.solve(abs(x) / scene.v_star)
+        line = point.front if x > 0 else point.rear
+        out["theta"].append(line.theta)
+        out["theta_s"].append(math.pi - math.sin(scene.theta_eq) / scene.upsilon)
+        out["rotation"].append(line.rotation)
+    return {k: np.array(a) for k, a in out.items()}
+
+
+def _joint_data(v, got, pick, sigma_deg, rng=None):
+    """Measurements of the observables ``pick`` (name -> row mask) from model values ``got``, with
+    Gaussian noise where ``rng`` is given; NaN (not measured) outside each mask."""
+    cols = {}
+    for name in ("theta", "theta_s", "rotation"):
+        if name not in pick:
+            cols[name], cols[name + "_error"] = None, None
+            continue
+        values = got[name] + (0.0 if rng is None else math.radians(sigma_deg[name]) * rng.standard_normal(v.size))
+        cols[name] = np.where(pick[name], values, np.nan)
+        cols[name + "_error"] = np.where(pick[name], math.radians(sigma_deg[name]), np.nan)
+    theta = cols["theta"] if cols["theta"] is not None else np.full(v.size, np.nan)
+    return Measurements(v, theta, cols["theta_error"], ("synthetic",), None, cols["theta_s"], cols["theta_s_error"],
+                        cols["rotation"], cols["rotation_error"])
+
+
+def test_a_noise_free_joint_data_set_is_fitted_back_to_its_hidden_values():
+    # the linear theory's theta, theta_s and rotation of water on PDMS (Upsilon_s = 27 mN/m, theta_eq
+    # = 105 deg) on rows that each measure some of them (receding rows: the rear line), fitted from
+    # 35 mN/m and 100 deg: the hidden values to 1e-7 relative, chi2 ~ 0
+    text = PDMS.read_text()
+    v = np.array([1e-8, 1e-7, 1e-6, 1e-5, -1e-8, -1e-7, -1e-6, -1e-5])
+    got = _linear_lines(text, [], v)
+    pick = {"theta": np.array([1, 0, 1, 0, 1, 0, 0, 1], bool), "theta_s": np.array([1, 1, 0, 0, 0, 1, 0, 0], bool),
+            "rotation": np.array([0, 1, 1, 1, 0, 1, 1, 0], bool)}
+    data = _joint_data(v, got, pick, {"theta": 0.3, "theta_s": 0.5, "rotation": 0.2})
+    r = fit(text, "pdms", ["linear.upsilon=0.035", "linear.theta_eq=100.0"], ["linear.upsilon", "linear.theta_eq"],
+            data, curve=False)
+    assert r.success, r.message
+    assert r.observables == ("theta", "theta_s", "rotation") and r.n_points == 12 and r.dof == 10
+    assert r.value == pytest.approx([0.027, 105.0], rel=1e-7)
+    assert r.chi2 < 1e-12 and set(r.chi2_parts) == {"theta", "theta_s", "rotation"}
+    assert np.isnan(r.residuals[1]) and np.isfinite(r.residual_parts["rotation"][1])
+
+
+def test_joint_chi2_and_errors_against_an_independent_computation():
+    # noisy joint data (theta and rotation advancing and receding, theta_s at three rows): chi2 from
+    # the fit's residuals against chi2 of the model computed here (LinearTheory.solve's front and
+    # rear lines), and the standard errors against (J^T J)^-1 of that model's own central differences
+    text = PDMS.read_text()
+    v = np.concatenate([np.geomspace(1e-8, 1e-5, 5), -np.geomspace(1e-8, 1e-5, 5)])
+    pick = {"theta": np.ones(10, bool), "theta_s": np.arange(10) % 3 == 0, "rotation": np.arange(10) % 2 == 0}
+    sigma = {"theta": 0.3, "theta_s": 0.5, "rotation": 0.2}
+    data = _joint_data(v, _linear_lines(text, [], v), pick, sigma, np.random.default_rng(8))
+    r = fit(text, "pdms", [], ["linear.upsilon", "linear.theta_eq"], data, curve=False)
+    assert r.success, r.message
+
+    def weighted(x):
+        got = _linear_lines(text, [f"linear.upsilon={float(x[0])!r}", f"linear.theta_eq={float(x[1])!r}"], v)
+        return np.concatenate([(got[k][pick[k]] - getattr(data, k)[pick[k]]) / math.radians(sigma[k]) for k in sigma])
+
+    chi2 = float(weighted(r.value) @ weighted(r.value))
+    assert r.chi2 == pytest.approx(chi2, rel=1e-9)
+    assert sum(r.chi2_parts.values()) == pytest.approx(r.chi2, rel=1e-12)
+    steps = np.array([1e-6, 1e-4])
+    jac = np.column_stack([(weighted(r.value + h) - weighted(r.value - h)) / (2 * h[i])
+                           for i, h in enumerate(np.diag(steps))])
+    cov = np.linalg.inv(jac.T @ jac)
+    assert r.error == pytest.approx(np.sqrt(np.diag(cov)), rel=1e-3)
+    assert r.correlation[0, 1] == pytest.approx(cov[0, 1] / math.sqrt(cov[0, 0] * cov[1, 1]), abs=1e-3)
+
+
+def test_a_combination_the_joint_data_cannot_identify_is_named():
+    # the linear theory's theta_s = pi - sin(theta_eq)/Upsilon does not depend on the speed: theta_s
+    # data alone fix one combination of Upsilon and theta_eq
+    text = PDMS.read_text()
+    v = np.array([1e-8, 1e-7, 1e-6, -1e-6])
+    got = _linear_lines(text, [], v)
+    data = _joint_data(v, got, {"theta_s": np.ones(4, bool)}, {"theta_s": 0.5})
+    r = fit(text, "pdms", ["linear.upsilon=0.03"], ["linear.upsilon", "linear.theta_eq"], data, curve=False)
+    weak = [w for w in r.warnings if w.startswith("not identifiable")]
+    assert weak and "change theta_s(v) the same way" in weak[0] and "leaves them unchanged" in weak[0], r.warnings
+
+
+def test_receding_rows_are_the_rear_line_of_the_nonlinear_solver():
+    # the model at v = -1 v* (the front line receding) against a sweep's rear line at +1 v*: theta,
+    # theta_s and the rotation with the rear line's sign (docs/model.md, "Outputs")
+    from softridge_cli.fitting import Model, free_parameters
+    from softridge_cli.scene import scenes_from_text
+    from softridge_cli.sweep import run_scene
+
+    text = (CONFIGS / "seed-asymmetric-working-nonlinear.toml").read_text()
+    sets = ["velocity.values=[1.0]", "velocity.profiles=[]"]
+    (scene,) = scenes_from_text(text, "x", sets)
+    got = Model(text, "x", sets, free_parameters(scene, ["surface.SL[1]"])).lines([4.5], np.array([-1.0]))
+    (point,) = run_scene(scene).points
+    assert point.success
+    for name in ("theta", "theta_s", "rotation"):
+        assert got[name][0] == pytest.approx(getattr(point.rear, name), abs=1e-6), name
+    assert got["rotation"][0] < 0.0 < point.front.rotation
+
+
+def test_a_joint_fit_file_and_its_figure(tmp_path):
+    # theta and theta_s in one file, rotation in another (no theta): FIT.json holds every observable's
+    # data, residuals and chi2; the figure has a column per observable
+    text = PDMS.read_text()
+    v = np.array([1e-8, 1e-7, 1e-6, -1e-8, -1e-7, -1e-6])
+    got = _linear_lines(text, [], v)
+    rng = np.random.default_rng(9)
+    rows = [f"{float(a)!r},{math.degrees(t) + 0.3 * rng.standard_normal():.5f},0.3,"
+            + (f"{math.degrees(s) + 0.5 * rng.standard_normal():.5f}" if i % 2 == 0 else "") + ",0.5"
+            for i, (a, t, s) in enumerate(zip(v, got["theta"], got["theta_s"]))]
+    (tmp_path / "a.csv").write_text("v,theta,theta_error,theta_s,theta_s_error\n" + "\n".join(rows) + "\n")
+    (tmp_path / "b.csv").write_text("# rotation only\nv,rotation,rotation_error\n" + "\n".join(
+        f"{float(a)!r},{math.degrees(p) + 0.2 * rng.standard_normal():.5f},0.2" for a, p in zip(v, got["rotation"]))
+        + "\n")
+    r = softridge("fit", str(PDMS), "a.csv", "b.csv", "--free", "linear.upsilon", "-o", "f.json", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "joint fit of 15 measured values (theta, theta_s, rotation)" in r.stdout and "chi2 by observable" in r.stdout
+    doc = json.loads((tmp_path / "f.json").read_text())
+    assert doc["observables"] == ["theta", "theta_s", "rotation"] and doc["n_points"] == 15 and doc["dof"] == 14
+    assert doc["n_by_observable"] == {"theta": 6, "theta_s": 3, "rotation": 6}
+    assert sum(doc["chi2_by_observable"].values()) == pytest.approx(doc["chi2"], rel=1e-12)
+    assert doc["data"]["theta_deg"][6] is None and doc["data"]["theta_s_deg"][1] is None
+    assert doc["data"]["rotation_error_deg"][6] == pytest.approx(0.2)
+    res = doc["residuals_by_observable_deg"]
+    assert res["theta_s"][1] is None and res["rotation"][6] is not None
+    assert abs(doc["parameters"]["linear.upsilon"]["value"] - 0.027) < 3 * doc["parameters"]["linear.upsilon"]["error"]
+    assert set(doc["curve"]["advancing"]) == {"v", "theta", "law", "theta_s", "rotation"}
+    assert softridge("plot", "f.json", cwd=tmp_path).returncode == 0
+    assert (tmp_path / "f.png").stat().st_size > 10000
+
+
+def test_theta_only_fit_files_have_no_joint_fields():
+    from softridge_cli.fitfile import fit_document
+    from softridge_cli.measurements import read_measurements
+
+    data = read_measurements([CONFIGS / "data" / "pdms-water-synthetic.csv"])
+    assert data.theta_only and data.weighted and data.theta_s is None and data.rotation is None
+    r = fit(PDMS.read_text(), "pdms", [], ["linear.upsilon"], data, curve=False)
+    doc = fit_document(r, data, {})
+    assert not {"observables", "residuals_by_observable_deg", "chi2_by_observable"} & set(doc)
+    assert set(doc["data"]) == {"v", "theta_deg", "theta_error_deg", "v_units"} and not r.chi2_parts
+
+
+BAD_JOINT = {
+    "theta_s without its error": ("v,theta,theta_error,theta_s\n1e-8,105,0.3,110\n",
+                                  "line 1: column theta_s has no theta_s_error, which theta has (theta_error); "
+                                  "allowed: an error column for every observable given, or for none"),
+    "negative error": ("v,theta,theta_s,theta_s_error,theta_error\n1e-8,105,110,-0.5,0.3\n",
+                       "line 2: column theta_s_error: -0.5; allowed: a positive number (degrees)"),
+    "zero error": ("v,rotation,rotation_error\n1e-8,1.0,0\n",
+                   "line 2: column rotation_error: 0; allowed: a positive number (degrees)"),
+    "theta_s outside (0, 180)": ("v,theta,theta_s\n1e-8,105,110\n1e-7,106,185\n",
+                                 "line 3: column theta_s: 185; allowed: a solid opening angle in (0, 180) degrees"),
+    "rotation outside (-90, 90)": ("v,rotation\n1e-8,-95\n",
+                                   "line 2: column rotation: -95; allowed: a ridge rotation in (-90, 90) degrees"),
+    "a row without an observable": ("v,theta,theta_s\n1e-8,105,110\n1e-7,,\n",
+                                    "line 3: no observable: the cells of theta, theta_s are all empty; allowed: at "
+                                    "least one measured value a row"),
+    "a value without its error": ("v,theta,theta_error,theta_s,theta_s_error\n1e-8,105,0.3,110,\n",
+                                  "line 2: column theta_s_error: empty where theta_s = 110 is given; allowed: an "
+                                  "error for every theta_s given"),
+    "no observable column": ("v,angle\n1e-8,105\n",
+                             "line 1: no column 'theta' (nor theta_s, rotation) in the header (v, angle); allowed: "
+                             "columns v and at least one of theta"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_JOINT))
+def test_bad_joint_data_are_refused_naming_file_line_and_column(tmp_path, case):
+    from softridge_cli.measurements import DataError, read_measurements
+
+    text, expected = BAD_JOINT[case]
+    (tmp_path / "d.csv").write_text(text)
+    with pytest.raises(DataError) as exc:
+        read_measurements([tmp_path / "d.csv"])
+    assert str(exc.value).startswith(f"{tmp_path / 'd.csv'}: ") and expected in str(exc.value), str(exc.value)
+
+
+def test_errors_are_all_or_none_across_files(tmp_path):
+    from softridge_cli.measurements import DataError, read_measurements
+
+    (tmp_path / "a.csv").write_text("v,theta,theta_error\n1e-8,105,0.3\n")
+    (tmp_path / "b.csv").write_text("v,theta_s\n1e-8,110\n")
+    with pytest.raises(DataError, match=r"b\.csv: no column theta_s_error, where the other data files have errors"):
+        read_measurements([tmp_path / "a.csv", tmp_path / "b.csv"])
+    (tmp_path / "c.csv").write_text("v,theta_s,theta_s_error\n1e-8,110,0.5\n-1e-8,,\n1e-7,111,0.5\n")
+    with pytest.raises(DataError, match="line 3: no observable"):
+        read_measurements([tmp_path / "a.csv", tmp_path / "c.csv"])
+
+
+def test_bad_joint_data_through_the_command_exit_2_before_any_solve(tmp_path):
+    (tmp_path / "d.csv").write_text("v,theta,theta_error,theta_s\n1e-6,108,0.3,110\n-1e-6,102,0.3,100\n")
+    r = softridge("fit", str(SHUTTLEWORTH), "d.csv", "--free", "surface.SL[2]", cwd=tmp_path)
+    assert r.returncode == 2, (r.returncode, r.stdout, r.stderr)
+    assert one_error_line(r.stderr) == ("softridge: error: d.csv: line 1: column theta_s has no theta_s_error, which "
+                                        "theta has (theta_error); allowed: an error column for every observable "
+                                        "given, or for none")
+    assert "model evaluation" not in r.stderr and not (tmp_path / "runs").exists()
+
+
+def _shuttleworth_truth(v, sets=()):
+    """theta, theta_s and the rotation of configs/pdms-water-shuttleworth.toml (SL = [0.0536, 0.0044,
+    0.3] N/m) by the nonlinear solver, the fit's own model, at speeds v (m/s)."""
+    from softridge_cli.fitting import Model, free_parameters
+    from softridge_cli.scene import scenes_from_text
+
+    text = SHUTTLEWORTH.read_text()
+    (scene,) = scenes_from_text(text, "x", list(sets))
+    keys = ["surface.SL[1]", "surface.SL[2]"]
+    return text, Model(text, "x", list(sets), free_parameters(scene, keys)).lines([0.0044, 0.3], v)
+
+
+@pytest.mark.stress
+def test_a_noise_free_nonlinear_joint_data_set_is_fitted_back():
+    # theta_s and the rotation alone (no theta) of the two-sided Shuttleworth scene at +-3e-5 m/s, made
+    # by the solver itself at gamma_SL^2 = 0.3 N/m, fitted from 0.27: 0.3 to 1e-6 relative (~40 s)
+    v = np.array([3e-5, -3e-5])
+    sets = ["velocity.values=[3e-5]", "velocity.profiles=[]"]
+    text, got = _shuttleworth_truth(v, sets)
+    data = _joint_data(v, got, {"theta_s": np.ones(2, bool), "rotation": np.ones(2, bool)},
+                       {"theta_s": 0.5, "rotation": 0.5})
+    r = fit(text, "x", sets + ["surface.SL=[0.0536, 0.0044, 0.27]"], ["surface.SL[2]"], data, curve=False)
+    assert r.success, r.message
+    assert r.value[0] == pytest.approx(0.3, rel=1e-6) and r.chi2 < 1e-12
+
+
+@pytest.mark.stress
+def test_coverage_of_the_joint_nonlinear_fit_over_noise_draws():
+    # 40 draws of theta (0.3 deg) and theta_s (0.5 deg) of the two-sided Shuttleworth scene (nonlinear
+    # solver, gamma_SL^1 = 4.4 mN/m, gamma_SL^2 = 0.3 N/m) at 4 speeds a direction over 3e-7 ... 1e-4
+    # m/s, each fitted for both from [3, 250] mN/m: within 1 and 2 standard errors about as often as a
+    # Gaussian says (bands of 3 binomial deviations at 40 draws), the errors equal to the scatter of the
+    # fitted values to 25 %. make stress runs it
+    speeds = np.geomspace(3e-7, 1e-4, 4)
+    v = np.concatenate([speeds, -speeds])
+    text, got = _shuttleworth_truth(v)
+    rng = np.random.default_rng(12)
+    sigma = {"theta": 0.3, "theta_s": 0.5}
+    rows = np.ones(v.size, bool)
+    values, errors = [], []
+    for _ in range(40):
+        data = _joint_data(v, got, {"theta": rows, "theta_s": rows}, sigma, rng)
+        r = fit(text, "x", ["surface.SL=[0.0536, 0.003, 0.25]"], ["surface.SL[1]", "surface.SL[2]"], data,
+                curve=False)
+        assert r.success, r.message
+        values.append(r.value)
+        errors.append(r.error)
+    values, errors = np.array(values), np.array(errors)
+    z = np.abs(values - np.array([0.0044, 0.3])) / errors
+    ratio = values.std(axis=0) / errors.mean(axis=0)
+    print(f"within 1 sigma {(z < 1).mean(axis=0)}, 2 sigma {(z < 2).mean(axis=0)}, scatter/error {ratio}")
+    assert np.all((0.46 < (z < 1).mean(axis=0)) & ((z < 1).mean(axis=0) < 0.90)), (z < 1).mean(axis=0)
+    assert np.all((z < 2).mean(axis=0) > 0.84), (z < 2).mean(axis=0)
+    assert np.all(np.abs(ratio - 1.0) < 0.25), ratio
