@@ -149,7 +149,8 @@ def overrides_for(scene: Scene, params: list[FreeParameter], x) -> list[str]:
 
 
 class Model:
-    """θ_front(v) of a scene text at parameter values x: the scene's own solver, evaluations cached."""
+    """The front line's θ(v), θ_S(v) and rotation of a scene text at parameter values x: the scene's
+    own solver, evaluations cached."""
 
     def __init__(self, text: str, where: str, overrides, params: list[FreeParameter], progress=None):
         self.text, self.where, self.overrides, self.params = text, where, list(overrides), params
@@ -199,7 +200,7 @@ class Model:
 
 
 class WarmSpeeds:
-    """θ_front at given speeds by the nonlinear solver, each evaluation reusing what the previous ones
+    """θ, θ_S and the rotation of the front line at given speeds by the nonlinear solver, each evaluation reusing what the previous ones
     learnt at the same speed: its grid, chosen once to meet solver.tolerance (so that the model is one
     smooth function of the parameters and finite differences never straddle a change of grid), and
     its converged state, the next evaluation's Newton start (a few iterations instead of a
