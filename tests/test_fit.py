@@ -480,8 +480,9 @@ def test_a_joint_fit_file_and_its_figure(tmp_path):
     assert res["theta_s"][1] is None and res["rotation"][6] is not None
     assert abs(doc["parameters"]["linear.upsilon"]["value"] - 0.027) < 3 * doc["parameters"]["linear.upsilon"]["error"]
     assert set(doc["curve"]["advancing"]) == {"v", "theta", "law", "theta_s", "rotation"}
-    assert softridge("plot", "f.json", cwd=tmp_path).returncode == 0
-    assert (tmp_path / "f.png").stat().st_size > 10000
+    from softridge_cli.plots import plot_fit   # in this process: the command's plot path is test_fit_file_and_figure's
+
+    assert plot_fit(doc, tmp_path / "f.png").stat().st_size > 10000
 
 
 def test_theta_only_fit_files_have_no_joint_fields():
