@@ -586,7 +586,8 @@ def test_coverage_of_the_joint_nonlinear_fit_over_noise_draws():
     # solver, gamma_SL^1 = 4.4 mN/m, gamma_SL^2 = 0.3 N/m) at 4 speeds a direction over 3e-7 ... 1e-4
     # m/s, each fitted for both from [3, 250] mN/m: within 1 and 2 standard errors about as often as a
     # Gaussian says (bands of 3 binomial deviations at 40 draws), the errors equal to the scatter of the
-    # fitted values to 25 %. make stress runs it
+    # fitted values to 25 %. make stress runs it (62 min at low priority beside other jobs, with the
+    # noise-free one; measured 75 %, 70 % within 1 sigma, 97.5 %, 95 % within 2, scatter/error 0.93, 0.94)
     speeds = np.geomspace(3e-7, 1e-4, 4)
     v = np.concatenate([speeds, -speeds])
     text, got = _shuttleworth_truth(v)
