@@ -53,7 +53,7 @@ bench: $(STAMP)
 # every stiff and extreme scene of configs/stress/ in full, then their table, then the
 # graded mesh's order test against meshes four times finer, then the periodic grid's estimates against
 # the graded mesh, then the graded mesh's estimates on layers against finer levels and a Shuttleworth effect on layers against the periodic grid, then the long tests (marked stress: the linear and nonlinear fits' coverage over
-# noise draws, a layer's periodic comparison at h0 = 1, the symmetric Shuttleworth convergence study) (about an hour and a half)
+# noise draws, a layer's periodic comparison at h0 = 1, a Shuttleworth layer against the periodic grid, the symmetric Shuttleworth convergence study, the periodic grid's unresolved crossover at n = 0.7) (about two and a half hours: the joint fits' coverage alone took an hour on a shared host)
 STRESS := $(basename $(notdir $(wildcard configs/stress/*.toml)))
 stress: $(STAMP)
 	mkdir -p runs/stress

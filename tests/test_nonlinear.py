@@ -405,7 +405,7 @@ def _periodic_sweep(tmp_path, n: float, speeds) -> list:
     return run_scene(load_scenes(path)[0]).points[1:]
 
 
-@pytest.mark.parametrize("n, v", [(0.5, 1000.0), (0.7, 100.0)])
+@pytest.mark.parametrize("n, v", [(0.5, 1000.0), pytest.param(0.7, 100.0, marks=pytest.mark.stress)])   # (~12 s each)
 def test_periodic_points_where_the_dynamic_crossover_is_unresolved(n, v, tmp_path):
     """Where the grid cap leaves the dynamic crossover unresolved (Υ = 10γ; 0.2/q_c = 0.005 against a
     spacing of 0.025 at n = ½, 1e3 v*; 9e-4 at n = 0.7, 100 v*), the tail correction carries the dynamic
