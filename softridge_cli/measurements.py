@@ -105,6 +105,17 @@ def _rows(path: Path):
     return [(n, [c.strip() for c in row]) for (n, _), row in zip(lines, reader)]
 
 
+def _number(path: Path, line: int, name: str, cell: str) -> float:
+    """A cell as a finite number, or the one-line error naming the file, line and column."""
+    try:
+        x = float(cell)
+    except ValueError:
+        raise DataError(f"{path}: line {line}: column {name}: {cell!r} is not a number") from None
+    if not math.isfinite(x):
+        raise DataError(f"{path}: line {line}: column {name}: {cell!r}; allowed: a finite number")
+    return x
+
+
 def _columns(path: Path, required, optional, allowed: dict, lines: list | None = None) -> dict[str, np.ndarray]:
     """The named columns of a CSV file, every cell a finite number that ``allowed[name]`` (a
     (test, text) pair) accepts; ``lines`` gets each row's line number."""
@@ -122,13 +133,7 @@ def _columns(path: Path, required, optional, allowed: dict, lines: list | None =
     values: dict[str, list] = {name: [] for name in cols}
     for line, row in body:
         for name, j in cols.items():
-            cell = row[j] if j < len(row) else ""
-            try:
-                x = float(cell)
-            except ValueError:
-                raise DataError(f"{path}: line {line}: column {name}: {cell!r} is not a number") from None
-            if not math.isfinite(x):
-                raise DataError(f"{path}: line {line}: column {name}: {cell!r}; allowed: a finite number")
+            x = _number(path, line, name, row[j] if j < len(row) else "")
             test, text = allowed.get(name, (None, ""))
             if test is not None and not test(x):
                 raise DataError(f"{path}: line {line}: column {name}: {x:g}; allowed: {text}")
@@ -168,18 +173,9 @@ def read_file(path: str | Path, lines: list | None = None) -> dict[str, np.ndarr
     index = {name: names.index(name) for name in ("v", *given, *(f"{e}_error" for e in errors))}
     values: dict[str, list] = {name: [] for name in index}
 
-    def number(line, name, cell):
-        try:
-            x = float(cell)
-        except ValueError:
-            raise DataError(f"{path}: line {line}: column {name}: {cell!r} is not a number") from None
-        if not math.isfinite(x):
-            raise DataError(f"{path}: line {line}: column {name}: {cell!r}; allowed: a finite number")
-        return x
-
     for line, row in body:
         cells = {name: (row[j] if j < len(row) else "") for name, j in index.items()}
-        values["v"].append(number(line, "v", cells["v"]))
+        values["v"].append(_number(path, line, "v", cells["v"]))
         got = 0
         for name in given:
             cell = cells[name]
@@ -188,7 +184,7 @@ def read_file(path: str | Path, lines: list | None = None) -> dict[str, np.ndarr
                 if name in errors:
                     values[f"{name}_error"].append(math.nan)
                 continue
-            x = number(line, name, cell)
+            x = _number(path, line, name, cell)
             lo, hi, text = OBSERVABLE_RANGE[name]
             if not lo < x < hi:
                 raise DataError(f"{path}: line {line}: column {name}: {x:g}; allowed: {text}")
@@ -199,7 +195,7 @@ def read_file(path: str | Path, lines: list | None = None) -> dict[str, np.ndarr
                 if ecell == "":
                     raise DataError(f"{path}: line {line}: column {ename}: empty where {name} = {x:g} is given; "
                                     f"allowed: an error for every {name} given (a positive number, degrees)")
-                e = number(line, ename, ecell)
+                e = _number(path, line, ename, ecell)
                 if not e > 0.0:
                     raise DataError(f"{path}: line {line}: column {ename}: {e:g}; allowed: a positive number "
                                     "(degrees)")

@@ -690,11 +690,13 @@ def plot_fit(doc: dict, path: Path) -> Path:
     pieces.append(rf"$\chi^2$/dof = {red:.3g}")
     _suptitle(fig, pieces, fontsize=8, sep=" ")
     _legend(ax, fontsize=7)
-    for w in doc.get("warnings") or ():   # the fit's own test of the linear theory's range (fitting._linear_range)
-        if "the linear theory is outside its range" in w:
-            m = re.search(r"tip angles up to ([-+0-9.eE]+) rad", w)
-            _range_box(ax, float(m.group(1)) if m else None)
-            break
+    _fit_range_box(ax, doc)
+    _residual_axis(ax, axr, sp, data)
+    return _save(plt, fig, path)
+
+
+def _residual_axis(ax, axr, sp, data: dict) -> None:
+    """A fit figure's residual panel: the zero line, its label, and the speed axis (m/s with v* above, or v*)."""
     axr.axhline(0.0, color="0.6", lw=0.6)
     axr.set_ylabel("data − fit (deg)")
     if sp.si or data.get("v_units", "v*") == "m/s":
@@ -702,7 +704,15 @@ def plot_fit(doc: dict, path: Path) -> Path:
         sp.secondary(ax)
     else:
         axr.set_xlabel(r"contact-line speed $|v|/v^*$")
-    return _save(plt, fig, path)
+
+
+def _fit_range_box(ax, doc: dict) -> None:
+    """The fit's own test of the linear theory's range (fitting._linear_range), drawn where it warned."""
+    for w in doc.get("warnings") or ():
+        if "the linear theory is outside its range" in w:
+            m = re.search(r"tip angles up to ([-+0-9.eE]+) rad", w)
+            _range_box(ax, float(m.group(1)) if m else None)
+            break
 
 
 _OBSERVABLE_LABEL = {"theta": r"liquid angle $\theta$ (deg)", "theta_s": r"solid opening angle $\theta_S$ (deg)",
@@ -753,18 +763,8 @@ def _plot_joint_fit(plt, doc: dict, path: Path) -> Path:
         if chi2 is not None:
             ax.set_title(rf"{name}: {count} values, $\chi^2$ = {chi2:.3g}", fontsize=8)
         _legend(ax, fontsize=7)
-        axr.axhline(0.0, color="0.6", lw=0.6)
-        axr.set_ylabel("data − fit (deg)")
-        if sp.si or data.get("v_units", "v*") == "m/s":
-            axr.set_xlabel("contact-line speed $|v|$ (m/s)")
-            sp.secondary(ax)
-        else:
-            axr.set_xlabel(r"contact-line speed $|v|/v^*$")
-    for w in doc.get("warnings") or ():   # the fit's own test of the linear theory's range (fitting._linear_range)
-        if "the linear theory is outside its range" in w:
-            m = re.search(r"tip angles up to ([-+0-9.eE]+) rad", w)
-            _range_box(axes[0, 0], float(m.group(1)) if m else None)
-            break
+        _residual_axis(ax, axr, sp, data)
+    _fit_range_box(axes[0, 0], doc)
     red = doc["chi2"] / doc["dof"] if doc.get("dof") else float("nan")
     pieces = [f"{doc.get('scene', {}).get('name', '')}:"] + [_parameter_text(k, p) + ","
                                                             for k, p in doc["parameters"].items()]
