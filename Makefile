@@ -49,6 +49,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_graded.py
 	$(BIN)/python benchmarks/bench_scenes.py
 	$(BIN)/python benchmarks/bench_layers.py
+	$(BIN)/python benchmarks/bench_fit.py
 
 # every stiff and extreme scene of configs/stress/ in full, then their table, then the
 # graded mesh's order test against meshes four times finer, then the periodic grid's estimates against

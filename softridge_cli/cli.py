@@ -432,12 +432,17 @@ def converge(scene_file: str, speeds: str | None, levels: int, output: str | Non
                    "rheology.G, surface.SV[i], surface.SL[i].")
 @click.option("--set", "overrides", multiple=True, metavar="KEY.PATH=VALUE", help="Override a scene key.")
 @click.option("-o", "--output", metavar="FIT.json", help="Fit file to write [default: runs/<SCENE>-fit.json].")
-def fit(scene_file: str, data_files: tuple[str, ...], free: tuple[str, ...], overrides, output: str | None) -> None:
+@click.option("-w", "--workers", type=click.IntRange(min=1), default=None, metavar="N",
+              help="Worker processes for the nonlinear solver's speeds [default: the cores available]; "
+                   "the fit is the same whatever N.")
+def fit(scene_file: str, data_files: tuple[str, ...], free: tuple[str, ...], overrides, output: str | None,
+        workers: int | None) -> None:
     """Fit scene parameters to measured contact lines: DATA.csv has columns v (the scene's velocity
     units; negative = receding) and any of theta (the liquid angle), theta_s (the solid's opening
     angle), rotation (the ridge rotation), in degrees, each optionally with its error column
     theta_error, theta_s_error, rotation_error (degrees, 1 sigma; for all of them or none). An empty
     cell is a value not measured. The fit minimises the joint chi2 of all values given."""
+    from .executors import available_cores
     from .fitfile import fit_document, write_fit
     from .fitting import FitError, fit as run_fit
     from .measurements import DataError, read_measurements
@@ -455,7 +460,8 @@ def fit(scene_file: str, data_files: tuple[str, ...], free: tuple[str, ...], ove
                 click.echo(f"  model evaluation {n}: " + ", ".join(f"{k} = {v:.6g}" for k, v in zip(free, x)),
                            err=True)
 
-        result = run_fit(text, scene_file, overrides, list(free), data, progress)
+        result = run_fit(text, scene_file, overrides, list(free), data, progress,
+                         workers=(workers or available_cores()) if method == "nonlinear" else 1)
     except (DataError, FitError, SceneError) as exc:
         raise BadInput(str(exc)) from None
     click.echo(_fit_table(result))

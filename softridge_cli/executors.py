@@ -25,7 +25,7 @@ from dataclasses import dataclass, replace
 from typing import Callable
 
 from .results import PointResult, Status
-from .sweep import Task, TaskRecord, follow, record_task, run_task
+from .sweep import Task, TaskRecord, follow, record_task
 from .worker import SINGLE_THREAD, can_fork, forked, read_frame, write_frame
 
 DEFAULT_TIME_LIMIT = 600.0   # seconds per speed point
@@ -280,7 +280,7 @@ class SerialExecutor:
         while not self._events:
             task = self._queue.popleft()
             try:
-                for event in run_task(task, self._cache):
+                for event in task.events(self._cache):
                     self._events.append((task, event))
                 self._events.append((task, ("done", None)))
             except Exception as exc:
@@ -485,8 +485,26 @@ def make_executor(scheduler: str, workers: int, time_limit: float):
 
 
 # ---------------------------------------------------------------------------
-# the scheduling loop
+# the scheduling loops
 # ---------------------------------------------------------------------------
+
+def outcomes(executor, tasks: list) -> list[tuple[object, str | None]]:
+    """Run tasks that each end with one ("outcome", value) event (a fit's speed groups) on
+    ``executor``, the longest first: per task in order, (value, None), or (None, why) where its
+    worker raised, hung past the time limit or died."""
+    live, got, failed = set(tasks), {}, {}
+    for task in sorted(tasks, key=lambda t: -t.cost):
+        executor.submit(task)
+    while live:
+        task, (kind, value) = executor.next()
+        if kind == "outcome":
+            got[task] = value
+        elif kind in ("done", "failed"):
+            live.discard(task)
+            if kind == "failed" or task not in got:
+                failed[task] = value.message if kind == "failed" else "the task ended without an outcome"
+    return [(None, failed[t]) if t in failed else (got[t], None) for t in tasks]
+
 
 def _failed_record(task: Task, events: list, failure: Failure) -> TaskRecord:
     """The record of a task that ended abnormally: what it finished, and its point in flight failed."""

@@ -17,6 +17,7 @@ from scipy.optimize import least_squares
 from .linear import LinearTheory
 from .measurements import Measurements
 from .scene import Scene, SceneError, implausible, scenes_from_text
+from .warmspeeds import NoResult, WarmSpeeds
 
 SCALAR_KEYS = ("linear.upsilon", "linear.theta_eq", "rheology.n", "rheology.tau", "rheology.G")
 SURFACE_KEY = re.compile(r"^surface\.(SV|SL)\[([012])\]$")
@@ -150,15 +151,23 @@ def overrides_for(scene: Scene, params: list[FreeParameter], x) -> list[str]:
 
 class Model:
     """The front line's θ(v), θ_S(v) and rotation of a scene text at parameter values x: the scene's
-    own solver, evaluations cached."""
+    own solver, evaluations cached; the nonlinear solver's speeds on ``workers`` processes (1: this
+    one), the same bits whatever their number (:mod:`~softridge_cli.warmspeeds`)."""
 
-    def __init__(self, text: str, where: str, overrides, params: list[FreeParameter], progress=None):
+    def __init__(self, text: str, where: str, overrides, params: list[FreeParameter], progress=None,
+                 workers: int = 1):
         self.text, self.where, self.overrides, self.params = text, where, list(overrides), params
         self.base = _one_scene(text, where, overrides)
         self.progress = progress
+        self.workers = workers
         self.nfev = 0
         self._cache: dict = {}
         self._warm: WarmSpeeds | None = None
+
+    def close(self) -> None:
+        """Let the nonlinear solver's worker processes exit (if it started any)."""
+        if self._warm is not None:
+            self._warm.close()
 
     def scene(self, x) -> Scene:
         """The scene at x; SceneError where x leaves what the scene allows."""
@@ -176,98 +185,61 @@ class Model:
     def lines(self, x, v) -> dict[str, np.ndarray]:
         """The front line's θ, θ_S and rotation (rad; keys of measurements.OBSERVABLES) at the data
         speeds v, one solve for all three. At v < 0 the front line recedes: it is the run file's
-        rear line at |v|, with the rear line's sign of the rotation (docs/model.md, "Outputs")."""
-        key = (tuple(float(a) for a in x), tuple(float(a) for a in v))
-        if key not in self._cache:
-            scene = self.scene(x)
-            self._cache[key] = self._solve(scene, self.speeds(scene, v))
-            self.nfev += 1
-            if self.progress is not None:
-                self.progress(self.nfev, x)
-        return self._cache[key]
+        rear line at |v|, with the rear line's sign of the rotation (docs/model.md, "Outputs").
+        SceneError where x leaves what the scene allows, FitError where the solver has no result."""
+        self.evaluate([x], v)
+        got = self._cache[self._key(x, v)]
+        if isinstance(got, Exception):
+            raise got
+        return got
 
-    def _solve(self, scene: Scene, vhat) -> dict[str, np.ndarray]:
-        from .sweep import linear_problem
+    def evaluate(self, xs, v, keep: bool = True) -> None:
+        """Solve the model at each parameter vector of ``xs`` not solved yet, together (the nonlinear
+        solver's speeds of all of them on the workers at once). ``keep``: the nonlinear solver's next
+        evaluation starts from these states (a step of the fit); else from those it had (a
+        Jacobian's finite differences: each from the same point, whatever the order)."""
+        todo: dict = {}
+        for x in xs:
+            key = self._key(x, v)
+            if key in self._cache or key in todo:
+                continue
+            try:
+                todo[key] = self.scene(x)
+            except SceneError as exc:
+                self._cache[key] = exc
+        if not todo:
+            return
+        scenes = list(todo.values())
+        speeds = [self.speeds(scene, v) for scene in scenes]
+        if self.base.method != "nonlinear":
+            got = [_linear_lines(scene, vhat) for scene, vhat in zip(scenes, speeds)]
+        else:
+            if self._warm is None:
+                from .executors import ProcessExecutor, SerialExecutor
 
-        if scene.method != "nonlinear":
-            theory = LinearTheory(linear_problem(scene))
-            rotation = np.array([theory.delta_theta(float(w)).value for w in vhat])
-            return {"theta": np.array([scene.theta_eq + d for d in rotation]),
-                    "theta_s": np.full(rotation.size, theory.theta_s), "rotation": rotation}
-        if self._warm is None:
-            self._warm = WarmSpeeds()
-        return self._warm.lines(scene, vhat)
+                self._warm = WarmSpeeds(ProcessExecutor(self.workers) if self.workers > 1 else SerialExecutor())
+            got = [FitError(str(r)) if isinstance(r, NoResult) else r
+                   for r in self._warm.lines(scenes, speeds, keep)]
+        for key, result in zip(todo, got):
+            self._cache[key] = result
+            if not isinstance(result, Exception):   # (a failure is reported by whoever reads it)
+                self.nfev += 1
+                if self.progress is not None:
+                    self.progress(self.nfev, np.array(key[0]))
 
-
-class WarmSpeeds:
-    """θ, θ_S and the rotation of the front line at given speeds by the nonlinear solver, each evaluation reusing what the previous ones
-    learnt at the same speed: its grid, chosen once to meet solver.tolerance (so that the model is one
-    smooth function of the parameters and finite differences never straddle a change of grid), and
-    its converged state, the next evaluation's Newton start (a few iterations instead of a
-    continuation from the static state). A warm point on the graded mesh whose plain estimate misses
-    takes the mesh's order test, as a sweep's point does; one that still misses or fails is solved
-    afresh, refining as a sweep does."""
-
-    def __init__(self):
-        self.memo: dict[float, tuple] = {}   # speed -> (its domain, the solver's states there)
-        self.static: dict = {}                # domain -> its static states
-        self.warm = 0                         # points solved from a previous evaluation's state
-        self.cold = 0                         # points solved from the static state
-
-    def lines(self, scene: Scene, vhat) -> dict[str, np.ndarray]:
-        """θ, θ_S and the rotation of the front line (rad) at the speeds vhat (v*); FitError where the
-        solver has no converged result."""
-        from .nonlinear import continuation_branches
-        from .sweep import discretisation_of, to_tolerance
-
-        disc = discretisation_of(scene)
-        cache = _StartedCache(self.static)
-        got: dict[float, float] = {}
-        for branch in continuation_branches(np.unique(np.asarray(vhat, dtype=float))):
-            solver = domain = failure = None
-            for v in branch:
-                point = None
-                if v in self.memo:
-                    domain, snap = self.memo[v]
-                    solver, failure = cache.get(scene, domain)
-                    if failure is None:
-                        solver.resume(snap)
-                        point = disc.point(solver, v)   # as a sweep's point (the graded mesh's order test where needed)
-                        if point.success and disc.excess(point, solver)[0] <= 1.0:
-                            self.warm += 1
-                        else:
-                            point = None
-                if point is None:   # first time at v, or the warm point missed: as a sweep's chain would
-                    start = disc.domain(v)
-                    if solver is None or start != domain:
-                        domain = start
-                        solver, failure = cache.get(scene, domain)
-                        if failure is None:
-                            solver.restart()
-                    point, domain, solver = to_tolerance(scene, v, domain, solver, failure, cache)
-                    self.cold += 1
-                if not point.success:
-                    raise FitError(f"the nonlinear solver has no result at v = {v:g} v*: {point.message}")
-                self.memo[v] = (domain, solver.snapshot())
-                got[v] = (point.front.theta, point.front.theta_s, point.front.rotation)
-        values = np.array([got[float(w)] for w in vhat]).reshape(-1, 3)
-        return {"theta": values[:, 0].copy(), "theta_s": values[:, 1].copy(), "rotation": values[:, 2].copy()}
+    @staticmethod
+    def _key(x, v) -> tuple:
+        return tuple(float(a) for a in x), tuple(float(a) for a in v)
 
 
-class _StartedCache:
-    """A SolverCache whose static solves start from those of the previous evaluation on each domain."""
+def _linear_lines(scene: Scene, vhat) -> dict[str, np.ndarray]:
+    """θ, θ_S and the rotation of the front line by the linear theory at the speeds vhat (v*)."""
+    from .sweep import linear_problem
 
-    def __init__(self, static: dict):
-        from .sweep import SolverCache
-
-        self._cache, self._static = SolverCache(size=8), static
-
-    def get(self, scene: Scene, domain):
-        """The solver of (scene, domain) and its static outcome, started from the last evaluation's."""
-        solver, failure = self._cache.get(scene, domain, self._static.get(domain))
-        if failure is None:
-            self._static[domain] = [st.state for st in solver.static]
-        return solver, failure
+    theory = LinearTheory(linear_problem(scene))
+    rotation = np.array([theory.delta_theta(float(w)).value for w in vhat])
+    return {"theta": np.array([scene.theta_eq + d for d in rotation]),
+            "theta_s": np.full(rotation.size, theory.theta_s), "rotation": rotation}
 
 
 def _check_data(model: Model, data: Measurements, params) -> None:
@@ -299,15 +271,24 @@ def _stopped(res) -> str:
 
 
 def fit(text: str, where: str, overrides, keys, data: Measurements, progress=None,
-        max_nfev: int | None = None, curve: bool = True) -> FitResult:
+        max_nfev: int | None = None, curve: bool = True, workers: int = 1) -> FitResult:
     """Fit the free ``keys`` of the scene (its text, ``where`` for messages, ``--set`` overrides) to
     ``data``, from the scene's values; least squares in θ, θ_S and the rotation together, each value
     weighted by its error when the data have errors (one common scatter when they have none), at
     most ``max_nfev`` evaluations of the residual (default 2000, nonlinear solver 200). ``curve``:
-    also the fitted θ(v) (and θ_S, rotation where measured) over the data's range, for figures."""
+    also the fitted θ(v) (and θ_S, rotation where measured) over the data's range, for figures.
+    ``workers``: processes the nonlinear solver's speeds run on (the same result whatever their number)."""
     base = _one_scene(text, where, overrides)
     params = free_parameters(base, keys)
-    model = Model(text, where, overrides, params, progress)
+    model = Model(text, where, overrides, params, progress, workers)
+    try:
+        return _fit(model, base, params, data, max_nfev, curve, where)
+    finally:
+        model.close()
+
+
+def _fit(model: Model, base: Scene, params: list[FreeParameter], data: Measurements, max_nfev, curve: bool,
+         where: str) -> FitResult:
     _check_data(model, data, params)
     x0 = np.array([current_value(base, p.key) for p in params])
     lower = np.array([p.lower for p in params])
@@ -329,17 +310,22 @@ def fit(text: str, where: str, overrides, keys, data: Measurements, progress=Non
             failure[:] = [str(exc)]
             return np.full(size, 1e6)
 
+    def differences(fun, xs):   # a Jacobian's finite differences: solved together, each from the same states
+        xs = [np.array(x, dtype=float) for x in xs]
+        model.evaluate(xs, data.v, keep=False)
+        return [fun(x) for x in xs]
+
     nonlinear = base.method == "nonlinear"
     res = least_squares(residual, x0, bounds=(lower, upper), method="trf", x_scale="jac",
                         jac="2-point" if nonlinear else "3-point", diff_step=1e-5 if nonlinear else 1e-7,
                         xtol=1e-8 if nonlinear else 1e-10, ftol=1e-8 if nonlinear else 1e-12, gtol=1e-10,
-                        max_nfev=max_nfev or (200 if nonlinear else 2000))
+                        max_nfev=max_nfev or (200 if nonlinear else 2000), workers=differences)
     r = residual(res.x)
     chi2 = float(r @ r)
     dof = size - len(params)
     ok = bool(res.success) and chi2 < 1e10
     message = _stopped(res) if ok else (f"the fit did not converge: {failure[0] if failure else res.message}")
-    jac = _jacobian(residual, res.x, lower, upper, 1e-5 if nonlinear else 1e-6)
+    jac = _jacobian(residual, differences, res.x, lower, upper, 1e-5 if nonlinear else 1e-6)
     u, s, vt = np.linalg.svd(jac, full_matrices=False)
     warnings = []
     if s.size and s[-1] <= UNIDENTIFIABLE * s[0]:
@@ -468,16 +454,19 @@ def _plausibility(model: Model, data: Measurements, params, x, ok: bool, where: 
     return out
 
 
-def _jacobian(residual, x, lower, upper, rel: float) -> np.ndarray:
-    """Central differences of the weighted residual (one-sided at a bound)."""
-    cols = []
+def _jacobian(residual, differences, x, lower, upper, rel: float) -> np.ndarray:
+    """Central differences of the weighted residual (one-sided at a bound), every point solved
+    together by ``differences`` (map-like: the fit's finite differences)."""
+    points, steps = [], []
     for i in range(x.size):
         h = rel * max(abs(x[i]), 1e-3)
         up, dn = min(x[i] + h, upper[i]), max(x[i] - h, lower[i])
         a, b = x.copy(), x.copy()
         a[i], b[i] = up, dn
-        cols.append((residual(a) - residual(b)) / (up - dn))
-    return np.column_stack(cols)
+        points += [a, b]
+        steps.append(up - dn)
+    r = differences(residual, points)
+    return np.column_stack([(r[2 * i] - r[2 * i + 1]) / steps[i] for i in range(x.size)])
 
 
 def neumann_line(scene: Scene) -> str | None:
@@ -500,15 +489,22 @@ def _curve(model: Model, x, data: Measurements) -> dict:
     θ_S(v) and the rotation too where the data measure them."""
     out = {}
     others = [name for name in data.observables if name != "theta"]
+    grids = {}
     for sign, name in ((1.0, "advancing"), (-1.0, "receding")):
         vs = np.abs(data.v[np.sign(data.v) == sign])
-        if vs.size == 0:
-            continue
-        grid = sign * np.geomspace(vs.min() / 1.5, vs.max() * 1.5, 9 if model.base.method == "nonlinear" else 60)
-        try:
-            got = model.lines(x, grid)
+        if vs.size:
+            grids[name] = sign * np.geomspace(vs.min() / 1.5, vs.max() * 1.5,
+                                              9 if model.base.method == "nonlinear" else 60)
+    for name, grid in grids.items():
+        try:   # both signs in one evaluation (two groups of speeds, on two workers), each on its own if that fails
+            both = model.lines(x, np.concatenate(list(grids.values())))
+            at = sum(g.size for g in list(grids.values())[:list(grids).index(name)])
+            got = {k: a[at:at + grid.size] for k, a in both.items()}
         except (SceneError, FitError):
-            continue
+            try:
+                got = model.lines(x, grid)
+            except (SceneError, FitError):
+                continue
         theta = got["theta"]
         scene = model.scene(x)
         law = np.full(grid.size, np.nan)

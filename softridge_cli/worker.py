@@ -1,9 +1,11 @@
-"""The worker process: runs sweep tasks sent by its parent, one at a time, and streams their events.
+"""The worker process: runs the tasks its parent sends (a sweep's, a fit's speed groups), one at a
+time, and streams their events.
 
 A worker is forked from its parent where the parent's numerics run on one thread
 (:func:`can_fork`): it then starts in milliseconds with everything imported.
 Elsewhere it is started as ``python -m softridge_cli.worker``. Either way the
-parent writes framed pickles of :class:`~softridge_cli.sweep.Task` on one pipe
+parent writes framed pickles of :class:`~softridge_cli.sweep.Task` (or of
+:class:`~softridge_cli.warmspeeds.SpeedGroup`) on one pipe
 and reads framed events from another (stray prints go to stderr). The worker
 ignores Ctrl-C (its parent decides), runs its numerics single-threaded (the
 parent runs one worker per core), and exits when its parent dies, so a killed
@@ -153,9 +155,10 @@ def forked(in_fd: int, out_fd: int) -> None:
 
 
 def serve(in_fd: int, out_fd: int) -> None:
-    """Run the tasks read from in_fd, writing their events to out_fd, until in_fd closes."""
+    """Run the tasks read from in_fd (sweep tasks, a fit's speed groups: anything with ``kind`` and
+    ``events(cache)``), writing their events to out_fd, until in_fd closes."""
     threading.Thread(target=_exit_with_parent, daemon=True).start()
-    from .sweep import SolverCache, run_task
+    from .sweep import SolverCache
 
     faults = _faults()
     cache = SolverCache()
@@ -167,7 +170,7 @@ def serve(in_fd: int, out_fd: int) -> None:
         try:
             if task.kind == "static" and "static" in faults:
                 _misbehave(faults["static"], math.nan)
-            for event in run_task(task, cache):
+            for event in task.events(cache):
                 write_frame(out_fd, event)
                 if event[0] == "start" and event[1] in faults:
                     _misbehave(faults[event[1]], event[1])

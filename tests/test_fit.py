@@ -66,25 +66,33 @@ def test_unweighted_errors_are_scaled_by_the_scatter():
     assert b.error[0] / a.error[0] == pytest.approx(3.0, rel=0.05)
 
 
-def test_a_shuttleworth_coefficient_is_recovered_by_the_nonlinear_solver():
-    # the working asymmetric scene's gamma_SL^1 (4.5 gamma), freed from 4.0: data made by the nonlinear
-    # solver itself at 4.5 with 0.05 deg of noise; the fit finds 4.5 within 2 of its standard errors
-    text = (CONFIGS / "seed-asymmetric-working-nonlinear.toml").read_text()
-    sets = ["velocity.values=[0.1, 1.0]", "velocity.profiles=[]", "surface.SL=[5.0, 4.0, 10.0]"]
-    truth = ["surface.SL=[5.0, 4.5, 10.0]"]
-    from softridge_cli.fitting import Model, free_parameters
-    from softridge_cli.scene import scenes_from_text
+# theta and theta_s (deg) of the working asymmetric scene's front line at gamma_SL^1 = 4.5 gamma, by the
+# nonlinear solver (the fit's own model), plus Gaussian noise of 0.05 deg (numpy default_rng(5)), at v (v*)
+WORKING_DATA = """v,theta,theta_error,theta_s,theta_s_error
+0.1,60.2898,0.05,175.107,0.05
+0.3,60.4898,0.05,175.0807,0.05
+1.0,60.9381,0.05,175.1311,0.05
+-0.1,59.6772,0.05,175.2592,0.05
+-0.3,59.4925,0.05,175.2055,0.05
+-1.0,59.0629,0.05,175.1555,0.05
+"""
 
-    (scene,) = scenes_from_text(text, "x", sets + truth)
-    params = free_parameters(scene, ["surface.SL[1]"])
-    v = np.array([0.1, 1.0, -0.1, -1.0])
-    true = Model(text, "x", sets + truth, params).theta([4.5], v)
-    sigma = math.radians(0.05)
-    data = Measurements(v, true + sigma * np.random.default_rng(5).standard_normal(v.size), np.full(v.size, sigma),
-                        ("synthetic",))
-    r = fit(text, "x", sets, ["surface.SL[1]"], data)
-    assert r.success, r.message
-    assert abs(r.value[0] - 4.5) < 2.0 * r.error[0] and r.error[0] < 0.2
+
+def test_a_nonlinear_fit_recovers_its_coefficient_and_is_the_same_on_one_and_two_workers(tmp_path):
+    # gamma_SL^1 freed from 4.0: the fit finds 4.5 within 2 of its standard errors, and the fit file
+    # on two worker processes is the one of a single process, bit for bit (every field but provenance)
+    (tmp_path / "d.csv").write_text(WORKING_DATA)
+    docs = []
+    for w in ("1", "2"):
+        r = softridge("fit", str(CONFIGS / "seed-asymmetric-working-nonlinear.toml"), "d.csv", "--free", "surface.SL[1]",
+                      "--set", "velocity.profiles=[]", "--set", "surface.SL=[5.0, 4.0, 10.0]", "-w", w,
+                      "-o", f"w{w}.json", cwd=tmp_path)
+        assert r.returncode == 0, r.stderr
+        doc = json.loads((tmp_path / f"w{w}.json").read_text())
+        docs.append({k: v for k, v in doc.items() if k != "provenance"})
+    p = docs[0]["parameters"]["surface.SL[1]"]
+    assert abs(p["value"] - 4.5) < 2.0 * p["error"] and p["error"] < 0.2, p
+    assert docs[0]["curve"] and docs[1] == docs[0]
 
 
 def _working_scene_model(sets):

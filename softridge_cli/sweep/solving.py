@@ -4,7 +4,9 @@ profiles drawn from the solves."""
 
 from __future__ import annotations
 
+import hashlib
 import math
+import pickle
 import time
 from typing import Iterator
 
@@ -35,14 +37,15 @@ Event = tuple[str, object]
 class SolverCache:
     """Nonlinear solvers with their static solutions, kept between the tasks a process runs so
     that chains on one domain solve its static state once. A kept solver restarts from its static
-    state, which gives the same bits as a new one."""
+    state, which gives the same bits as a new one; one whose static solves started from given states
+    (a fit's next evaluation) is kept for those states only."""
 
     def __init__(self, size: int = 2):
         self.size = size
         self._kept: dict = {}   # (scene, domain) → [solver, outcome of its static solves, prepared]
 
-    def _entry(self, scene: Scene, domain) -> list:
-        key = (scene.fingerprint(), domain)
+    def _entry(self, scene: Scene, domain, start=None) -> list:
+        key = (scene.fingerprint(), domain, _digest(start))
         if key not in self._kept:
             while len(self._kept) >= self.size:
                 self._kept.pop(next(iter(self._kept)))
@@ -58,11 +61,18 @@ class SolverCache:
         """The solver of (scene, domain) and the outcome of its static solves (``start``: static states
         at nearby parameters to start them from, see IsolatedLineSolver.prepare; ``statics``: the
         levels' static outcomes, solved by the static tasks)."""
-        entry = self._entry(scene, domain)
+        entry = self._entry(scene, domain, start)
         if not entry[2]:
             entry[1] = entry[0].prepare(start) if statics is None else entry[0].adopt(statics)
             entry[2] = True
         return entry[0], entry[1]
+
+
+def _digest(states) -> str | None:
+    """A name for static start states (None: none) that tells different ones apart."""
+    if states is None:
+        return None
+    return hashlib.sha256(pickle.dumps(list(states), protocol=pickle.HIGHEST_PROTOCOL)).hexdigest()
 
 
 def run_task(task: Task, cache: SolverCache | None = None) -> Iterator[Event]:

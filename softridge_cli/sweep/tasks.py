@@ -77,6 +77,13 @@ class Task:
             return disc.work(self.domain).cost(self.line_speeds) * 0.5
         return disc.work(self.domain).cost(self.speeds)
 
+    def events(self, cache=None):
+        """Run the task, yielding its events as they happen (:func:`~softridge_cli.sweep.solving.run_task`);
+        ``cache``: the solvers kept between the tasks a process runs."""
+        from .solving import run_task
+
+        return run_task(self, cache)
+
     def remainder(self, done) -> "Task | None":
         """The task of this chain's (speed, line) views not in ``done`` (a record always holds at least
         one), solved afresh from the static state: what is left when a worker died, hung or raised
