@@ -139,3 +139,41 @@ def test_refusals():
     refusal = IsolatedLineSolver.no_young_angle(type("Grid", (), {"sv": SV, "sl": SL})())
     assert refusal.status == Status.NOT_CONVERGED and refusal.message == ONE_SIDED_REFUSAL
     assert np.isfinite(solver.static[-1].theta)
+
+
+# theta_S (deg) of the advancing line of the 42 / 58 mN/m scene with SL = [0.058, 0, 0.01] N/m, by
+# benchmarks/theta_s_exponent.py (graded mesh, tolerance 1e-5; docs/theta-s-exponent.md)
+ONE_SIDED_SCENE = """
+name = "one-sided"
+[liquid]
+gamma = 0.072
+[rheology]
+G = 390.0
+tau = 0.54
+n = 0.58
+[surface]
+units = "N/m"
+SV = [0.042, 0.0, 0.0]
+SL = [0.058, 0.0, 0.012]
+[velocity]
+units = "m/s"
+values = [1e-8, 1e-6]
+[solver]
+method = "nonlinear"
+"""
+
+
+def test_a_one_sided_scene_is_fitted_from_its_advancing_line(tmp_path):
+    """The receding line of this scene has no solution (moving away from its passive side, the passive
+    strain tends to -1.9 at the line), so a sweep's drop points have none; a fit solves only the lines
+    its rows measure, and finds the hidden gamma_SL^2 = 0.01 N/m from advancing theta_S alone."""
+    import json
+
+    from test_cli import softridge
+
+    (tmp_path / "s.toml").write_text(ONE_SIDED_SCENE)
+    (tmp_path / "d.csv").write_text("v,theta_s,theta_s_error\n1e-8,108.541299,0.05\n1e-6,106.598854,0.05\n")
+    r = softridge("fit", "s.toml", "d.csv", "--free", "surface.SL[2]", "-o", "f.json", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    p = json.loads((tmp_path / "f.json").read_text())["parameters"]["surface.SL[2]"]
+    assert abs(p["value"] - 0.01) < 2.0 * p["error"] and p["error"] < 5e-4, p
