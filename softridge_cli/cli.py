@@ -362,14 +362,19 @@ def _summary(run) -> str:
     for p in run.points:
         adv, rec = (p.front, p.rear) if p.velocity >= 0 else (p.rear, p.front)
         speed = (f"{p.velocity * run.scene.v_star:>11.4g} " if si else "") + f"{p.velocity:>11.4g}"
-        if p.success:
-            rows.append(f"{speed} {adv.delta_theta:>12.5e} {rec.delta_theta:>12.5e} "
-                        f"{adv.delta_theta_error:>8.1e} {math.degrees(adv.theta_s):>10.4f} "
-                        f"{math.degrees(rec.theta_s):>10.4f}  ok")
+        if p.success:   # (a line not solved, velocity.lines = "front": "-")
+            rows.append(f"{speed} {_cell(adv.delta_theta, 12, '.5e')} {_cell(rec.delta_theta, 12, '.5e')} "
+                        f"{_cell(adv.delta_theta_error, 8, '.1e')} {_cell(math.degrees(adv.theta_s), 10, '.4f')} "
+                        f"{_cell(math.degrees(rec.theta_s), 10, '.4f')}  ok")
         else:
             rows.append(f"{speed} {'-':>12} {'-':>12} {'-':>8} {'-':>10} {'-':>10}  "
                         f"{p.status.name.lower()}: {p.message}")
     return "\n".join(rows)
+
+
+def _cell(x: float, width: int, spec: str) -> str:
+    """A number of the summary table, "-" where it is NaN (a line not solved)."""
+    return f"{'-':>{width}}" if math.isnan(x) else f"{x:>{width}{spec}}"
 
 
 def _speeds(value: str | None) -> list[float] | None:

@@ -173,6 +173,16 @@ def merge_lines(front: PointResult, rear: PointResult) -> PointResult:
     return point
 
 
+def front_alone(front: PointResult) -> PointResult:
+    """The point of a scene that solves its front line alone (velocity.lines = "front"), from that
+    line's half: its status, message and outputs; the rear line's are NaN (not solved), and so is
+    Δθ_P, the drop's dissipation, which needs both lines (the half holds its line's share only)."""
+    point = replace(front, line="", rear=LineResult())
+    if point.success:
+        point.front = replace(front.front, delta_theta_p=math.nan, delta_theta_p_error=math.nan)
+    return point
+
+
 def _ends_before(a: PointResult, b: PointResult) -> bool:
     """Whether half a's line ends its travelling waves at a critical speed clearly (beyond both errors)
     smaller in |v| than half b's line."""

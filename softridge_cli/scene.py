@@ -23,6 +23,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .results import LINES
 from .surfaces import SurfaceEnergy, neumann_triangle_closes, young_angle
 
 
@@ -211,6 +212,8 @@ SCHEMA: dict[str, Any] = {
         "range": _RANGE,
         "profiles": Spec(_bounded_list(_number_list, MAX_PROFILES),
                          f"a list of at most {MAX_PROFILES} numbers (speeds whose profiles are stored)", default=[]),
+        "lines": Spec(_choice("both", "front"), '"both" (the drop\'s two lines) or "front" (the front line alone: '
+                      "advancing at v > 0, receding at v < 0)", default="both"),
     },
     "solver": {
         "method": Spec(_choice("linear", "nonlinear"), '"linear" or "nonlinear"', default="linear"),
@@ -294,6 +297,7 @@ class Scene:
     #                              work; on the graded mesh a chain of front-line solves, twice as long: sweep.LINE_CHAIN)
     tolerance: float = 1e-2      # relative error the nonlinear solver must reach on Δθ and θ_S
     discretisation: str = "auto"  # the nonlinear solver's: "graded", "periodic", or chosen by the scene
+    lines: tuple[str, ...] = LINES  # the lines solved and written: both, or ("front",), the front line alone
     gel: Any = None              # rheology.TabulatedGel from rheology.table (G, tau, n are then its own); None: power law
     warnings: tuple[str, ...] = field(default=(), compare=False)  # implausible values, one line each (not errors)
 
@@ -383,8 +387,8 @@ class Scene:
     def fingerprint(self) -> str:
         """SHA-256 of every resolved parameter that can change a result (not the file's path or the
         description): two scenes with the same fingerprint give the same numbers."""
-        skip = {"source", "settings", "description", "warnings"}
-        data = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}
+        skip = {"source", "settings", "description", "warnings"} | ({"lines"} if self.lines == LINES else set())
+        data = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}   # (both lines: as before the key)
 
         def plain(x):
             if isinstance(x, np.ndarray):
@@ -428,6 +432,8 @@ class Scene:
             })
         if self.method == "nonlinear":
             attrs["discretisation"] = self.nonlinear_discretisation
+        if self.lines != LINES:   # (written only where a scene sets it: run files of both lines as before)
+            attrs["lines"] = ",".join(self.lines)
         if self.method == "linear":
             attrs.update({
                 "theta_eq": self.theta_eq, "theta_eq_units": "rad",
@@ -695,7 +701,7 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
         theta_eq = young
     else:
         theta_eq = math.radians(theta_eq)
-    return Scene(
+    scene = Scene(
         name=t["name"], gamma=gamma, G=rheo["G"], tau=rheo["tau"], n=rheo["n"], sv=sv, sl=sl,
         thickness=t["substrate"]["thickness"], velocities=velocities, profile_velocities=profiles,
         method=method, rtol=t["solver"]["rtol"], theta_eq=theta_eq, upsilon=upsilon,
@@ -704,8 +710,19 @@ def _resolve(merged: dict, where: str, source: str) -> Scene:
         description=t["description"] or "", source=source, settings=merged, fft=t["solver"]["fft"],
         chain=t["solver"]["chain"], tolerance=t["solver"]["tolerance"],
         discretisation=t["solver"]["discretisation"], gel=gel,
+        lines=LINES if vel["lines"] == "both" else ("front",),
         warnings=tuple(_plausibility(t, merged, where, gamma, rheo, gel)),
     )
+    if scene.lines != LINES:
+        if method != "nonlinear" or scene.nonlinear_discretisation != "graded":
+            raise _fail(where, "velocity.lines", '"front" needs the graded mesh, which solves each line apart '
+                        f"(this scene is solved by the {'linear theory' if method != 'nonlinear' else 'periodic grid'}, "
+                        'which gives both lines); allowed: "both", or "front" with solver.method = "nonlinear" on '
+                        "the graded mesh")
+        if profiles.size:
+            raise _fail(where, "velocity.profiles", 'a scene of the front line alone (velocity.lines = "front") '
+                        "stores no profiles (a profile is the drop's, both lines); allowed: []")
+    return scene
 
 
 def _rheology(rheo: dict, where: str, source: str) -> tuple[dict, Any]:

@@ -177,3 +177,57 @@ def test_a_one_sided_scene_is_fitted_from_its_advancing_line(tmp_path):
     assert r.returncode == 0, r.stderr
     p = json.loads((tmp_path / "f.json").read_text())["parameters"]["surface.SL[2]"]
     assert abs(p["value"] - 0.01) < 2.0 * p["error"] and p["error"] < 5e-4, p
+
+
+def test_a_sweep_of_the_front_line_alone_writes_the_lines_that_exist():
+    """velocity.lines = "front": the advancing line of the one-sided scene is a result below its critical
+    speed (theta_S against the tighter solve above, within the estimates; beyond v_c = 0.0108 v* it is
+    no_solution, not asserted here: the search for v_c takes ~25 s); the receding front line (moving away
+    from the passive side) no_solution; the rear line and the drop's delta_theta_p are not solved (NaN)."""
+    from softridge_cli.scene import scenes_from_text
+    from softridge_cli.sweep import run_scene
+
+    text = ONE_SIDED_SCENE.replace("SL = [0.058, 0.0, 0.012]", "SL = [0.058, 0.0, 0.01]").replace(
+        "values = [1e-8, 1e-6]", 'values = [1e-8, 1e-6, -1e-6]\nlines = "front"') + "tolerance = 1e-3\n"
+    (scene,) = scenes_from_text(text, "x")
+    run = run_scene(scene)
+    slow, fast, away = run.points
+    for p, ref in ((slow, 108.541299), (fast, 106.598854)):   # (the reference's estimate: 2e-5 deg)
+        assert p.success, p.message
+        assert abs(math.degrees(p.front.theta_s) - ref) <= math.degrees(p.front.theta_s_error) + 3e-5
+        assert math.isnan(p.rear.theta) and math.isnan(p.front.delta_theta_p)
+    assert away.status == Status.NO_SOLUTION and "moving away from its constant-tension side" in away.message
+
+
+def test_the_front_line_alone_is_the_drops_front_line():
+    """A two-sided scene: the front line solved alone against the drop's sweep, within the estimates."""
+    from pathlib import Path
+
+    from softridge_cli.scene import scenes_from_text
+    from softridge_cli.sweep import run_scene
+
+    text = (Path(__file__).resolve().parents[1] / "configs" / "seed-asymmetric-working-nonlinear.toml").read_text()
+    sets = ["velocity.values=[0.1, -1.0]", "velocity.profiles=[]"]
+    (both,) = scenes_from_text(text, "x", sets)
+    (alone,) = scenes_from_text(text, "x", sets + ['velocity.lines="front"'])
+    for a, b in zip(run_scene(alone).points, run_scene(both).points):
+        assert a.success and b.success, (a.message, b.message)
+        for name in ("delta_theta", "theta_s"):
+            err = getattr(a.front, f"{name}_error") + getattr(b.front, f"{name}_error")
+            assert abs(getattr(a.front, name) - getattr(b.front, name)) <= err, name
+        assert math.isnan(a.rear.delta_theta) and math.isfinite(b.rear.delta_theta)
+
+
+def test_the_advancing_lines_critical_speed_is_bracketed_by_direct_solves():
+    """A sweep finds v_c = 0.0108362 +- 1.8e-6 v* for the advancing line of this scene (moving into its
+    passive side, the passive strain's limit at the line reaches -1 there): solved directly on a mesh of
+    its own, by continuation from rest, the line is a result 1 % below it and has none 1 % above."""
+    vc = 0.0108362
+    line = OneSidedStrainLine(N, SL, SV, GradedMesh(v_max=0.02), 2)
+    state = line.solve(0.0).state
+    for v in (1e-4, 1e-3, 4e-3, 8e-3, 0.99 * vc):
+        got = line.solve(v, state)
+        assert got.success, (v, got.message)
+        state = got.state
+    above = line.solve(1.01 * vc, state)
+    assert not above.success and "moving into its constant-tension side" in above.message, above.message

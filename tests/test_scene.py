@@ -337,6 +337,24 @@ def test_nonlinear_method_and_what_it_refuses():
 
 
 
+def test_the_front_line_alone_needs_the_graded_mesh_and_no_profiles():
+    nl = '[solver]\nmethod = "nonlinear"\n'
+    front = {"values = [0.01, 1.0, 100.0]": 'values = [0.01, 1.0, 100.0]\nlines = "front"'}
+    s = one(scene_text(front, append=nl))
+    assert s.lines == ("front",) and s.nonlinear_discretisation == "graded"
+    assert one(scene_text(append=nl)).lines == ("front", "rear")
+    # a scene of both lines keeps its fingerprint (its run files and journals stay valid)
+    assert one(scene_text(append=nl)).fingerprint() == one(scene_text(
+        {"values = [0.01, 1.0, 100.0]": 'values = [0.01, 1.0, 100.0]\nlines = "both"'}, append=nl)).fingerprint()
+    assert s.fingerprint() != one(scene_text(append=nl)).fingerprint()
+    refused(scene_text(front), "velocity.lines", "linear theory", 'allowed: "both"')
+    refused(scene_text(front, append=nl + 'discretisation = "periodic"\n'), "velocity.lines", "periodic grid")
+    refused(scene_text({"values = [0.01, 1.0, 100.0]": 'values = [0.01, 1.0]\nprofiles = [1.0]\nlines = "front"'},
+                       append=nl), "velocity.profiles", "allowed: []")
+    refused(scene_text({"values = [0.01, 1.0, 100.0]": 'values = [0.01]\nlines = "rear"'}, append=nl),
+            "velocity.lines", '"both"', '"front"')
+
+
 def test_nonlinear_refuses_surfaces_that_wrinkle_flat():
     """Υ(0) = g0 + g1 ≤ 0, or a Shuttleworth surface with dΥ/dε(0) = 2 g1 + g2 ≤ 0: the flat far field
     has a zero mode (tests/test_shuttleworth.py), so there is no ridge to solve for."""

@@ -10,7 +10,7 @@ from typing import Callable
 import numpy as np
 
 from ..linear import LinearProblem, LinearTheory
-from ..results import PointResult, Profile, merge_lines, merge_profiles
+from ..results import PointResult, Profile, front_alone, merge_lines, merge_profiles
 from ..scene import Scene
 from .tasks import Task, plan_scene
 from .problems import discretisation_of, substrate_of
@@ -155,7 +155,7 @@ def assemble(scene: Scene, tasks: list[Task], records: dict[str, list[TaskRecord
             if rec.static_theta is not None and task.domain is not None:
                 static[task.domain] = rec.static_theta
     for v, pair in halves.items():
-        found[v] = merge_lines(pair["front"], pair["rear"])
+        found[v] = front_alone(pair["front"]) if scene.lines == ("front",) else merge_lines(pair["front"], pair["rear"])
     for v, pair in profile_halves.items():
         if len(pair) == 2:   # a half alone is no drop's profile (the other line's point failed)
             profiles[v] = merge_profiles(pair["front"], pair["rear"])

@@ -222,7 +222,7 @@ def _line_chains(scene: Scene, index: int, speeds: list[float], domain, work: Ch
     from ..nonlinear import continuation_branches
 
     halves: dict[float, list[tuple[float, str]]] = {}
-    for line in LINES:
+    for line in scene.lines:   # (both, or the front line alone)
         for v in speeds:
             halves.setdefault(line_speed(v, line), []).append((v, line))
     out = []
