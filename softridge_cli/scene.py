@@ -772,7 +772,12 @@ def load_scenes(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise SceneError(f"{where}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
+    except UnicodeDecodeError as exc:
+        head = path.read_bytes()[:8]
+        what = ("an HDF5 file (a run file: softridge plot reads it)" if head.startswith(b"\x89HDF")
+                else f"not UTF-8 text ({exc.reason} at byte {exc.start})")
+        raise SceneError(f"{where}: is {what}, not a scene file; allowed: a TOML scene file") from None
+    except OSError as exc:
         raise SceneError(f"{where}: cannot read: {exc}") from None
     return scenes_from_text(text, where, overrides)
 

@@ -389,6 +389,19 @@ def test_file_not_utf8(tmp_path):
     with pytest.raises(SceneError) as info:
         load_scenes(path)
     assert "\n" not in str(info.value) and str(path) in str(info.value)
+    assert "not UTF-8 text" in str(info.value) and "allowed: a TOML scene file" in str(info.value)
+
+
+def test_a_run_file_given_as_a_scene_is_named_so(tmp_path):
+    import h5py
+
+    path = tmp_path / "run.h5"
+    with h5py.File(path, "w") as f:
+        f.attrs["format"] = "softridge-run"
+    with pytest.raises(SceneError) as info:
+        load_scenes(path)
+    assert str(info.value) == (f"{path}: is an HDF5 file (a run file: softridge plot reads it), not a scene file; "
+                               "allowed: a TOML scene file")
 
 
 def test_no_young_angle_and_no_theta_eq():
