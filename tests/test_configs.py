@@ -21,6 +21,9 @@ NO_CONTACT_LINE = {"asymmetric-printed", "asymmetric-printed-nonlinear"}
 # order-one slopes on layers run on the periodic grid, whose regime check may refuse a point whose
 # tail-corrected sequence is not yet asymptotic (docs/accuracy.md, Limits): such points are no result
 REGIME_REFUSALS = {"layers-large-deformation"}
+# the front line alone (velocity.lines = "front") of a one-sided Shuttleworth scene: at v < 0 it recedes,
+# away from its constant-tension side, where it has no solution (docs/model.md, decision 19)
+FRONT_ALONE = {"pdms-water-one-sided"}
 
 
 def softridge(*args, cwd):
@@ -57,6 +60,14 @@ def test_smoke_sweep(config, tmp_path):
         if s.name in NO_CONTACT_LINE:
             assert np.all(s.status == int(Status.NO_SOLUTION))
             assert all("no contact line" in m or "Young's angle is 0" in m for m in s.message), s.message
+            continue
+        if s.name in FRONT_ALONE:
+            v = s.velocity
+            assert np.all(s.status[v >= 0] == 0) and np.all(s.status[v < 0] == int(Status.NO_SOLUTION)), s.message
+            assert all("moving away from its constant-tension side" in m for m, w in zip(s.message, v) if w < 0)
+            for key in ("theta", "delta_theta", "theta_s", "rotation"):
+                assert np.all(np.isfinite(s.front[key][v >= 0])) and np.all(np.isnan(s.rear[key])), key
+            assert np.all(s.front["delta_theta"][v > 0] > 0) and s.attrs["lines"] == "front"
             continue
         if refusing:   # measured: 2 of 28 points (h0 = 3 gamma/G at +-0.001 v*); the rest is checked below
             refused = s.status != 0
