@@ -108,6 +108,11 @@ def test_moving_away_from_the_passive_side_is_the_limit_of_two_sided_ones():
     assert got.status == Status.NO_SOLUTION and "compressed past zero length" in got.message, got.message
     e0 = float(one.row_plus @ got.state[one.size:2 * one.size])
     assert e0 < -1.0 and f"eps = {e0:.4g}" in got.message
+    # the compressed zone against the mode's own asymptote, e0 + A (x/|v|)^(n - 1/2) = -1 (the regular
+    # part's slope is negligible there): the scan's bound lies within its factor 10^(1/8) above it
+    zone, ideal = one.compressed_zone(got.state), abs(v) * ((-1.0 - e0) / got.strain_amplitude) ** (1.0 / (N - 0.5))
+    assert ideal <= zone <= ideal * 10 ** (1 / 8) * (1 + 1e-9) and zone < 1e-20, (zone, ideal)
+    assert f"within {zone:.1g} gamma/G of the tip" in got.message
     state, theta = None, []
     for k in range(2, 11):
         two = GradedStrainLine(N, SL, SurfaceEnergy(SV.g0, 10.0 ** -k, 0.0), mesh, 2)

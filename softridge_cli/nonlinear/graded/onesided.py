@@ -106,6 +106,9 @@ def bounded_mode_response(x, beta: float, n: float) -> tuple[np.ndarray, np.ndar
     return out[0], out[1], out[2]
 
 
+ZONE_SCAN = 8   # points a decade of the scan for the compressed zone (OneSidedStrainLine.compressed_zone)
+
+
 class _Dense:
     """A dense Jacobian's LU factors, kept for the steps of one iterate."""
 
@@ -294,6 +297,25 @@ class OneSidedStrainLine(GradedStrainLine):
     def _hint(self, z) -> str:
         return wrinkling_hint(self._strains(z))
 
+    def compressed_zone(self, z) -> float:
+        """How far from the line (γ/G) the passive surface is compressed past zero length (1 + ε ≤ 0 from the
+        line out): the first distance of a scan at ZONE_SCAN points a decade from 1e-300 γ/G to the mesh's
+        end where 1 + ε > 0 (an upper bound within a factor 10^(1/ZONE_SCAN)); 0 where the limit at the line
+        is above −1, inf where the compression reaches the mesh's end. A diagnostic of the message: the
+        zone can lie far below any molecular length (decision 19)."""
+        M = self.size
+        h = z[M:2 * M]
+        if 1.0 + float((self.row_plus if self.passive_right else self.row_minus) @ h) > 0.0:
+            return 0.0
+        far = float(np.max(np.abs(self.x)))
+        d = np.logspace(-300.0, math.log10(far), int((300.0 + math.log10(far)) * ZONE_SCAN) + 1)
+        x = d if self.passive_right else -d
+        eps = self._integral_at(h, x)
+        if self.regime(self.v) == "away":
+            eps = eps + self.amplitude(z) * bounded_mode(d / abs(self.v), self.n - 0.5)
+        above = np.flatnonzero(1.0 + eps > 0.0)
+        return float(d[above[0]]) if above.size else math.inf
+
     def _inadmissible(self, z) -> str | None:
         regime = self.regime(self.v)
         if regime != "rest":   # the passive strain's limit at the line, the regular part's (A = 0, or ε_c(0) = 0)
@@ -301,8 +323,10 @@ class OneSidedStrainLine(GradedStrainLine):
             e0 = float((self.row_plus if self.passive_right else self.row_minus) @ h)
             if not 1.0 + e0 > 0.0:
                 way = "away from" if regime == "away" else "into"
+                zone = self.compressed_zone(z)
+                within = "across the mesh" if math.isinf(zone) else f"within {zone:.1g} gamma/G of the tip"
                 return (f"no solution: moving {way} its constant-tension side, the passive surface's strain tends to "
-                        f"eps = {e0:.4g} at the line (1 + eps <= 0: compressed past zero length at the tip; "
+                        f"eps = {e0:.4g} at the line (1 + eps <= 0 {within}: compressed past zero length; "
                         "docs/model.md, decision 19)")
         why = inadmissible_strain(self._strains(z))
         if why is None and self.regime(self.v) == "rest" and self.amplitude(z) < 0.0:
