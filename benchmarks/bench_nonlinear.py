@@ -53,7 +53,8 @@ def run(surfaces, v: float, backend: str, repeat: int = 3, thickness: float = ma
         solver.restart()
         with FFTClock() as clock:
             t0 = time.perf_counter()
-            front, rear, levels = solver.solve(v)
+            got = solver.solve(v)
+            front, levels = got.lines["front"], got.solves
             times.append(time.perf_counter() - t0)
         ffts.append(clock.seconds)
     newton = sum(l.result.nit for l in levels)

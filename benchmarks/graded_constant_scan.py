@@ -30,8 +30,8 @@ def front(n: float, upsilon: float, speeds, mesh: GradedMesh) -> dict:
     out = {}
     for v in sorted(speeds):
         got = solver.solve(v, lines=("front",))
-        assert isinstance(got, tuple), got.message
-        out[v] = got[0]["front"]
+        assert got.success, got.message
+        out[v] = got.lines["front"]
     return out
 
 

@@ -28,7 +28,7 @@ def chain(h: float, upsilon: float, speeds, per_decade: int, zone: float):
         out = []
         for v in sorted(speeds):
             got = solver.solve(v, lines=("front",))
-            out.append(got[0]["front"]["delta_theta"] if isinstance(got, tuple) else (math.nan, math.nan))
+            out.append(got.lines["front"]["delta_theta"] if got.success else (math.nan, math.nan))
         return out, solver.unknowns
     finally:
         mesh_module.LAYER_ZONE = saved

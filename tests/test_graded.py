@@ -967,7 +967,7 @@ def test_the_memory_a_graded_solver_holds_is_bounded_by_its_estimate(shuttlewort
     assert s.prepare() is None
     for v in (1.0, -1.0):
         s.restart()
-        assert isinstance(s.solve(v, tested=True), tuple)
+        assert s.solve(v, tested=True).success
 
     def held(obj, seen):
         if id(obj) in seen:

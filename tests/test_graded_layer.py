@@ -88,8 +88,8 @@ def _layer_point(n, upsilon, h, v, monkeypatch=None):
     solver = GradedSolver(n, upsilon, upsilon, GradedMesh(v_max=abs(v), thickness=h))
     assert solver.prepare() is None
     out = solver.solve(v)
-    assert isinstance(out, tuple), out.message
-    return out[0]["front"]
+    assert out.success, out.message
+    return out.lines["front"]
 
 
 def test_without_the_coupling_a_stiff_layer_meets_the_linear_layer_theory(monkeypatch):
@@ -222,8 +222,8 @@ def _layer_solve(n, upsilon, h, v):
     """Both levels' front-line solves of a layer at v (with their passive strain) and the solver."""
     solver = GradedSolver(n, upsilon, upsilon, GradedMesh(v_max=abs(v), thickness=h))
     assert solver.prepare() is None
-    out, solves = solver.solve(v)
-    return solver, out, solves["front"]
+    got = solver.solve(v)
+    return solver, got.lines, got.solves["front"]
 
 
 @pytest.fixture(scope="module")

@@ -304,8 +304,8 @@ def _isolated(U, v, ladder=None):
     lad = ladder or auto_ladder(0.5, U, U, v)
     s = IsolatedLineSolver(0.5, SurfaceEnergy(U), SurfaceEnergy(U), lad)
     assert s.prepare() is None
-    front, rear, _ = s.solve(v)
-    return front["delta_theta"], rear["delta_theta"]
+    got = s.solve(v)
+    return got.lines["front"]["delta_theta"], got.lines["rear"]["delta_theta"]
 
 
 def test_linear_limit_as_the_solid_tension_grows():

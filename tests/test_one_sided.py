@@ -85,7 +85,7 @@ def test_moving_into_the_passive_side_estimate_brackets_a_finer_mesh():
     v = 3e-3
     solver = GradedSolver(N, SV.g0, SL.g0, GradedMesh(per_decade=1, v_max=v), (SV, SL))
     assert solver.prepare() is None
-    est, _ = solver.solve(v, lines=("front",))
+    est = solver.solve(v, lines=("front",)).lines
     fine = OneSidedStrainLine(N, SL, SV, GradedMesh(v_max=v), 4)
     rest = fine.solve(0.0)
     moving = fine.solve(v, rest.state)

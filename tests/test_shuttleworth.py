@@ -141,7 +141,8 @@ def test_the_line_conditions_imposed_on_the_limits_keep_delta_theta():
     s = IsolatedLineSolver(0.5, sv, sl, auto_ladder(0.5, 11.0, 9.5, v))
     assert s.prepare() is None
     s.restart()
-    front, rear, levels = s.solve(v)
+    got = s.solve(v)
+    front, rear, levels = got.lines["front"], got.lines["rear"], got.solves
     nR = s.ladder.levels
     for name, est in (("front", front), ("rear", rear)):
         q = [getattr(lv, name)["delta_theta"] for lv in levels]

@@ -21,7 +21,6 @@ import numpy as np
 
 from ..results import LINES, PointResult, Profile, Status
 from ..surfaces import SurfaceEnergy
-from .estimates import LineEstimate
 
 
 @dataclass
@@ -47,28 +46,15 @@ class SolveResult:
 
 
 def solve_on_ladder(solver, v: float) -> SolveResult:
-    """One solve of an :class:`~softridge_cli.nonlinear.isolated.IsolatedLineSolver` at v as a
-    :class:`SolveResult` (both lines; its ``solves`` the ladder's level solves)."""
-    from .periodic import NonlinearResult
-
-    got = solver.solve(v)
-    if isinstance(got, NonlinearResult):
-        return SolveResult(float(v), got.status, got.message)
-    front, rear, levels = got
-    return SolveResult(float(v), lines={"front": front, "rear": rear}, solves=levels)
+    """One solve of an :class:`~softridge_cli.nonlinear.isolated.IsolatedLineSolver` at v (both
+    lines; its ``solves`` the ladder's level solves), the form the retries take."""
+    return solver.solve(v)
 
 
 def solve_on_mesh(solver, v: float, tested: bool = False, lines: tuple[str, ...] = LINES) -> SolveResult:
-    """One solve of a :class:`~softridge_cli.nonlinear.graded.GradedSolver` at v for ``lines`` as a
-    :class:`SolveResult` (``tested``: with its order test; its ``solves`` the mesh's per line)."""
-    from .graded.line import GradedSolve
-
-    got = solver.solve(v, tested=tested, lines=lines)
-    if isinstance(got, GradedSolve):
-        return SolveResult(float(v), got.status, got.message, line=got.line)
-    ests, solves = got
-    return SolveResult(float(v), lines={name: {key: LineEstimate(*pair) for key, pair in est.items()}
-                                        for name, est in ests.items()}, solves=solves)
+    """One solve of a :class:`~softridge_cli.nonlinear.graded.GradedSolver` at v for ``lines``
+    (``tested``: with its order test; its ``solves`` the mesh's per line), the form the retries take."""
+    return solver.solve(v, tested=tested, lines=lines)
 
 
 @dataclass(frozen=True)

@@ -4,14 +4,13 @@ sequence of levels is in its asymptotic regime at all."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 
-@dataclass
-class LineEstimate:
-    """An extrapolated isolated-line quantity with its error estimate."""
+class LineEstimate(NamedTuple):
+    """A quantity with its error estimate (``value, error = est`` unpacks it)."""
 
     value: float
     error: float

@@ -17,7 +17,7 @@ from .estimates import (REGIME_FLOOR, STRAIN_UNRESOLVED, LineEstimate, correctio
                         regime_issue, resolution_correction, resolution_orders,
                         resolution_separable, resolution_third, strain_resolution_correction)
 from .continuation import continuation_branches, solve_with_retries
-from .discretisation import solve_on_ladder
+from .discretisation import SolveResult, solve_on_ladder
 from .periodic import NonlinearProblem, NonlinearResult, NonlinearSolver, ShuttleworthSolver, static_by_continuation
 
 
@@ -475,13 +475,14 @@ class IsolatedLineSolver:
         return {line: {key: LineEstimate(base[line][key].value + est.value, base[line][key].error + est.error)
                        for key, est in moving[line].items()} for line in moving}
 
-    def solve(self, v: float):
-        """(front, rear) dicts of LineEstimate per quantity, the level solves, or a failed NonlinearResult."""
+    def solve(self, v: float) -> SolveResult:
+        """The SolveResult at v: the front and rear lines' LineEstimate per quantity and the level
+        solves; failed, the failing level's status and message."""
         levels = []
         for k in range(len(self.solvers)):
             out = self._level(k, v)
             if isinstance(out, NonlinearResult):
-                return out
+                return SolveResult(float(v), out.status, out.message)
             levels.append(out)
         lines = self._limits(levels)
         # what the tail correction cannot know: the spread between the limits of the two tail models,
@@ -531,7 +532,7 @@ class IsolatedLineSolver:
                     e["delta_theta_s"] = LineEstimate(0.0, e["delta_theta_s"].error)
         self.last = (v, levels)
         self.at = v
-        return lines["front"], lines["rear"], levels
+        return SolveResult(float(v), lines={"front": lines["front"], "rear": lines["rear"]}, solves=levels)
 
     def _bound_unresolved_ridge(self, v: float, levels, lines) -> None:
         """Where the spacing at R₀ leaves the dynamic crossover unresolved (:func:`crossover_excess`),

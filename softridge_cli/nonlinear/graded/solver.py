@@ -8,6 +8,8 @@ import numpy as np
 
 from ...results import LINES, Status, line_speed
 from ...surfaces import neumann_triangle_closes, no_young_angle
+from ..discretisation import SolveResult
+from ..estimates import LineEstimate
 from .line import GradedLine, GradedSolve
 from .mesh import GradedMesh
 from .onesided import OneSidedStrainLine, one_sided
@@ -294,9 +296,10 @@ class GradedSolver:
             self._solves[key] = got
         return got
 
-    def solve(self, v: float, tested: bool = False, lines: tuple[str, ...] = LINES):
-        """({line: dict of name → (value, error)}, solves) at speed v for each of ``lines`` (front,
-        rear or both: their solves are independent); or the failed GradedSolve. ``tested``: with the
+    def solve(self, v: float, tested: bool = False, lines: tuple[str, ...] = LINES) -> SolveResult:
+        """The SolveResult at speed v of each of ``lines`` (front, rear or both: their solves are
+        independent): per line, name → LineEstimate (value, error), and the mesh's solves per line;
+        failed, the first failing line's status, message and name. ``tested``: with the
         order test on the middle mesh (:func:`order_bound`), where the mesh has one. A line's
         "delta_theta_p" is its share of the drop's Δθ_P (:meth:`_delta_theta_p`); its "tip_share" the
         part of each estimate that bounds what the first panels could miss."""
@@ -308,8 +311,7 @@ class GradedSolver:
             for k in meshes:
                 sol = self._rest(k) if sv == 0.0 else self._solve_level(k, sv)
                 if not sol.success:
-                    sol.message, sol.line = f"{line} line: {sol.message}", line
-                    return sol
+                    return SolveResult(float(v), sol.status, f"{line} line: {sol.message}", line=line)
                 got[(k, line)] = sol
         solves = {line: [got[(k, line)] for k in range(len(self.lines))] for line in lines}
         if tested:
@@ -336,7 +338,7 @@ class GradedSolver:
             est = {}
             for key, value in fine.items():
                 if v == 0.0 and key.startswith("delta_"):   # zero by definition at rest
-                    est[key] = (value, 0.0)
+                    est[key] = LineEstimate(value, 0.0)
                     continue
                 if tested:
                     change = order_bound(coarse[key], vals["middle"][key], value,
@@ -346,10 +348,11 @@ class GradedSolver:
                 kernel = self._strain_kernel_error if key == "delta_theta_p" else self._kernel_error
                 if self.table is not None:
                     kernel += self.table.error_at(v)
-                est[key] = (value, change + ends + kernel * abs(value))
+                est[key] = LineEstimate(value, change + ends + kernel * abs(value))
             if v != 0.0:   # and what the passive strain's first panels could add to the dissipation (0: resolved)
-                est["delta_theta_p"] = (est["delta_theta_p"][0], est["delta_theta_p"][1] + abs(strain_tip[L - 1]))
-            est["tip_share"] = (tip, 0.0)
+                est["delta_theta_p"] = LineEstimate(est["delta_theta_p"][0],
+                                                    est["delta_theta_p"][1] + abs(strain_tip[L - 1]))
+            est["tip_share"] = LineEstimate(tip, 0.0)
             out[line] = est
         self.at = v
         for line in lines:   # how far each sign's front-line solves reached
@@ -357,7 +360,7 @@ class GradedSolver:
             if sv != 0.0:
                 self._reached[1.0 if sv > 0.0 else -1.0] = abs(sv)
         self.last = (v, solves)
-        return out, solves
+        return SolveResult(float(v), lines=out, solves=solves)
 
     def _delta_theta_p(self, v: float, k, sol: GradedSolve) -> tuple[float, float]:
         """One line's share of the drop's Δθ_P on mesh k: its dissipation over v (sin θ_f(0) + sin θ_r(0))
