@@ -1,24 +1,25 @@
 """A study: the apparent exponent of θ_S(v) of an advancing line, the question the seed's experiments
 pose (they fit θ_S − θ_S(0) ∝ v^{n/2}; the model's constant-tension and two-sided scenes give vⁿ at
-small speed). Water on PDMS (n = 0.58, G = 390 Pa, τ = 0.54 s, γ = 72 mN/m), the advancing (front)
-line on the graded half-space at solver.tolerance, for:
+small speed). Water on PDMS (configs/pdms-water-one-sided.toml: n = 0.58, G = 390 Pa, τ = 0.54 s,
+γ = 72 mN/m), the advancing (front) line on the graded half-space at solver.tolerance, for:
 
 - ``one-sided``: SV constant at 42 mN/m, SL = [0.058, 0, γ_SL²] N/m (58 mN/m at rest, rising with
   strain; decision 19 of docs/model.md), for each ``--g2``;
 - ``two-sided``: configs/pdms-water-shuttleworth.toml (42 and 58 mN/m at rest, both rising);
+- ``nearly one-sided``: SV = [0.042, 0, γ_SV²] for each ``--near``, SL as the first one-sided scene;
 - ``constant``: Υ_SV = 42, Υ_SL = 58 mN/m, no strain dependence.
 
-Printed per scene and speed: θ_S and its error estimate, θ_S − θ_S(0), and the local exponent
-d ln(θ_S − θ_S(0))/d ln v between neighbouring speeds; then the exponent of a straight-line fit of
-ln(θ_S − θ_S(0)) against ln v over each decade range an experiment might cover (every window of
-``--decades`` decades the speeds allow, up to the line's critical speed where it has one).
+Printed per scene and speed: θ_S and its error estimate, θ_S − θ_S(0) and its local exponent
+d ln|θ_S − θ_S(0)|/d ln v, the step from the previous speed and its local exponent (reference-free:
+θ_S = a + b v^α has steps ∝ v^α); then the exponents of straight-line fits of both against ln v over
+each window of ``--decades`` decades the speeds allow, up to the line's critical speed where it has one.
 
     python benchmarks/theta_s_exponent.py [--g2 0.01,0.1] [--near 1e-3,1e-4] [--tolerance 1e-5]
         [--decades 2] [--vmin 1e-9] [--vmax 1e-4] [--per-decade 4] [--figure PNG]
 
 The line moves into its passive side (SV) here: decision 19's A = 0 branch. The drop's receding line
-of a one-sided scene moves away from it; where it has no solution a sweep's drop points have none,
-but the advancing line, which experiments read, exists up to its own critical speed.
+of a one-sided scene moves away from it and has no solution here; the advancing line, which
+experiments read, exists up to its own critical speed (a sweep of it alone: velocity.lines = "front").
 """
 
 from __future__ import annotations
@@ -29,49 +30,17 @@ from pathlib import Path
 
 import numpy as np
 
-from softridge_cli.scene import scenes_from_text
-from softridge_cli.sweep import discretisation_of, to_tolerance
+from softridge_cli.scene import load_scenes
+from softridge_cli.sweep import SolverCache, discretisation_of, to_tolerance
 
 ROOT = Path(__file__).resolve().parents[1]
-BASE = """
-name = "{name}"
-[liquid]
-gamma = 0.072
-[rheology]
-G = 390.0
-tau = 0.54
-n = 0.58
-[surface]
-units = "N/m"
-SV = {sv}
-SL = {sl}
-[velocity]
-units = "m/s"
-values = {values}
-profiles = []
-[solver]
-method = "nonlinear"
-tolerance = {tol}
-"""
-
-
-class _Cache:
-    """The SolverCache interface to_tolerance uses, for one scene."""
-
-    def __init__(self, disc):
-        self.disc, self.kept = disc, {}
-
-    def get(self, scene, domain):
-        if domain not in self.kept:
-            solver = self.disc.solver(domain)
-            self.kept[domain] = (solver, solver.prepare())
-        return self.kept[domain]
+SCENE = ROOT / "configs" / "pdms-water-one-sided.toml"   # water on PDMS; each case sets its surfaces and speeds
 
 
 def advancing(scene, speeds_vstar):
     """θ_S (rad), its error, the static θ_S, and where the chain stopped (message) of the front line."""
     disc = discretisation_of(scene)
-    cache = _Cache(disc)
+    cache = SolverCache()
     domain = disc.domain(max(speeds_vstar))   # (the graded mesh: the scene's one mesh, for its speeds)
     solver, failure = cache.get(scene, domain)
     if failure is not None:
@@ -136,9 +105,8 @@ def main() -> None:
     n = 0.58
     print(f"advancing line, water on PDMS (n = {n}), tolerance {args.tolerance:g}; n/2 = {n / 2:.3g}, n = {n:.3g}")
     for name, sv, sl in cases:
-        text = BASE.format(name="exponent", sv=sv, sl=sl, tol=args.tolerance,
-                           values="[" + ", ".join(repr(float(x)) for x in v_si) + "]")
-        (scene,) = scenes_from_text(text, "theta_s_exponent")
+        (scene,) = load_scenes(SCENE, [f"surface.SV={sv}", f"surface.SL={sl}", f"solver.tolerance={args.tolerance!r}",
+                                       "velocity.values=[" + ", ".join(repr(float(x)) for x in v_si) + "]"])
         vstar = v_si / scene.v_star
         rest, rows, stop = advancing(scene, list(vstar))
         print(f"\n{name}: theta_S(0) = {math.degrees(rest):.6f} deg (at rest)")

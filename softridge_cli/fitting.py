@@ -495,16 +495,20 @@ def _curve(model: Model, x, data: Measurements) -> dict:
         if vs.size:
             grids[name] = sign * np.geomspace(vs.min() / 1.5, vs.max() * 1.5,
                                               9 if model.base.method == "nonlinear" else 60)
-    for name, grid in grids.items():
-        try:   # both signs in one evaluation (two groups of speeds, on two workers), each on its own if that fails
-            both = model.lines(x, np.concatenate(list(grids.values())))
-            at = sum(g.size for g in list(grids.values())[:list(grids).index(name)])
-            got = {k: a[at:at + grid.size] for k, a in both.items()}
+    def solved(v):
+        try:
+            return model.lines(x, v)
         except (SceneError, FitError):
-            try:
-                got = model.lines(x, grid)
-            except (SceneError, FitError):
-                continue
+            return None
+
+    # both signs in one evaluation (two groups of speeds, on two workers), each on its own if that fails
+    both = solved(np.concatenate(list(grids.values()))) if grids else None
+    at = 0
+    for name, grid in grids.items():
+        got = {k: a[at:at + grid.size] for k, a in both.items()} if both is not None else solved(grid)
+        at += grid.size
+        if got is None:
+            continue
         theta = got["theta"]
         scene = model.scene(x)
         law = np.full(grid.size, np.nan)

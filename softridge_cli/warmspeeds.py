@@ -9,7 +9,6 @@ evaluations run together, never on the workers."""
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -52,7 +51,6 @@ class GroupOutcome:
     warm: int = 0
     cold: int = 0
     failure: str | None = None
-    wall_time: float = 0.0                        # seconds the group took where it ran
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,7 +84,6 @@ class SpeedGroup:
         static state), refining to the tolerance. ``cache``: the SolverCache of the process."""
         from .sweep import discretisation_of, to_tolerance
 
-        t0 = time.perf_counter()
         scene = self.scene
         disc = discretisation_of(scene)
         lines = ("front",) if disc.lines_apart else LINES   # the front line is all a fit reads
@@ -124,7 +121,6 @@ class SpeedGroup:
             out.memo[v] = (domain, solver.snapshot())
             out.lines[v] = (point.front.theta, point.front.theta_s, point.front.rotation)
         out.static = solvers.prepared
-        out.wall_time = time.perf_counter() - t0
         yield ("outcome", out)
 
 
@@ -141,9 +137,8 @@ class _GroupSolvers:
     def get(self, scene: Scene, domain):
         """The solver of (scene, domain) and its static outcome (None: solved)."""
         solver, failure = self._cache.get(scene, domain, self._static.get(domain))
-        if failure is None:
-            if domain not in self._taken:
-                solver.restart()
+        if failure is None and domain not in self._taken:
+            solver.restart()
             self.prepared[domain] = [st.state for st in solver.static]
         self._taken.add(domain)
         return solver, failure
@@ -163,7 +158,6 @@ class WarmSpeeds:
         self.static: dict = {}                # domain -> its static states
         self.warm = 0                         # points solved from a previous evaluation's state
         self.cold = 0                         # points solved from the static state
-        self.group_times: list[list[float]] = []   # per call of lines, each group's wall time (benchmarks)
 
     def lines(self, scenes: list[Scene], speeds: list, keep: bool = True) -> list:
         """θ, θ_S and the rotation of the front line (rad; a dict of arrays) of each scene at its
@@ -180,7 +174,6 @@ class WarmSpeeds:
                 tasks.append(SpeedGroup(scene, g, tuple(self.memo.get(v) for v in g), self.static))
                 owner.append(i)
         found = outcomes(self.executor, tasks)
-        self.group_times.append([out.wall_time for out, _ in found if out is not None])
         got: list[dict] = [{} for _ in scenes]
         failed: list[str | None] = [None] * len(scenes)
         memo, static = {}, {}

@@ -110,10 +110,13 @@ def test_a_periodic_point_at_the_finest_grid_allowed_is_not_converged(monkeypatc
 
 
 class _Stub:
-    """A solver whose solves fail from anything but rest, for the retries' bookkeeping."""
+    """A solver whose solves are ``solve(stub, v)``, for the retries' bookkeeping."""
 
-    def __init__(self):
-        self.at, self.calls = 0.5, []
+    def __init__(self, solve):
+        self.at, self.calls, self._solve = 0.5, [], solve
+
+    def solve(self, v):
+        return self._solve(self, v)
 
     def snapshot(self):
         return self.at
@@ -136,15 +139,15 @@ def test_retries_go_from_the_static_state_and_say_why_they_gave_up():
         solver.at = v
         return SolveResult(v, lines={"front": {}, "rear": {}})
 
-    stub = _Stub()
-    got, retries = solve_with_retries(from_rest, stub, 1.0)
+    stub = _Stub(from_rest)
+    got, retries = solve_with_retries(stub, 1.0)
     assert got.success and retries == 1 and stub.calls == [(0.5, 1.0), (0.0, 1.0)]
 
     def raising(solver, v):
         raise RuntimeError("singular")
 
-    stub = _Stub()
-    got, retries = solve_with_retries(raising, stub, 1.0)
+    stub = _Stub(raising)
+    got, retries = solve_with_retries(stub, 1.0)
     assert not got.success and got.status == Status.ERROR and retries == 2
     assert got.message.startswith("RuntimeError: singular; also failed from the static state and by continuation")
     assert stub.at == 0.5   # back at the last converged state

@@ -4,6 +4,7 @@ and the tip's energy balance at the line, the mirror image, a line moving into i
 finer mesh, and the refusals."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -146,26 +147,10 @@ def test_refusals():
     assert np.isfinite(solver.static[-1].theta)
 
 
-# theta_S (deg) of the advancing line of the 42 / 58 mN/m scene with SL = [0.058, 0, 0.01] N/m, by
-# benchmarks/theta_s_exponent.py (graded mesh, tolerance 1e-5; docs/theta-s-exponent.md)
-ONE_SIDED_SCENE = """
-name = "one-sided"
-[liquid]
-gamma = 0.072
-[rheology]
-G = 390.0
-tau = 0.54
-n = 0.58
-[surface]
-units = "N/m"
-SV = [0.042, 0.0, 0.0]
-SL = [0.058, 0.0, 0.012]
-[velocity]
-units = "m/s"
-values = [1e-8, 1e-6]
-[solver]
-method = "nonlinear"
-"""
+# the shipped scene: water on PDMS, SV constant at 42 mN/m, SL = [0.058, 0, 0.01] N/m, its front line alone;
+# the theta_S (deg) below are its advancing line's by benchmarks/theta_s_exponent.py (graded mesh, tolerance
+# 1e-5; docs/theta-s-exponent.md)
+ONE_SIDED = Path(__file__).resolve().parents[1] / "configs" / "pdms-water-one-sided.toml"
 
 
 def test_a_one_sided_scene_is_fitted_from_its_advancing_line(tmp_path):
@@ -176,9 +161,10 @@ def test_a_one_sided_scene_is_fitted_from_its_advancing_line(tmp_path):
 
     from test_cli import softridge
 
-    (tmp_path / "s.toml").write_text(ONE_SIDED_SCENE)
     (tmp_path / "d.csv").write_text("v,theta_s,theta_s_error\n1e-8,108.541299,0.05\n1e-6,106.598854,0.05\n")
-    r = softridge("fit", "s.toml", "d.csv", "--free", "surface.SL[2]", "-o", "f.json", cwd=tmp_path)
+    r = softridge("fit", str(ONE_SIDED), "d.csv", "--free", "surface.SL[2]", "--set", "surface.SL=[0.058, 0.0, 0.012]",
+                  "--set", "velocity.values=[1e-8, 1e-6]", "--set", "solver.tolerance=1e-2", "-o", "f.json",
+                  cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     p = json.loads((tmp_path / "f.json").read_text())["parameters"]["surface.SL[2]"]
     assert abs(p["value"] - 0.01) < 2.0 * p["error"] and p["error"] < 5e-4, p
@@ -189,12 +175,11 @@ def test_a_sweep_of_the_front_line_alone_writes_the_lines_that_exist():
     speed (theta_S against the tighter solve above, within the estimates; beyond v_c = 0.0108 v* it is
     no_solution, not asserted here: the search for v_c takes ~25 s); the receding front line (moving away
     from the passive side) no_solution; the rear line and the drop's delta_theta_p are not solved (NaN)."""
-    from softridge_cli.scene import scenes_from_text
+    from softridge_cli.scene import load_scenes
     from softridge_cli.sweep import run_scene
 
-    text = ONE_SIDED_SCENE.replace("SL = [0.058, 0.0, 0.012]", "SL = [0.058, 0.0, 0.01]").replace(
-        "values = [1e-8, 1e-6]", 'values = [1e-8, 1e-6, -1e-6]\nlines = "front"') + "tolerance = 1e-3\n"
-    (scene,) = scenes_from_text(text, "x")
+    (scene,) = load_scenes(ONE_SIDED, ["velocity.values=[1e-8, 1e-6, -1e-6]", "solver.tolerance=1e-3"])
+    assert scene.lines == ("front",)
     run = run_scene(scene)
     slow, fast, away = run.points
     for p, ref in ((slow, 108.541299), (fast, 106.598854)):   # (the reference's estimate: 2e-5 deg)
@@ -206,8 +191,6 @@ def test_a_sweep_of_the_front_line_alone_writes_the_lines_that_exist():
 
 def test_the_front_line_alone_is_the_drops_front_line():
     """A two-sided scene: the front line solved alone against the drop's sweep, within the estimates."""
-    from pathlib import Path
-
     from softridge_cli.scene import scenes_from_text
     from softridge_cli.sweep import run_scene
 

@@ -17,10 +17,10 @@ def continuation_branches(velocities) -> list[list[float]]:
     return [b for b in (pos, neg) if b]
 
 
-def _attempt(solve, solver, v: float, options: dict) -> SolveResult:
-    """solve(solver, v, **options); an exception becomes a failed result with its text."""
+def _attempt(solver, v: float, options: dict) -> SolveResult:
+    """solver.solve(v, **options); an exception becomes a failed result with its text."""
     try:
-        return solve(solver, v, **options)
+        return solver.solve(v, **options)
     except Exception as exc:  # one bad point must not stop a sweep
         return SolveResult(v, Status.ERROR, f"{type(exc).__name__}: {exc}")
 
@@ -33,31 +33,30 @@ def continuation_speeds(start: float, v: float, steps: int = CONTINUATION_STEPS)
     return [v / 2.0 ** (steps - j) for j in range(steps)]
 
 
-def solve_with_retries(solve, solver, v: float, **options) -> tuple[SolveResult, int]:
+def solve_with_retries(solver, v: float, **options) -> tuple[SolveResult, int]:
     """A solve at v from the last converged state; if it fails, again from the static state, then by
     continuation in v from the last converged speed, before giving up. Returns (the SolveResult, the
     number of retries used); after a failure the solver continues from the last converged state.
-    ``solve(solver, v, **options)`` is one attempt as a SolveResult (the discretisation's:
-    :func:`~softridge_cli.nonlinear.discretisation.solve_on_ladder` or ``solve_on_mesh``); the
-    solver has snapshot(), resume(), restart() and reached(v, **options), the speed it continues
-    from (the periodic ladder and the graded mesh alike)."""
+    ``solver.solve(v, **options)`` is one attempt as a SolveResult (the periodic ladder's
+    IsolatedLineSolver and the graded mesh's GradedSolver alike); the solver also has snapshot(),
+    resume(), restart() and reached(v, **options), the speed it continues from."""
     snap = solver.snapshot()
     start = solver.reached(v, **options)
-    got = _attempt(solve, solver, v, options)
+    got = _attempt(solver, v, options)
     if got.success:
         return got, 0
     first = got
     if start != 0.0:
         solver.restart()
-        got = _attempt(solve, solver, v, options)
+        got = _attempt(solver, v, options)
         if got.success:
             return got, 1
     solver.resume(snap)
     for step in continuation_speeds(start, v):
-        if not _attempt(solve, solver, step, options).success:
+        if not _attempt(solver, step, options).success:
             break
     else:
-        got = _attempt(solve, solver, v, options)
+        got = _attempt(solver, v, options)
         if got.success:
             return got, 2
     solver.resume(snap)

@@ -45,18 +45,6 @@ class SolveResult:
         return self.status == Status.CONVERGED
 
 
-def solve_on_ladder(solver, v: float) -> SolveResult:
-    """One solve of an :class:`~softridge_cli.nonlinear.isolated.IsolatedLineSolver` at v (both
-    lines; its ``solves`` the ladder's level solves), the form the retries take."""
-    return solver.solve(v)
-
-
-def solve_on_mesh(solver, v: float, tested: bool = False, lines: tuple[str, ...] = LINES) -> SolveResult:
-    """One solve of a :class:`~softridge_cli.nonlinear.graded.GradedSolver` at v for ``lines``
-    (``tested``: with its order test; its ``solves`` the mesh's per line), the form the retries take."""
-    return solver.solve(v, tested=tested, lines=lines)
-
-
 @dataclass(frozen=True)
 class ChainWork:
     """The rough relative cost of continuation chains on one domain: a continued speed costs
@@ -232,8 +220,8 @@ class PeriodicLinePairs:
         return [(k, solver.static_level(k)) for k in levels]
 
     def solve(self, solver, v: float) -> SolveResult:
-        """Both lines at v (:func:`solve_on_ladder`)."""
-        return solve_on_ladder(solver, v)
+        """Both lines at v (IsolatedLineSolver.solve: its ``solves`` the ladder's level solves)."""
+        return solver.solve(v)
 
     def point(self, solver, v: float, failure=None, lines: tuple[str, ...] = LINES) -> PointResult:
         """The point at v (:func:`~softridge_cli.nonlinear.isolated.solve_point`; both lines), its
@@ -428,8 +416,8 @@ class GradedIsolatedLine:
         return []
 
     def solve(self, solver, v: float) -> SolveResult:
-        """Both lines at v, without the order test (:func:`solve_on_mesh`)."""
-        return solve_on_mesh(solver, v)
+        """Both lines at v, without the order test (GradedSolver.solve: its ``solves`` the mesh's per line)."""
+        return solver.solve(v)
 
     def point(self, solver, v: float, failure=None, lines: tuple[str, ...] = LINES) -> PointResult:
         """The point of ``lines`` at v (:func:`~softridge_cli.nonlinear.graded.graded_point`), solved
@@ -541,5 +529,4 @@ class MeshRefinement:
 
 
 __all__ = ["GRADED_MAX_BYTES", "GRADED_MAX_PER_DECADE", "GRADED_MAX_TIP_DIGITS", "GRADED_START_UNKNOWNS", "ChainWork",
-           "Discretisation", "GradedIsolatedLine", "LadderRefinement", "MeshRefinement", "PeriodicLinePairs", "Refinement", "SolveResult",
-           "solve_on_ladder", "solve_on_mesh"]
+           "Discretisation", "GradedIsolatedLine", "LadderRefinement", "MeshRefinement", "PeriodicLinePairs", "Refinement", "SolveResult"]

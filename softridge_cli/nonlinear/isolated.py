@@ -17,7 +17,7 @@ from .estimates import (REGIME_FLOOR, STRAIN_UNRESOLVED, LineEstimate, correctio
                         regime_issue, resolution_correction, resolution_orders,
                         resolution_separable, resolution_third, strain_resolution_correction)
 from .continuation import continuation_branches, solve_with_retries
-from .discretisation import SolveResult, solve_on_ladder
+from .discretisation import SolveResult
 from .periodic import NonlinearProblem, NonlinearResult, NonlinearSolver, ShuttleworthSolver, static_by_continuation
 
 
@@ -711,7 +711,7 @@ def solve_point(solver: IsolatedLineSolver, v: float, failure: NonlinearResult |
     if failure is not None:
         point.failed(failure.status, failure.message)
     else:
-        got, retries = solve_with_retries(solve_on_ladder, solver, float(v))
+        got, retries = solve_with_retries(solver, float(v))
         if not got.success:
             point.failed(got.status, f"{got.message} (v = {v:g} v*)")
         elif vertical := past_vertical(solver, got.solves):

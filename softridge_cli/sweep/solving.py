@@ -42,7 +42,7 @@ class SolverCache:
 
     def __init__(self, size: int = 2):
         self.size = size
-        self._kept: dict = {}   # (scene, domain) → [solver, outcome of its static solves, prepared]
+        self._kept: dict = {}   # (scene, domain, static start) → [solver, outcome of its static solves, prepared]
 
     def _entry(self, scene: Scene, domain, start=None) -> list:
         key = (scene.fingerprint(), domain, _digest(start))

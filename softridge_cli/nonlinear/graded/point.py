@@ -7,7 +7,6 @@ import time
 
 from ...results import LINES, Status
 from ..continuation import solve_with_retries
-from ..discretisation import solve_on_mesh
 from ..balance import _sides
 from .critical import critical_speed
 from .line import GradedSolve
@@ -41,7 +40,7 @@ def graded_point(solver: GradedSolver, v: float, failure: GradedSolve | None = N
                       key=lambda c: abs(c.value))
 
     known = beyond()
-    got, retries = (None, 0) if known else solve_with_retries(solve_on_mesh, solver, float(v), tested=tested,
+    got, retries = (None, 0) if known else solve_with_retries(solver, float(v), tested=tested,
                                                               lines=lines)
     # where does each line stop? (not asked of the order test's extra solve: the plain point has answered)
     # (a one-sided line moving away from its passive side fails at every speed where it fails: no v_c to seek)
