@@ -264,7 +264,10 @@ def _signed_yscale(ax, values, errors=None) -> str:
 
 def _errorbar(ax, x, y, err, fmt, *, logy=False, **kw):
     """Points with their error bars (hidden behind the marker where smaller); on a log axis a bar that
-    reaches zero ends at the bottom of the axes."""
+    reaches zero ends at the bottom of the axes. A series with no number (a line not solved,
+    velocity.lines = "front") is left out, legend entry included."""
+    if not np.isfinite(np.asarray(y, dtype=float)).any():
+        return None
     err = None if err is None else np.abs(np.asarray(err, dtype=float))
     yerr = err
     if err is not None and logy:
